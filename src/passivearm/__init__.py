@@ -1,0 +1,53 @@
+"""passivearm: control of manipulators with passive joints through dynamic coupling.
+
+The method is Arai & Tachi's: r actuators drive r controlled operational coordinates, the
+passive joints follow through the arm's dynamic coupling, and brakes hold them otherwise.
+"""
+
+from .coordinates import CoordinateSet, coordinate_names, coordinates
+from .coupling import (
+    SINGULARITY_TOL,
+    CoupledMotion,
+    compensating_accelerations,
+    coupled_motion,
+    coupling_torque,
+    dynamic_singularity,
+    eq14_torque,
+)
+from .errors import (
+    ConfigurationError,
+    CoordinateError,
+    DynamicSingularityError,
+    ModelError,
+    PassiveArmError,
+    UnreachableError,
+)
+from .models import Arm, PinocchioArm, Terms, TwoLinkArm, load_urdf
+from .plan import inverse_kinematics
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Arm",
+    "ConfigurationError",
+    "CoordinateError",
+    "CoordinateSet",
+    "CoupledMotion",
+    "DynamicSingularityError",
+    "ModelError",
+    "PassiveArmError",
+    "PinocchioArm",
+    "SINGULARITY_TOL",
+    "Terms",
+    "TwoLinkArm",
+    "UnreachableError",
+    "compensating_accelerations",
+    "coordinate_names",
+    "coordinates",
+    "coupled_motion",
+    "coupling_torque",
+    "dynamic_singularity",
+    "eq14_torque",
+    "inverse_kinematics",
+    "load_urdf",
+]

@@ -1,0 +1,49 @@
+"""Small input checks shared by the library's boundaries."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import ConfigurationError
+
+
+def vector(value, length: int, name: str) -> np.ndarray:
+    """Return ``value`` as a finite float vector of ``length`` entries or raise ConfigurationError."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{name} must be a sequence of {length} numbers, got {value!r}") from None
+    if array.shape != (length,):
+        raise ConfigurationError(f"{name} must have shape ({length},), got shape {array.shape}")
+    if not np.isfinite(array).all():
+        raise ConfigurationError(f"{name} must be finite, got {array.tolist()}")
+    return array
+
+
+def finite_scalar(value, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:
+    """Return ``value`` as a float, checking that it is finite (and its sign if asked)."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise ConfigurationError(f"{name} must be finite, got {number}")
+    if positive and number <= 0.0:
+        raise ConfigurationError(f"{name} must be positive, got {number}")
+    if nonnegative and number < 0.0:
+        raise ConfigurationError(f"{name} must be non-negative, got {number}")
+    return number
+
+
+def fast_vector(value, length: int, name: str) -> np.ndarray:
+    """:func:`vector` for the control loop: the finiteness test is one Python sum of floats.
+
+    A sum is non-finite if any entry is NaN or infinite; only a sum that overflows from finite
+    entries falls back to the element-wise test.
+    """
+    array = value if type(value) is np.ndarray and value.dtype == np.float64 else None
+    if array is None or array.shape != (length,) or not math.isfinite(sum(array.tolist())):
+        return vector(value, length, name)
+    return array

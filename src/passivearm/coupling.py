@@ -1,0 +1,334 @@
+"""The coupling law of the seed (eqs. 12-14), computed in its direct form.
+
+With the brakes released, the passive rows of eq. (1) carry zero torque and the controlled
+coordinates must have the desired accelerations. The joint accelerations therefore solve
+
+    [ M_P ] qdd = [ -b_P              ]
+    [ J_C ]       [ acc - (Jdot qd)_C ]
+
+and the active torques follow from the active rows, ``tau = M_A qdd + b_A``. This equals the
+seed's eq. (14) wherever ``J`` is regular (``det[M_P; J_C] = det(M2 H1) det J``), needs no
+``J^-1``, no compensating coordinates and only the r controlled rows of the Jacobian. Joint-space
+control (eqs. 5-6) is the case of joint coordinates, ``controlled=("q:psi",)``.
+"""
+
+from __future__ import annotations
+
+import math
+from math import cos as _cos, hypot as _hypot, isfinite as _isfinite, prod as _prod, sin as _sin
+from typing import NamedTuple
+
+import numpy as np
+from scipy.linalg.lapack import dgesv, dgetrf
+
+from . import _checks
+from .coordinates import CoordinateSet, coordinates
+from .errors import ConfigurationError, CoordinateError, DynamicSingularityError
+from .models.base import Arm
+from .models.two_link import TwoLinkArm
+
+__all__ = [
+    "SINGULARITY_TOL",
+    "CoupledMotion",
+    "coupling_torque",
+    "coupled_motion",
+    "dynamic_singularity",
+    "compensating_accelerations",
+    "eq14_torque",
+]
+
+_ndarray = np.ndarray
+
+#: Default threshold on the singularity measure under which the law refuses to compute.
+SINGULARITY_TOL = 1e-6
+
+
+class CoupledMotion(NamedTuple):
+    """The outcome of the coupling law at one state.
+
+    Attributes
+    ----------
+    tau : (r,) ndarray
+        Active joint torques, in the order of ``arm.active`` [N m or N].
+    qdd : (n,) ndarray
+        Joint accelerations they produce [rad/s^2 or m/s^2].
+    measure : float
+        The singularity measure of :func:`dynamic_singularity` at this state.
+    """
+
+    tau: np.ndarray
+    qdd: np.ndarray
+    measure: float
+
+
+class _Layout(NamedTuple):
+    coords: CoordinateSet
+    passive: np.ndarray
+    active: np.ndarray
+    two_link: bool
+    G: np.ndarray  # (n, n + 3) selection: A = G [M; J_tip] + E, passive rows then controlled rows
+    E: np.ndarray | None  # (n, n) the constant joint-coordinate rows of A (None if there are none)
+    R: np.ndarray  # (n, n + 3 + r): right side = R [b; Jdot qd; acc]
+    passive_list: tuple  # passive joint indices, as Python ints
+    tip_axes: tuple  # the tip axis of each tip coordinate in the controlled set
+
+
+def _make_layout(arm: Arm, names: tuple) -> _Layout:
+    coords = coordinates(arm, names)
+    if len(coords) != arm.r:
+        raise CoordinateError(
+            f"controlled={list(coords.names)} has {len(coords)} coordinates, but the arm has "
+            f"r = {arm.r} actuators; exactly r coordinates can be controlled"
+        )
+    two_link = isinstance(arm, TwoLinkArm)
+    n, k = arm.n, len(arm.passive)
+    G = np.zeros((n, n + 3))
+    G[np.arange(k), list(arm.passive)] = 1.0
+    G[k:, n:] = coords.S
+    E = np.zeros((n, n))
+    E[k:] = coords.E
+    R = np.zeros((n, n + 3 + len(coords)))
+    R[:, : n + 3] = -G
+    R[k:, n + 3:] = np.eye(len(coords))
+    return _Layout(coords, np.array(arm.passive, dtype=int), np.array(arm.active, dtype=int), two_link,
+                   G, E if E.any() else None, R, tuple(arm.passive), tuple(np.nonzero(coords.S)[1].tolist()))
+
+
+def _layout(arm: Arm, controlled) -> _Layout:
+    # Cached on the arm itself (bypassing a frozen dataclass's __setattr__): a dict lookup is
+    # cheaper than hashing the arm's parameters on every control step.
+    cache = arm.__dict__.setdefault("_coupling_layouts", {})
+    try:
+        return cache[controlled]
+    except (KeyError, TypeError):
+        pass
+    names = (controlled,) if isinstance(controlled, str) else tuple(controlled)
+    layout = _make_layout(arm, names)
+    try:
+        cache[controlled] = layout
+    except TypeError:  # an unhashable sequence such as a list
+        pass
+    return layout
+
+
+#: A tip row of J_C shorter than this fraction of the longest tip Jacobian row is taken as zero:
+#: the coordinate does not move (z of a planar arm), however the round-off makes it look.
+_ZERO_ROW = 1e-12
+
+
+def _measure(M: np.ndarray, J: np.ndarray, layout: "_Layout", det: float) -> float:
+    """Hadamard ratio det(A) / prod ||A_i|| with A = [M_P; J_C], from the blocks of A.
+
+    Small arrays: Python arithmetic on tolist() beats NumPy's per-call overhead here.
+    """
+    rows = M.tolist()
+    scale = _prod([_hypot(*rows[i]) for i in layout.passive_list])
+    if layout.tip_axes:
+        tip = [_hypot(*row) for row in J.tolist()]
+        longest = max(tip)
+        for axis in layout.tip_axes:
+            if tip[axis] <= _ZERO_ROW * longest:
+                return 0.0
+            scale *= tip[axis]
+    # Joint-coordinate rows are unit rows; mixed rows (none by name today) are not used.
+    return det / scale if scale > 0.0 else 0.0
+
+
+def _lu_det(lu: np.ndarray, piv: np.ndarray) -> float:
+    """Determinant from LAPACK's LU factors (0-based pivots)."""
+    det = _prod(lu.diagonal().tolist())
+    if sum(1 for i, p in enumerate(piv.tolist()) if p != i) % 2:
+        det = -det
+    return det
+
+
+def _lu(A: np.ndarray):
+    lu, piv, info = dgetrf(A)
+    return lu, piv, _lu_det(lu, piv)
+
+
+def _singular(measure: float, q, names) -> DynamicSingularityError:
+    return DynamicSingularityError(
+        f"dynamic singular point for controlled={list(names)} at q={np.round(np.asarray(q, float), 6).tolist()}: "
+        f"singularity measure {measure:.3g}; the passive rows cannot be solved for these coordinates",
+        measure=measure, q=q,
+    )
+
+
+def _two_link_scalar(arm: TwoLinkArm, q, qd, acc, layout: _Layout, tol: float, measure_only: bool = False):
+    """The direct form for the 2-DOF closed-form arm on floats (n = 2, r = 1, psi passive).
+
+    Eqs. (17)-(19) are inlined: this is the inner loop of every 2-DOF simulation. Returns
+    ``(tau, qdd_phi, qdd_psi, measure)`` as floats.
+    """
+    try:
+        if type(q) is _ndarray and type(qd) is _ndarray and type(acc) is _ndarray:
+            (phi, psi), (dphi, dpsi), (a,) = q.tolist(), qd.tolist(), acc.tolist()
+        else:
+            (phi, psi), (dphi, dpsi), (a,) = q, qd, acc
+            phi, psi, dphi, dpsi, a = float(phi), float(psi), float(dphi), float(dpsi), float(a)
+        ok = _isfinite(phi + psi + dphi + dpsi + a)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        _check_state(arm, q, qd, acc, 1)
+        raise ConfigurationError(f"acc must have 1 finite entry, got {acc!r}")
+    sx, sy, e0, e1 = layout.coords.scalar
+    A, B, k, L, D1, D2 = arm._consts
+    c, s = _cos(psi), _sin(psi)
+    c1, s1 = _cos(phi), _sin(phi)
+    c12, s12 = _cos(phi + psi), _sin(phi + psi)
+    M12 = B + k * c
+    # Controlled row J_C = sx J[0] + sy J[1] + E (eq. 19) and passive row [M12, M22 = B].
+    j0 = L * (sy * (c1 + c12) - sx * (s1 + s12)) + e0
+    j1 = L * (sy * c12 - sx * s12) + e1
+    det = M12 * j1 - B * j0
+    scale = _hypot(M12, B) * _hypot(j0, j1)
+    measure = det / scale if scale > 0.0 else 0.0
+    if measure_only:
+        return 0.0, 0.0, 0.0, measure
+    if not abs(measure) >= tol:
+        raise _singular(measure, (phi, psi), layout.coords.names)
+    w = dphi + dpsi
+    b2 = k * s * dphi * dphi + D2 * dpsi
+    r2 = a + L * (sx * (c1 * dphi * dphi + c12 * w * w) + sy * (s1 * dphi * dphi + s12 * w * w))
+    qdd0 = -(b2 * j1 + B * r2) / det
+    qdd1 = (M12 * r2 + j0 * b2) / det
+    tau = (A + 2.0 * k * c) * qdd0 + M12 * qdd1 - k * s * dpsi * (2.0 * dphi + dpsi) + D1 * dphi
+    return tau, qdd0, qdd1, measure
+
+
+def _check_state(arm: Arm, q, qd, acc, r: int):
+    return (
+        _checks.vector(q, arm.n, "q"),
+        _checks.vector(qd, arm.n, "qd"),
+        _checks.vector(acc, r, "acc"),
+    )
+
+
+def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SINGULARITY_TOL) -> CoupledMotion:
+    """Torques, joint accelerations and singularity measure of the coupling law.
+
+    See :func:`coupling_torque` for the parameters.
+    """
+    layout = _layout(arm, controlled)
+    if layout.two_link:
+        tau, qdd0, qdd1, measure = _two_link_scalar(arm, q, qd, acc, layout, tol)
+        return CoupledMotion(np.array([tau]), np.array([qdd0, qdd1]), measure)
+    n = len(layout.E if layout.E is not None else layout.G)
+    q, qd, acc = _checks.fast_vector(q, n, "q"), _checks.fast_vector(qd, n, "qd"), _checks.fast_vector(acc, len(layout.coords), "acc")
+    M, b, J, Jdqd = arm.terms(q, qd)
+    # Few, fused NumPy calls: at n ~ 6 each call costs more than its arithmetic.
+    A = layout.G @ np.concatenate((M, J))
+    if layout.E is not None:
+        A += layout.E
+    rhs = layout.R @ np.concatenate((b, Jdqd, acc))
+    lu, piv, qdd, _ = dgesv(A, rhs)
+    measure = _measure(M, J, layout, _lu_det(lu, piv))
+    if not abs(measure) >= tol:
+        raise _singular(measure, q, layout.coords.names)
+    return CoupledMotion((M @ qdd + b)[layout.active], qdd, measure)
+
+
+def coupling_torque(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SINGULARITY_TOL) -> np.ndarray:
+    """Active torques that give the controlled coordinates the accelerations ``acc`` (eq. 14).
+
+    Parameters
+    ----------
+    arm : Arm
+        The model (n joints, r actuators).
+    q, qd : (n,) array_like
+        Joint positions [rad or m] and velocities, all joints, order of ``arm.joints``.
+    acc : (r,) array_like
+        Desired accelerations of the controlled coordinates, in the order of ``controlled``
+        [m/s^2 or rad/s^2].
+    controlled : sequence of str
+        Exactly r coordinate names: ``"x"``, ``"y"``, ``"z"`` or ``"q:<joint>"``.
+    tol : float
+        The law refuses states whose :func:`dynamic_singularity` magnitude is below ``tol``.
+
+    Returns
+    -------
+    tau : (r,) ndarray
+        Torques of the active joints, in the order of ``arm.active`` [N m or N].
+
+    Raises
+    ------
+    DynamicSingularityError
+        At or numerically near a dynamic singular point (carries ``.measure``).
+    CoordinateError, ConfigurationError
+        Unknown coordinate, wrong number of coordinates, wrong shapes, non-finite input.
+
+    Examples
+    --------
+    >>> import passivearm as pa
+    >>> arm = pa.TwoLinkArm()
+    >>> q = pa.inverse_kinematics(arm, (0.4, 0.0), elbow="down")
+    >>> pa.coupling_torque(arm, q, [0.0, 0.0], [1.0], controlled=("y",)).shape
+    (1,)
+    """
+    layout = _layout(arm, controlled)
+    if layout.two_link:
+        return np.array([_two_link_scalar(arm, q, qd, acc, layout, tol)[0]])
+    return coupled_motion(arm, q, qd, acc, controlled, tol=tol).tau
+
+
+def dynamic_singularity(arm: Arm, q, controlled=("y",)) -> float:
+    """Scale-free dynamic singularity measure of the controlled set at ``q``.
+
+    Returns the Hadamard ratio of ``A = [M_P; J_C]``,
+
+        s = det(A) / prod_i ||A_i||,      -1 <= s <= 1,
+
+    which does not depend on the units of the coordinates or of the inertias (each row's scale
+    cancels). ``s = 0`` exactly where ``det A = det(M2 H1) det J = 0``: where ``J`` is regular,
+    at the seed's dynamic singular points (section 5.3); ``|s| = 1`` when the rows are
+    orthogonal. The sign flips across a singular curve, which is what a map contours.
+    """
+    layout = _layout(arm, controlled)
+    q = _checks.vector(q, arm.n, "q")
+    if layout.two_link:
+        return _two_link_scalar(arm, q, (0.0, 0.0), (0.0,), layout, 0.0, measure_only=True)[3]
+    M, J = arm.mass_matrix(q), arm.tip_jacobian(q)
+    A = layout.G @ np.concatenate((M, J))
+    if layout.E is not None:
+        A += layout.E
+    return _measure(M, J, layout, _lu(A)[2])
+
+
+def compensating_accelerations(arm: Arm, q, qd, acc, controlled, compensating, *, tol: float = SINGULARITY_TOL) -> np.ndarray:
+    """Accelerations of the compensating coordinates that the law produces (eq. 13).
+
+    ``xdd = J_X qdd + (Jdot qd)_X`` with ``qdd`` from the direct form; ``compensating`` are
+    any coordinate names (n - r of them for the seed's square case, but any number works).
+    """
+    motion = coupled_motion(arm, q, qd, acc, controlled, tol=tol)
+    X = coordinates(arm, compensating)
+    terms = arm.terms(np.asarray(q, dtype=float), np.asarray(qd, dtype=float))
+    return X.jacobian(terms.J) @ motion.qdd + X.jdot_qd(terms.Jdqd)
+
+
+def eq14_torque(arm: Arm, q, qd, acc, controlled, compensating) -> np.ndarray:
+    """A literal NumPy transcription of the seed's eq. (14) with ``H = J^-1``.
+
+    For reference and tests only: it needs a square operational space, ``p = [x; y]`` with
+    ``compensating`` (x, n - r names) and ``controlled`` (y, r names), and fails where ``J``
+    is singular. Use :func:`coupling_torque` instead.
+    """
+    q, qd, acc = (np.asarray(v, dtype=float) for v in (q, qd, acc))
+    X, Y = coordinates(arm, compensating), coordinates(arm, controlled)
+    if len(X) + len(Y) != arm.n or len(Y) != arm.r:
+        raise ConfigurationError(
+            f"eq. (14) needs r = {arm.r} controlled and n - r = {arm.n - arm.r} compensating coordinates"
+        )
+    M, b, Jtip, Jdqd_tip = arm.terms(q, qd)
+    J = np.vstack([X.jacobian(Jtip), Y.jacobian(Jtip)])
+    Jdqd = np.concatenate([X.jdot_qd(Jdqd_tip), Y.jdot_qd(Jdqd_tip)])
+    H = np.linalg.inv(J)
+    k = arm.n - arm.r
+    H1, H2 = H[:, :k], H[:, k:]
+    active, passive = list(arm.active), list(arm.passive)
+    M1, M2 = M[active], M[passive]
+    b1, b2 = b[active], b[passive]
+    G = M1 @ H1 @ np.linalg.inv(M2 @ H1)
+    return (M1 - G @ M2) @ (H2 @ acc - H @ Jdqd) + b1 - G @ b2

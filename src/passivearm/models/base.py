@@ -1,0 +1,142 @@
+"""The one dynamics interface that every arm model answers.
+
+An arm obeys the seed's eq. (1),
+
+    M(q) qdd + b(q, qd) = u,   b = h(q, qd) + Gamma qd + g(q),
+
+with ``u`` zero at the passive joints while their brakes are released. Besides ``M`` and ``b``
+an arm knows its tip: position, translational Jacobian and ``Jdot qd`` in the base frame, which
+is all the operational coordinates ``"x"``, ``"y"``, ``"z"`` need.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import NamedTuple
+
+import numpy as np
+
+from ..errors import ModelError
+
+
+class Terms(NamedTuple):
+    """Everything the coupling law needs at one state, evaluated in one pass.
+
+    Attributes
+    ----------
+    M : (n, n) ndarray
+        Inertia matrix [kg m^2 or kg].
+    b : (n,) ndarray
+        Bias torques h + Gamma qd + g [N m or N].
+    J : (3, n) ndarray
+        Translational Jacobian of the tip in the base frame [m/rad or 1].
+    Jdqd : (3,) ndarray
+        ``Jdot qd`` of the tip in the base frame [m/s^2].
+    """
+
+    M: np.ndarray
+    b: np.ndarray
+    J: np.ndarray
+    Jdqd: np.ndarray
+
+
+class Arm(abc.ABC):
+    """A serial arm with ``n`` single-degree-of-freedom joints, some of them passive.
+
+    Subclasses set ``joints`` (names in the order of ``q``) and ``passive`` (sorted indices).
+    ``active`` holds the other indices, also sorted; torques of the coupling law follow it.
+    """
+
+    joints: tuple[str, ...]
+    passive: tuple[int, ...]
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.joints)
+
+    @property
+    def active(self) -> tuple[int, ...]:
+        """Indices of the actuated joints, sorted."""
+        return tuple(i for i in range(self.n) if i not in self.passive)
+
+    @property
+    def r(self) -> int:
+        """Number of actuators, which is also the number of controllable coordinates."""
+        return self.n - len(self.passive)
+
+    def joint_index(self, name: str) -> int:
+        """Index of joint ``name`` in ``q``; raises ModelError listing the valid names."""
+        try:
+            return self.joints.index(name)
+        except ValueError:
+            raise ModelError(f"unknown joint {name!r}; the arm's joints are {list(self.joints)}") from None
+
+    @abc.abstractmethod
+    def mass_matrix(self, q) -> np.ndarray:
+        """Symmetric positive definite inertia matrix ``M(q)``, shape (n, n)."""
+
+    @abc.abstractmethod
+    def bias(self, q, qd) -> np.ndarray:
+        """Bias torques ``b = h + Gamma qd + g``, shape (n,)."""
+
+    @abc.abstractmethod
+    def tip_position(self, q) -> np.ndarray:
+        """Tip position in the base frame [m], shape (3,)."""
+
+    @abc.abstractmethod
+    def tip_jacobian(self, q) -> np.ndarray:
+        """Translational tip Jacobian in the base frame, shape (3, n)."""
+
+    @abc.abstractmethod
+    def tip_jdot_qd(self, q, qd) -> np.ndarray:
+        """``Jdot qd`` of the tip in the base frame [m/s^2], shape (3,)."""
+
+    @abc.abstractmethod
+    def potential_energy(self, q) -> float:
+        """Gravitational potential energy [J] (zero for a horizontal arm)."""
+
+    @abc.abstractmethod
+    def with_payload(self, mass: float) -> "Arm":
+        """A copy of the arm with an extra point mass [kg] at the tip."""
+
+    def terms(self, q, qd) -> Terms:
+        """``M``, ``b``, tip Jacobian and tip ``Jdot qd`` at one state (backends may fuse the passes)."""
+        return Terms(self.mass_matrix(q), self.bias(q, qd), self.tip_jacobian(q), self.tip_jdot_qd(q, qd))
+
+    def kinetic_energy(self, q, qd) -> float:
+        """Kinetic energy ``qd^T M qd / 2`` [J]."""
+        qd = np.asarray(qd, dtype=float)
+        return 0.5 * float(qd @ self.mass_matrix(q) @ qd)
+
+    def forward_dynamics(self, q, qd, u, held=()) -> np.ndarray:
+        """Joint accelerations under torques ``u`` with the joints in ``held`` braked.
+
+        A held joint has zero acceleration (its velocity is assumed zero); the free joints move
+        by the reduced dynamics ``M_FF qdd_F = u_F - b_F``.
+
+        Parameters
+        ----------
+        q, qd, u : (n,) array_like
+            Joint positions [rad or m], velocities and applied torques [N m or N].
+        held : sequence of int
+            Indices of braked joints.
+        """
+        M = self.mass_matrix(q)
+        rhs = np.asarray(u, dtype=float) - self.bias(q, qd)
+        if not held:
+            return np.linalg.solve(M, rhs)
+        free = [i for i in range(self.n) if i not in held]
+        qdd = np.zeros(self.n)
+        if free:
+            qdd[free] = np.linalg.solve(M[np.ix_(free, free)], rhs[free])
+        return qdd
+
+
+def check_passive_count(n: int, passive) -> None:
+    """Raise ModelError unless the arm has at least as many active as passive joints (r >= n/2)."""
+    if 2 * len(passive) > n:
+        raise ModelError(
+            f"an arm with {n} joints and {len(passive)} passive ones has fewer actuators than passive "
+            f"joints (r = {n - len(passive)} < n/2); the coupling law needs r >= n/2"
+        )

@@ -1,0 +1,158 @@
+"""The seed's two-link horizontal arm in closed form (eqs. 17-19, Table 1)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ..errors import ModelError
+from .base import Arm
+
+
+@dataclasses.dataclass(frozen=True)
+class TwoLinkArm(Arm):
+    """Two-link horizontal arm: joint 1 ``phi`` active, joint 2 ``psi`` passive.
+
+    Both links are uniform rods of length ``L``; the motor adds inertia ``JM`` and viscous
+    friction ``D1`` to joint 1. ``payload`` is a point mass at the tip, added exactly to ``M``
+    and ``h``; with ``payload=0`` the model is the seed's eq. (17), the tip eq. (18) and its
+    Jacobian eq. (19). The arm moves in the horizontal plane, so there is no gravity term.
+
+    Parameters
+    ----------
+    m1, m2 : float
+        Link masses [kg] (Table 1: 2.0 and 1.0).
+    L : float
+        Length of both links [m] (Table 1: 0.3).
+    D1 : float
+        Viscous friction of the actuator [N m s/rad] (Table 1: 2.2).
+    JM : float
+        Moment of inertia of the actuator [kg m^2] (Table 1: 0.24).
+    payload : float
+        Point mass at the tip [kg].
+    D2 : float
+        Viscous friction of the passive joint [N m s/rad]; zero in the seed.
+
+    Examples
+    --------
+    >>> arm = TwoLinkArm()
+    >>> arm.joints, arm.passive, arm.active
+    (('phi', 'psi'), (1,), (0,))
+    """
+
+    m1: float = 2.0
+    m2: float = 1.0
+    L: float = 0.3
+    D1: float = 2.2
+    JM: float = 0.24
+    payload: float = 0.0
+    D2: float = 0.0
+
+    joints = ("phi", "psi")
+    passive = (1,)
+
+    def __post_init__(self):
+        for name in ("m1", "m2", "L", "D1", "JM", "payload", "D2"):
+            value = getattr(self, name)
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise ModelError(f"TwoLinkArm: {name} must be a number, got {value!r}") from None
+            if not math.isfinite(value):
+                raise ModelError(f"TwoLinkArm: {name} must be finite, got {value}")
+            if name in ("m1", "m2", "L") and value <= 0.0:
+                raise ModelError(f"TwoLinkArm: {name} must be positive, got {value}")
+            if value < 0.0:
+                raise ModelError(f"TwoLinkArm: {name} must be non-negative, got {value}")
+            object.__setattr__(self, name, value)
+        L2 = self.L * self.L
+        # M11 = A + 2 k cos(psi), M12 = B + k cos(psi), M22 = B; h uses the same k (eq. 17 + tip mass).
+        object.__setattr__(self, "_A", L2 * (self.m1 / 3 + 4 * self.m2 / 3 + 2 * self.payload) + self.JM)
+        object.__setattr__(self, "_B", L2 * (self.m2 / 3 + self.payload))
+        object.__setattr__(self, "_k", L2 * (self.m2 / 2 + self.payload))
+        # The constants of the coupling law's inlined 2-DOF kernel (passivearm.coupling).
+        object.__setattr__(self, "_consts", (self._A, self._B, self._k, self.L, self.D1, self.D2))
+
+    # -- scalar kernel: the fast path used by the coupling law and the native simulator ---------
+    def scalar_terms(self, phi: float, psi: float, dphi: float, dpsi: float):
+        """All terms as floats: ``(M11, M12, M22, b1, b2, J00, J01, J10, J11, jx, jy)``.
+
+        ``J`` is eq. (19) and ``(jx, jy)`` is ``Jdot qd`` of the tip.
+        """
+        k = self._k
+        c, s = math.cos(psi), math.sin(psi)
+        M12 = self._B + k * c
+        b1 = -k * s * dpsi * (2.0 * dphi + dpsi) + self.D1 * dphi
+        b2 = k * s * dphi * dphi + self.D2 * dpsi
+        L = self.L
+        c1, s1 = math.cos(phi), math.sin(phi)
+        c12, s12 = math.cos(phi + psi), math.sin(phi + psi)
+        w = dphi + dpsi
+        return (
+            self._A + 2.0 * k * c, M12, self._B, b1, b2,
+            -L * (s1 + s12), -L * s12, L * (c1 + c12), L * c12,
+            -L * (c1 * dphi * dphi + c12 * w * w), -L * (s1 * dphi * dphi + s12 * w * w),
+        )
+
+    # -- the Arm interface -------------------------------------------------------------------
+    def mass_matrix(self, q) -> np.ndarray:
+        c = math.cos(float(q[1]))
+        M12 = self._B + self._k * c
+        return np.array([[self._A + 2.0 * self._k * c, M12], [M12, self._B]])
+
+    def bias(self, q, qd) -> np.ndarray:
+        s = math.sin(float(q[1]))
+        dphi, dpsi = float(qd[0]), float(qd[1])
+        return np.array([
+            -self._k * s * dpsi * (2.0 * dphi + dpsi) + self.D1 * dphi,
+            self._k * s * dphi * dphi + self.D2 * dpsi,
+        ])
+
+    def tip_position(self, q) -> np.ndarray:
+        phi, psi = float(q[0]), float(q[1])
+        L = self.L
+        return np.array([L * math.cos(phi) + L * math.cos(phi + psi), L * math.sin(phi) + L * math.sin(phi + psi), 0.0])
+
+    def tip_jacobian(self, q) -> np.ndarray:
+        t = self.scalar_terms(float(q[0]), float(q[1]), 0.0, 0.0)
+        return np.array([[t[5], t[6]], [t[7], t[8]], [0.0, 0.0]])
+
+    def tip_jdot_qd(self, q, qd) -> np.ndarray:
+        t = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))
+        return np.array([t[9], t[10], 0.0])
+
+    def terms(self, q, qd):
+        from .base import Terms
+
+        t = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))
+        return Terms(
+            np.array([[t[0], t[1]], [t[1], t[2]]]), np.array([t[3], t[4]]),
+            np.array([[t[5], t[6]], [t[7], t[8]], [0.0, 0.0]]), np.array([t[9], t[10], 0.0]),
+        )
+
+    def potential_energy(self, q) -> float:
+        return 0.0
+
+    def with_payload(self, mass: float) -> "TwoLinkArm":
+        return dataclasses.replace(self, payload=self.payload + float(mass))
+
+    def scaled(self, factor: float) -> "TwoLinkArm":
+        """A copy with masses, inertia and friction multiplied by ``factor`` (a model-error study)."""
+        return dataclasses.replace(
+            self, m1=self.m1 * factor, m2=self.m2 * factor, JM=self.JM * factor,
+            D1=self.D1 * factor, D2=self.D2 * factor, payload=self.payload * factor,
+        )
+
+    def forward_dynamics(self, q, qd, u, held=()) -> np.ndarray:
+        M11, M12, M22, b1, b2 = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))[:5]
+        r1, r2 = float(u[0]) - b1, float(u[1]) - b2
+        if not held:
+            det = M11 * M22 - M12 * M12
+            return np.array([(M22 * r1 - M12 * r2) / det, (M11 * r2 - M12 * r1) / det])
+        if len(held) == 2:
+            return np.zeros(2)
+        if held[0] == 1:
+            return np.array([r1 / M11, 0.0])
+        return np.array([0.0, r2 / M22])

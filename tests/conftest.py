@@ -1,0 +1,44 @@
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+
+import passivearm as pa
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+sys.path.insert(0, str(EXAMPLES))  # the URDF generator, for random chains
+
+
+@pytest.fixture(scope="session")
+def examples_dir():
+    return EXAMPLES
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261213)
+
+
+@pytest.fixture(scope="session")
+def seed_arm():
+    return pa.TwoLinkArm()
+
+
+@pytest.fixture(scope="session")
+def seed_urdf():
+    """The seed's arm loaded from URDF on Pinocchio: must equal TwoLinkArm()."""
+    return pa.load_urdf(EXAMPLES / "two_link.urdf", passive=["psi"], tip="tool",
+                        friction={"phi": 2.2}, armature={"phi": 0.24}, gravity=(0, 0, -9.81))
+
+
+@pytest.fixture(scope="session")
+def planar3():
+    return pa.load_urdf(EXAMPLES / "planar3.urdf", passive=["elbow"], tip="tool", friction={"shoulder": 0.5})
+
+
+@pytest.fixture(scope="session")
+def spatial6():
+    return pa.load_urdf(EXAMPLES / "spatial6.urdf", passive=["j3", "j5"], tip="tool",
+                        friction={"j1": 0.3, "j2": 0.3}, armature={"j1": 0.05, "j2": 0.05})
