@@ -9,11 +9,13 @@ and ``Jdot qd`` come from the arm's :class:`~passivearm.models.Terms` by two fix
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
 from .errors import CoordinateError
 from .models.base import Arm
+from .models.two_link import TwoLinkArm
 
 _TIP_AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -53,6 +55,8 @@ class CoordinateSet:
         self.E.flags.writeable = False
         # Scalar weights for the 2-DOF fast path: J_C = sx J[0] + sy J[1] + E.
         self.scalar = tuple(self.S[:, :2].ravel().tolist() + self.E.ravel().tolist())
+        if arm.n == 2:
+            self.rows = tuple(tuple(self.S[i, :2].tolist() + self.E[i].tolist()) for i in range(len(names)))
 
     def __len__(self) -> int:
         return len(self.names)
@@ -76,6 +80,29 @@ class CoordinateSet:
     def velocity(self, arm: Arm, q, qd) -> np.ndarray:
         """Coordinate velocities ``J_C qd``, shape (k,)."""
         return self.jacobian(arm.tip_jacobian(q)) @ np.asarray(qd, dtype=float)
+
+
+def coordinate_state(arm: Arm, coords: CoordinateSet, q, qd) -> tuple[list, list]:
+    """Values and velocities of ``coords`` at ``(q, qd)`` as lists of floats (for control loops).
+
+    The 2-DOF closed-form arm uses eq. (18)-(19) on floats; other arms go through NumPy.
+    """
+    if isinstance(arm, TwoLinkArm):
+        phi, psi = (q.tolist() if type(q) is np.ndarray else [float(v) for v in q])
+        dphi, dpsi = (qd.tolist() if type(qd) is np.ndarray else [float(v) for v in qd])
+        L = arm.L
+        c1, s1, c12, s12 = math.cos(phi), math.sin(phi), math.cos(phi + psi), math.sin(phi + psi)
+        x, y = L * (c1 + c12), L * (s1 + s12)
+        w = dphi + dpsi
+        xd, yd = -L * (s1 * dphi + s12 * w), L * (c1 * dphi + c12 * w)
+        values, rates = [], []
+        for sx, sy, e0, e1 in coords.rows:
+            values.append(sx * x + sy * y + e0 * phi + e1 * psi)
+            rates.append(sx * xd + sy * yd + e0 * dphi + e1 * dpsi)
+        return values, rates
+    q = np.asarray(q, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    return coords.value(arm, q).tolist(), coords.velocity(arm, q, qd).tolist()
 
 
 @functools.lru_cache(maxsize=512)

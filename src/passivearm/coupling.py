@@ -230,6 +230,16 @@ def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SING
     return CoupledMotion((M @ qdd + b)[layout.active], qdd, measure)
 
 
+def torque_and_measure(arm: Arm, q, qd, acc, controlled, tol: float = SINGULARITY_TOL) -> tuple[list, float]:
+    """``(tau as a list of floats, singularity measure)``: the control loop's entry to the law."""
+    layout = _layout(arm, controlled)
+    if layout.two_link:
+        result = _two_link_scalar(arm, q, qd, acc, layout, tol)
+        return [result[0]], result[3]
+    motion = coupled_motion(arm, q, qd, acc, controlled, tol=tol)
+    return motion.tau.tolist(), motion.measure
+
+
 def coupling_torque(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SINGULARITY_TOL) -> np.ndarray:
     """Active torques that give the controlled coordinates the accelerations ``acc`` (eq. 14).
 

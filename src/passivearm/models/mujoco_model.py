@@ -59,7 +59,18 @@ def _two_link_mjcf(arm: TwoLinkArm, timestep: float) -> str:
 """
 
 
-def mujoco_model(arm: Arm, *, timestep: float = 0.0005) -> mujoco.MjModel:
+def _add_brakes(spec: mujoco.MjSpec, arm: Arm, timestep: float) -> None:
+    # One joint equality per passive joint (q_j = data[0]), inactive until a brake engages.
+    for index in arm.passive:
+        brake = spec.add_equality()
+        brake.type = mujoco.mjtEq.mjEQ_JOINT
+        brake.name = f"brake_{arm.joints[index]}"
+        brake.name1 = arm.joints[index]
+        brake.active = False
+        brake.solref = [2.0 * timestep, 1.0]  # as stiff as MuJoCo advises for this step
+
+
+def mujoco_model(arm: Arm, *, timestep: float = 0.0005, brakes: bool = False) -> mujoco.MjModel:
     """An ``mujoco.MjModel`` of ``arm`` with a motor on every joint (passive ones get zero).
 
     Parameters
@@ -67,17 +78,25 @@ def mujoco_model(arm: Arm, *, timestep: float = 0.0005) -> mujoco.MjModel:
     arm : TwoLinkArm or PinocchioArm
     timestep : float
         MuJoCo's integration step [s] (RK4 integrator).
+    brakes : bool
+        Add an inactive joint-equality constraint ``brake_<joint>`` per passive joint, in the
+        order of ``arm.passive``, for a simulator to switch on and off.
     """
     if isinstance(arm, TwoLinkArm):
-        return mujoco.MjModel.from_xml_string(_two_link_mjcf(arm, timestep))
+        spec = mujoco.MjSpec.from_string(_two_link_mjcf(arm, timestep))
+        if brakes:
+            _add_brakes(spec, arm, timestep)
+        return spec.compile()
     if isinstance(arm, PinocchioArm):
+        if arm.payload:
+            raise ModelError("a tip payload added to a URDF arm is not carried into MuJoCo; add it to the URDF instead")
         with open(arm.source, encoding="utf-8") as handle:
             text, _ = _normalised_urdf(handle.read(), arm.source)
         try:
-            model = mujoco.MjModel.from_xml_string(text)
+            spec = mujoco.MjSpec.from_string(text)
+            spec.compile()
         except ValueError as exc:
             raise ModelError(f"{arm.source}: MuJoCo could not load the URDF ({exc})") from None
-        spec = mujoco.MjSpec.from_string(text)
         spec.option.timestep = timestep
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
         spec.option.gravity = arm.gravity
@@ -87,7 +106,8 @@ def mujoco_model(arm: Arm, *, timestep: float = 0.0005) -> mujoco.MjModel:
             motor.target = name
             motor.trntype = mujoco.mjtTrn.mjTRN_JOINT
             motor.gear[0] = 1.0
-        del model
+        if brakes:
+            _add_brakes(spec, arm, timestep)
         compiled = spec.compile()
         armature = arm.pinocchio_model.armature
         for index, name in enumerate(arm.joints):

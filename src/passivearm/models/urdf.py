@@ -69,7 +69,8 @@ class PinocchioArm(Arm):
     thread.
     """
 
-    def __init__(self, model: pin.Model, *, passive, tip: str, friction, source: str = "<model>"):
+    def __init__(self, model: pin.Model, *, passive, tip: str, friction, source: str = "<model>", payload: float = 0.0):
+        self.payload = float(payload)
         self._model = model
         self._data = model.createData()
         self.source = source
@@ -158,7 +159,8 @@ class PinocchioArm(Arm):
         point = pin.Inertia(mass, frame.placement.translation.copy(), np.zeros((3, 3)))
         joint = frame.parentJoint if hasattr(frame, "parentJoint") else frame.parent
         model.inertias[joint] = model.inertias[joint] + point
-        return PinocchioArm(model, passive=self.passive, tip=self.tip, friction=self._friction, source=self.source)
+        return PinocchioArm(model, passive=self.passive, tip=self.tip, friction=self._friction, source=self.source,
+                            payload=self.payload + mass)
 
     def __repr__(self) -> str:
         return f"PinocchioArm({self.source!r}, joints={self.joints}, passive={self.passive}, tip={self.tip!r})"

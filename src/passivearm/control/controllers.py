@@ -1,0 +1,178 @@
+"""Controllers: pure functions of (their own state, time, measured state) -> (torque, new state).
+
+Every controller has ``initial_state(t, q, qd)`` and ``step(state, t, q, qd) -> (tau, state)``;
+``tau`` has one entry per active joint, in the order of ``arm.active``. The simulator, not the
+controller, logs. The state is an immutable tuple, so a step has no side effects.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .. import _checks
+from ..coordinates import coordinate_state, coordinates
+from ..coupling import SINGULARITY_TOL, torque_and_measure
+from ..errors import ConfigurationError
+from ..models.base import Arm
+from .gains import Gains
+
+
+class PIDState(NamedTuple):
+    """State of a PID controller on the controlled coordinates.
+
+    Attributes
+    ----------
+    integral : tuple of float
+        Running integral of ``y_d - y`` [m s or rad s], one per coordinate; reset on each mode switch.
+    measure : float
+        Singularity measure at the last step (nan before the first).
+    saturated : bool
+        Whether the last torque was clipped by the torque limit.
+    """
+
+    integral: tuple
+    measure: float
+    saturated: bool
+
+
+def _limit(torque_limit, r: int):
+    if torque_limit is None:
+        return None
+    limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (r,)).copy()
+    if not np.all(np.isfinite(limit)) or np.any(limit <= 0.0):
+        raise ConfigurationError(f"torque_limit must be positive and finite [N m], got {torque_limit!r}")
+    return tuple(limit.tolist())
+
+
+def _saturate(tau: list, limit) -> tuple[list, bool]:
+    if limit is None:
+        return tau, False
+    clipped = [max(-lim, min(lim, value)) for value, lim in zip(tau, limit)]
+    return clipped, clipped != tau
+
+
+class OperationalController:
+    """The seed's controller, eqs. (13)-(15): PID on r controlled coordinates through the coupling law.
+
+    With joint coordinates (``controlled=("q:psi",)``) it is the joint-space law of eqs. (5)-(7).
+
+    Parameters
+    ----------
+    arm : Arm
+        The controller's model of the arm (it may differ from the simulated plant).
+    controlled : sequence of str
+        The r controlled coordinates.
+    reference : object with ``at(t) -> (y_d, yd_d, ydd_d)``
+        Desired positions, velocities, accelerations of the controlled coordinates.
+    gains : Gains
+        PID gains (e.g. :func:`triple_pole_gains`).
+    dt : float
+        Sample period [s], for the integral.
+    torque_limit : float or (r,) array_like, optional
+        Actuator limit [N m]. The integral is frozen while the torque saturates (anti-windup).
+    tol : float
+        Singularity threshold of the coupling law.
+    """
+
+    def __init__(self, arm: Arm, controlled, reference, gains: Gains, *, dt: float = 0.002,
+                 torque_limit=None, tol: float = SINGULARITY_TOL):
+        self.arm = arm
+        self.coords = coordinates(arm, controlled)
+        self.controlled = self.coords.names
+        if len(self.controlled) != arm.r:
+            raise ConfigurationError(f"controlled={list(self.controlled)} must name r = {arm.r} coordinates")
+        self.reference = reference
+        self.gains = gains
+        self.dt = _checks.finite_scalar(dt, "dt", positive=True)
+        self.torque_limit = _limit(torque_limit, arm.r)
+        self.tol = tol
+        self.reference_names = self.controlled
+
+    def initial_state(self, t: float, q, qd) -> PIDState:
+        return PIDState((0.0,) * len(self.controlled), math.nan, False)
+
+    def desired_acceleration(self, state: PIDState, t: float, q, qd) -> tuple[list, list]:
+        """Eq. (15): ``ydd_d' = ydd_d + Kv (yd_d - yd) + Kp (y_d - y) + Ki int(y_d - y)``; returns it and the errors."""
+        y, yd = coordinate_state(self.arm, self.coords, q, qd)
+        y_ref, yd_ref, ydd_ref = self.reference.at(t)
+        g = self.gains
+        errors = [r - v for r, v in zip(y_ref, y)]
+        acc = [a + g.Kv * (vr - v) + g.Kp * e + g.Ki * i
+               for a, vr, v, e, i in zip(ydd_ref, yd_ref, yd, errors, state.integral)]
+        return acc, errors
+
+    def step(self, state: PIDState, t: float, q, qd):
+        acc, errors = self.desired_acceleration(state, t, q, qd)
+        tau, measure = torque_and_measure(self.arm, q, qd, acc, self.controlled, self.tol)
+        tau, saturated = _saturate(tau, self.torque_limit)
+        integral = state.integral if saturated else tuple(i + e * self.dt for i, e in zip(state.integral, errors))
+        return tau, PIDState(integral, measure, saturated)
+
+
+class BrakeLockedController:
+    """Computed torque on the active joints while the passive joints are held by their brakes.
+
+    With the passive joints locked (their velocity and acceleration zero) the active joints form a
+    fully actuated subsystem, ``M_AA qdd_A + b_A = tau``; this controller makes ``q_A`` follow
+    ``reference`` with PID error dynamics (eq. 16 in joint space).
+
+    Parameters
+    ----------
+    arm : Arm
+        The controller's model.
+    reference : object with ``at(t) -> (q_d, qd_d, qdd_d)``
+        Desired positions/velocities/accelerations of the active joints (order of ``arm.active``).
+    gains : Gains
+    dt : float
+        Sample period [s].
+    torque_limit : optional
+        As for :class:`OperationalController`.
+    """
+
+    def __init__(self, arm: Arm, reference, gains: Gains, *, dt: float = 0.002, torque_limit=None):
+        self.arm = arm
+        self.reference = reference
+        self.gains = gains
+        self.dt = _checks.finite_scalar(dt, "dt", positive=True)
+        self.torque_limit = _limit(torque_limit, arm.r)
+        self._active = list(arm.active)
+        self.reference_names = tuple(f"q:{arm.joints[j]}" for j in self._active)
+
+    def initial_state(self, t: float, q, qd) -> PIDState:
+        return PIDState((0.0,) * len(self._active), math.nan, False)
+
+    def step(self, state: PIDState, t: float, q, qd):
+        q = np.asarray(q, dtype=float)
+        qd_locked = np.array(qd, dtype=float)
+        qd_locked[list(self.arm.passive)] = 0.0
+        A = self._active
+        q_ref, qd_ref, qdd_ref = (np.asarray(v, dtype=float) for v in self.reference.at(t))
+        errors = q_ref - q[A]
+        g = self.gains
+        integral = np.asarray(state.integral)
+        acc = qdd_ref + g.Kv * (qd_ref - qd_locked[A]) + g.Kp * errors + g.Ki * integral
+        M = self.arm.mass_matrix(q)
+        b = self.arm.bias(q, qd_locked)
+        tau, saturated = _saturate((M[np.ix_(A, A)] @ acc + b[A]).tolist(), self.torque_limit)
+        if not saturated:
+            integral = integral + errors * self.dt
+        return tau, PIDState(tuple(integral.tolist()), math.nan, saturated)
+
+
+class TorqueSequence:
+    """Open-loop replay of recorded torques: sample k applies ``tau[k]`` (for replaying a CSV)."""
+
+    def __init__(self, tau, *, dt: float):
+        self.tau = np.asarray(tau, dtype=float)
+        self.dt = _checks.finite_scalar(dt, "dt", positive=True)
+
+    def initial_state(self, t: float, q, qd):
+        return int(round(t / self.dt))
+
+    def step(self, state: int, t: float, q, qd):
+        index = min(state, len(self.tau) - 1)
+        return self.tau[index].tolist(), state + 1

@@ -1,0 +1,20 @@
+"""Simulation: the digital loop, hybrid brakes, sensors and actuators, native and MuJoCo plants."""
+
+from .loop import DEFAULT_DT, Phase, simulate, whole_steps
+from .plant import MujocoPlant, NativePlant, PlantState, impact_velocities, make_plant
+from .result import SimulationResult, read_csv
+from .sensors import (
+    IDEAL_ACTUATOR,
+    IDEAL_SENSORS,
+    REALISTIC_ACTUATOR,
+    REALISTIC_PASSIVE_COULOMB,
+    REALISTIC_SENSORS,
+    ActuatorModel,
+    SensorModel,
+)
+
+__all__ = [
+    "DEFAULT_DT", "IDEAL_ACTUATOR", "IDEAL_SENSORS", "REALISTIC_ACTUATOR", "REALISTIC_PASSIVE_COULOMB",
+    "REALISTIC_SENSORS", "ActuatorModel", "MujocoPlant", "NativePlant", "Phase", "PlantState", "SensorModel",
+    "SimulationResult", "impact_velocities", "make_plant", "read_csv", "simulate", "whole_steps",
+]

@@ -1,0 +1,180 @@
+"""The digital control loop: sample, measure, compute, hold the torque, integrate (DESIGN.md section 2)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ..errors import ConfigurationError, DynamicSingularityError
+from ..models.base import Arm
+from ..models.two_link import TwoLinkArm
+from .result import SimulationResult
+from .sensors import IDEAL_ACTUATOR, IDEAL_SENSORS, ActuatorModel, Sensing, SensorModel
+
+DEFAULT_DT = 0.002  # the seed's 2 ms sampling (section 5.2)
+
+
+@dataclasses.dataclass(frozen=True)
+class Phase:
+    """One mode of a run: a controller, the brake command, and how long it lasts.
+
+    Attributes
+    ----------
+    duration : float
+        [s], a whole number of samples.
+    controller : object
+        ``initial_state(t, q, qd)`` and ``step(state, t, q, qd) -> (tau, state)``.
+    brakes : tuple of bool
+        Brake engaged per passive joint during the phase.
+    label : str
+        Name shown on plots and in the report.
+    """
+
+    duration: float
+    controller: object
+    brakes: tuple
+    label: str = ""
+
+
+def whole_steps(duration: float, dt: float, what: str = "duration") -> int:
+    """Number of samples in ``duration``, which must be a whole multiple of ``dt`` (to 1e-9 relative)."""
+    if not math.isfinite(duration) or duration < 0:
+        raise ConfigurationError(f"{what} must be finite and non-negative [s], got {duration}")
+    steps = round(duration / dt)
+    if abs(steps * dt - duration) > 1e-9 * max(1.0, duration):
+        raise ConfigurationError(f"{what} {duration} s is not a whole number of samples of dt = {dt} s")
+    return steps
+
+
+def _tip_series(arm: Arm, q: np.ndarray) -> dict:
+    if isinstance(arm, TwoLinkArm):
+        L = arm.L
+        phi, psi = q[:, 0], q[:, 1]
+        return {"x": L * (np.cos(phi) + np.cos(phi + psi)), "y": L * (np.sin(phi) + np.sin(phi + psi))}
+    tip = np.array([arm.tip_position(row) for row in q])
+    return {"x": tip[:, 0], "y": tip[:, 1], "z": tip[:, 2]}
+
+
+def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: SensorModel = IDEAL_SENSORS,
+             actuator: ActuatorModel = IDEAL_ACTUATOR, seed=None) -> SimulationResult:
+    """Run ``phases`` in order on ``plant`` from ``(q0, qd0)`` with a sampled controller.
+
+    Each sample: the sensors read the true state, the phase's controller computes the torque, the
+    actuator applies it, and the plant integrates one period with the torque held (zero-order
+    hold). Brake commands and controller resets (integral included) happen at phase starts, which
+    are sample instants. A dynamic singular point stops the run cleanly: every brake is engaged,
+    the motors are switched off, and the result says where (``stopped``).
+
+    Parameters
+    ----------
+    plant : NativePlant or MujocoPlant
+    phases : sequence of Phase
+    q0, qd0 : (n,) array_like
+        Initial joint positions [rad] and velocities [rad/s] (default at rest).
+    dt : float
+        Sample period [s] (default 0.002, the seed's).
+    sensors, actuator : SensorModel, ActuatorModel
+        Default ideal.
+    seed : int or None
+        Seed of the sensor/actuator noise.
+    """
+    arm = plant.arm
+    if not phases:
+        raise ConfigurationError("a run needs at least one phase")
+    if not (math.isfinite(dt) and dt > 0):
+        raise ConfigurationError(f"dt must be positive and finite [s], got {dt}")
+    q0 = np.array(q0, dtype=float)
+    qd0 = np.zeros(arm.n) if qd0 is None else np.array(qd0, dtype=float)
+    if q0.shape != (arm.n,) or qd0.shape != (arm.n,) or not (np.isfinite(q0).all() and np.isfinite(qd0).all()):
+        raise ConfigurationError(f"q0 and qd0 must be {arm.n} finite numbers")
+    plan = []
+    for phase in phases:
+        if len(phase.brakes) != len(arm.passive):
+            raise ConfigurationError(f"phase {phase.label!r}: brakes needs one entry per passive joint ({len(arm.passive)})")
+        controller_dt = getattr(phase.controller, "dt", dt)
+        if abs(controller_dt - dt) > 1e-12:
+            raise ConfigurationError(f"phase {phase.label!r}: the controller samples at {controller_dt} s, the loop at {dt} s")
+        plan.append((whole_steps(phase.duration, dt, f"phase {phase.label!r} duration"), phase))
+    total = sum(steps for steps, _ in plan)
+
+    sensing = Sensing(sensors, actuator, arm.n, dt, seed)
+    ref_names = []
+    for _, phase in plan:
+        for name in getattr(phase.controller, "reference_names", ()):
+            if name not in ref_names:
+                ref_names.append(name)
+    Q, QD, TAU, BRAKES, MEASURE = [], [], [], [], []
+    REF = {name: [] for name in ref_names}
+    phase_marks = []
+    stopped = None
+    state = plant.reset(q0, qd0, plan[0][1].brakes)
+    k = 0
+    r = len(arm.active)
+    nan = math.nan
+
+    def record(state, tau, brakes, measure, ref):
+        Q.append(state.q)
+        QD.append(state.qd)
+        TAU.append(tau)
+        BRAKES.append(brakes)
+        MEASURE.append(measure)
+        for name in ref_names:
+            REF[name].append(ref.get(name, nan))
+
+    def reference_of(controller, t):
+        names = getattr(controller, "reference_names", ())
+        if not names:
+            return {}
+        return dict(zip(names, controller.reference.at(t)[0]))
+
+    last_controller, last_cstate = None, None
+    for steps, phase in plan:
+        t = k * dt
+        phase_marks.append((t, phase.label))
+        state = plant.switch_brakes(state, phase.brakes)
+        controller = phase.controller
+        q_m, qd_m = sensing.measure(state.q, state.qd)
+        cstate = controller.initial_state(t, q_m, qd_m)
+        for step in range(steps):
+            if step:
+                q_m, qd_m = sensing.measure(state.q, state.qd)
+            try:
+                tau, cstate = controller.step(cstate, t, q_m, qd_m)
+            except DynamicSingularityError as exc:
+                stopped = (f"dynamic singular point at t = {t:.3f} s, q = {np.round(state.q, 4).tolist()} rad "
+                           f"(singularity measure {exc.measure:.2g}); brakes engaged, motors off")
+                break
+            applied = sensing.actuate(tau)
+            record(state, applied, phase.brakes, getattr(cstate, "measure", nan), reference_of(controller, t))
+            state = plant.advance(state, applied, dt, phase.brakes)
+            k += 1
+            t = k * dt
+        last_controller, last_cstate = controller, cstate
+        if stopped:
+            break
+    # The final sample: its state, and the torque the controller would hold next.
+    t = k * dt
+    final_brakes = tuple(True for _ in arm.passive) if stopped else plan[-1][1].brakes
+    if stopped:
+        state = plant.switch_brakes(state, final_brakes)
+        tau, measure, ref = [0.0] * r, nan, {}
+    else:
+        q_m, qd_m = sensing.measure(state.q, state.qd)
+        try:
+            tau, after = last_controller.step(last_cstate, t, q_m, qd_m)
+            measure = getattr(after, "measure", nan)
+        except DynamicSingularityError as exc:
+            tau, measure = [0.0] * r, exc.measure
+        ref = reference_of(last_controller, t)
+    record(state, list(tau), final_brakes, measure, ref)
+
+    q = np.array(Q)
+    return SimulationResult(
+        joints=arm.joints, active=arm.active, passive=arm.passive,
+        t=np.arange(len(Q)) * dt, q=q, qd=np.array(QD), tau=np.array(TAU, dtype=float).reshape(len(Q), r),
+        brakes=np.array(BRAKES, dtype=bool).reshape(len(Q), len(arm.passive)),
+        coordinates=_tip_series(arm, q), reference={name: np.array(v) for name, v in REF.items()},
+        singularity=np.array(MEASURE, dtype=float), phases=tuple(phase_marks), stopped=stopped, dt=dt,
+    )

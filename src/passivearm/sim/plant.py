@@ -1,0 +1,283 @@
+"""Plants: the simulated arm with holding brakes, integrated between control samples.
+
+Brakes are hybrid dynamics on the passive joints:
+
+* a held joint has zero velocity and acceleration; the free joints move by the reduced dynamics
+  ``M_FF qdd_F = u_F - b_F`` (:meth:`Arm.forward_dynamics` with ``held``);
+* releasing a brake frees its joint;
+* engaging the brake of a moving joint is a perfectly plastic impact: the brake's impulse acts
+  only on the newly held joints, so the generalized momentum of the joints that stay free is
+  conserved, ``(M qd+)_F = (M qd-)_F`` with ``qd+_H = 0``, i.e. ``qd+_F = M_FF^-1 (M qd-)_F``;
+* a finite ``holding_torque`` [N m]: while the torque needed to hold a joint,
+  ``(M qdd + b - u)_H``, stays within it the joint is held; beyond it the joint slips, with the
+  brake's kinetic torque ``holding_torque`` opposing the slip, until its velocity returns to
+  zero, when the brake grips again.
+
+Brake commands change only at sample instants; the torque is held between samples (zero-order
+hold) and the plant is integrated by ``substeps`` RK4 steps per sample.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from ..errors import ConfigurationError
+from ..models.base import Arm
+from ..models.mujoco_model import mujoco_model
+from ..models.two_link import TwoLinkArm
+
+_COULOMB_SMOOTHING = 1e-3  # rad/s: Coulomb friction is -Fc tanh(qd / this)
+
+
+class PlantState(NamedTuple):
+    """True state of the simulated arm.
+
+    Attributes
+    ----------
+    q, qd : (n,) ndarray
+        Joint positions and velocities.
+    locked : tuple of bool
+        Per passive joint: held still by its brake now (engaged and not slipping).
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+    locked: tuple
+
+
+def impact_velocities(arm: Arm, q, qd, held) -> np.ndarray:
+    """Velocities just after the joints ``held`` are stopped by their brakes (plastic impact).
+
+    Conserves the generalized momentum ``(M qd)_F`` of the joints that stay free.
+    """
+    qd = np.array(qd, dtype=float)
+    held = list(held)
+    if not held or not np.any(qd[held]):
+        return qd
+    free = [i for i in range(arm.n) if i not in held]
+    M = arm.mass_matrix(q)
+    after = np.zeros_like(qd)
+    if free:
+        after[free] = np.linalg.solve(M[np.ix_(free, free)], (M @ qd)[free])
+    return after
+
+
+class NativePlant:
+    """The arm integrated by RK4 with hybrid brakes (see the module docstring).
+
+    Parameters
+    ----------
+    arm : Arm
+        The true arm (may differ from the controller's model: payload, scaled parameters).
+    substeps : int
+        RK4 steps per control sample.
+    passive_coulomb : float
+        Unmodelled Coulomb friction on every passive joint [N m] (smoothed over 1e-3 rad/s).
+    holding_torque : float
+        Brake holding torque [N m]; ``inf`` for a brake that never slips.
+    """
+
+    engine = "native"
+
+    def __init__(self, arm: Arm, *, substeps: int = 2, passive_coulomb: float = 0.0, holding_torque: float = math.inf):
+        if int(substeps) != substeps or substeps < 1:
+            raise ConfigurationError(f"substeps must be a positive whole number, got {substeps!r}")
+        if not (passive_coulomb >= 0 and math.isfinite(passive_coulomb)):
+            raise ConfigurationError(f"passive_coulomb must be finite and non-negative [N m], got {passive_coulomb}")
+        if not holding_torque > 0:
+            raise ConfigurationError(f"holding_torque must be positive [N m], got {holding_torque}")
+        self.arm = arm
+        self.substeps = int(substeps)
+        self.passive_coulomb = float(passive_coulomb)
+        self.holding_torque = float(holding_torque)
+        self._passive = list(arm.passive)
+        self._active = list(arm.active)
+        self._fast = isinstance(arm, TwoLinkArm) and self.holding_torque == math.inf
+
+    def reset(self, q, qd, brakes) -> PlantState:
+        q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
+        return self.switch_brakes(PlantState(q, qd, (False,) * len(self._passive)), brakes)
+
+    def switch_brakes(self, state: PlantState, brakes) -> PlantState:
+        """Apply a brake command (tuple of bool per passive joint) at a sample instant."""
+        brakes = tuple(bool(b) for b in brakes)
+        newly = [j for j, on, was in zip(self._passive, brakes, state.locked) if on and not was]
+        qd = impact_velocities(self.arm, state.q, state.qd, newly) if newly else state.qd
+        return PlantState(state.q, qd, brakes)
+
+    def _torques(self, u: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        if self.passive_coulomb == 0.0:
+            return u
+        u = u.copy()
+        u[self._passive] -= self.passive_coulomb * np.tanh(qd[self._passive] / _COULOMB_SMOOTHING)
+        return u
+
+    def advance(self, state: PlantState, tau, dt: float, brakes) -> PlantState:
+        """Integrate one sample of length ``dt`` with the active torques ``tau`` held constant."""
+        if self._fast:
+            return self._advance_two_link(state, tau, dt)
+        u = np.zeros(self.arm.n)
+        u[self._active] = tau
+        h = dt / self.substeps
+        q, qd, locked = state.q, state.qd, list(state.locked)
+        for _ in range(self.substeps):
+            locked = self._update_grip(q, qd, u, brakes, locked)
+            held = tuple(j for j, lock in zip(self._passive, locked) if lock)
+            slipping = [(j, on) for j, on, lock in zip(self._passive, brakes, locked) if on and not lock]
+            before = qd.copy()
+
+            def f(q_, qd_):
+                u_ = self._torques(u, qd_)
+                for j, _ in slipping:
+                    u_ = u_.copy() if u_ is u else u_
+                    u_[j] -= self.holding_torque * np.sign(before[j])
+                return self.arm.forward_dynamics(q_, qd_, u_, held)
+
+            k1v, k1a = qd, f(q, qd)
+            k2v = qd + 0.5 * h * k1a
+            k2a = f(q + 0.5 * h * k1v, k2v)
+            k3v = qd + 0.5 * h * k2a
+            k3a = f(q + 0.5 * h * k2v, k3v)
+            k4v = qd + h * k3a
+            k4a = f(q + h * k3v, k4v)
+            q = q + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
+            qd = qd + h / 6.0 * (k1a + 2 * k2a + 2 * k3a + k4a)
+            for index, (j, _) in enumerate(slipping):
+                if np.sign(qd[j]) != np.sign(before[j]):  # the slip stopped within the step
+                    qd = qd.copy()
+                    qd[j] = 0.0
+            if held:
+                qd = qd.copy()
+                qd[list(held)] = 0.0
+        return PlantState(q, qd, tuple(locked))
+
+    def _update_grip(self, q, qd, u, brakes, locked):
+        """Which engaged brakes hold at this instant (finite holding torque)."""
+        if self.holding_torque == math.inf:
+            return [bool(b) for b in brakes]
+        result = []
+        for index, (j, on) in enumerate(zip(self._passive, brakes)):
+            if not on:
+                result.append(False)
+                continue
+            if not locked[index] and qd[j] != 0.0:
+                result.append(False)  # still slipping
+                continue
+            held = tuple(jj for jj, b in zip(self._passive, brakes) if b)
+            qdd = self.arm.forward_dynamics(q, qd, self._torques(u, qd), held)
+            reaction = (self.arm.mass_matrix(q) @ qdd + self.arm.bias(q, qd) - self._torques(u, qd))[j]
+            result.append(abs(reaction) <= self.holding_torque)
+        return result
+
+    def _advance_two_link(self, state: PlantState, tau, dt: float) -> PlantState:
+        """RK4 on floats for the seed's arm (the fast path of the native engine, eq. 17 inlined)."""
+        arm = self.arm
+        A, B, k, D1, D2 = arm._A, arm._B, arm._k, arm.D1, arm.D2
+        hold = state.locked[0]
+        phi, psi = state.q.tolist()
+        dphi, dpsi = state.qd.tolist()
+        u1 = float(tau[0])
+        fc = self.passive_coulomb
+        cos, sin, tanh = math.cos, math.sin, math.tanh
+        h = dt / self.substeps
+
+        def f(s, dp, ds):
+            # Joint accelerations of eq. (1) with eq. (17); phi itself does not enter M or b.
+            c, sn = cos(s), sin(s)
+            r1 = u1 + k * sn * ds * (2.0 * dp + ds) - D1 * dp
+            M11 = A + 2.0 * k * c
+            if hold:
+                return r1 / M11, 0.0
+            r2 = -k * sn * dp * dp - D2 * ds
+            if fc:
+                r2 -= fc * tanh(ds / _COULOMB_SMOOTHING)
+            M12 = B + k * c
+            det = M11 * B - M12 * M12
+            return (B * r1 - M12 * r2) / det, (M11 * r2 - M12 * r1) / det
+
+        for _ in range(self.substeps):
+            a1p, a1s = f(psi, dphi, dpsi)
+            v2p, v2s = dphi + 0.5 * h * a1p, dpsi + 0.5 * h * a1s
+            a2p, a2s = f(psi + 0.5 * h * dpsi, v2p, v2s)
+            v3p, v3s = dphi + 0.5 * h * a2p, dpsi + 0.5 * h * a2s
+            a3p, a3s = f(psi + 0.5 * h * v2s, v3p, v3s)
+            v4p, v4s = dphi + h * a3p, dpsi + h * a3s
+            a4p, a4s = f(psi + h * v3s, v4p, v4s)
+            phi += h / 6.0 * (dphi + 2.0 * v2p + 2.0 * v3p + v4p)
+            psi += h / 6.0 * (dpsi + 2.0 * v2s + 2.0 * v3s + v4s)
+            dphi += h / 6.0 * (a1p + 2.0 * a2p + 2.0 * a3p + a4p)
+            dpsi = 0.0 if hold else dpsi + h / 6.0 * (a1s + 2.0 * a2s + 2.0 * a3s + a4s)
+        return PlantState(np.array([phi, psi]), np.array([dphi, dpsi]), state.locked)
+
+
+class MujocoPlant:
+    """The same arm simulated by MuJoCo (RK4), brakes as joint equality constraints switched at run time.
+
+    An engaged brake activates the equality ``q_j = q_j(engage)`` (stiff solref), so the held
+    joint is still up to MuJoCo's constraint softness; the impact of engaging a moving joint is
+    resolved by MuJoCo's constraint solver rather than by the momentum formula.
+    """
+
+    engine = "mujoco"
+
+    def __init__(self, arm: Arm, *, substeps: int = 4, dt: float = 0.002, passive_coulomb: float = 0.0):
+        if int(substeps) != substeps or substeps < 1:
+            raise ConfigurationError(f"substeps must be a positive whole number, got {substeps!r}")
+        self.arm = arm
+        self.substeps = int(substeps)
+        self.dt = float(dt)
+        self.model = mujoco_model(arm, timestep=self.dt / self.substeps, brakes=True)
+        self.data = mujoco.MjData(self.model)
+        self._passive = list(arm.passive)
+        self._active = list(arm.active)
+        self._dof = [self.model.joint(name).dofadr[0] for name in arm.joints]
+        self._qpos = [self.model.joint(name).qposadr[0] for name in arm.joints]
+        self._act = [self.model.actuator(arm.joints[j]).id for j in self._active]
+        if passive_coulomb:
+            for j in self._passive:
+                self.model.dof_frictionloss[self._dof[j]] = float(passive_coulomb)
+
+    def _read(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.data.qpos[self._qpos].copy(), self.data.qvel[self._dof].copy()
+
+    def reset(self, q, qd, brakes) -> PlantState:
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[self._qpos] = q
+        self.data.qvel[self._dof] = qd
+        self.data.eq_active[:] = False
+        mujoco.mj_forward(self.model, self.data)
+        return self.switch_brakes(PlantState(*self._read(), (False,) * len(self._passive)), brakes)
+
+    def switch_brakes(self, state: PlantState, brakes) -> PlantState:
+        brakes = tuple(bool(b) for b in brakes)
+        for index, (j, on) in enumerate(zip(self._passive, brakes)):
+            if on and not state.locked[index]:
+                self.model.eq_data[index][:] = 0.0
+                self.model.eq_data[index][0] = self.data.qpos[self._qpos[j]]
+            self.data.eq_active[index] = on
+        return PlantState(state.q, state.qd, brakes)
+
+    def advance(self, state: PlantState, tau, dt: float, brakes) -> PlantState:
+        if abs(dt - self.dt) > 1e-12:
+            raise ConfigurationError(f"this MuJoCo plant was built for dt = {self.dt} s, got {dt}")
+        self.data.ctrl[:] = 0.0
+        self.data.ctrl[self._act] = tau
+        for _ in range(self.substeps):
+            mujoco.mj_step(self.model, self.data)
+        return PlantState(*self._read(), state.locked)
+
+
+def make_plant(arm: Arm, *, engine: str = "native", dt: float = 0.002, substeps: int | None = None,
+               passive_coulomb: float = 0.0, holding_torque: float = math.inf):
+    """A plant by engine name, ``"native"`` or ``"mujoco"``."""
+    if engine == "native":
+        return NativePlant(arm, substeps=substeps or 2, passive_coulomb=passive_coulomb, holding_torque=holding_torque)
+    if engine == "mujoco":
+        if holding_torque != math.inf:
+            raise ConfigurationError("a finite holding_torque is modelled by the native engine only")
+        return MujocoPlant(arm, substeps=substeps or 4, dt=dt, passive_coulomb=passive_coulomb)
+    raise ConfigurationError(f"unknown engine {engine!r}; valid engines are ['native', 'mujoco']")

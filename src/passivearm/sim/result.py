@@ -1,0 +1,126 @@
+"""Simulation results: immutable time series that write CSV and plot themselves."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import os
+import pathlib
+import tempfile
+
+import numpy as np
+
+from ..errors import ConfigurationError
+
+
+@dataclasses.dataclass(frozen=True)
+class SimulationResult:
+    """Time series of one closed-loop run, sampled at the control instants.
+
+    Row k is the state at ``t[k] = k dt`` and the torque held over ``[t[k], t[k] + dt)``.
+
+    Attributes
+    ----------
+    joints : tuple of str
+        Joint names, order of ``q``.
+    active, passive : tuple of int
+        Indices of the active and passive joints.
+    t : (N,) ndarray
+        Sample instants [s].
+    q, qd : (N, n) ndarray
+        True joint positions [rad] and velocities [rad/s].
+    tau : (N, r) ndarray
+        Applied active torques [N m], order of ``active``.
+    brakes : (N, n - r) ndarray of bool
+        Brake engaged (True) per passive joint.
+    coordinates : dict of str to (N,) ndarray
+        Operational coordinates of the true arm by name (``x``, ``y``, ...) [m].
+    reference : dict of str to (N,) ndarray
+        Desired values of the controlled coordinates by name (NaN where not controlled).
+    singularity : (N,) ndarray
+        Dynamic singularity measure of the controlled set seen by the controller (NaN while braked).
+    phases : tuple of (float, str)
+        Start time [s] and label of each phase (mode) of the run.
+    stopped : str or None
+        Why the run stopped early (a dynamic singular point), or None if it ran to the end.
+    dt : float
+        Sample period [s].
+    """
+
+    joints: tuple
+    active: tuple
+    passive: tuple
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
+    brakes: np.ndarray
+    coordinates: dict
+    reference: dict
+    singularity: np.ndarray
+    phases: tuple
+    stopped: str | None
+    dt: float
+
+    def __post_init__(self):
+        for name in ("t", "q", "qd", "tau", "brakes", "singularity"):
+            getattr(self, name).flags.writeable = False
+
+    # -- CSV ---------------------------------------------------------------------------------
+    @property
+    def columns(self) -> list[str]:
+        """CSV header: t, q_*, dq_* (every joint), tau_* (active), brake_* (passive), coordinates, ref_*, singularity."""
+        names = ["t"] + [f"q_{j}" for j in self.joints] + [f"dq_{j}" for j in self.joints]
+        names += [f"tau_{self.joints[i]}" for i in self.active] + [f"brake_{self.joints[i]}" for i in self.passive]
+        names += list(self.coordinates) + [f"ref_{name}" for name in self.reference] + ["singularity"]
+        return names
+
+    def table(self) -> np.ndarray:
+        """All columns as one (N, len(columns)) float array."""
+        parts = [self.t[:, None], self.q, self.qd, self.tau, self.brakes.astype(float)]
+        parts += [v[:, None] for v in self.coordinates.values()] + [v[:, None] for v in self.reference.values()]
+        parts.append(self.singularity[:, None])
+        return np.hstack(parts)
+
+    def to_csv(self, path) -> pathlib.Path:
+        """Write the run as CSV (schema of DESIGN.md section 3) atomically: a temporary file, then a rename."""
+        path = pathlib.Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+        try:
+            with os.fdopen(handle, "w", newline="") as stream:
+                writer = csv.writer(stream)
+                writer.writerow(self.columns)
+                for row in self.table():
+                    writer.writerow([repr(float(v)) for v in row])
+            os.replace(temporary, path)
+        except BaseException:
+            if os.path.exists(temporary):
+                os.unlink(temporary)
+            raise
+        return path
+
+    # -- convenience -------------------------------------------------------------------------
+    def coordinate(self, name: str) -> np.ndarray:
+        """Time series of an operational coordinate by name (``x``, ``y``, ``q:<joint>``)."""
+        if name in self.coordinates:
+            return self.coordinates[name]
+        if name.startswith("q:") and name[2:] in self.joints:
+            return self.q[:, self.joints.index(name[2:])]
+        raise ConfigurationError(f"no coordinate {name!r} in this result; it has {list(self.coordinates)} and q:<joint>")
+
+    def plot(self, names=None, *, ax=None):
+        """Controlled coordinates (solid) against their references (dotted); see :func:`passivearm.viz.plot_response`."""
+        from ..viz.plots import plot_response
+
+        return plot_response(self, names, ax=ax)
+
+
+def read_csv(path) -> dict[str, np.ndarray]:
+    """Read a run's CSV back as columns by name."""
+    path = pathlib.Path(path)
+    with open(path, newline="") as stream:
+        reader = csv.reader(stream)
+        header = next(reader)
+        rows = np.array([[float(v) for v in row] for row in reader])
+    return {name: rows[:, i] for i, name in enumerate(header)}

@@ -1,0 +1,147 @@
+"""Sensing and actuation between the plant and the controller: encoders, velocity estimation,
+noise, torque noise and limits. Each model is optional and seeded; ``IDEAL`` passes the true state."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ..errors import ConfigurationError
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorModel:
+    """What the controller sees of the arm.
+
+    Attributes
+    ----------
+    counts_per_rev : tuple of float or None
+        Encoder resolution per joint [counts/rev]; ``None`` is exact. A prismatic joint would use
+        counts per metre in the same slot.
+    position_noise : tuple of float or None
+        Standard deviation of white measurement noise per joint [rad], added before quantization.
+    velocity : str
+        ``"exact"`` (the true velocity) or ``"difference"`` (backward difference of the measured
+        positions over one sample, as a digital controller computes it).
+    velocity_cutoff_hz : float or None
+        First-order low-pass on the differenced velocity [Hz]; ``None`` for none.
+    """
+
+    counts_per_rev: tuple | None = None
+    position_noise: tuple | None = None
+    velocity: str = "exact"
+    velocity_cutoff_hz: float | None = None
+
+    def __post_init__(self):
+        if self.velocity not in ("exact", "difference"):
+            raise ConfigurationError(f"velocity must be 'exact' or 'difference', got {self.velocity!r}")
+        for name in ("counts_per_rev", "position_noise"):
+            value = getattr(self, name)
+            if value is not None:
+                value = tuple(float(v) for v in value)
+                if any(not math.isfinite(v) or v < 0 for v in value):
+                    raise ConfigurationError(f"{name} must be finite and non-negative, got {value}")
+                object.__setattr__(self, name, value)
+        if self.velocity_cutoff_hz is not None and not self.velocity_cutoff_hz > 0:
+            raise ConfigurationError(f"velocity_cutoff_hz must be positive, got {self.velocity_cutoff_hz}")
+
+    @property
+    def ideal(self) -> bool:
+        return self.counts_per_rev is None and self.position_noise is None and self.velocity == "exact"
+
+
+@dataclasses.dataclass(frozen=True)
+class ActuatorModel:
+    """What the motors do with the commanded torque.
+
+    Attributes
+    ----------
+    torque_limit : float or None
+        Symmetric saturation of each active joint [N m].
+    torque_noise : float
+        Standard deviation of white torque noise per sample [N m] (amplifier noise, ripple).
+    """
+
+    torque_limit: float | None = None
+    torque_noise: float = 0.0
+
+    def __post_init__(self):
+        if self.torque_limit is not None and not (math.isfinite(self.torque_limit) and self.torque_limit > 0):
+            raise ConfigurationError(f"torque_limit must be positive and finite [N m], got {self.torque_limit}")
+        if not (math.isfinite(self.torque_noise) and self.torque_noise >= 0):
+            raise ConfigurationError(f"torque_noise must be finite and non-negative [N m], got {self.torque_noise}")
+
+    @property
+    def ideal(self) -> bool:
+        return self.torque_limit is None and self.torque_noise == 0.0
+
+
+class Sensing:
+    """Runs a :class:`SensorModel` and an :class:`ActuatorModel` for one simulation (holds the rng)."""
+
+    def __init__(self, sensors: SensorModel, actuator: ActuatorModel, n: int, dt: float, seed):
+        self.sensors, self.actuator = sensors, actuator
+        self.dt = dt
+        self.rng = np.random.default_rng(seed)
+        if sensors.counts_per_rev is not None and len(sensors.counts_per_rev) != n:
+            raise ConfigurationError(f"counts_per_rev needs {n} entries (one per joint), got {len(sensors.counts_per_rev)}")
+        if sensors.position_noise is not None and len(sensors.position_noise) != n:
+            raise ConfigurationError(f"position_noise needs {n} entries (one per joint), got {len(sensors.position_noise)}")
+        self.quantum = None
+        if sensors.counts_per_rev is not None:
+            self.quantum = np.array([2 * math.pi / c if c > 0 else 0.0 for c in sensors.counts_per_rev])
+        self.alpha = None
+        if sensors.velocity_cutoff_hz is not None:
+            tau = 1.0 / (2 * math.pi * sensors.velocity_cutoff_hz)
+            self.alpha = dt / (tau + dt)
+        self.previous = None
+        self.velocity = None
+
+    def measure(self, q: np.ndarray, qd: np.ndarray):
+        """Measured (q, qd) from the true state, advancing the velocity estimator by one sample."""
+        if self.sensors.ideal:
+            return q, qd
+        q_m = q
+        if self.sensors.position_noise is not None:
+            q_m = q_m + self.rng.normal(0.0, self.sensors.position_noise)
+        if self.quantum is not None:
+            safe = np.where(self.quantum > 0, self.quantum, 1.0)
+            q_m = np.where(self.quantum > 0, np.round(q_m / safe) * safe, q_m)
+        if self.sensors.velocity == "exact":
+            return q_m, qd
+        if self.previous is None:
+            velocity = np.zeros_like(q_m)  # a digital controller starts from rest
+        else:
+            velocity = (q_m - self.previous) / self.dt
+        if self.alpha is not None:
+            velocity = velocity if self.velocity is None else self.velocity + self.alpha * (velocity - self.velocity)
+        self.previous, self.velocity = q_m, velocity
+        return q_m, velocity
+
+    def actuate(self, tau: list) -> list:
+        """Applied torque from the commanded one (noise, then saturation)."""
+        if self.actuator.ideal:
+            return tau
+        applied = np.asarray(tau, dtype=float)
+        if self.actuator.torque_noise > 0:
+            applied = applied + self.rng.normal(0.0, self.actuator.torque_noise, applied.shape)
+        if self.actuator.torque_limit is not None:
+            applied = np.clip(applied, -self.actuator.torque_limit, self.actuator.torque_limit)
+        return applied.tolist()
+
+
+IDEAL_SENSORS = SensorModel()
+IDEAL_ACTUATOR = ActuatorModel()
+
+#: The "realistic" assumptions, stated next to the seed's hardware in the README:
+#: an active-joint encoder of 2000 lines x 4 (quadrature) on the motor behind a 1:100 harmonic
+#: drive (800 000 counts/rev at the joint), a 2048-line x 4 encoder on the passive joint
+#: (8192 counts/rev), velocities by backward difference low-passed at 40 Hz, 0.02 N m of
+#: white torque noise and a 20 N m torque limit.
+REALISTIC_COUNTS = (800_000.0, 8192.0)
+REALISTIC_SENSORS = SensorModel(counts_per_rev=REALISTIC_COUNTS, velocity="difference", velocity_cutoff_hz=40.0)
+REALISTIC_ACTUATOR = ActuatorModel(torque_limit=20.0, torque_noise=0.02)
+#: Unmodelled Coulomb friction of the passive joint in the realistic plant [N m].
+REALISTIC_PASSIVE_COULOMB = 0.01
