@@ -38,3 +38,47 @@ def test_console_script_runs_as_a_module():
     result = subprocess.run([sys.executable, "-m", "passivearm", "coupling", "--x", "2"], capture_output=True, text=True)
     assert result.returncode == 2
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_step_command_writes_csv_and_plot(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["step", "--controlled", "y", "--target", "0.05", "--duration", "2", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "final_error" in text and "settling_time" in text
+    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header[:7] == ["t", "q_phi", "q_psi", "dq_phi", "dq_psi", "tau_phi", "brake_psi"]
+    assert (out / "step.png").stat().st_size > 10_000
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+
+
+def test_track_command_realistic(tmp_path, capsys):
+    assert main(["track", "--controlled", "x", "--realistic", "--out", str(tmp_path)]) == 0
+    assert "rms_error" in capsys.readouterr().out
+    assert (tmp_path / "track.png").exists()
+
+
+def test_step_into_a_singular_point_stops_and_still_writes(tmp_path, capsys):
+    assert main(["step", "--controlled", "y", "--target", "0.1", "--out", str(tmp_path)]) == 0
+    assert "STOPPED" in capsys.readouterr().out
+    assert (tmp_path / "trajectory.csv").exists()
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["step", "--controlled", "w", "--target", "0.05"], "invalid choice"),
+    (["step", "--controlled", "y", "--target", "nan"], "finite"),
+    (["step", "--controlled", "y", "--target", "0.9"], "outside the workspace"),
+    (["step", "--controlled", "y", "--target", "0.05", "--duration", "-1"], "non-negative"),
+    (["step", "--controlled", "y", "--target", "0.05", "--engine", "bullet"], "invalid choice"),
+    (["step", "--controlled", "y"], "required"),
+])
+def test_step_bad_arguments(capsys, argv, fragment):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and len(err.strip().splitlines()) == 1
+
+
+def test_unwritable_output_exits_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["step", "--controlled", "y", "--target", "0.05", "--out", str(blocker / "sub")]) == 2
+    assert "cannot write" in capsys.readouterr().err

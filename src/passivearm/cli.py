@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
+import pathlib
 import sys
+import tempfile
 
 import numpy as np
 
@@ -33,12 +36,106 @@ def _coupling(args) -> int:
     qd = np.zeros(2)
     print(f"seed arm (Table 1), payload {arm.payload:g} kg, at x = {args.x:g} m, y = {args.y:g} m, at rest")
     print(f"elbow {args.elbow}: phi = {q[0]:+.6f} rad, psi = {q[1]:+.6f} rad")
-    print(f"{'controlled':>10}  {'tau for 1 m/s^2 [N m]':>22}  {'singularity measure':>20}")
+    print(f"{'controlled':>10}  {f'tau for {args.acc:g} m/s^2 [N m]':>22}  {'singularity measure':>20}")
     for name in ("y", "x"):
         s = dynamic_singularity(arm, q, controlled=(name,))
         tau = coupling_torque(arm, q, qd, [args.acc], controlled=(name,))[0]
-        print(f"{name:>10}  {tau * 1.0 / args.acc if args.acc else tau:>22.6f}  {s:>20.6f}")
+        print(f"{name:>10}  {tau:>22.6f}  {s:>20.6f}")
     return 0
+
+
+def _out_dir(path: str) -> pathlib.Path:
+    """Create the output folder up front, so an unwritable path fails before any work."""
+    out = pathlib.Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-")
+        probe.close()
+    except OSError as exc:
+        raise OSError(f"cannot write to output folder {path!r}: {exc.strerror or exc}") from None
+    return out
+
+
+def _positive(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
+def _finite(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
+    return value
+
+
+def _nonnegative(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"must be a non-negative number, got {text}")
+    return value
+
+
+def _summary(run) -> None:
+    result = run.result
+    print(f"{run.label}: {len(result.t) - 1} samples of {result.dt * 1e3:g} ms, {run.controlled} controlled, "
+          f"{run.compensating} compensating")
+    if result.stopped:
+        print(f"STOPPED: {result.stopped}")
+    if run.metrics is not None:
+        for key, value in run.metrics.as_dict().items():
+            unit = {"final_error": "m", "settling_time": "s", "overshoot": "m", "max_abs_torque": "N m",
+                    "rms_error": "m", "max_error": "m"}.get(key, "")
+            print(f"  {key:>16}: {value:.6g} {unit}" if value is not None else f"  {key:>16}: never")
+    if run.compensating_deviation is not None:
+        print(f"  compensating {run.compensating} deviates from its pre-simulation by up to "
+              f"{run.compensating_deviation * 1e3:.3f} mm (the unmodelled payload, seed section 5.4)")
+
+
+def _write_run(run, out: pathlib.Path, figure_name: str) -> None:
+    from .viz import save, step_figure
+
+    run.result.to_csv(out / "trajectory.csv")
+    fig = step_figure(run.result, run.controlled, run.compensating, title=run.label)
+    save(fig, out / figure_name)
+    print(f"wrote {out / 'trajectory.csv'} and {out / figure_name}")
+
+
+def _step(args) -> int:
+    from .experiments import VARIANTS, step_scenario
+
+    out = _out_dir(args.out)
+    run = step_scenario(args.controlled, args.target, duration=args.duration, lam=args.lam, payload=args.payload,
+                        variant=VARIANTS["realistic" if args.realistic else "ideal"], engine=args.engine,
+                        elbow=args.elbow, seed=args.seed)
+    _summary(run)
+    _write_run(run, out, "step.png")
+    return 0
+
+
+def _track(args) -> int:
+    from .experiments import VARIANTS, track_scenario
+
+    out = _out_dir(args.out)
+    run = track_scenario(args.controlled, amplitude=args.amplitude, rise=args.rise, duration=args.duration,
+                         lam=args.lam, payload=args.payload, variant=VARIANTS["realistic" if args.realistic else "ideal"],
+                         engine=args.engine, elbow=args.elbow, seed=args.seed)
+    _summary(run)
+    _write_run(run, out, "track.png")
+    return 0
+
+
+def _run_options(p, *, duration: float) -> None:
+    p.add_argument("--controlled", choices=("x", "y"), required=True, help="the controlled tip coordinate")
+    p.add_argument("--duration", type=_nonnegative, default=duration, help=f"run length [s] (default {duration:g})")
+    p.add_argument("--lam", type=_positive, default=10.0, help="triple pole magnitude lambda [1/s] (default 10)")
+    p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
+    p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
+    p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
+    p.add_argument("--elbow", choices=ELBOWS, default="down", help="start posture (default down: psi > 0, elbow below the x axis)")
+    p.add_argument("--seed", type=int, default=0, help="noise seed of the realistic variant")
+    p.add_argument("--out", default="results/run", help="output folder (default results/run)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -52,6 +149,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--payload", type=float, default=0.0, help="tip payload [kg]")
     p.add_argument("--acc", type=float, default=1.0, help="desired acceleration of the controlled coordinate [m/s^2]")
     p.set_defaults(run=_coupling)
+
+    p = commands.add_parser("step", help="the seed's Fig. 5: step response from x = 0.4 m, y = 0 at rest")
+    p.add_argument("--target", type=_finite, required=True, help="target of the controlled coordinate [m]")
+    _run_options(p, duration=3.0)
+    p.set_defaults(run=_step)
+
+    p = commands.add_parser("track", help="the seed's Fig. 6: triangle reference (constant velocity up, then down)")
+    p.add_argument("--amplitude", type=_finite, default=0.05, help="peak change of the controlled coordinate [m]")
+    p.add_argument("--rise", type=_positive, default=1.0, help="time of the constant-velocity rise [s]")
+    _run_options(p, duration=3.0)
+    p.set_defaults(run=_track)
     return parser
 
 

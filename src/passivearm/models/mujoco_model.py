@@ -68,6 +68,7 @@ def _add_brakes(spec: mujoco.MjSpec, arm: Arm, timestep: float) -> None:
         brake.name1 = arm.joints[index]
         brake.active = False
         brake.solref = [2.0 * timestep, 1.0]  # as stiff as MuJoCo advises for this step
+        brake.solimp = [0.999, 0.9999, 0.001, 0.5, 2.0]  # impedance near 1: little static give
 
 
 def mujoco_model(arm: Arm, *, timestep: float = 0.0005, brakes: bool = False) -> mujoco.MjModel:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from math import isfinite as _isfinite
 
 import numpy as np
 
@@ -114,23 +115,24 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     r = len(arm.active)
     nan = math.nan
 
+    REFS = []  # per sample: (phase number, desired positions) for the reference columns
+
     def record(state, tau, brakes, measure, ref):
         Q.append(state.q)
         QD.append(state.qd)
         TAU.append(tau)
         BRAKES.append(brakes)
         MEASURE.append(measure)
-        for name in ref_names:
-            REF[name].append(ref.get(name, nan))
+        REFS.append(ref)
 
     def reference_of(controller, t):
-        names = getattr(controller, "reference_names", ())
-        if not names:
-            return {}
-        return dict(zip(names, controller.reference.at(t)[0]))
+        return (phase_index, controller.reference.at(t)[0]) if phase_names[phase_index] else None
 
+    phase_names = [tuple(getattr(phase.controller, "reference_names", ())) for _, phase in plan]
+    phase_index = -1
     last_controller, last_cstate = None, None
     for steps, phase in plan:
+        phase_index += 1
         t = k * dt
         phase_marks.append((t, phase.label))
         state = plant.switch_brakes(state, phase.brakes)
@@ -143,12 +145,18 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
             try:
                 tau, cstate = controller.step(cstate, t, q_m, qd_m)
             except DynamicSingularityError as exc:
-                stopped = (f"dynamic singular point at t = {t:.3f} s, q = {np.round(state.q, 4).tolist()} rad "
+                stopped = (f"at a dynamic singular point at t = {t:.3f} s, q = {np.round(state.q, 4).tolist()} rad "
                            f"(singularity measure {exc.measure:.2g}); brakes engaged, motors off")
                 break
             applied = sensing.actuate(tau)
             record(state, applied, phase.brakes, getattr(cstate, "measure", nan), reference_of(controller, t))
-            state = plant.advance(state, applied, dt, phase.brakes)
+            after = plant.advance(state, applied, dt, phase.brakes)
+            if not _isfinite(sum(after.q.tolist()) + sum(after.qd.tolist())):
+                stopped = (f"the motion diverged after t = {t:.3f} s from q = {np.round(state.q, 4).tolist()} rad "
+                           f"(no torque limit?); brakes engaged, motors off")
+                Q.pop(), QD.pop(), TAU.pop(), BRAKES.pop(), MEASURE.pop(), REFS.pop()
+                break
+            state = after
             k += 1
             t = k * dt
         last_controller, last_cstate = controller, cstate
@@ -159,7 +167,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     final_brakes = tuple(True for _ in arm.passive) if stopped else plan[-1][1].brakes
     if stopped:
         state = plant.switch_brakes(state, final_brakes)
-        tau, measure, ref = [0.0] * r, nan, {}
+        tau, measure, ref = [0.0] * r, nan, None
     else:
         q_m, qd_m = sensing.measure(state.q, state.qd)
         try:
@@ -170,6 +178,10 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         ref = reference_of(last_controller, t)
     record(state, list(tau), final_brakes, measure, ref)
 
+    for entry in REFS:
+        values = dict(zip(phase_names[entry[0]], entry[1])) if entry is not None else {}
+        for name in ref_names:
+            REF[name].append(values.get(name, nan))
     q = np.array(Q)
     return SimulationResult(
         joints=arm.joints, active=arm.active, passive=arm.passive,

@@ -272,8 +272,23 @@ class MujocoPlant:
 
 
 def make_plant(arm: Arm, *, engine: str = "native", dt: float = 0.002, substeps: int | None = None,
-               passive_coulomb: float = 0.0, holding_torque: float = math.inf):
-    """A plant by engine name, ``"native"`` or ``"mujoco"``."""
+               integration_step: float | None = None, passive_coulomb: float = 0.0, holding_torque: float = math.inf):
+    """A plant by engine name, ``"native"`` or ``"mujoco"``.
+
+    The integration step is ``dt / substeps``; ``integration_step`` [s] may be given instead and
+    must divide the sample period ``dt`` into a whole number of steps (to 1e-9 relative).
+    """
+    if integration_step is not None:
+        if substeps is not None:
+            raise ConfigurationError("give substeps or integration_step, not both")
+        if not (math.isfinite(integration_step) and integration_step > 0):
+            raise ConfigurationError(f"integration_step must be positive [s], got {integration_step}")
+        ratio = dt / integration_step
+        substeps = round(ratio)
+        if substeps < 1 or abs(substeps - ratio) > 1e-9 * ratio:
+            raise ConfigurationError(
+                f"integration_step {integration_step} s does not divide the sample period {dt} s into whole steps"
+            )
     if engine == "native":
         return NativePlant(arm, substeps=substeps or 2, passive_coulomb=passive_coulomb, holding_torque=holding_torque)
     if engine == "mujoco":

@@ -1,0 +1,104 @@
+"""Metrics of closed-loop runs: step response figures and tracking errors (SI units)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ..errors import ConfigurationError
+
+#: The settling band of the step metrics: 2 % of the step size.
+SETTLING_BAND = 0.02
+#: Window at the end of a run over which the final error is averaged [s].
+FINAL_WINDOW = 0.5
+
+
+@dataclasses.dataclass(frozen=True)
+class StepMetrics:
+    """Step response figures of one controlled coordinate.
+
+    Attributes
+    ----------
+    final_error : float
+        Mean |y - target| over the last ``FINAL_WINDOW`` seconds [m] (the seed's "error after
+        convergence"; averaging keeps encoder quantization from deciding it).
+    settling_time : float
+        First time after which |y - target| stays within 2 % of the step [s] (inf if never).
+    overshoot : float
+        Largest excursion beyond the target in the step's direction [m] (0 if none).
+    max_abs_torque : float
+        Largest |tau| over the run [N m].
+    min_singularity : float
+        Smallest |singularity measure| met while the brakes were released.
+    """
+
+    final_error: float
+    settling_time: float
+    overshoot: float
+    max_abs_torque: float
+    min_singularity: float
+
+    def as_dict(self) -> dict:
+        return {k: (None if not math.isfinite(v) else float(v)) for k, v in dataclasses.asdict(self).items()}
+
+
+@dataclasses.dataclass(frozen=True)
+class TrackingMetrics:
+    """Tracking error of one controlled coordinate against its reference [m]."""
+
+    rms_error: float
+    max_error: float
+
+    def as_dict(self) -> dict:
+        return {k: float(v) for k, v in dataclasses.asdict(self).items()}
+
+
+def _min_singularity(result) -> float:
+    values = np.abs(result.singularity[np.isfinite(result.singularity)])
+    return float(values.min()) if values.size else math.nan
+
+
+def step_metrics(result, name: str, target: float, start: float | None = None) -> StepMetrics:
+    """Step figures of coordinate ``name`` towards ``target`` (``start``: its value at t = 0)."""
+    y = result.coordinate(name)
+    start = float(y[0]) if start is None else float(start)
+    step = target - start
+    if step == 0.0:
+        raise ConfigurationError(f"the step of {name} is zero (start = target = {target})")
+    error = y - target
+    window = result.t >= result.t[-1] - FINAL_WINDOW
+    band = SETTLING_BAND * abs(step)
+    outside = np.nonzero(np.abs(error) > band)[0]
+    if outside.size == 0:
+        settling = 0.0
+    elif outside[-1] == len(y) - 1:
+        settling = math.inf
+    else:
+        settling = float(result.t[outside[-1] + 1])
+    overshoot = max(0.0, float(np.max(error * math.copysign(1.0, step))))
+    return StepMetrics(
+        final_error=float(np.mean(np.abs(error[window]))),
+        settling_time=settling,
+        overshoot=overshoot,
+        max_abs_torque=float(np.max(np.abs(result.tau))) if result.tau.size else 0.0,
+        min_singularity=_min_singularity(result),
+    )
+
+
+def tracking_metrics(result, name: str, *, start_time: float = 0.0) -> TrackingMetrics:
+    """RMS and largest |y - y_d| of coordinate ``name`` from ``start_time`` on, where a reference exists."""
+    if name not in result.reference:
+        raise ConfigurationError(f"{name!r} has no reference in this run; it has {list(result.reference)}")
+    error = result.coordinate(name) - result.reference[name]
+    mask = np.isfinite(error) & (result.t >= start_time)
+    error = error[mask]
+    return TrackingMetrics(float(np.sqrt(np.mean(error**2))), float(np.max(np.abs(error))))
+
+
+def max_deviation(a, b) -> float:
+    """Largest |a - b| of two equally sampled series (e.g. a coordinate against its pre-simulation)."""
+    a, b = np.asarray(a), np.asarray(b)
+    n = min(len(a), len(b))
+    return float(np.max(np.abs(a[:n] - b[:n])))

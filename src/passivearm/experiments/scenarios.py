@@ -1,0 +1,126 @@
+"""The seed's experiments as data: set-ups of section 5 and the ideal/realistic variants."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from ..analysis.metrics import StepMetrics, max_deviation, step_metrics, tracking_metrics
+from ..control import OperationalController, triple_pole_gains
+from ..errors import ConfigurationError, UnreachableError
+from ..models.two_link import TwoLinkArm
+from ..plan import Step, Triangle, inverse_kinematics
+from ..sim import (
+    IDEAL_ACTUATOR, IDEAL_SENSORS, REALISTIC_ACTUATOR, REALISTIC_PASSIVE_COULOMB, REALISTIC_SENSORS,
+    ActuatorModel, Phase, SensorModel, SimulationResult, make_plant, simulate,
+)
+
+#: The seed's start posture for the Cartesian experiments (section 5.2) [m].
+START_XY = (0.4, 0.0)
+#: Default pole magnitude of the triple pole [1/s] (the seed does not give its value).
+DEFAULT_LAMBDA = 10.0
+DT = 0.002
+#: The seed's runs stop (brakes on) when |singularity measure| falls below this: near a dynamic
+#: singular point the torque grows like 1 / measure, long before the law becomes undefined.
+SINGULARITY_GUARD = 0.02
+
+
+@dataclasses.dataclass(frozen=True)
+class Variant:
+    """A named set of sensing/actuation assumptions with the plant's unmodelled friction."""
+
+    name: str
+    sensors: SensorModel
+    actuator: ActuatorModel
+    passive_coulomb: float
+
+
+IDEAL = Variant("ideal", IDEAL_SENSORS, IDEAL_ACTUATOR, 0.0)
+REALISTIC = Variant("realistic", REALISTIC_SENSORS, REALISTIC_ACTUATOR, REALISTIC_PASSIVE_COULOMB)
+VARIANTS = {"ideal": IDEAL, "realistic": REALISTIC}
+
+
+@dataclasses.dataclass(frozen=True)
+class ScenarioRun:
+    """One scenario's run and what it shows.
+
+    Attributes
+    ----------
+    label : str
+    controlled, compensating : str
+    result : SimulationResult
+    metrics : StepMetrics or TrackingMetrics
+    compensating_deviation : float or None
+        For runs with an unmodelled payload: largest deviation [m] of the compensating coordinate
+        from its pre-simulation with the controller's own model (the seed's section 5.4).
+    """
+
+    label: str
+    controlled: str
+    compensating: str
+    result: SimulationResult
+    metrics: object
+    compensating_deviation: float | None = None
+
+
+def other(name: str) -> str:
+    """The compensating Cartesian coordinate of the 2-DOF arm."""
+    if name not in ("x", "y"):
+        raise ConfigurationError(f"the seed's experiments control 'x' or 'y', got {name!r}")
+    return "y" if name == "x" else "x"
+
+
+def seed_start(arm: TwoLinkArm, elbow: str = "down"):
+    """Joint positions of the seed's start posture x = 0.4 m, y = 0."""
+    return inverse_kinematics(arm, START_XY, elbow=elbow)
+
+
+def _check_target(arm: TwoLinkArm, controlled: str, target: float) -> float:
+    target = float(target)
+    if not math.isfinite(target):
+        raise ConfigurationError(f"target must be a finite number [m], got {target}")
+    if abs(target) >= 2.0 * arm.L:
+        raise UnreachableError(f"target {controlled} = {target:g} m is outside the workspace (|{controlled}| < {2 * arm.L:g} m)")
+    return target
+
+
+def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbow, seed, label):
+    model = TwoLinkArm()
+    plant_arm = TwoLinkArm(payload=payload)
+    q0 = seed_start(model, elbow)
+    controller = OperationalController(model, (controlled,), reference, triple_pole_gains(lam), dt=DT,
+                                       torque_limit=variant.actuator.torque_limit, tol=SINGULARITY_GUARD)
+    plant = make_plant(plant_arm, engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
+    phase = Phase(duration, controller, (False,), f"{controlled} controlled")
+    return simulate(plant, [phase], q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed)
+
+
+def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam: float = DEFAULT_LAMBDA,
+                  payload: float = 0.0, variant: Variant = IDEAL, engine: str = "native", elbow: str = "down",
+                  seed: int = 0) -> ScenarioRun:
+    """The seed's Fig. 5 (and section 5.4 with ``payload``): a step of one Cartesian coordinate from rest at x = 0.4 m, y = 0."""
+    compensating = other(controlled)
+    target = _check_target(TwoLinkArm(), controlled, target)
+    kwargs = dict(duration=duration, lam=lam, variant=variant, engine=engine, elbow=elbow, seed=seed,
+                  label=f"step {controlled}")
+    result = _run(controlled, Step([target]), payload=payload, **kwargs)
+    deviation = None
+    if payload:
+        predicted = _run(controlled, Step([target]), payload=0.0, **kwargs)
+        deviation = max_deviation(result.coordinate(compensating), predicted.coordinate(compensating))
+    metrics = step_metrics(result, controlled, target) if not result.stopped else None
+    return ScenarioRun(f"step {controlled} -> {target:g} m", controlled, compensating, result, metrics, deviation)
+
+
+def track_scenario(controlled: str, *, amplitude: float = 0.05, rise: float = 1.0, duration: float = 3.0,
+                   lam: float = DEFAULT_LAMBDA, payload: float = 0.0, variant: Variant = IDEAL, engine: str = "native",
+                   elbow: str = "down", seed: int = 0) -> ScenarioRun:
+    """The seed's Fig. 6: the controlled coordinate rises at constant velocity for ``rise`` seconds, then returns."""
+    compensating = other(controlled)
+    start = START_XY[0] if controlled == "x" else START_XY[1]
+    _check_target(TwoLinkArm(), controlled, start + amplitude)
+    reference = Triangle([start], [amplitude / rise], rise, t0=0.2)
+    result = _run(controlled, reference, duration=duration, lam=lam, payload=payload, variant=variant,
+                  engine=engine, elbow=elbow, seed=seed, label=f"track {controlled}")
+    metrics = tracking_metrics(result, controlled) if not result.stopped else None
+    return ScenarioRun(f"triangle tracking of {controlled}", controlled, compensating, result, metrics)

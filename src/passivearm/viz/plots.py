@@ -1,0 +1,131 @@
+"""Figures for people: time responses (reference dotted, response solid, as in the seed) and stick diagrams."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")  # figures are written to files; no display is assumed
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+_UNITS = {"x": "m", "y": "m", "z": "m"}
+
+
+def _unit(name: str) -> str:
+    return _UNITS.get(name, "rad")
+
+
+def _mark_phases(ax, result):
+    for start, label in result.phases[1:]:
+        ax.axvline(start, color="0.6", lw=0.8, ls="--")
+        ax.annotate(label, (start, 1.0), xycoords=("data", "axes fraction"), xytext=(3, -12),
+                    textcoords="offset points", fontsize=8, color="0.4")
+
+
+def plot_response(result, names=None, *, ax=None):
+    """The controlled coordinates (solid) and their references (dotted) against time.
+
+    Returns the matplotlib ``Axes``.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.4, 3.6), constrained_layout=True)
+    names = list(result.reference) if names is None else list(names)
+    for name in names:
+        line, = ax.plot(result.t, result.coordinate(name), lw=1.6, label=f"{name} (measured)")
+        if name in result.reference:
+            ax.plot(result.t, result.reference[name], ls=":", lw=1.6, color=line.get_color(), label=f"{name} reference")
+    unit = _unit(names[0]) if names else "m"
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel(f"{', '.join(names)} [{unit}]")
+    ax.grid(True, alpha=0.3)
+    _mark_phases(ax, result)
+    ax.legend(loc="best", fontsize=8)
+    return ax
+
+
+def step_figure(result, controlled: str, compensating: str, *, title: str, target: float | None = None,
+                overlay=None, overlay_label: str = ""):
+    """Three panels: controlled coordinate vs reference, compensating coordinate, torque."""
+    fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.2), sharex=True, constrained_layout=True)
+    ax = axes[0]
+    ax.plot(result.t, result.coordinate(controlled), lw=1.6, label=f"{controlled} (response)")
+    if controlled in result.reference:
+        ax.plot(result.t, result.reference[controlled], "k:", lw=1.6, label=f"{controlled} reference")
+    if overlay is not None:
+        ax.plot(overlay.t, overlay.coordinate(controlled), lw=1.0, alpha=0.8, label=f"{controlled} {overlay_label}")
+    ax.set_ylabel(f"controlled {controlled} [m]")
+    ax.set_title(title)
+    ax.legend(fontsize=8, loc="best")
+    ax = axes[1]
+    ax.plot(result.t, result.coordinate(compensating), lw=1.4, color="tab:green", label=f"{compensating} (compensating)")
+    if overlay is not None:
+        ax.plot(overlay.t, overlay.coordinate(compensating), lw=1.0, ls="--", color="tab:olive",
+                label=f"{compensating} {overlay_label}")
+    ax.set_ylabel(f"compensating {compensating} [m]")
+    ax.legend(fontsize=8, loc="best")
+    ax = axes[2]
+    for i, joint in enumerate(result.active):
+        ax.plot(result.t, result.tau[:, i], lw=1.2, label=f"torque {result.joints[joint]}")
+    ax.set_ylabel("torque [N m]")
+    ax.set_xlabel("time t [s]")
+    ax.legend(fontsize=8, loc="best")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        _mark_phases(ax, result)
+    return fig
+
+
+def stick_diagram(arm, result, *, every: float = 0.1, ax=None, title: str = ""):
+    """The arm's links drawn every ``every`` seconds (the seed's Figs. 2 and 7), braked samples darker."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5.5, 5.5), constrained_layout=True)
+    step = max(1, int(round(every / result.dt)))
+    indices = list(range(0, len(result.t), step))
+    if indices[-1] != len(result.t) - 1:
+        indices.append(len(result.t) - 1)
+    colours = plt.cm.viridis(np.linspace(0.0, 1.0, len(indices)))
+    for colour, k in zip(colours, indices):
+        points = _joint_points(arm, result.q[k])
+        ax.plot(points[:, 0], points[:, 1], "-o", color=colour, lw=1.2, ms=2.5, alpha=0.9)
+    tip_x, tip_y = result.coordinates["x"], result.coordinates["y"]
+    ax.plot(tip_x, tip_y, color="tab:red", lw=1.0, label="tip path")
+    ax.plot([0], [0], "ks", ms=6, label="base (joint 1)")
+    sm = plt.cm.ScalarMappable(cmap="viridis", norm=plt.Normalize(result.t[0], result.t[-1]))
+    plt.colorbar(sm, ax=ax, label="time t [s]", shrink=0.8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def _joint_points(arm, q) -> np.ndarray:
+    """Base, elbow and tip of a planar 2-link arm (or base and tip of another arm) in the x-y plane."""
+    if hasattr(arm, "L") and arm.n == 2:
+        L = arm.L
+        elbow = (L * np.cos(q[0]), L * np.sin(q[0]))
+        tip = (elbow[0] + L * np.cos(q[0] + q[1]), elbow[1] + L * np.sin(q[0] + q[1]))
+        return np.array([(0.0, 0.0), elbow, tip])
+    return np.array([(0.0, 0.0), tuple(arm.tip_position(q)[:2])])
+
+
+def save(fig, path) -> None:
+    """Write a figure atomically (temporary name, then rename) and close it."""
+    import os
+    import pathlib
+    import tempfile
+
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(handle)
+    try:
+        fig.savefig(temporary, dpi=110)
+        os.replace(temporary, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(temporary):
+            os.unlink(temporary)
