@@ -126,6 +126,45 @@ def _track(args) -> int:
     return 0
 
 
+def _ptp(args) -> int:
+    import matplotlib.pyplot as plt
+
+    from .experiments import VARIANTS, make_ptp_plan, ptp_repeatability, run_plan
+    from .viz import ptp_figure, repeatability_figure, save, stick_diagram
+
+    out = _out_dir(args.out)
+    variant = VARIANTS["realistic" if args.realistic else "ideal"]
+    plan = make_ptp_plan(args.goal, goal_xy=args.goal_xy, elbow=args.elbow, variant=variant)
+    print(f"plan from phi = {plan.q0[0]:+.4f}, psi = {plan.q0[1]:+.4f} rad to phi = {plan.goal[0]:+.4f}, "
+          f"psi = {plan.goal[1]:+.4f} rad ({variant.name}):")
+    for period in plan.periods:
+        extra = ""
+        if math.isfinite(period.predicted_min_singularity):
+            extra = (f"; predicted min |singularity| {period.predicted_min_singularity:.3f}, "
+                     f"peak torque {period.predicted_peak_torque:.2f} N m")
+        print(f"  {period.label}: up to {period.duration:.2f} s{extra}")
+    run = run_plan(plan, variant=variant, payload=args.payload, engine=args.engine, seed=args.seed)
+    if run.result.stopped:
+        print(f"STOPPED: {run.result.stopped}")
+    print(f"  passive error {run.passive_error:.3g} rad, active error {run.active_error:.3g} rad, "
+          f"brakes {'on' if run.brakes_on else 'OFF'} at the end, t = {run.result.t[-1]:.3f} s")
+    run.result.to_csv(out / "trajectory.csv")
+    arm = plan.arm
+    save(ptp_figure(run.result, plan, title=f"point-to-point ({variant.name})"), out / "ptp.png")
+    fig, ax = plt.subplots(figsize=(5.8, 5.6), constrained_layout=True)
+    stick_diagram(arm, run.result, every=0.08, ax=ax, title="point-to-point move (seed Fig. 2)")
+    save(fig, out / "stick.png")
+    written = ["trajectory.csv", "ptp.png", "stick.png"]
+    if args.runs > 1:
+        study = ptp_repeatability(plan, runs=args.runs, variant=variant)
+        print(f"  {study.runs} runs: max |passive error| {study.passive_error:.3g} rad, "
+              f"std {study.repeatability_std:.3g} rad (seed hardware: < 1.3e-3 rad, 1.7e-4 rad over 100 runs)")
+        save(repeatability_figure(study.errors, paper_std=1.7e-4, paper_error=1.3e-3), out / "repeatability.png")
+        written.append("repeatability.png")
+    print(f"wrote {', '.join(str(out / name) for name in written)}")
+    return 0
+
+
 def _run_options(p, *, duration: float) -> None:
     p.add_argument("--controlled", choices=("x", "y"), required=True, help="the controlled tip coordinate")
     p.add_argument("--duration", type=_nonnegative, default=duration, help=f"run length [s] (default {duration:g})")
@@ -160,6 +199,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rise", type=_positive, default=1.0, help="time of the constant-velocity rise [s]")
     _run_options(p, duration=3.0)
     p.set_defaults(run=_track)
+
+    p = commands.add_parser("ptp", help="the seed's point-to-point positioning with brakes (section 2.2, Fig. 2)")
+    goal = p.add_mutually_exclusive_group()
+    goal.add_argument("--goal", nargs=2, type=_finite, metavar=("PHI", "PSI"), help="joint goal [rad]")
+    goal.add_argument("--goal-xy", nargs=2, type=_finite, metavar=("X", "Y"), help="tip goal [m] (by inverse kinematics)")
+    p.add_argument("--elbow", choices=ELBOWS, default="down", help="elbow posture for --goal-xy (default down: psi > 0)")
+    p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
+    p.add_argument("--runs", type=int, default=1, help="repeat N times with different noise seeds (repeatability)")
+    p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
+    p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
+    p.add_argument("--seed", type=int, default=0, help="noise seed of the first run")
+    p.add_argument("--out", default="results/ptp", help="output folder (default results/ptp)")
+    p.set_defaults(run=_ptp)
     return parser
 
 

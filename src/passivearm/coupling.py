@@ -19,7 +19,7 @@ from math import cos as _cos, hypot as _hypot, isfinite as _isfinite, prod as _p
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg.lapack import dgesv, dgetrf
+from scipy.linalg.lapack import dgesv, dgetrf, dgetrs
 
 from . import _checks
 from .coordinates import CoordinateSet, coordinates
@@ -206,11 +206,52 @@ def _check_state(arm: Arm, q, qd, acc, r: int):
     )
 
 
-def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SINGULARITY_TOL) -> CoupledMotion:
+def _held_motion(arm: Arm, q, qd, acc, controlled, held, tol: float) -> CoupledMotion:
+    """The law with the passive joints ``held`` braked (sequential release, seed section 2.2).
+
+    A held joint has zero velocity and acceleration and an unknown brake torque, so its row of
+    eq. (1) drops out; the unknowns are the free joints' accelerations:
+
+        [ M[P_free, F] ] qdd_F = [ -b_P_free          ]
+        [ J_C[:, F]    ]         [ acc - (Jdot qd)_C  ]
+    """
+    coords = coordinates(arm, controlled)
+    held = sorted(set(int(j) for j in held))
+    if any(j not in arm.passive for j in held):
+        raise ConfigurationError(f"held={held}: only passive joints {list(arm.passive)} have brakes")
+    free = [i for i in range(arm.n) if i not in held]
+    free_passive = [j for j in arm.passive if j not in held]
+    if len(coords) != arm.r:
+        raise CoordinateError(f"controlled={list(coords.names)} must name r = {arm.r} coordinates")
+    q, qd, acc = _check_state(arm, q, qd, acc, len(coords))
+    qd = qd.copy()
+    qd[held] = 0.0  # a braked joint does not move
+    M, b, J, Jdqd = arm.terms(q, qd)
+    JC = coords.jacobian(J)
+    A = np.vstack([M[np.ix_(free_passive, free)], JC[:, free]])
+    rhs = np.concatenate([-b[free_passive], acc - coords.jdot_qd(Jdqd)])
+    lu, piv, det = _lu(A)
+    norms = np.sqrt(np.sum(A * A, axis=1))
+    longest = float(np.max(np.sqrt(np.sum(J * J, axis=1))))
+    tip_rows = np.nonzero(coords.S.any(axis=1))[0] + len(free_passive)
+    degenerate = np.any(norms[tip_rows] <= _ZERO_ROW * longest) if len(tip_rows) else False
+    scale = float(np.prod(norms))
+    measure = 0.0 if degenerate or scale == 0.0 else det / scale
+    if not abs(measure) >= tol:
+        raise _singular(measure, q, coords.names)
+    qdd = np.zeros(arm.n)
+    qdd[free] = dgetrs(lu, piv, rhs)[0]
+    return CoupledMotion((M @ qdd + b)[list(arm.active)], qdd, measure)
+
+
+def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SINGULARITY_TOL, held=()) -> CoupledMotion:
     """Torques, joint accelerations and singularity measure of the coupling law.
 
-    See :func:`coupling_torque` for the parameters.
+    See :func:`coupling_torque` for the parameters. ``held`` lists passive joints whose brakes
+    are engaged (their rows drop out; sequential release of the seed's section 2.2).
     """
+    if held:
+        return _held_motion(arm, q, qd, acc, controlled, held, tol)
     layout = _layout(arm, controlled)
     if layout.two_link:
         tau, qdd0, qdd1, measure = _two_link_scalar(arm, q, qd, acc, layout, tol)
@@ -230,8 +271,11 @@ def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SING
     return CoupledMotion((M @ qdd + b)[layout.active], qdd, measure)
 
 
-def torque_and_measure(arm: Arm, q, qd, acc, controlled, tol: float = SINGULARITY_TOL) -> tuple[list, float]:
+def torque_and_measure(arm: Arm, q, qd, acc, controlled, tol: float = SINGULARITY_TOL, held=()) -> tuple[list, float]:
     """``(tau as a list of floats, singularity measure)``: the control loop's entry to the law."""
+    if held:
+        motion = _held_motion(arm, q, qd, acc, controlled, held, tol)
+        return motion.tau.tolist(), motion.measure
     layout = _layout(arm, controlled)
     if layout.two_link:
         result = _two_link_scalar(arm, q, qd, acc, layout, tol)
@@ -240,7 +284,7 @@ def torque_and_measure(arm: Arm, q, qd, acc, controlled, tol: float = SINGULARIT
     return motion.tau.tolist(), motion.measure
 
 
-def coupling_torque(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SINGULARITY_TOL) -> np.ndarray:
+def coupling_torque(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SINGULARITY_TOL, held=()) -> np.ndarray:
     """Active torques that give the controlled coordinates the accelerations ``acc`` (eq. 14).
 
     Parameters
@@ -256,6 +300,9 @@ def coupling_torque(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SIN
         Exactly r coordinate names: ``"x"``, ``"y"``, ``"z"`` or ``"q:<joint>"``.
     tol : float
         The law refuses states whose :func:`dynamic_singularity` magnitude is below ``tol``.
+    held : sequence of int
+        Passive joints held by their brakes (sequential release); then as many coordinates as
+        there are free joints minus free passive joints are controlled.
 
     Returns
     -------
@@ -277,6 +324,8 @@ def coupling_torque(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SIN
     >>> pa.coupling_torque(arm, q, [0.0, 0.0], [1.0], controlled=("y",)).shape
     (1,)
     """
+    if held:
+        return _held_motion(arm, q, qd, acc, controlled, held, tol).tau
     layout = _layout(arm, controlled)
     if layout.two_link:
         return np.array([_two_link_scalar(arm, q, qd, acc, layout, tol)[0]])

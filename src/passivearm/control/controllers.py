@@ -76,13 +76,16 @@ class OperationalController:
         Actuator limit [N m]. The integral is frozen while the torque saturates (anti-windup).
     tol : float
         Singularity threshold of the coupling law.
+    held : sequence of int
+        Passive joints kept braked while this controller runs (sequential release).
     """
 
     def __init__(self, arm: Arm, controlled, reference, gains: Gains, *, dt: float = 0.002,
-                 torque_limit=None, tol: float = SINGULARITY_TOL):
+                 torque_limit=None, tol: float = SINGULARITY_TOL, held=()):
         self.arm = arm
         self.coords = coordinates(arm, controlled)
         self.controlled = self.coords.names
+        self.held = tuple(sorted(held))
         if len(self.controlled) != arm.r:
             raise ConfigurationError(f"controlled={list(self.controlled)} must name r = {arm.r} coordinates")
         self.reference = reference
@@ -94,6 +97,10 @@ class OperationalController:
 
     def initial_state(self, t: float, q, qd) -> PIDState:
         return PIDState((0.0,) * len(self.controlled), math.nan, False)
+
+    def desired(self, state: PIDState, t: float) -> list:
+        """Desired positions of the controlled coordinates at ``t`` (for logging)."""
+        return self.reference.at(t)[0]
 
     def desired_acceleration(self, state: PIDState, t: float, q, qd) -> tuple[list, list]:
         """Eq. (15): ``ydd_d' = ydd_d + Kv (yd_d - yd) + Kp (y_d - y) + Ki int(y_d - y)``; returns it and the errors."""
@@ -107,25 +114,39 @@ class OperationalController:
 
     def step(self, state: PIDState, t: float, q, qd):
         acc, errors = self.desired_acceleration(state, t, q, qd)
-        tau, measure = torque_and_measure(self.arm, q, qd, acc, self.controlled, self.tol)
+        tau, measure = torque_and_measure(self.arm, q, qd, acc, self.controlled, self.tol, self.held)
         tau, saturated = _saturate(tau, self.torque_limit)
         integral = state.integral if saturated else tuple(i + e * self.dt for i, e in zip(state.integral, errors))
         return tau, PIDState(integral, measure, saturated)
+
+
+class BrakeLockedState(NamedTuple):
+    """State of :class:`BrakeLockedController`: the PID integral and the reference in use."""
+
+    integral: tuple
+    measure: float
+    saturated: bool
+    reference: object
 
 
 class BrakeLockedController:
     """Computed torque on the active joints while the passive joints are held by their brakes.
 
     With the passive joints locked (their velocity and acceleration zero) the active joints form a
-    fully actuated subsystem, ``M_AA qdd_A + b_A = tau``; this controller makes ``q_A`` follow
-    ``reference`` with PID error dynamics (eq. 16 in joint space).
+    fully actuated subsystem, ``M_AA qdd_A + b_A = tau``; this controller makes ``q_A`` follow a
+    reference with PID error dynamics (eq. 16 in joint space).
 
     Parameters
     ----------
     arm : Arm
         The controller's model.
-    reference : object with ``at(t) -> (q_d, qd_d, qdd_d)``
+    reference : object with ``at(t) -> (q_d, qd_d, qdd_d)``, optional
         Desired positions/velocities/accelerations of the active joints (order of ``arm.active``).
+    goal : (r,) array_like, optional
+        Instead of ``reference``: move from wherever the joints are when the controller starts
+        (position and velocity) to ``goal`` at rest, along a quintic of ``duration`` seconds.
+    duration : float
+        Length of that quintic [s].
     gains : Gains
     dt : float
         Sample period [s].
@@ -133,24 +154,41 @@ class BrakeLockedController:
         As for :class:`OperationalController`.
     """
 
-    def __init__(self, arm: Arm, reference, gains: Gains, *, dt: float = 0.002, torque_limit=None):
+    def __init__(self, arm: Arm, reference=None, gains: Gains = None, *, goal=None, duration: float | None = None,
+                 dt: float = 0.002, torque_limit=None):
+        if (reference is None) == (goal is None):
+            raise ConfigurationError("give BrakeLockedController a reference or a goal, not both")
+        if gains is None:
+            raise ConfigurationError("BrakeLockedController needs gains")
         self.arm = arm
         self.reference = reference
+        self.goal = None if goal is None else _checks.vector(goal, arm.r, "goal")
+        self.duration = None if goal is None else _checks.finite_scalar(duration, "duration", positive=True)
         self.gains = gains
         self.dt = _checks.finite_scalar(dt, "dt", positive=True)
         self.torque_limit = _limit(torque_limit, arm.r)
         self._active = list(arm.active)
         self.reference_names = tuple(f"q:{arm.joints[j]}" for j in self._active)
 
-    def initial_state(self, t: float, q, qd) -> PIDState:
-        return PIDState((0.0,) * len(self._active), math.nan, False)
+    def initial_state(self, t: float, q, qd) -> BrakeLockedState:
+        reference = self.reference
+        if reference is None:
+            from ..plan.references import Quintic  # a plan-level helper built on demand
 
-    def step(self, state: PIDState, t: float, q, qd):
+            A = self._active
+            reference = Quintic(np.asarray(q, float)[A], self.goal, self.duration, t0=t,
+                                start_velocity=np.asarray(qd, float)[A])
+        return BrakeLockedState((0.0,) * len(self._active), math.nan, False, reference)
+
+    def desired(self, state: BrakeLockedState, t: float) -> list:
+        return state.reference.at(t)[0]
+
+    def step(self, state: BrakeLockedState, t: float, q, qd):
         q = np.asarray(q, dtype=float)
         qd_locked = np.array(qd, dtype=float)
         qd_locked[list(self.arm.passive)] = 0.0
         A = self._active
-        q_ref, qd_ref, qdd_ref = (np.asarray(v, dtype=float) for v in self.reference.at(t))
+        q_ref, qd_ref, qdd_ref = (np.asarray(v, dtype=float) for v in state.reference.at(t))
         errors = q_ref - q[A]
         g = self.gains
         integral = np.asarray(state.integral)
@@ -160,7 +198,7 @@ class BrakeLockedController:
         tau, saturated = _saturate((M[np.ix_(A, A)] @ acc + b[A]).tolist(), self.torque_limit)
         if not saturated:
             integral = integral + errors * self.dt
-        return tau, PIDState(tuple(integral.tolist()), math.nan, saturated)
+        return tau, BrakeLockedState(tuple(integral.tolist()), math.nan, saturated, state.reference)
 
 
 class TorqueSequence:

@@ -61,6 +61,11 @@ class Arm(abc.ABC):
         return tuple(i for i in range(self.n) if i not in self.passive)
 
     @property
+    def revolute(self) -> tuple[bool, ...]:
+        """Per joint: True for a rotation (angles wrap by 2 pi), False for a translation."""
+        return (True,) * self.n
+
+    @property
     def r(self) -> int:
         """Number of actuators, which is also the number of controllable coordinates."""
         return self.n - len(self.passive)

@@ -75,6 +75,7 @@ class PinocchioArm(Arm):
         self._data = model.createData()
         self.source = source
         self.joints = tuple(model.names[1:])
+        self._revolute = tuple("P" not in joint.shortname().replace("JointModel", "")[:1] for joint in model.joints[1:])
         self.passive = tuple(sorted(passive))
         self.tip = tip
         self._tip_id = model.getFrameId(tip)
@@ -84,6 +85,10 @@ class PinocchioArm(Arm):
         self._gravity = np.array(model.gravity.linear)
         M = pin.crba(model, self._data, pin.neutral(model) + 0.3)
         self._crba_full = bool(np.allclose(M, M.T))
+
+    @property
+    def revolute(self) -> tuple[bool, ...]:
+        return self._revolute
 
     @property
     def pinocchio_model(self) -> pin.Model:

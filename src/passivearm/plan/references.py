@@ -87,15 +87,17 @@ class Ramp:
 
 @dataclasses.dataclass(frozen=True)
 class Quintic:
-    """Rest-to-rest quintic from ``start`` to ``goal`` over ``duration`` beginning at ``t0``.
+    """Quintic from ``start`` to ``goal`` over ``duration`` beginning at ``t0``, holding after.
 
-    Zero velocity and acceleration at both ends: s(u) = 10u^3 - 15u^4 + 6u^5, u = (t - t0)/T.
+    Zero acceleration at both ends, zero velocity at the goal and ``start_velocity`` at the
+    start (default rest to rest: s(u) = 10u^3 - 15u^4 + 6u^5, u = (t - t0)/T).
     """
 
     start: tuple
     goal: tuple
     duration: float
     t0: float = 0.0
+    start_velocity: tuple | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "start", _values(self.start))
@@ -104,17 +106,66 @@ class Quintic:
             raise ConfigurationError("Quintic: start and goal must have the same length")
         object.__setattr__(self, "duration", _checks.finite_scalar(self.duration, "duration", positive=True))
         object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
+        v0 = (0.0,) * len(self.start) if self.start_velocity is None else _values(self.start_velocity)
+        if len(v0) != len(self.start):
+            raise ConfigurationError("Quintic: start_velocity must have one entry per coordinate")
+        object.__setattr__(self, "start_velocity", v0)
+        T = self.duration
+        # p(u) = a0 + a1 u + a3 u^3 + a4 u^4 + a5 u^5 with p(0) = start, p'(0) = v0 T, p''(0) = 0,
+        # p(1) = goal, p'(1) = p''(1) = 0.
+        coefficients = []
+        for a0, g, v in zip(self.start, self.goal, v0):
+            d, w = g - a0, v * T
+            coefficients.append((a0, w, 10 * d - 6 * w, -15 * d + 8 * w, 6 * d - 3 * w))
+        object.__setattr__(self, "_coefficients", tuple(coefficients))
 
     def at(self, t: float):
         T = self.duration
-        u = min(1.0, max(0.0, (t - self.t0) / T))
-        s = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
-        ds = 30.0 * u * u * (1.0 - u) ** 2 / T
-        dds = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (T * T)
-        delta = [g - a for a, g in zip(self.start, self.goal)]
-        return [a + d * s for a, d in zip(self.start, delta)], [d * ds for d in delta], [d * dds for d in delta]
+        u = (t - self.t0) / T
+        if u >= 1.0:
+            zero = [0.0] * len(self.goal)
+            return list(self.goal), zero, list(zero)
+        if u <= 0.0:
+            return list(self.start), list(self.start_velocity), [0.0] * len(self.start)
+        positions, velocities, accelerations = [], [], []
+        for a0, a1, a3, a4, a5 in self._coefficients:
+            positions.append(a0 + u * (a1 + u * u * (a3 + u * (a4 + u * a5))))
+            velocities.append((a1 + u * u * (3 * a3 + u * (4 * a4 + 5 * u * a5))) / T)
+            accelerations.append(u * (6 * a3 + u * (12 * a4 + 20 * u * a5)) / (T * T))
+        return positions, velocities, accelerations
 
     def peak_acceleration(self) -> float:
-        """Largest |desired acceleration| over the move [units/s^2]: 10 / sqrt(3) |delta| / T^2."""
-        delta = max(abs(g - a) for a, g in zip(self.start, self.goal))
-        return 10.0 / np.sqrt(3.0) * delta / self.duration**2
+        """Largest |desired acceleration| over the move, sampled finely [units/s^2]."""
+        ts = self.t0 + np.linspace(0.0, self.duration, 201)
+        return max(max(abs(a) for a in self.at(t)[2]) for t in ts)
+
+
+@dataclasses.dataclass(frozen=True)
+class VelocityRamp:
+    """From rest at ``start``, reach ``velocity`` smoothly over ``duration`` (then cruise).
+
+    v(t) = velocity * s(u), s the quintic smoothstep; used for the seed's "initial acceleration
+    with the passive joints braked" (period (i) of section 2.2, Fig. 7).
+    """
+
+    start: tuple
+    velocity: tuple
+    duration: float
+    t0: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "start", _values(self.start))
+        object.__setattr__(self, "velocity", _values(self.velocity))
+        object.__setattr__(self, "duration", _checks.finite_scalar(self.duration, "duration", positive=True))
+        object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
+
+    def at(self, t: float):
+        T = self.duration
+        s = t - self.t0
+        u = min(1.0, max(0.0, s / T))
+        blend = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+        integral = T * u**4 * (2.5 + u * (-3.0 + u))  # of the blend over [t0, t0 + u T]
+        extra = max(0.0, s - T)
+        slope = 30.0 * u * u * (1.0 - u) ** 2 / T
+        positions = [a + v * (integral + extra) for a, v in zip(self.start, self.velocity)]
+        return positions, [v * blend for v in self.velocity], [v * slope for v in self.velocity]

@@ -31,12 +31,17 @@ class Phase:
         Brake engaged per passive joint during the phase.
     label : str
         Name shown on plots and in the report.
+    until : callable, optional
+        ``until(elapsed, q, qd) -> bool`` on the time since the phase began [s] and the measured
+        state, at each sample: the phase ends early, at that sample instant, when it returns True
+        (e.g. the passive joint has settled).
     """
 
     duration: float
     controller: object
     brakes: tuple
     label: str = ""
+    until: object = None
 
 
 def whole_steps(duration: float, dt: float, what: str = "duration") -> int:
@@ -125,8 +130,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         MEASURE.append(measure)
         REFS.append(ref)
 
-    def reference_of(controller, t):
-        return (phase_index, controller.reference.at(t)[0]) if phase_names[phase_index] else None
+    def reference_of(controller, cstate, t):
+        return (phase_index, controller.desired(cstate, t)) if phase_names[phase_index] else None
 
     phase_names = [tuple(getattr(phase.controller, "reference_names", ())) for _, phase in plan]
     phase_index = -1
@@ -139,9 +144,13 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         controller = phase.controller
         q_m, qd_m = sensing.measure(state.q, state.qd)
         cstate = controller.initial_state(t, q_m, qd_m)
+        until, phase_start = phase.until, t
         for step in range(steps):
             if step:
                 q_m, qd_m = sensing.measure(state.q, state.qd)
+                if until is not None and until(t - phase_start, q_m, qd_m):
+                    break
+            ref = reference_of(controller, cstate, t)
             try:
                 tau, cstate = controller.step(cstate, t, q_m, qd_m)
             except DynamicSingularityError as exc:
@@ -149,7 +158,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                            f"(singularity measure {exc.measure:.2g}); brakes engaged, motors off")
                 break
             applied = sensing.actuate(tau)
-            record(state, applied, phase.brakes, getattr(cstate, "measure", nan), reference_of(controller, t))
+            record(state, applied, phase.brakes, getattr(cstate, "measure", nan), ref)
             after = plant.advance(state, applied, dt, phase.brakes)
             if not _isfinite(sum(after.q.tolist()) + sum(after.qd.tolist())):
                 stopped = (f"the motion diverged after t = {t:.3f} s from q = {np.round(state.q, 4).tolist()} rad "
@@ -170,12 +179,12 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         tau, measure, ref = [0.0] * r, nan, None
     else:
         q_m, qd_m = sensing.measure(state.q, state.qd)
+        ref = reference_of(last_controller, last_cstate, t)
         try:
             tau, after = last_controller.step(last_cstate, t, q_m, qd_m)
             measure = getattr(after, "measure", nan)
         except DynamicSingularityError as exc:
             tau, measure = [0.0] * r, exc.measure
-        ref = reference_of(last_controller, t)
     record(state, list(tau), final_brakes, measure, ref)
 
     for entry in REFS:

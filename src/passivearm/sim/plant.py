@@ -106,7 +106,10 @@ class NativePlant:
         """Apply a brake command (tuple of bool per passive joint) at a sample instant."""
         brakes = tuple(bool(b) for b in brakes)
         newly = [j for j, on, was in zip(self._passive, brakes, state.locked) if on and not was]
-        qd = impact_velocities(self.arm, state.q, state.qd, newly) if newly else state.qd
+        # The impulse acts on every engaged joint (the ones already held stay at zero velocity);
+        # the joints left free keep their generalized momentum.
+        engaged = [j for j, on in zip(self._passive, brakes) if on]
+        qd = impact_velocities(self.arm, state.q, state.qd, engaged) if newly else state.qd
         return PlantState(state.q, qd, brakes)
 
     def _torques(self, u: np.ndarray, qd: np.ndarray) -> np.ndarray:

@@ -129,3 +129,49 @@ def save(fig, path) -> None:
         plt.close(fig)
         if os.path.exists(temporary):
             os.unlink(temporary)
+
+
+def ptp_figure(result, plan, *, title: str = "point-to-point positioning"):
+    """Joint angles against their goals with the three periods marked, and the brake state."""
+    fig, axes = plt.subplots(2, 1, figsize=(7.0, 5.6), sharex=True, constrained_layout=True,
+                             gridspec_kw={"height_ratios": [3, 1]})
+    ax = axes[0]
+    for i, joint in enumerate(result.joints):
+        kind = "passive" if i in result.passive else "active"
+        line, = ax.plot(result.t, result.q[:, i], lw=1.6, label=f"{joint} ({kind})")
+        ax.axhline(plan.goal[i], ls=":", lw=1.4, color=line.get_color(), label=f"{joint} goal")
+    ax.set_ylabel("joint angle [rad]")
+    ax.set_title(title)
+    ax.legend(fontsize=8, loc="best")
+    ax = axes[1]
+    for k, joint in enumerate(result.passive):
+        ax.step(result.t, result.brakes[:, k].astype(float) + 0.02 * k, where="post", label=f"brake {result.joints[joint]}")
+    ax.set_yticks([0, 1], ["off", "on"])
+    ax.set_ylabel("brake")
+    ax.set_xlabel("time t [s]")
+    ax.legend(fontsize=8, loc="center right")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        _mark_phases(ax, result)
+    return fig
+
+
+def repeatability_figure(errors, *, paper_std: float | None = None, paper_error: float | None = None,
+                         title: str = "repeatability of the passive joint"):
+    """Histogram of the final passive joint errors of many runs [rad], with the seed's figures."""
+    errors = np.asarray(errors, dtype=float).ravel()
+    fig, ax = plt.subplots(figsize=(6.4, 3.8), constrained_layout=True)
+    ax.hist(errors * 1e3, bins=min(30, max(5, errors.size // 4)), color="tab:blue", alpha=0.8,
+            label=f"{errors.size} runs: std {np.std(errors):.2e} rad, max |error| {np.max(np.abs(errors)):.2e} rad")
+    if paper_error is not None:
+        for sign in (-1, 1):
+            ax.axvline(sign * paper_error * 1e3, color="tab:red", ls="--", lw=1.2,
+                       label=f"seed: |error| < {paper_error:g} rad" if sign > 0 else None)
+    if paper_std is not None:
+        ax.axvspan(-paper_std * 1e3, paper_std * 1e3, color="tab:orange", alpha=0.2, label=f"seed: std {paper_std:g} rad")
+    ax.set_xlabel("final passive joint error [mrad]")
+    ax.set_ylabel("runs")
+    ax.set_title(title)
+    ax.legend(fontsize=8, loc="best")
+    ax.grid(True, alpha=0.3)
+    return fig

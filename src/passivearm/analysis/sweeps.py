@@ -1,0 +1,59 @@
+"""Sweeps over many runs: repeatability of point-to-point positioning under noise (seed section 2.2)."""
+
+from __future__ import annotations
+
+import concurrent.futures
+import dataclasses
+import os
+
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class Repeatability:
+    """Final passive joint positions of N noisy runs of one plan.
+
+    Attributes
+    ----------
+    errors : (N, n - r) ndarray
+        Final passive joint errors from the goal [rad].
+    passive_error : float
+        Largest |error| over all runs and passive joints [rad] (the seed's absolute accuracy).
+    repeatability_std : float
+        Standard deviation of the final passive joint angle over the runs [rad], largest over the
+        passive joints (the seed's repetitive precision).
+    runs : int
+    """
+
+    errors: np.ndarray
+    passive_error: float
+    repeatability_std: float
+    runs: int
+
+    def as_dict(self) -> dict:
+        return {"passive_error": self.passive_error, "repeatability_std": self.repeatability_std, "runs": self.runs}
+
+
+def _one_run(job):
+    run_function, seed = job
+    return run_function(seed)
+
+
+def repeatability(run_function, runs: int, *, workers: int | None = None, first_seed: int = 0) -> Repeatability:
+    """Call ``run_function(seed) -> passive errors (array)`` for ``runs`` seeds, on up to ``workers`` processes.
+
+    ``run_function`` must be picklable (a module-level function or a ``functools.partial`` of one).
+    """
+    if runs < 1:
+        raise ValueError(f"runs must be at least 1, got {runs}")
+    seeds = range(first_seed, first_seed + runs)
+    workers = min(workers or os.cpu_count() or 1, runs)
+    if workers > 1 and runs >= 4:
+        with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
+            errors = list(pool.map(_one_run, [(run_function, s) for s in seeds], chunksize=max(1, runs // (4 * workers))))
+    else:
+        errors = [run_function(s) for s in seeds]
+    errors = np.atleast_2d(np.array(errors, dtype=float))
+    if errors.shape[0] != runs:
+        errors = errors.T
+    return Repeatability(errors, float(np.max(np.abs(errors))), float(np.max(np.std(errors, axis=0))), runs)

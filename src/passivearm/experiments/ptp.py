@@ -1,0 +1,70 @@
+"""The seed's point-to-point experiment (section 2.2, Fig. 2) and its 100-run repeatability study."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import numpy as np
+
+from ..analysis.sweeps import Repeatability, repeatability
+from ..models.two_link import TwoLinkArm
+from ..plan import PTPPlan, goal_from_tip, plan_ptp, ptp_errors
+from ..sim import SimulationResult, make_plant, simulate
+from .scenarios import DT, IDEAL, REALISTIC, Variant, seed_start
+
+#: The default PTP goal [rad] (phi, psi) from the seed's start posture (the seed gives no numbers).
+PTP_GOAL = (0.5, 0.9)
+#: Torque limit the planner respects [N m] (the realistic actuator's).
+PTP_TORQUE_LIMIT = REALISTIC.actuator.torque_limit
+
+
+@dataclasses.dataclass(frozen=True)
+class PTPRun:
+    """A planned and simulated point-to-point move."""
+
+    plan: PTPPlan
+    result: SimulationResult
+    passive_error: float
+    active_error: float
+    brakes_on: bool
+
+
+def _tolerances(variant: Variant):
+    """Settling tests of the plan: tight for exact sensing, one encoder count for real encoders."""
+    counts = variant.sensors.counts_per_rev
+    if counts is None:
+        return 1e-7, 1e-6
+    return tuple(1.01 * 2 * math.pi / c for c in counts), 0.02
+
+
+def make_ptp_plan(goal=None, *, goal_xy=None, elbow: str = "down", variant: Variant = IDEAL, lam: float = 12.0) -> PTPPlan:
+    """Plan the seed arm's move from x = 0.4 m, y = 0 to a joint goal or (by IK) a tip goal."""
+    model = TwoLinkArm()
+    q0 = seed_start(model)
+    if goal_xy is not None:
+        goal = goal_from_tip(model, goal_xy, elbow=elbow)
+    goal = PTP_GOAL if goal is None else goal
+    position_tol, velocity_tol = _tolerances(variant)
+    return plan_ptp(model, q0, goal, lam=lam, dt=DT, torque_limit=PTP_TORQUE_LIMIT,
+                    position_tol=position_tol, velocity_tol=velocity_tol)
+
+
+def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, engine: str = "native",
+             seed: int = 0) -> PTPRun:
+    """Simulate ``plan`` on the seed's arm (with an unmodelled ``payload``) under ``variant``."""
+    plant = make_plant(TwoLinkArm(payload=payload), engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
+    result = simulate(plant, plan.phases(), plan.q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed)
+    errors = ptp_errors(plan, result)
+    return PTPRun(plan, result, errors["passive_error"], errors["active_error"], errors["brakes_on"])
+
+
+def _passive_errors(plan: PTPPlan, variant: Variant, seed: int) -> np.ndarray:
+    run = run_plan(plan, variant=variant, seed=seed)
+    return np.array([math.remainder(run.result.q[-1, j] - plan.goal[j], 2 * math.pi) for j in plan.arm.passive])
+
+
+def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REALISTIC, workers: int | None = None) -> Repeatability:
+    """Run ``plan`` ``runs`` times with different noise seeds (the seed: 100 runs, std 1.7e-4 rad)."""
+    return repeatability(functools.partial(_passive_errors, plan, variant), runs, workers=workers)
