@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: venv
-	$(BIN)/passivearm coupling
+	$(BIN)/passivearm reproduce --out results
 
 test: venv
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q

@@ -7,6 +7,7 @@ import math
 import pathlib
 import sys
 import tempfile
+import time
 
 import numpy as np
 
@@ -165,6 +166,40 @@ def _ptp(args) -> int:
     return 0
 
 
+def _reproduce(args) -> int:
+    from .experiments.reproduce import FULL, QUICK, reproduce
+    from .report import markdown_table
+
+    out = _out_dir(args.out)
+    start = time.perf_counter()
+    metrics = reproduce(out, config=QUICK if args.quick else FULL, progress=None if args.quiet else sys.stderr,
+                        extra=_extra_tasks())
+    print(markdown_table(metrics))
+    print(f"wrote {out / 'report.html'}, {out / 'metrics.json'} and the figures in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def _extra_tasks():
+    try:
+        from .experiments.beyond import TASKS
+    except ImportError:
+        return ()
+    return TASKS
+
+
+def _singularity_map(args) -> int:
+    from .analysis import singularity_map
+    from .viz import save, singularity_figure
+
+    out = _out_dir(args.out)
+    smap = singularity_map(TwoLinkArm(payload=args.payload), resolution=args.resolution, elbow=args.elbow)
+    save(singularity_figure(smap, start=START_XY), out / "singularity_map.png")
+    for key, value in smap.complementarity().items():
+        print(f"  {key}: {value:.4g}")
+    print(f"wrote {out / 'singularity_map.png'}")
+    return 0
+
+
 def _run_options(p, *, duration: float) -> None:
     p.add_argument("--controlled", choices=("x", "y"), required=True, help="the controlled tip coordinate")
     p.add_argument("--duration", type=_nonnegative, default=duration, help=f"run length [s] (default {duration:g})")
@@ -212,6 +247,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="noise seed of the first run")
     p.add_argument("--out", default="results/ptp", help="output folder (default results/ptp)")
     p.set_defaults(run=_ptp)
+
+    p = commands.add_parser("reproduce", help="every experiment of the seed: figures, metrics.json, report.html")
+    p.add_argument("--out", default="results", help="output folder (default results)")
+    p.add_argument("--quick", action="store_true", help="a short configuration (fewer runs, shorter, coarser)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(run=_reproduce)
+
+    p = commands.add_parser("singularity-map", help="the seed's Fig. 8: dynamic singular points over the workspace")
+    p.add_argument("--resolution", type=int, default=501, help="grid points per axis (default 501)")
+    p.add_argument("--elbow", choices=ELBOWS, default="down", help="posture of the map (default down)")
+    p.add_argument("--payload", type=_nonnegative, default=0.0, help="tip payload [kg]")
+    p.add_argument("--out", default="results/singularity", help="output folder")
+    p.set_defaults(run=_singularity_map)
     return parser
 
 

@@ -4,3 +4,11 @@ from .sweeps import Repeatability, repeatability
 from .metrics import StepMetrics, TrackingMetrics, max_deviation, step_metrics, tracking_metrics
 
 __all__ = ["Repeatability", "repeatability", "StepMetrics", "TrackingMetrics", "max_deviation", "step_metrics", "tracking_metrics"]
+
+from .singularity import (  # noqa: E402
+    SingularityMap, direct_form_multiplications, eq14_multiplications, literal_eq14_multiplications, singularity_map,
+    two_link_measure,
+)
+
+__all__ += ["SingularityMap", "direct_form_multiplications", "eq14_multiplications", "literal_eq14_multiplications",
+            "singularity_map", "two_link_measure"]

@@ -2,12 +2,12 @@
 
 from .ptp import PTP_GOAL, PTPRun, make_ptp_plan, ptp_repeatability, run_plan
 from .scenarios import (
-    DEFAULT_LAMBDA, IDEAL, REALISTIC, START_XY, VARIANTS, ScenarioRun, Variant, seed_start, step_scenario,
+    DEFAULT_LAMBDA, IDEAL, REALISTIC, START_XY, VARIANTS, ScenarioRun, Variant, ramp_scenario, seed_start, step_scenario,
     track_scenario,
 )
 
 __all__ = [
     "PTP_GOAL", "PTPRun", "make_ptp_plan", "ptp_repeatability", "run_plan",
-    "DEFAULT_LAMBDA", "IDEAL", "REALISTIC", "START_XY", "VARIANTS", "ScenarioRun", "Variant", "seed_start",
+    "DEFAULT_LAMBDA", "IDEAL", "REALISTIC", "START_XY", "VARIANTS", "ScenarioRun", "Variant", "ramp_scenario", "seed_start",
     "step_scenario", "track_scenario",
 ]

@@ -124,3 +124,38 @@ def track_scenario(controlled: str, *, amplitude: float = 0.05, rise: float = 1.
                   engine=engine, elbow=elbow, seed=seed, label=f"track {controlled}")
     metrics = tracking_metrics(result, controlled) if not result.stopped else None
     return ScenarioRun(f"triangle tracking of {controlled}", controlled, compensating, result, metrics)
+
+
+def ramp_scenario(*, speed: float = 0.1, accel_time: float = 0.3, track_time: float = 1.2, lam: float = DEFAULT_LAMBDA,
+                  variant: Variant = IDEAL, engine: str = "native", elbow: str = "down", seed: int = 0) -> ScenarioRun:
+    """The seed's Fig. 7: y rises at constant velocity; the initial acceleration is done with the
+    passive joint braked (phi is ramped to the speed that gives the tip ``speed`` in y), then the
+    brake is released and y tracks the ramp through dynamic coupling."""
+    from ..control import BrakeLockedController
+    from ..plan import Ramp, VelocityRamp
+
+    model = TwoLinkArm()
+    q0 = seed_start(model, elbow)
+    L = model.L
+
+    def dy_dphi(phi):  # with psi held, y = L sin(phi) + L sin(phi + psi0)
+        return L * (math.cos(phi) + math.cos(phi + q0[1]))
+
+    omega = speed / dy_dphi(q0[0])
+    for _ in range(50):  # the phi speed that gives the tip y speed at the moment of release
+        ramp = VelocityRamp([q0[0]], [omega], accel_time)
+        omega = speed / dy_dphi(ramp.at(accel_time)[0][0])
+    ramp = VelocityRamp([q0[0]], [omega], accel_time)
+    phi_release = ramp.at(accel_time)[0][0]
+    y_release = L * (math.sin(phi_release) + math.sin(phi_release + q0[1]))
+    gains = triple_pole_gains(lam)
+    limit = variant.actuator.torque_limit
+    accelerate = BrakeLockedController(model, ramp, gains, dt=DT, torque_limit=limit)
+    track = OperationalController(model, ("y",), Ramp([y_release], [speed], t0=accel_time), gains, dt=DT,
+                                  torque_limit=limit, tol=SINGULARITY_GUARD)
+    plant = make_plant(TwoLinkArm(), engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
+    phases = [Phase(accel_time, accelerate, (True,), "psi braked: initial acceleration"),
+              Phase(track_time, track, (False,), "released: y tracks the ramp")]
+    result = simulate(plant, phases, q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed)
+    metrics = tracking_metrics(result, "y", start_time=accel_time) if "y" in result.reference else None
+    return ScenarioRun(f"constant-velocity y, {speed:g} m/s", "y", "x", result, metrics)

@@ -175,3 +175,46 @@ def repeatability_figure(errors, *, paper_std: float | None = None, paper_error:
     ax.legend(fontsize=8, loc="best")
     ax.grid(True, alpha=0.3)
     return fig
+
+
+def singularity_figure(smap, *, start=None, title: str = "dynamic singular points (seed Fig. 8)"):
+    """|singularity measure| of y and x control over the workspace, singular curves in black;
+    the other coordinate's singular curves dashed, to show that they alternate."""
+    fig, axes = plt.subplots(1, 2, figsize=(11.0, 5.0), constrained_layout=True)
+    X, Y = np.meshgrid(smap.x, smap.y)
+    for ax, name in zip(axes, ("y", "x")):
+        other = "x" if name == "y" else "y"
+        values = np.abs(smap.measure[name])
+        image = ax.pcolormesh(X, Y, values, cmap="magma", vmin=0.0, vmax=1.0, shading="auto")
+        ax.contour(X, Y, smap.measure[name], levels=[0.0], colors="cyan", linewidths=2.0)
+        ax.contour(X, Y, smap.measure[other], levels=[0.0], colors="white", linewidths=1.0, linestyles="--")
+        theta = np.linspace(0, 2 * np.pi, 400)
+        reach = smap.x[-1]
+        ax.plot(reach * np.cos(theta), reach * np.sin(theta), color="0.5", lw=0.8)
+        if start is not None:
+            ax.plot(*start, "o", color="lime", ms=6, label="start x = 0.4 m, y = 0")
+        ax.plot([], [], color="cyan", lw=2, label=f"singular for {name} control")
+        ax.plot([], [], color="white", ls="--", lw=1, label=f"singular for {other} control")
+        ax.set_aspect("equal")
+        ax.set_xlabel("tip x [m]")
+        ax.set_ylabel("tip y [m]")
+        ax.set_title(f"({'a' if name == 'y' else 'b'}) controlled coordinate: {name} (elbow {smap.elbow})")
+        ax.legend(fontsize=8, loc="lower left", facecolor="0.85")
+        fig.colorbar(image, ax=ax, shrink=0.8, label="|singularity measure| (0 = singular)")
+    fig.suptitle(title)
+    return fig
+
+
+def operation_count_figure(table, *, title: str = "multiplications of the coupling law"):
+    """Multiplication counts against n: the seed's formula, the literal eq. (14), the direct form."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
+    n = [row["n"] for row in table]
+    ax.plot(n, [row["seed_formula"] for row in table], "o-", label="seed's formula for eq. (14)")
+    ax.plot(n, [row["literal_eq14"] for row in table], "s--", label="eq. (14) as transcribed (our count)")
+    ax.plot(n, [row["direct_form"] for row in table], "^-", label="direct form (LU of [M_P; J_C])")
+    ax.set_xlabel("joints n (r = ceil(n / 2) actuators)")
+    ax.set_ylabel("multiplications per control step")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig

@@ -1,0 +1,124 @@
+"""Dynamic singular points over the workspace (the seed's Fig. 8), computed on whole grids at once."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..errors import ConfigurationError
+from ..models.two_link import TwoLinkArm
+
+
+def two_link_measure(arm: TwoLinkArm, phi, psi, controlled: str) -> np.ndarray:
+    """Singularity measure (Hadamard ratio of [M_P; J_C], as :func:`passivearm.dynamic_singularity`)
+    of the 2-DOF arm for ``controlled`` in ``("x", "y", "q:phi", "q:psi")``, on arrays of angles."""
+    phi, psi = np.broadcast_arrays(np.asarray(phi, dtype=float), np.asarray(psi, dtype=float))
+    L = arm.L
+    M12 = arm._B + arm._k * np.cos(psi)
+    M22 = np.full_like(M12, arm._B)
+    if controlled == "x":
+        j0, j1 = -L * (np.sin(phi) + np.sin(phi + psi)), -L * np.sin(phi + psi)
+    elif controlled == "y":
+        j0, j1 = L * (np.cos(phi) + np.cos(phi + psi)), L * np.cos(phi + psi)
+    elif controlled == "q:phi":
+        j0, j1 = np.ones_like(phi), np.zeros_like(phi)
+    elif controlled == "q:psi":
+        j0, j1 = np.zeros_like(phi), np.ones_like(phi)
+    else:
+        raise ConfigurationError(f"controlled must be one of 'x', 'y', 'q:phi', 'q:psi', got {controlled!r}")
+    det = M12 * j1 - M22 * j0
+    scale = np.hypot(M12, M22) * np.hypot(j0, j1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(scale > 0, det / scale, 0.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class SingularityMap:
+    """Singularity measures of x and y control over a Cartesian grid of tip positions (one elbow).
+
+    Attributes
+    ----------
+    x, y : (nx,), (ny,) ndarray
+        Grid of tip positions [m].
+    measure : dict of str to (ny, nx) ndarray
+        Signed measure for ``"x"`` and ``"y"`` control; NaN outside the workspace.
+    elbow : str
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    measure: dict
+    elbow: str
+
+    def complementarity(self, threshold: float = 0.02) -> dict:
+        """The seed's observation in numbers: where one coordinate is (nearly) not controllable, the other is.
+
+        Returns, for each coordinate c, the fraction of workspace points with |s_c| < threshold and
+        the smallest |s_other| among them; and the smallest max(|s_x|, |s_y|) over points away
+        from the kinematic singularities (|sin psi| > 0.05).
+        """
+        sx, sy = np.abs(self.measure["x"]), np.abs(self.measure["y"])
+        inside = np.isfinite(sx) & np.isfinite(sy)
+        regular = inside & (np.abs(np.sin(self.psi)) > 0.05)
+        out = {}
+        for name, mine, theirs in (("x", sx, sy), ("y", sy, sx)):
+            near = regular & (mine < threshold)
+            out[f"{name}_near_singular_fraction"] = float(near.sum() / max(1, regular.sum()))
+            out[f"min_other_where_{name}_singular"] = float(theirs[near].min()) if near.any() else float("nan")
+        out["min_max_measure"] = float(np.max([sx, sy], axis=0)[regular].min())
+        out["threshold"] = threshold
+        return out
+
+    @property
+    def psi(self) -> np.ndarray:
+        return self._psi
+
+
+def singularity_map(arm: TwoLinkArm, *, resolution: int = 401, elbow: str = "down") -> SingularityMap:
+    """Measures of x and y control over the 2-DOF arm's workspace, vectorised (no loop per point)."""
+    if not isinstance(arm, TwoLinkArm):
+        raise ConfigurationError("singularity_map covers the closed-form 2-DOF arm; use dynamic_singularity per state otherwise")
+    if elbow not in ("down", "up"):
+        raise ConfigurationError(f"elbow must be 'down' or 'up', got {elbow!r}")
+    reach = 2.0 * arm.L
+    x = np.linspace(-reach, reach, resolution)
+    y = np.linspace(-reach, reach, resolution)
+    X, Y = np.meshgrid(x, y)
+    L = arm.L
+    c = (X**2 + Y**2 - 2 * L * L) / (2 * L * L)
+    inside = np.abs(c) <= 1.0
+    psi = np.arccos(np.clip(c, -1.0, 1.0)) * (1.0 if elbow == "down" else -1.0)
+    phi = np.arctan2(Y, X) - np.arctan2(L * np.sin(psi), L + L * np.cos(psi))
+    measure = {}
+    for name in ("x", "y"):
+        values = two_link_measure(arm, phi, psi, name)
+        measure[name] = np.where(inside, values, np.nan)
+    result = SingularityMap(x, y, measure, elbow)
+    object.__setattr__(result, "_psi", np.where(inside, psi, np.nan))
+    return result
+
+
+def eq14_multiplications(n: int, r: int) -> int:
+    """The seed's count of multiplications in eq. (14) (section 5.2): n^3 - 2n^2 r + n r^2 + 7n^2 - 3nr + 2r^2."""
+    return n**3 - 2 * n**2 * r + n * r**2 + 7 * n**2 - 3 * n * r + 2 * r**2
+
+
+def literal_eq14_multiplications(n: int, r: int) -> int:
+    """Multiplications of eq. (14) evaluated left to right as :func:`passivearm.eq14_torque` does,
+    given M, b, H = J^-1 and Jdot qd (the (n - r) x (n - r) inverse not counted, as in the seed).
+
+    M1 H1 (r n (n-r)), M2 H1 (n (n-r)^2), (M1 H1)(M2 H1)^-1 (r (n-r)^2), G M2 (r (n-r) n),
+    H2 ydd (n r), H (Jdot qd) (n^2), (M1 - G M2)(...) (r n), G b2 (r (n-r)).
+    """
+    k = n - r
+    return r * n * k + n * k * k + r * k * k + r * k * n + n * r + n * n + r * n + r * k
+
+
+def direct_form_multiplications(n: int, r: int) -> int:
+    """Multiplications and divisions of the direct form: LU of the n x n system (n^3/3 - n/3 mults
+    and n(n-1)/2 divisions), the two triangular solves (n^2 - n mults, n divisions) and
+    tau = M_A qdd (r n); assembling [M_P; J_C] needs none."""
+    lu = (n**3 - n) // 3 + n * (n - 1) // 2
+    solves = n * n - n + n
+    return lu + solves + r * n

@@ -1,0 +1,242 @@
+"""``passivearm reproduce``: every experiment of the seed, ideal and realistic, with figures,
+``metrics.json`` and a self-contained ``report.html``."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import pathlib
+import tempfile
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..analysis import (direct_form_multiplications, eq14_multiplications, literal_eq14_multiplications,
+                        singularity_map)
+from ..models.two_link import TwoLinkArm
+from ..viz import (operation_count_figure, plot_response, ptp_figure, repeatability_figure, save, singularity_figure,
+                   step_figure, stick_diagram)
+from .ptp import make_ptp_plan, ptp_repeatability, run_plan
+from .scenarios import IDEAL, REALISTIC, START_XY, ramp_scenario, step_scenario, track_scenario
+
+#: The seed's hardware figures (sections 2.2, 5.2 and 5.4) [m, rad].
+PAPER = {
+    "step_y": 0.14e-3, "step_x": 0.08e-3, "step_y_payload": 0.24e-3, "step_x_payload": 0.18e-3,
+    "ptp_passive_error": 1.3e-3, "ptp_repeatability_std": 1.7e-4,
+}
+STEP_CASES = {  # name: (controlled, target [m], payload [kg])
+    "step_y": ("y", 0.05, 0.0), "step_x": ("x", 0.45, 0.0),
+    "step_y_payload": ("y", 0.05, 0.5), "step_x_payload": ("x", 0.45, 0.5),
+}
+STEP_KEYS = ("final_error", "settling_time", "overshoot", "max_abs_torque")
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    """How much to run: the full study, or a short one for tests."""
+
+    step_duration: float = 3.0
+    track_duration: float = 3.0
+    ptp_runs: int = 100
+    map_resolution: int = 501
+    quick: bool = False
+
+
+FULL = Config()
+QUICK = Config(step_duration=2.5, track_duration=1.6, ptp_runs=4, map_resolution=101, quick=True)
+
+
+def _finite(value):
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+class _Progress:
+    def __init__(self, total: int, stream):
+        self.total, self.done, self.stream = total, 0, stream
+        self.start = time.perf_counter()
+
+    def __call__(self, label: str):
+        self.done += 1
+        if self.stream is not None:
+            elapsed = time.perf_counter() - self.start
+            print(f"[{self.done:2d}/{self.total}] {elapsed:6.1f} s  {label}", file=self.stream, flush=True)
+
+
+def _write_json(path: pathlib.Path, data) -> None:
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(handle, "w") as stream:
+        json.dump(data, stream, indent=2, sort_keys=False)
+        stream.write("\n")
+    os.replace(temporary, path)
+
+
+def reproduce(out, *, config: Config = FULL, progress=None, extra=()) -> dict:
+    """Run every experiment, write figures, ``metrics.json`` and ``report.html`` into ``out``.
+
+    Parameters
+    ----------
+    out : path
+        Output folder (created).
+    config : Config
+        ``FULL`` (the default) or ``QUICK``.
+    progress : text stream, optional
+        Where to print one line per finished task (e.g. ``sys.stderr``).
+    extra : sequence of callables
+        ``task(out, config) -> (metrics key, metrics dict, [figure entries])`` run after the seed's
+        experiments (the beyond-the-seed studies).
+
+    Returns
+    -------
+    dict
+        The metrics written to ``metrics.json``.
+    """
+    from ..report import write_report
+
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    tick = _Progress(11 + len(extra), progress)
+    metrics: dict = {"units": "SI: m, s, rad, N m", "config": dataclasses.asdict(config)}
+    figures = []  # (file, caption)
+
+    # Fig. 5 and section 5.4: step responses, ideal and realistic, with and without the payload.
+    for name, (controlled, target, payload) in STEP_CASES.items():
+        runs = {v.name: step_scenario(controlled, target, duration=config.step_duration, payload=payload, variant=v)
+                for v in (IDEAL, REALISTIC)}
+        entry = {}
+        for variant, run in runs.items():
+            values = run.metrics.as_dict() if run.metrics else {}
+            entry[variant] = {key: values.get(key) for key in STEP_KEYS}
+            if run.compensating_deviation is not None:
+                entry[variant]["compensating_deviation"] = run.compensating_deviation
+        entry["paper"] = {"final_error": PAPER[name]}
+        metrics[name] = entry
+        ideal = runs["ideal"]
+        payload_text = f", unmodelled {payload:g} kg tip weight" if payload else ""
+        fig = step_figure(ideal.result, controlled, ideal.compensating, overlay=runs["realistic"].result,
+                          overlay_label="(realistic)",
+                          title=f"step {controlled} -> {target:g} m{payload_text} (seed Fig. 5{', sec. 5.4' if payload else ''})")
+        save(fig, out / f"{name}.png")
+        figures.append((f"{name}.png", f"Step response, {controlled} controlled{payload_text}: ideal (solid), "
+                                       f"realistic (thin), reference dotted. Torque and compensating {ideal.compensating} below."))
+        tick(f"step {name}")
+
+    # Fig. 6: triangle tracking.
+    for controlled in ("y", "x"):
+        runs = {v.name: track_scenario(controlled, duration=config.track_duration, variant=v) for v in (IDEAL, REALISTIC)}
+        metrics[f"tracking_{controlled}"] = {k: run.metrics.as_dict() for k, run in runs.items()}
+        fig, ax = plt.subplots(figsize=(6.6, 3.8), constrained_layout=True)
+        plot_response(runs["ideal"].result, [controlled], ax=ax)
+        ax.plot(runs["realistic"].result.t, runs["realistic"].result.coordinate(controlled), lw=0.9, alpha=0.8,
+                label=f"{controlled} (realistic)")
+        ax.legend(fontsize=8)
+        ax.set_title(f"tracking of a triangle reference, {controlled} controlled (seed Fig. 6)")
+        save(fig, out / f"tracking_{controlled}.png")
+        figures.append((f"tracking_{controlled}.png", f"Fig. 6: {controlled} follows the constant-velocity triangle "
+                                                      "(dotted) except just after the velocity jumps."))
+        tick(f"tracking {controlled}")
+
+    # Fig. 7: constant-velocity y with the initial acceleration done braked.
+    ramp = ramp_scenario()
+    metrics["ramp_y"] = {"ideal": ramp.metrics.as_dict() if ramp.metrics else None}
+    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.6), constrained_layout=True)
+    stick_diagram(TwoLinkArm(), ramp.result, every=0.06, ax=axes[0], title="motion while y rises at 0.1 m/s (seed Fig. 7)")
+    plot_response(ramp.result, ["y"], ax=axes[1])
+    axes[1].set_title("y against its ramp; psi braked during the initial acceleration")
+    save(fig, out / "fig7_ramp.png")
+    figures.append(("fig7_ramp.png", "Fig. 7: stick diagram while y tracks a constant velocity; the first 0.3 s "
+                                     "accelerate phi with the passive joint braked."))
+    tick("Fig. 7 ramp")
+
+    # Fig. 2 and section 2.2: point-to-point, ideal and realistic, and the repeatability study.
+    ptp_metrics = {}
+    for variant in (IDEAL, REALISTIC):
+        plan = make_ptp_plan(variant=variant)
+        run = run_plan(plan, variant=variant)
+        if variant is IDEAL:
+            ptp_metrics["ideal"] = {"passive_error": run.passive_error, "repeatability_std": 0.0, "runs": 1,
+                                    "active_error": run.active_error, "brakes_on": run.brakes_on}
+            fig, ax = plt.subplots(figsize=(5.8, 5.6), constrained_layout=True)
+            stick_diagram(plan.arm, run.result, every=0.08, ax=ax, title="point-to-point positioning (seed Fig. 2)")
+            save(fig, out / "fig2_ptp_stick.png")
+            save(ptp_figure(run.result, plan, title="point-to-point: the three periods (ideal)"), out / "ptp_joints.png")
+            figures.append(("fig2_ptp_stick.png", "Fig. 2: point-to-point move from x = 0.4 m, y = 0 to "
+                                                  f"phi = {plan.goal[0]:.2f}, psi = {plan.goal[1]:.2f} rad."))
+            figures.append(("ptp_joints.png", "The three periods of section 2.2: brakes on, released while psi moves "
+                                              "through coupling, on again while phi is positioned."))
+            tick("PTP ideal")
+        else:
+            study = ptp_repeatability(plan, runs=config.ptp_runs, variant=variant)
+            ptp_metrics["realistic"] = study.as_dict()
+            save(repeatability_figure(study.errors, paper_std=PAPER["ptp_repeatability_std"],
+                                      paper_error=PAPER["ptp_passive_error"],
+                                      title=f"final passive joint error over {study.runs} realistic runs"),
+                 out / "ptp_repeatability.png")
+            figures.append(("ptp_repeatability.png", f"{study.runs} runs with different noise seeds against the "
+                                                     "seed's hardware accuracy and repeatability."))
+            tick(f"PTP repeatability ({study.runs} runs)")
+    ptp_metrics["paper"] = {"passive_error": PAPER["ptp_passive_error"], "repeatability_std": PAPER["ptp_repeatability_std"]}
+    metrics["ptp"] = ptp_metrics
+
+    # Fig. 8: dynamic singular points over the workspace.
+    smap = singularity_map(TwoLinkArm(), resolution=config.map_resolution)
+    metrics["singularity_map"] = smap.complementarity()
+    save(singularity_figure(smap, start=START_XY), out / "fig8_singularity.png")
+    figures.append(("fig8_singularity.png", "Fig. 8: dynamic singular points for y (a) and x (b) control; the two "
+                                            "sets of curves alternate, so where one coordinate is not controllable "
+                                            "the other is."))
+    tick("Fig. 8 singularity map")
+
+    # Operation count of eq. (14).
+    table = []
+    for n in range(2, 9):
+        r = math.ceil(n / 2)
+        table.append({"n": n, "r": r, "seed_formula": eq14_multiplications(n, r),
+                      "literal_eq14": literal_eq14_multiplications(n, r), "direct_form": direct_form_multiplications(n, r)})
+    metrics["operation_count"] = table
+    save(operation_count_figure(table), out / "operation_count.png")
+    figures.append(("operation_count.png", "Multiplications per control step: the seed's formula for eq. (14), "
+                                           "our count of eq. (14) as written, and the direct form we compute."))
+    tick("operation count")
+
+    for task in extra:
+        key, entry, new_figures = task(out, config)
+        metrics[key] = entry
+        figures.extend(new_figures)
+        tick(key)
+
+    metrics["assumptions"] = assumptions()
+    _write_json(out / "metrics.json", _clean(metrics))
+    write_report(out / "report.html", metrics, figures, out)
+    return metrics
+
+
+def assumptions() -> dict:
+    """The "realistic" variant in words and numbers (also in the README)."""
+    s, a = REALISTIC.sensors, REALISTIC.actuator
+    return {
+        "encoders_counts_per_rev": {"phi (active, 2000 lines x4 on the motor, 1:100 harmonic drive)": s.counts_per_rev[0],
+                                    "psi (passive, 2048 lines x4 on the joint)": s.counts_per_rev[1]},
+        "velocity": f"backward difference of encoder positions over one 2 ms sample, first-order low-pass {s.velocity_cutoff_hz:g} Hz",
+        "torque_noise_std_Nm": a.torque_noise,
+        "torque_limit_Nm": a.torque_limit,
+        "passive_coulomb_friction_Nm": REALISTIC.passive_coulomb,
+        "sample_period_s": 0.002,
+        "controller_model": "Table 1 exactly (the plant adds the payload and the friction it does not know)",
+    }
+
+
+def _clean(value):
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return _finite(float(value))
+    return value

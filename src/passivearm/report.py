@@ -1,0 +1,112 @@
+"""The self-contained HTML report of ``passivearm reproduce``: every figure inlined, the table of
+the seed's hardware figures against our ideal and realistic results, and the assumptions."""
+
+from __future__ import annotations
+
+import base64
+import html
+import os
+import pathlib
+import tempfile
+
+_ROWS = [  # (label, metrics key, variant field, paper value path, unit scale, unit)
+    ("Step y -> 0.05 m: error after convergence", "step_y", "final_error", "mm"),
+    ("Step x -> 0.45 m: error after convergence", "step_x", "final_error", "mm"),
+    ("Step y, unmodelled 0.5 kg: error", "step_y_payload", "final_error", "mm"),
+    ("Step x, unmodelled 0.5 kg: error", "step_x_payload", "final_error", "mm"),
+    ("Tracking y (triangle): RMS error", "tracking_y", "rms_error", "mm"),
+    ("Tracking x (triangle): RMS error", "tracking_x", "rms_error", "mm"),
+    ("PTP: passive joint error", "ptp", "passive_error", "mrad"),
+    ("PTP: repeatability (std of the passive angle)", "ptp", "repeatability_std", "mrad"),
+]
+
+
+def _format(value, unit: str) -> str:
+    if value is None:
+        return "&mdash;"
+    scaled = value * 1e3
+    return f"{scaled:.3g} {unit}" if abs(scaled) >= 1e-3 or scaled == 0 else f"{scaled:.2e} {unit}"
+
+
+def results_table(metrics: dict) -> str:
+    """The comparison table as HTML (also used for the README)."""
+    lines = ["<table id='results'>", "<tr><th>experiment</th><th>seed (hardware)</th><th>ours, ideal</th>"
+             "<th>ours, realistic</th></tr>"]
+    for label, key, field, unit in _ROWS:
+        entry = metrics.get(key, {})
+        paper = entry.get("paper", {}).get(field)
+        ideal = (entry.get("ideal") or {}).get(field)
+        realistic = (entry.get("realistic") or {}).get(field)
+        lines.append(f"<tr><td>{html.escape(label)}</td><td>{_format(paper, unit)}</td>"
+                     f"<td>{_format(ideal, unit)}</td><td>{_format(realistic, unit)}</td></tr>")
+    lines.append("</table>")
+    return "\n".join(lines)
+
+
+def markdown_table(metrics: dict) -> str:
+    """The same table in Markdown."""
+    lines = ["| experiment | seed (hardware) | ours, ideal | ours, realistic |", "|---|---|---|---|"]
+    for label, key, field, unit in _ROWS:
+        entry = metrics.get(key, {})
+        cells = [entry.get("paper", {}).get(field), (entry.get("ideal") or {}).get(field),
+                 (entry.get("realistic") or {}).get(field)]
+        lines.append(f"| {label} | " + " | ".join(_format(c, unit).replace("&mdash;", "—") for c in cells) + " |")
+    return "\n".join(lines)
+
+
+_STYLE = """
+body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; color: #222; line-height: 1.45; }
+table { border-collapse: collapse; margin: 1em 0; }
+th, td { border: 1px solid #bbb; padding: 0.35em 0.7em; text-align: right; }
+th:first-child, td:first-child { text-align: left; }
+figure { margin: 1.5em 0; }
+figure img { max-width: 100%; border: 1px solid #ddd; }
+figcaption { font-size: 0.92em; color: #444; }
+code { background: #f3f3f3; padding: 0 0.2em; }
+"""
+
+_CHECK = """
+<script>
+window.addEventListener('load', function () {
+  var images = Array.prototype.slice.call(document.images);
+  var ok = images.filter(function (img) { return img.complete && img.naturalWidth > 0; }).length;
+  document.body.setAttribute('data-images', ok + '/' + images.length);
+});
+</script>
+"""
+
+
+def write_report(path, metrics: dict, figures, folder) -> pathlib.Path:
+    """Write ``report.html`` with every figure inlined as a data URI (atomically)."""
+    path, folder = pathlib.Path(path), pathlib.Path(folder)
+    parts = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+             "<title>passivearm: reproduction of Arai &amp; Tachi</title>", f"<style>{_STYLE}</style>", _CHECK,
+             "</head><body>",
+             "<h1>Dynamic control of a manipulator with passive joints: reproduction</h1>",
+             "<p>Every experiment of the seed (Arai &amp; Tachi) on its two-link arm (Table 1), simulated with an "
+             "exact model (<em>ideal</em>) and with stated sensor and actuator assumptions (<em>realistic</em>). "
+             "The seed's figures are hardware measurements.</p>",
+             "<h2>Results</h2>", results_table(metrics), "<h2>Assumptions behind \"realistic\"</h2><ul>"]
+    for key, value in metrics.get("assumptions", {}).items():
+        if isinstance(value, dict):
+            value = "; ".join(f"{k}: {v:g}" if isinstance(v, float) else f"{k}: {v}" for k, v in value.items())
+        parts.append(f"<li><code>{html.escape(key)}</code>: {html.escape(str(value))}</li>")
+    parts.append("</ul>")
+    smap = metrics.get("singularity_map")
+    if smap:
+        parts.append(
+            "<h2>Dynamic singular points</h2><p>Where |s<sub>y</sub>| &lt; {t:g}, the smallest |s<sub>x</sub>| is "
+            "{a:.3f}; where |s<sub>x</sub>| &lt; {t:g}, the smallest |s<sub>y</sub>| is {b:.3f}: where one "
+            "coordinate is not controllable the other is (seed section 5.3).</p>".format(
+                t=smap["threshold"], a=smap["min_other_where_y_singular"], b=smap["min_other_where_x_singular"]))
+    parts.append("<h2>Figures</h2>")
+    for name, caption in figures:
+        data = base64.b64encode((folder / name).read_bytes()).decode("ascii")
+        parts.append(f"<figure><img alt='{html.escape(name)}' src='data:image/png;base64,{data}'>"
+                     f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+    parts.append("</body></html>")
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(handle, "w", encoding="utf-8") as stream:
+        stream.write("\n".join(parts))
+    os.replace(temporary, path)
+    return path

@@ -1,0 +1,80 @@
+"""`passivearm reproduce`: metrics.json schema, figures, and the HTML report in a real browser."""
+
+import json
+import math
+import shutil
+import subprocess
+
+import pytest
+
+from passivearm.analysis import eq14_multiplications, literal_eq14_multiplications, singularity_map
+from passivearm.cli import main
+from passivearm.models import TwoLinkArm
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    assert main(["reproduce", "--quick", "--quiet", "--out", str(out)]) == 0
+    return out
+
+
+def test_metrics_json_has_the_contracted_keys(quick_run):
+    metrics = json.loads((quick_run / "metrics.json").read_text())
+    paper = {"step_y": 0.14e-3, "step_x": 0.08e-3, "step_y_payload": 0.24e-3, "step_x_payload": 0.18e-3}
+    for key, value in paper.items():
+        assert metrics[key]["paper"]["final_error"] == pytest.approx(value)  # seed sections 5.2 and 5.4
+        for variant in ("ideal", "realistic"):
+            assert set(metrics[key][variant]) >= {"final_error", "settling_time", "overshoot", "max_abs_torque"}
+            assert metrics[key][variant]["final_error"] >= 0
+    for key in ("tracking_y", "tracking_x"):
+        for variant in ("ideal", "realistic"):
+            assert metrics[key][variant]["rms_error"] <= metrics[key][variant]["max_error"]
+    for variant in ("ideal", "realistic"):
+        assert set(metrics["ptp"][variant]) >= {"passive_error", "repeatability_std", "runs"}
+    assert metrics["ptp"]["paper"] == {"passive_error": 1.3e-3, "repeatability_std": 1.7e-4}
+    assert metrics["ptp"]["realistic"]["runs"] == 4
+    # The ideal model converges far below the hardware figures.
+    assert metrics["step_y"]["ideal"]["final_error"] < 1e-6
+
+
+def test_every_figure_is_written(quick_run):
+    names = ["step_y", "step_x", "step_y_payload", "step_x_payload", "tracking_y", "tracking_x", "fig7_ramp",
+             "fig2_ptp_stick", "ptp_joints", "ptp_repeatability", "fig8_singularity", "operation_count"]
+    for name in names:
+        assert (quick_run / f"{name}.png").stat().st_size > 10_000, name
+    assert not [p for p in quick_run.iterdir() if p.name.startswith(".")]  # no half-written files
+
+
+def test_seed_observation_on_singular_points_holds_in_numbers():
+    # Seed section 5.3: where one coordinate is not controllable, the other is.
+    checks = singularity_map(TwoLinkArm(), resolution=301).complementarity(threshold=0.02)
+    assert checks["min_other_where_y_singular"] > 0.05
+    assert checks["min_other_where_x_singular"] > 0.05
+    assert 0.0 < checks["y_near_singular_fraction"] < 0.2
+
+
+def test_operation_count_formula():
+    # Seed section 5.2: eq. (14) takes n^3 - 2n^2 r + n r^2 + 7n^2 - 3nr + 2r^2 multiplications;
+    # for the 2-DOF arm (n = 2, r = 1): 8 - 8 + 2 + 28 - 6 + 2 = 26.
+    assert eq14_multiplications(2, 1) == 26
+    assert eq14_multiplications(6, 3) == 216 - 216 + 54 + 252 - 54 + 18
+    assert literal_eq14_multiplications(2, 1) > 0
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium on this machine: .ci/run installs Debian's chromium")
+def test_report_renders_in_headless_chromium(quick_run, tmp_path):
+    report = quick_run / "report.html"
+    command = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+               "--disable-background-networking", "--disable-component-update", "--disable-sync",
+               f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=10000", "--dump-dom",
+               report.as_uri()]
+    dom = subprocess.run(command, capture_output=True, text=True, timeout=120).stdout
+    assert "<table id=\"results\">" in dom or "<table id='results'>" in dom or 'id="results"' in dom
+    # The report's own script counts the images that loaded (complete, naturalWidth > 0).
+    marker = dom.split('data-images="')[1].split('"')[0]
+    loaded, total = (int(v) for v in marker.split("/"))
+    assert total == 12 and loaded == total
+    assert "0.14 mm" in dom and "1.3 mrad" in dom
