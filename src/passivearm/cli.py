@@ -200,6 +200,43 @@ def _singularity_map(args) -> int:
     return 0
 
 
+def _switch(args) -> int:
+    from .experiments.beyond import switching_figure, switching_scenario
+    from .viz import save
+
+    out = _out_dir(args.out)
+    candidates = tuple((name,) for name in args.candidates)
+    run = switching_scenario(args.goal_y, candidates=candidates)
+    metrics = run.metrics()
+    if run.alone.stopped:
+        print(f"y alone: STOPPED {run.alone.stopped}")
+    else:
+        print(f"y alone: reached y = {run.alone.coordinate('y')[-1]:.6f} m (no switching needed)")
+    print("planned sequence: " + " -> ".join(f"{', '.join(s.controlled)} to {', '.join(f'{v:.4g}' for v in s.target)}"
+                                            for s in run.plan.segments))
+    print(f"switching instants [s]: {', '.join(f'{t:.3f}' for t in metrics['switch_times']) or 'none'}")
+    print(f"switching: final |y - goal| = {metrics['switching_final_error']:.3g} m, "
+          f"min |singularity measure| {metrics['min_singularity_switching']:.3f}")
+    run.switching.to_csv(out / "trajectory.csv")
+    save(switching_figure(run), out / "switching.png")
+    print(f"wrote {out / 'trajectory.csv'} and {out / 'switching.png'}")
+    return 0
+
+
+def _adapt(args) -> int:
+    from .experiments.beyond import adaptive_figure, adaptive_scenario
+    from .viz import save
+
+    out = _out_dir(args.out)
+    run = adaptive_scenario(args.controlled, payload=args.payload, duration=args.duration)
+    for key, value in run.metrics().items():
+        print(f"  {key:>32}: {value:.6g}" if value is not None else f"  {key:>32}: not converged")
+    run.adaptive.to_csv(out / "trajectory.csv")
+    save(adaptive_figure(run), out / "adaptive.png")
+    print(f"wrote {out / 'trajectory.csv'} and {out / 'adaptive.png'}")
+    return 0
+
+
 def _run_options(p, *, duration: float) -> None:
     p.add_argument("--controlled", choices=("x", "y"), required=True, help="the controlled tip coordinate")
     p.add_argument("--duration", type=_nonnegative, default=duration, help=f"run length [s] (default {duration:g})")
@@ -253,6 +290,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="a short configuration (fewer runs, shorter, coarser)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(run=_reproduce)
+
+    p = commands.add_parser("switch", help="beyond the seed: reach y across a dynamic singular point by switching coordinates")
+    p.add_argument("--goal-y", type=_finite, default=0.2, help="goal of y [m] from x = 0.4 m, y = 0 (default 0.2)")
+    p.add_argument("--candidates", nargs="+", default=["q:psi", "q:phi", "x"],
+                   help="coordinates the planner may switch to (default q:psi q:phi x)")
+    p.add_argument("--out", default="results/switch", help="output folder")
+    p.set_defaults(run=_switch)
+
+    p = commands.add_parser("adapt", help="beyond the seed: identify the tip payload online during a step")
+    p.add_argument("--controlled", choices=("x", "y"), default="y", help="the controlled coordinate (default y)")
+    p.add_argument("--payload", type=_nonnegative, default=0.5, help="true, unmodelled payload [kg] (default 0.5)")
+    p.add_argument("--duration", type=_positive, default=3.0, help="run length [s]")
+    p.add_argument("--out", default="results/adapt", help="output folder")
+    p.set_defaults(run=_adapt)
 
     p = commands.add_parser("singularity-map", help="the seed's Fig. 8: dynamic singular points over the workspace")
     p.add_argument("--resolution", type=int, default=501, help="grid points per axis (default 501)")

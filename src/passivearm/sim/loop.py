@@ -159,8 +159,12 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 break
             applied = sensing.actuate(tau)
             record(state, applied, phase.brakes, getattr(cstate, "measure", nan), ref)
-            after = plant.advance(state, applied, dt, phase.brakes)
-            if not _isfinite(sum(after.q.tolist()) + sum(after.qd.tolist())):
+            try:
+                after = plant.advance(state, applied, dt, phase.brakes)
+                finite = _isfinite(sum(after.q.tolist()) + sum(after.qd.tolist()))
+            except (ValueError, OverflowError, ArithmeticError):  # math.cos(inf) and kin: the state blew up
+                finite = False
+            if not finite:
                 stopped = (f"the motion diverged after t = {t:.3f} s from q = {np.round(state.q, 4).tolist()} rad "
                            f"(no torque limit?); brakes engaged, motors off")
                 Q.pop(), QD.pop(), TAU.pop(), BRAKES.pop(), MEASURE.pop(), REFS.pop()

@@ -1,0 +1,235 @@
+"""Online identification of an unknown tip payload, and a controller whose model follows it
+(beyond the seed, section 5.4: "a real-time parameter identification or adaptive control").
+
+The payload m enters the dynamics linearly: the torques it adds are ``m phi(q, qd, qdd)`` with
+
+* the 2-DOF arm: ``phi = (M_1kg - M_0) qdd + (h_1kg - h_0)``, exact because eq. (17) with a tip
+  mass is affine in the mass;
+* a URDF arm: ``phi = Y_j(q, qd, qdd) pi_1``, from Pinocchio's joint-torque regressor ``Y``
+  (``computeJointTorqueRegressor``), ``j`` the joint carrying the tip frame and ``pi_1`` the
+  dynamic parameters of a 1 kg point mass at the tip.
+
+So ``u - M(q) qdd - b(q, qd) = m phi`` on every joint, with the *passive* rows known exactly:
+their torque is zero, so they need no torque measurement. The estimator runs recursive least
+squares with exponential forgetting on this scalar regression, after filtering both sides with
+the same first-order low-pass (the equation is linear in m, so the filter does not bias it), and
+only updates when the regressor is exciting enough. The estimate handed to the controller is
+clipped to ``[0, max_payload]``, so the controller never gets a non-physical model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ConfigurationError
+from ..models.base import Arm
+from ..models.two_link import TwoLinkArm
+from ..models.urdf import PinocchioArm
+from .controllers import OperationalController
+
+
+def payload_regressor(arm: Arm, q, qd, qdd) -> np.ndarray:
+    """Torques per kilogram of tip payload at (q, qd, qdd), shape (n,) [N m / kg]."""
+    q, qd, qdd = (np.asarray(v, dtype=float) for v in (q, qd, qdd))
+    if isinstance(arm, TwoLinkArm):
+        unit = dataclasses.replace(arm, payload=arm.payload + 1.0)
+        return (unit.mass_matrix(q) - arm.mass_matrix(q)) @ qdd + unit.bias(q, qd) - arm.bias(q, qd)
+    if isinstance(arm, PinocchioArm):
+        model = arm.pinocchio_model
+        data = arm.__dict__.setdefault("_regressor_data", model.createData())
+        frame = model.frames[model.getFrameId(arm.tip)]
+        joint = frame.parentJoint
+        unit = pin.Inertia(1.0, frame.placement.translation.copy(), np.zeros((3, 3))).toDynamicParameters()
+        Y = pin.computeJointTorqueRegressor(model, data, q, qd, qdd)
+        return Y[:, 10 * (joint - 1): 10 * joint] @ unit
+    raise ConfigurationError(f"no payload regressor for {type(arm).__name__}")
+
+
+class EstimatorState(NamedTuple):
+    """State of :class:`PayloadEstimator`.
+
+    Attributes
+    ----------
+    estimate : float
+        Raw least-squares estimate of the payload [kg].
+    covariance : float
+        RLS covariance P [kg^2 per unit regressor^2].
+    previous_qd : tuple or None
+        Last measured velocity (for the acceleration by difference).
+    previous_u : tuple or None
+        Torque held over the last sample (all joints; zero at the passive ones).
+    filtered_phi, filtered_residual : tuple
+        Low-passed regressor and residual, one entry per joint.
+    updates : int
+        Number of excited samples used so far.
+    """
+
+    estimate: float
+    covariance: float
+    previous_q: tuple | None
+    previous_qd: tuple | None
+    previous_u: tuple | None
+    filtered_phi: tuple
+    filtered_residual: tuple
+    updates: int
+
+
+@dataclasses.dataclass(frozen=True)
+class PayloadEstimator:
+    """Recursive least squares with forgetting for the tip payload (see the module docstring).
+
+    Parameters
+    ----------
+    model : Arm
+        The nominal model (without the unknown payload).
+    dt : float
+        Sample period [s].
+    forgetting : float
+        Forgetting factor per sample, in (0, 1].
+    cutoff_hz : float
+        Low-pass applied to both sides of the regression [Hz].
+    excitation : float
+        Smallest |filtered regressor| [N m / kg] for an update.
+    max_payload : float
+        Upper bound of a physical payload [kg].
+    rows : str
+        ``"passive"`` (zero-torque rows only: no torque measurement needed) or ``"all"``.
+    """
+
+    model: Arm
+    dt: float = 0.002
+    forgetting: float = 0.999
+    cutoff_hz: float = 20.0
+    excitation: float = 1e-3
+    max_payload: float = 5.0
+    initial_covariance: float = 1e6
+    rows: str = "all"
+
+    def __post_init__(self):
+        if not 0.0 < self.forgetting <= 1.0:
+            raise ConfigurationError(f"forgetting must be in (0, 1], got {self.forgetting}")
+        if not (self.max_payload > 0 and math.isfinite(self.max_payload)):
+            raise ConfigurationError(f"max_payload must be positive [kg], got {self.max_payload}")
+        if self.rows not in ("passive", "all"):
+            raise ConfigurationError(f"rows must be 'passive' or 'all', got {self.rows!r}")
+
+    def initial_state(self, estimate: float = 0.0) -> EstimatorState:
+        zeros = (0.0,) * self.model.n
+        return EstimatorState(float(estimate), self.initial_covariance, None, None, None, zeros, zeros, 0)
+
+    def bounded(self, state: EstimatorState) -> float:
+        """The estimate clipped to the physical range [0, max_payload] (what a controller may use)."""
+        return min(self.max_payload, max(0.0, state.estimate))
+
+    def update(self, state: EstimatorState, q, qd, u_applied_next) -> EstimatorState:
+        """One sample: the measured (q, qd) now, and the torque (all joints) about to be held."""
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        u_next = tuple(float(v) for v in u_applied_next)
+        if state.previous_qd is None:
+            return state._replace(previous_q=tuple(q), previous_qd=tuple(qd), previous_u=u_next)
+        qd_prev = np.array(state.previous_qd)
+        q_mid = 0.5 * (q + np.array(state.previous_q))
+        qd_mid = 0.5 * (qd + qd_prev)
+        qdd = (qd - qd_prev) / self.dt  # the mean acceleration over the sample the torque was held
+        u = np.array(state.previous_u)
+        phi = payload_regressor(self.model, q_mid, qd_mid, qdd)
+        residual = u - self.model.mass_matrix(q_mid) @ qdd - self.model.bias(q_mid, qd_mid)
+        alpha = self.dt / (self.dt + 1.0 / (2 * math.pi * self.cutoff_hz))
+        phi_f = np.array(state.filtered_phi) + alpha * (phi - np.array(state.filtered_phi))
+        res_f = np.array(state.filtered_residual) + alpha * (residual - np.array(state.filtered_residual))
+        rows = list(self.model.passive) if self.rows == "passive" else list(range(self.model.n))
+        theta, P, updates = state.estimate, state.covariance, state.updates
+        lam = self.forgetting
+        for i in rows:
+            x, y = phi_f[i], res_f[i]
+            if abs(x) < self.excitation:
+                continue  # too little excitation: keep the estimate (and do not let P grow)
+            gain = P * x / (lam + x * P * x)
+            theta = theta + gain * (y - x * theta)
+            P = (P - gain * x * P) / lam
+            updates += 1
+        P = min(P, self.initial_covariance)
+        return EstimatorState(theta, P, tuple(q), tuple(qd), u_next, tuple(phi_f), tuple(res_f), updates)
+
+
+class AdaptiveState(NamedTuple):
+    """State of :class:`AdaptiveController`: the inner PID state, the estimator's, and the model's payload."""
+
+    control: object
+    estimator: EstimatorState
+    payload: float
+    measure: float
+
+
+class AdaptiveController:
+    """:class:`OperationalController` whose model carries the identified tip payload.
+
+    Each sample the estimator is updated from the measured motion and the torque held over the
+    previous sample; the controller's model is replaced when the bounded estimate moves by more
+    than ``resolution`` kg (and only after ``min_updates`` excited samples).
+    """
+
+    def __init__(self, model: TwoLinkArm, controlled, reference, gains, *, estimator: PayloadEstimator | None = None,
+                 dt: float = 0.002, torque_limit=None, tol: float = 1e-6, resolution: float = 1e-3,
+                 min_updates: int = 10):
+        if not isinstance(model, TwoLinkArm):
+            raise ConfigurationError("AdaptiveController rebuilds a TwoLinkArm model; for URDF arms use "
+                                     "PayloadEstimator and with_payload() directly")
+        self.model = model
+        self.estimator = estimator or PayloadEstimator(model, dt=dt)
+        self.controlled = tuple(controlled)
+        self.reference = reference
+        self.gains, self.dt, self.torque_limit, self.tol = gains, dt, torque_limit, tol
+        self.resolution, self.min_updates = resolution, min_updates
+        self._inner = {}
+        self.reference_names = self.controlled
+
+    def _controller(self, payload: float) -> OperationalController:
+        key = round(payload / self.resolution)
+        if key not in self._inner:
+            arm = dataclasses.replace(self.model, payload=self.model.payload + key * self.resolution)
+            self._inner[key] = OperationalController(arm, self.controlled, self.reference, self.gains, dt=self.dt,
+                                                     torque_limit=self.torque_limit, tol=self.tol)
+        return self._inner[key]
+
+    def initial_state(self, t, q, qd) -> AdaptiveState:
+        inner = self._controller(0.0)
+        return AdaptiveState(inner.initial_state(t, q, qd), self.estimator.initial_state(), 0.0, math.nan)
+
+    def desired(self, state, t):
+        return self.reference.at(t)[0]
+
+    def step(self, state: AdaptiveState, t, q, qd):
+        payload = state.payload
+        if state.estimator.updates >= self.min_updates:
+            candidate = self.estimator.bounded(state.estimator)
+            if abs(candidate - payload) >= self.resolution:
+                payload = candidate
+        inner = self._controller(payload)
+        tau, control = inner.step(state.control, t, q, qd)
+        u = np.zeros(self.model.n)
+        u[list(self.model.active)] = tau
+        estimator = self.estimator.update(state.estimator, q, qd, u)
+        return tau, AdaptiveState(control, estimator, payload, control.measure)
+
+
+def estimate_history(estimator: PayloadEstimator, result) -> np.ndarray:
+    """Replay ``estimator`` over a run's recorded state and torques: the estimate at every sample [kg].
+
+    With exact sensing this is exactly what an :class:`AdaptiveController` saw during the run.
+    """
+    state = estimator.initial_state()
+    out = np.empty(len(result.t))
+    u = np.zeros(len(result.joints))
+    for k in range(len(result.t)):
+        u[:] = 0.0
+        u[list(result.active)] = result.tau[k]
+        state = estimator.update(state, result.q[k], result.qd[k], u)
+        out[k] = estimator.bounded(state)
+    return out

@@ -1,0 +1,230 @@
+"""Beyond the seed: switching controlled coordinates around singular points, and learning the payload online."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..analysis.metrics import max_deviation
+from ..control import AdaptiveController, OperationalController, PayloadEstimator, estimate_history, triple_pole_gains
+from ..models.two_link import TwoLinkArm
+from ..plan import Quintic, Step, plan_switching
+from ..sim import Phase, SimulationResult, make_plant, simulate
+from ..viz import save
+from .scenarios import DEFAULT_LAMBDA, DT, SINGULARITY_GUARD, _check_target, seed_start
+
+#: The switching scenario: y from 0 to this [m], from the seed's start, torque limit [N m].
+SWITCH_GOAL_Y = 0.2
+SWITCH_TORQUE_LIMIT = 20.0
+SWITCH_CANDIDATES = (("q:psi",), ("q:phi",), ("x",))
+
+
+@dataclasses.dataclass(frozen=True)
+class SwitchingRun:
+    """y alone against the planned switching sequence."""
+
+    alone: SimulationResult
+    switching: SimulationResult
+    plan: object
+    goal: float
+
+    @property
+    def switch_times(self) -> list:
+        """Instants at which the controlled set changes [s] (segment starts, at sample instants)."""
+        starts = np.cumsum([0.0] + [s.duration for s in self.plan.segments[:-1]])
+        return starts[1:].tolist()
+
+    def metrics(self) -> dict:
+        y = self.switching.coordinate("y")
+        return {
+            "goal_y": self.goal,
+            "y_alone_stopped": bool(self.alone.stopped),
+            "y_alone_stop_time": float(self.alone.t[-1]) if self.alone.stopped else None,
+            "y_alone_final_error": float(abs(self.alone.coordinate("y")[-1] - self.goal)),
+            "switching_final_error": float(abs(y[-1] - self.goal)),
+            "switching_stopped": bool(self.switching.stopped),
+            "sequence": [list(s.controlled) for s in self.plan.segments],
+            "targets": [list(s.target) for s in self.plan.segments],
+            "switch_times": self.switch_times,
+            "min_singularity_switching": float(np.nanmin(np.abs(self.switching.singularity))),
+        }
+
+
+def switching_scenario(goal: float = SWITCH_GOAL_Y, *, candidates=SWITCH_CANDIDATES, lam: float = DEFAULT_LAMBDA,
+                       torque_limit: float = SWITCH_TORQUE_LIMIT, hold: float = 0.5) -> SwitchingRun:
+    """y to ``goal`` from x = 0.4 m, y = 0: y alone meets a dynamic singular point; the planned
+    sequence of controlled sets reaches the goal."""
+    arm = TwoLinkArm()
+    goal = _check_target(arm, "y", goal)
+    q0 = seed_start(arm)
+    gains = triple_pole_gains(lam)
+    move = 2.0
+    alone = OperationalController(arm, ("y",), Quintic([0.0], [goal], 0.8 * move), gains, dt=DT,
+                                  torque_limit=torque_limit, tol=SINGULARITY_GUARD)
+    plan = plan_switching(arm, q0, ("y",), [goal], candidates=candidates, lam=lam, dt=DT, torque_limit=torque_limit,
+                          guard=SINGULARITY_GUARD, move_time=move)
+    duration = plan.duration + hold
+    alone_run = simulate(make_plant(arm, dt=DT), [Phase(duration, alone, (False,), "y alone")], q0, dt=DT)
+    controller = plan.controller(arm, lam=lam, dt=DT, torque_limit=torque_limit, tol=SINGULARITY_GUARD)
+    switching = simulate(make_plant(arm, dt=DT), [Phase(duration, controller, (False,), "switching sets")], q0, dt=DT)
+    return SwitchingRun(alone_run, switching, plan, goal)
+
+
+def switching_figure(run: SwitchingRun):
+    fig, axes = plt.subplots(3, 1, figsize=(7.4, 8.0), sharex=True, constrained_layout=True)
+    t_a, t_s = run.alone.t, run.switching.t
+    ax = axes[0]
+    ax.plot(t_s, run.switching.coordinate("y"), lw=1.8, label="y, switching controlled sets")
+    ax.plot(t_a, run.alone.coordinate("y"), lw=1.4, color="tab:red", label="y, y alone")
+    ax.axhline(run.goal, color="k", ls=":", lw=1.4, label=f"goal y = {run.goal:g} m")
+    if run.alone.stopped:
+        ax.plot(t_a[-1], run.alone.coordinate("y")[-1], "rx", ms=10, mew=2, label="y alone stops: singular point")
+    ax.set_ylabel("y [m]")
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title("reaching y across a dynamic singular point by switching coordinates")
+    ax = axes[1]
+    ax.plot(t_s, np.abs(run.switching.singularity), lw=1.4, label="|measure| of the set in use (switching)")
+    ax.plot(t_a, np.abs(run.alone.singularity), lw=1.2, color="tab:red", label="|measure| of y (y alone)")
+    ax.axhline(SINGULARITY_GUARD, color="0.3", ls="--", lw=1.0, label=f"stop threshold {SINGULARITY_GUARD:g}")
+    ax.set_ylabel("|singularity measure|")
+    ax.set_yscale("log")
+    ax.legend(fontsize=8, loc="best")
+    ax = axes[2]
+    ax.plot(t_s, run.switching.q[:, 0], label="phi (switching)")
+    ax.plot(t_s, run.switching.q[:, 1], label="psi (switching)")
+    ax.set_ylabel("joint angle [rad]")
+    ax.set_xlabel("time t [s]")
+    ax.legend(fontsize=8, loc="best")
+    starts = [0.0] + run.switch_times
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        for t in run.switch_times:
+            ax.axvline(t, color="tab:purple", lw=1.2, ls="--")
+    for t, segment in zip(starts, run.plan.segments):
+        axes[0].annotate(f"control {', '.join(segment.controlled)}", (t, 1.0), xycoords=("data", "axes fraction"),
+                         xytext=(3, -12), textcoords="offset points", fontsize=8, color="tab:purple")
+    return fig
+
+
+# -- online payload identification -------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class AdaptiveRun:
+    controlled: str
+    target: float
+    payload: float
+    fixed: SimulationResult
+    adaptive: SimulationResult
+    nominal: SimulationResult
+    predicted_fixed: SimulationResult
+    predicted_adaptive: SimulationResult
+    estimates: np.ndarray
+
+    def metrics(self) -> dict:
+        c = self.controlled
+        comp = "x" if c == "y" else "y"
+        error = np.abs(self.estimates - self.payload)
+        band = 0.05 * self.payload
+        outside = np.nonzero(error > band)[0]
+        converged = None if outside.size and outside[-1] == len(error) - 1 else float(
+            self.adaptive.t[outside[-1] + 1] if outside.size else 0.0)
+        transient_fixed = max_deviation(self.fixed.coordinate(c), self.nominal.coordinate(c))
+        transient_adaptive = max_deviation(self.adaptive.coordinate(c), self.nominal.coordinate(c))
+        deviation_fixed = max_deviation(self.fixed.coordinate(comp), self.predicted_fixed.coordinate(comp))
+        deviation_adaptive = max_deviation(self.adaptive.coordinate(comp), self.predicted_adaptive.coordinate(comp))
+        return {
+            "true_payload": self.payload,
+            "final_estimate": float(self.estimates[-1]),
+            "final_estimate_error": float(abs(self.estimates[-1] - self.payload)),
+            "convergence_time_5pct": converged,
+            "controlled_transient_fixed": transient_fixed,
+            "controlled_transient_adaptive": transient_adaptive,
+            "controlled_transient_ratio": transient_adaptive / transient_fixed,
+            "compensating_deviation_fixed": deviation_fixed,
+            "compensating_deviation_adaptive": deviation_adaptive,
+            "compensating_deviation_ratio": deviation_adaptive / deviation_fixed,
+        }
+
+
+def adaptive_scenario(controlled: str = "y", target: float | None = None, *, payload: float = 0.5,
+                      duration: float = 3.0, lam: float = DEFAULT_LAMBDA) -> AdaptiveRun:
+    """Section 5.4's step with an unmodelled payload, fixed model against online identification.
+
+    The compensating deviation compares each run with the pre-simulation of the model its
+    controller ends with: the nominal model for the fixed controller, the identified payload for
+    the adaptive one. The controlled transient is the largest deviation from the exact-model run.
+    """
+    target = (0.05 if controlled == "y" else 0.45) if target is None else target
+    model = TwoLinkArm()
+    q0 = seed_start(model)
+    gains = triple_pole_gains(lam)
+    reference = Step([target])
+    plant = lambda: make_plant(TwoLinkArm(payload=payload), dt=DT)  # noqa: E731
+
+    def run(controller, arm_plant):
+        return simulate(arm_plant, [Phase(duration, controller, (False,), controller.__class__.__name__)], q0, dt=DT)
+
+    fixed_controller = OperationalController(model, (controlled,), reference, gains, dt=DT)
+    fixed = run(fixed_controller, plant())
+    nominal = run(fixed_controller, make_plant(model, dt=DT))
+    estimator = PayloadEstimator(model, dt=DT)
+    adaptive = run(AdaptiveController(model, (controlled,), reference, gains, estimator=estimator, dt=DT), plant())
+    estimates = estimate_history(estimator, adaptive)
+    identified = TwoLinkArm(payload=float(estimates[-1]))
+    predicted_adaptive = run(OperationalController(identified, (controlled,), reference, gains, dt=DT),
+                             make_plant(identified, dt=DT))
+    return AdaptiveRun(controlled, target, payload, fixed, adaptive, nominal, nominal, predicted_adaptive, estimates)
+
+
+def adaptive_figure(run: AdaptiveRun):
+    c = run.controlled
+    comp = "x" if c == "y" else "y"
+    fig, axes = plt.subplots(3, 1, figsize=(7.4, 8.0), sharex=True, constrained_layout=True)
+    t = run.adaptive.t
+    ax = axes[0]
+    ax.plot(t, run.estimates, lw=1.8, label="estimate (RLS, passive and active rows)")
+    ax.axhline(run.payload, color="k", ls=":", lw=1.4, label=f"true payload {run.payload:g} kg")
+    ax.set_ylabel("payload [kg]")
+    ax.set_title(f"step {c} -> {run.target:g} m with an unmodelled {run.payload:g} kg tip weight")
+    ax.legend(fontsize=8, loc="best")
+    ax = axes[1]
+    ax.plot(t, (run.fixed.coordinate(c) - run.nominal.coordinate(c)) * 1e3, label="fixed model")
+    ax.plot(t, (run.adaptive.coordinate(c) - run.nominal.coordinate(c)) * 1e3, label="identified model")
+    ax.set_ylabel(f"{c} - exact-model {c} [mm]")
+    ax.legend(fontsize=8, loc="best")
+    ax = axes[2]
+    ax.plot(t, (run.fixed.coordinate(comp) - run.predicted_fixed.coordinate(comp)) * 1e3, label="fixed model")
+    ax.plot(t, (run.adaptive.coordinate(comp) - run.predicted_adaptive.coordinate(comp)) * 1e3, label="identified model")
+    ax.set_ylabel(f"{comp} - pre-simulated {comp} [mm]")
+    ax.set_xlabel("time t [s]")
+    ax.legend(fontsize=8, loc="best")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    return fig
+
+
+def _switching_task(out, config):
+    run = switching_scenario()
+    save(switching_figure(run), out / "switching.png")
+    return "switching", run.metrics(), [("switching.png", "Beyond the seed: y alone (red) stops at a dynamic "
+                                         "singular point; the planned sequence of controlled sets (switching "
+                                         "instants dashed) reaches the goal.")]
+
+
+def _adaptive_task(out, config):
+    entry, figures = {}, []
+    for controlled in ("y", "x"):
+        run = adaptive_scenario(controlled, duration=2.5 if config.quick else 3.0)
+        entry[controlled] = run.metrics()
+        save(adaptive_figure(run), out / f"adaptive_{controlled}.png")
+        figures.append((f"adaptive_{controlled}.png", f"Beyond the seed: the 0.5 kg payload identified online while "
+                                                      f"{controlled} steps; the controlled coordinate's transient "
+                                                      "and the compensating coordinate's deviation from its "
+                                                      "pre-simulation shrink."))
+    return "adaptive", entry, figures
+
+
+TASKS = (_switching_task, _adaptive_task)
