@@ -99,6 +99,30 @@ def write_report(path, metrics: dict, figures, folder) -> pathlib.Path:
             "{a:.3f}; where |s<sub>x</sub>| &lt; {t:g}, the smallest |s<sub>y</sub>| is {b:.3f}: where one "
             "coordinate is not controllable the other is (seed section 5.3).</p>".format(
                 t=smap["threshold"], a=smap["min_other_where_y_singular"], b=smap["min_other_where_x_singular"]))
+    switching = metrics.get("switching")
+    if switching:
+        sequence = " &rarr; ".join(", ".join(names) for names in switching["sequence"])
+        stop = switching["y_alone_stop_time"]
+        parts.append(
+            f"<h2>Beyond the seed: switching controlled coordinates</h2><p>y from 0 to {switching['goal_y']:g} m: "
+            f"y alone {'stops at a dynamic singular point at t = %.3f s' % stop if switching['y_alone_stopped'] else 'reaches it'}"
+            f" (final error {switching['y_alone_final_error'] * 1e3:.3g} mm); the planned sequence {sequence}, switching "
+            f"at t = {', '.join('%.3f' % t for t in switching['switch_times'])} s, reaches it to "
+            f"{switching['switching_final_error'] * 1e3:.3g} mm with |singularity measure| &ge; "
+            f"{switching['min_singularity_switching']:.3f} throughout.</p>")
+    adaptive = metrics.get("adaptive")
+    if adaptive:
+        parts.append("<h2>Beyond the seed: online payload identification</h2><table id='adaptive'><tr><th>step</th>"
+                     "<th>estimate (true 0.5 kg)</th><th>time to 5 %</th><th>controlled transient, "
+                     "identified / fixed</th><th>compensating deviation, identified / fixed</th></tr>")
+        for controlled, m in adaptive.items():
+            converged = "&mdash;" if m["convergence_time_5pct"] is None else f"{m['convergence_time_5pct']:.3f} s"
+            parts.append(f"<tr><td>{controlled}</td><td>{m['final_estimate']:.4f} kg</td><td>{converged}</td>"
+                         f"<td>{m['controlled_transient_ratio']:.2f} ({m['controlled_transient_adaptive'] * 1e3:.3f} / "
+                         f"{m['controlled_transient_fixed'] * 1e3:.3f} mm)</td><td>{m['compensating_deviation_ratio']:.2f} "
+                         f"({m['compensating_deviation_adaptive'] * 1e3:.3f} / {m['compensating_deviation_fixed'] * 1e3:.3f} mm)"
+                         "</td></tr>")
+        parts.append("</table>")
     parts.append("<h2>Figures</h2>")
     for name, caption in figures:
         data = base64.b64encode((folder / name).read_bytes()).decode("ascii")
