@@ -1,7 +1,6 @@
 """`passivearm reproduce`: metrics.json schema, figures, and the HTML report in a real browser."""
 
 import json
-import math
 import shutil
 import subprocess
 

@@ -1,6 +1,5 @@
 """Closed-loop simulation: the seed's step responses, brakes, the digital loop, engines, results."""
 
-import math
 
 import numpy as np
 import pytest
@@ -10,7 +9,7 @@ from scipy.linalg import expm
 import passivearm as pa
 from passivearm.control import (BrakeLockedController, OperationalController, TorqueSequence, pole_placement_gains,
                                 triple_pole_gains)
-from passivearm.experiments import IDEAL, REALISTIC, seed_start, step_scenario, track_scenario
+from passivearm.experiments import REALISTIC, seed_start, step_scenario, track_scenario
 from passivearm.plan import Quintic, Step
 from passivearm.sim import (ActuatorModel, NativePlant, Phase, SensorModel, impact_velocities, make_plant, read_csv,
                             simulate)

@@ -14,7 +14,6 @@ control (eqs. 5-6) is the case of joint coordinates, ``controlled=("q:psi",)``.
 
 from __future__ import annotations
 
-import math
 from math import cos as _cos, hypot as _hypot, isfinite as _isfinite, prod as _prod, sin as _sin
 from typing import NamedTuple
 

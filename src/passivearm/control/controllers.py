@@ -7,7 +7,6 @@ controller, logs. The state is an immutable tuple, so a step has no side effects
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import NamedTuple
 
@@ -53,6 +52,26 @@ def _saturate(tau: list, limit) -> tuple[list, bool]:
         return tau, False
     clipped = [max(-lim, min(lim, value)) for value, lim in zip(tau, limit)]
     return clipped, clipped != tau
+
+
+def pid_coupling_step(arm: Arm, coords, reference, integral: tuple, gains: Gains, dt: float, t: float, q, qd, *,
+                      torque_limit=None, tol: float = SINGULARITY_TOL, held=()):
+    """One sample of eqs. (13)-(15): PID on ``coords`` along ``reference``, then the coupling law.
+
+    Returns ``(tau, integral, measure, saturated)``; the integral of ``y_d - y`` is frozen while
+    the torque saturates (anti-windup).
+    """
+    y, yd = coordinate_state(arm, coords, q, qd)
+    y_ref, yd_ref, ydd_ref = reference.at(t)
+    errors = [r - v for r, v in zip(y_ref, y)]
+    # Eq. (15): ydd_d' = ydd_d + Kv (yd_d - yd) + Kp (y_d - y) + Ki int(y_d - y).
+    acc = [a + gains.Kv * (vr - v) + gains.Kp * e + gains.Ki * i
+           for a, vr, v, e, i in zip(ydd_ref, yd_ref, yd, errors, integral)]
+    tau, measure = torque_and_measure(arm, q, qd, acc, coords.names, tol, held)
+    tau, saturated = _saturate(tau, torque_limit)
+    if not saturated:
+        integral = tuple(i + e * dt for i, e in zip(integral, errors))
+    return tau, integral, measure, saturated
 
 
 class OperationalController:
@@ -102,21 +121,10 @@ class OperationalController:
         """Desired positions of the controlled coordinates at ``t`` (for logging)."""
         return self.reference.at(t)[0]
 
-    def desired_acceleration(self, state: PIDState, t: float, q, qd) -> tuple[list, list]:
-        """Eq. (15): ``ydd_d' = ydd_d + Kv (yd_d - yd) + Kp (y_d - y) + Ki int(y_d - y)``; returns it and the errors."""
-        y, yd = coordinate_state(self.arm, self.coords, q, qd)
-        y_ref, yd_ref, ydd_ref = self.reference.at(t)
-        g = self.gains
-        errors = [r - v for r, v in zip(y_ref, y)]
-        acc = [a + g.Kv * (vr - v) + g.Kp * e + g.Ki * i
-               for a, vr, v, e, i in zip(ydd_ref, yd_ref, yd, errors, state.integral)]
-        return acc, errors
-
     def step(self, state: PIDState, t: float, q, qd):
-        acc, errors = self.desired_acceleration(state, t, q, qd)
-        tau, measure = torque_and_measure(self.arm, q, qd, acc, self.controlled, self.tol, self.held)
-        tau, saturated = _saturate(tau, self.torque_limit)
-        integral = state.integral if saturated else tuple(i + e * self.dt for i, e in zip(state.integral, errors))
+        tau, integral, measure, saturated = pid_coupling_step(
+            self.arm, self.coords, self.reference, state.integral, self.gains, self.dt, t, q, qd,
+            torque_limit=self.torque_limit, tol=self.tol, held=self.held)
         return tau, PIDState(integral, measure, saturated)
 
 

@@ -23,7 +23,7 @@ from ..coordinates import coordinate_state, coordinates
 from ..coupling import SINGULARITY_TOL, torque_and_measure
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
-from .controllers import _limit, _saturate
+from .controllers import _limit, pid_coupling_step
 from .gains import Gains
 
 
@@ -196,16 +196,9 @@ class SwitchingController:
                     best = max(range(1, len(self.sets)), key=lambda i: measures[i])
                     if best != state.active and measures[best] > current:
                         state = self._switch(state, t, q, qd, best)
-        coords = self._coords[state.active]
-        y, yd = coordinate_state(self.arm, coords, q, qd)
-        y_ref, yd_ref, ydd_ref = state.reference.at(t)
-        g = self.gains
-        errors = [a - b for a, b in zip(y_ref, y)]
-        acc = [a + g.Kv * (vr - v) + g.Kp * e + g.Ki * i
-               for a, vr, v, e, i in zip(ydd_ref, yd_ref, yd, errors, state.integral)]
-        tau, measure = torque_and_measure(self.arm, q, qd, acc, self.sets[state.active], self.tol)
-        tau, saturated = _saturate(tau, self.torque_limit)
-        integral = state.integral if saturated else tuple(i + e * self.dt for i, e in zip(state.integral, errors))
+        tau, integral, measure, saturated = pid_coupling_step(
+            self.arm, self._coords[state.active], state.reference, state.integral, self.gains, self.dt, t, q, qd,
+            torque_limit=self.torque_limit, tol=self.tol)
         return tau, state._replace(integral=integral, measure=measure, saturated=saturated)
 
 
@@ -293,14 +286,7 @@ class SequenceController:
         following = state.active + 1
         if following < len(self.segments) and t - state.since >= self.starts[following] - 1e-9:
             state = self._enter(state, following, t, q, qd, state.since)
-        coords = self._coords[state.active]
-        y, yd = coordinate_state(self.arm, coords, q, qd)
-        y_ref, yd_ref, ydd_ref = state.reference.at(t)
-        g = self.gains
-        errors = [a - b for a, b in zip(y_ref, y)]
-        acc = [a + g.Kv * (vr - v) + g.Kp * e + g.Ki * i
-               for a, vr, v, e, i in zip(ydd_ref, yd_ref, yd, errors, state.integral)]
-        tau, measure = torque_and_measure(self.arm, q, qd, acc, self.sets[state.active], self.tol)
-        tau, saturated = _saturate(tau, self.torque_limit)
-        integral = state.integral if saturated else tuple(i + e * self.dt for i, e in zip(state.integral, errors))
+        tau, integral, measure, saturated = pid_coupling_step(
+            self.arm, self._coords[state.active], state.reference, state.integral, self.gains, self.dt, t, q, qd,
+            torque_limit=self.torque_limit, tol=self.tol)
         return tau, state._replace(integral=integral, measure=measure, saturated=saturated)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import matplotlib.pyplot as plt
 import numpy as np

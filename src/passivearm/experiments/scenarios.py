@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from ..analysis.metrics import StepMetrics, max_deviation, step_metrics, tracking_metrics
+from ..analysis.metrics import max_deviation, step_metrics, tracking_metrics
 from ..control import OperationalController, triple_pole_gains
 from ..errors import ConfigurationError, UnreachableError
 from ..models.two_link import TwoLinkArm

@@ -11,7 +11,6 @@ singularity margin. It refuses with the reason when none works.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 

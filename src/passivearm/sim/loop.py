@@ -103,7 +103,6 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         if abs(controller_dt - dt) > 1e-12:
             raise ConfigurationError(f"phase {phase.label!r}: the controller samples at {controller_dt} s, the loop at {dt} s")
         plan.append((whole_steps(phase.duration, dt, f"phase {phase.label!r} duration"), phase))
-    total = sum(steps for steps, _ in plan)
 
     sensing = Sensing(sensors, actuator, arm.n, dt, seed)
     ref_names = []
