@@ -66,7 +66,54 @@ def test_operation_count_formula():
     # for the 2-DOF arm (n = 2, r = 1): 8 - 8 + 2 + 28 - 6 + 2 = 26.
     assert eq14_multiplications(2, 1) == 26
     assert eq14_multiplications(6, 3) == 216 - 216 + 54 + 252 - 54 + 18
-    assert literal_eq14_multiplications(2, 1) > 0
+
+
+class Counted:
+    """A number that counts the multiplications it takes part in."""
+
+    count = 0
+
+    def __init__(self, value):
+        self.value = value
+
+    def _v(self, other):
+        return other.value if isinstance(other, Counted) else other
+
+    def __mul__(self, other):
+        Counted.count += 1
+        return Counted(self.value * self._v(other))
+
+    __rmul__ = __mul__
+
+    def __add__(self, other):
+        return Counted(self.value + self._v(other))
+
+    __radd__ = __add__
+
+    def __sub__(self, other):
+        return Counted(self.value - self._v(other))
+
+    def __rsub__(self, other):
+        return Counted(self._v(other) - self.value)
+
+
+@pytest.mark.parametrize("n, r", [(2, 1), (3, 2), (4, 2), (6, 3)])
+def test_literal_eq14_count_is_what_evaluating_it_multiplies(n, r):
+    # Evaluate eq. (14) on counting numbers (M, b, H, Jdot qd and (M2 H1)^-1 given) and compare.
+    import numpy as np
+
+    rng = np.random.default_rng(n * 10 + r)
+    wrap = np.vectorize(Counted, otypes=[object])
+    k = n - r
+    M, H = wrap(rng.normal(size=(n, n))), wrap(rng.normal(size=(n, n)))
+    b, Jdqd, ydd = wrap(rng.normal(size=n)), wrap(rng.normal(size=n)), wrap(rng.normal(size=r))
+    inverse = wrap(rng.normal(size=(k, k)))
+    Counted.count = 0
+    M1, M2, H1, H2 = M[:r], M[r:], H[:, :k], H[:, k:]
+    G = (M1 @ H1) @ inverse
+    M2 @ H1  # formed by eq. (14) before it is inverted
+    (M1 - G @ M2) @ (H2 @ ydd - H @ Jdqd) + b[:r] - G @ b[r:]
+    assert Counted.count == literal_eq14_multiplications(n, r)
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="no Chromium on this machine: .ci/run installs Debian's chromium")
