@@ -47,3 +47,13 @@ def fast_vector(value, length: int, name: str) -> np.ndarray:
     if array is None or array.shape != (length,) or not math.isfinite(sum(array.tolist())):
         return vector(value, length, name)
     return array
+
+
+def fast_state(q, qd, acc, n: int, r: int):
+    """(q, qd, acc) checked with one finiteness test; falls back to :func:`vector` for the message."""
+    ok = (type(q) is np.ndarray and type(qd) is np.ndarray and type(acc) is np.ndarray
+          and q.dtype == np.float64 and qd.dtype == np.float64 and acc.dtype == np.float64
+          and q.shape == (n,) and qd.shape == (n,) and acc.shape == (r,))
+    if ok and math.isfinite(sum(q.tolist()) + sum(qd.tolist()) + sum(acc.tolist())):
+        return q, qd, acc
+    return vector(q, n, "q"), vector(qd, n, "qd"), vector(acc, r, "acc")

@@ -37,6 +37,7 @@ __all__ = [
 ]
 
 _ndarray = np.ndarray
+_array = np.array
 
 #: Default threshold on the singularity measure under which the law refuses to compute.
 SINGULARITY_TOL = 1e-6
@@ -69,7 +70,10 @@ class _Layout(NamedTuple):
     E: np.ndarray | None  # (n, n) the constant joint-coordinate rows of A (None if there are none)
     R: np.ndarray  # (n, n + 3 + r): right side = R [b; Jdot qd; acc]
     passive_list: tuple  # passive joint indices, as Python ints
-    tip_axes: tuple  # the tip axis of each tip coordinate in the controlled set
+    tip_rows: tuple  # rows of A that are tip coordinates
+    zero_row: float  # a tip row of A shorter than this [m] is a coordinate that does not move
+    B: np.ndarray  # scratch: [M; J_tip]
+    w: np.ndarray  # scratch: [b; Jdot qd; acc]
 
 
 def _make_layout(arm: Arm, names: tuple) -> _Layout:
@@ -89,18 +93,26 @@ def _make_layout(arm: Arm, names: tuple) -> _Layout:
     R = np.zeros((n, n + 3 + len(coords)))
     R[:, : n + 3] = -G
     R[k:, n + 3:] = np.eye(len(coords))
+    tip_rows = tuple((k + np.nonzero(coords.S.any(axis=1))[0]).tolist())
+    zero_row = 0.0
+    if tip_rows and not two_link:
+        # The arm's length scale: the longest tip Jacobian row over a few postures.
+        rng = np.random.default_rng(0)
+        postures = [np.zeros(n)] + [rng.uniform(-np.pi, np.pi, n) for _ in range(4)]
+        longest = max(float(np.max(np.linalg.norm(arm.tip_jacobian(p), axis=1))) for p in postures)
+        zero_row = _ZERO_ROW * longest
     return _Layout(coords, np.array(arm.passive, dtype=int), np.array(arm.active, dtype=int), two_link,
-                   G, E if E.any() else None, R, tuple(arm.passive), tuple(np.nonzero(coords.S)[1].tolist()))
+                   G, E if E.any() else None, R, tuple(arm.passive), tip_rows, zero_row,
+                   np.empty((n + 3, n)), np.empty(n + 3 + len(coords)))
 
 
 def _layout(arm: Arm, controlled) -> _Layout:
     # Cached on the arm itself (bypassing a frozen dataclass's __setattr__): a dict lookup is
     # cheaper than hashing the arm's parameters on every control step.
-    cache = arm.__dict__.setdefault("_coupling_layouts", {})
     try:
-        return cache[controlled]
+        return arm.__dict__["_coupling_layouts"][controlled]
     except (KeyError, TypeError):
-        pass
+        cache = arm.__dict__.setdefault("_coupling_layouts", {})
     names = (controlled,) if isinstance(controlled, str) else tuple(controlled)
     layout = _make_layout(arm, names)
     try:
@@ -110,26 +122,21 @@ def _layout(arm: Arm, controlled) -> _Layout:
     return layout
 
 
-#: A tip row of J_C shorter than this fraction of the longest tip Jacobian row is taken as zero:
-#: the coordinate does not move (z of a planar arm), however the round-off makes it look.
+#: A tip row of J_C shorter than this fraction of the arm's longest tip Jacobian row is taken as
+#: zero: the coordinate does not move (z of a planar arm), however the round-off makes it look.
 _ZERO_ROW = 1e-12
 
 
-def _measure(M: np.ndarray, J: np.ndarray, layout: "_Layout", det: float) -> float:
-    """Hadamard ratio det(A) / prod ||A_i|| with A = [M_P; J_C], from the blocks of A.
+def _measure(A: np.ndarray, layout: "_Layout", det: float) -> float:
+    """Hadamard ratio det(A) / prod ||A_i|| of A = [M_P; J_C].
 
     Small arrays: Python arithmetic on tolist() beats NumPy's per-call overhead here.
     """
-    rows = M.tolist()
-    scale = _prod([_hypot(*rows[i]) for i in layout.passive_list])
-    if layout.tip_axes:
-        tip = [_hypot(*row) for row in J.tolist()]
-        longest = max(tip)
-        for axis in layout.tip_axes:
-            if tip[axis] <= _ZERO_ROW * longest:
-                return 0.0
-            scale *= tip[axis]
-    # Joint-coordinate rows are unit rows; mixed rows (none by name today) are not used.
+    norms = [_hypot(*row) for row in A.tolist()]
+    for i in layout.tip_rows:
+        if norms[i] <= layout.zero_row:
+            return 0.0
+    scale = _prod(norms)
     return det / scale if scale > 0.0 else 0.0
 
 
@@ -255,16 +262,21 @@ def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SING
     if layout.two_link:
         tau, qdd0, qdd1, measure = _two_link_scalar(arm, q, qd, acc, layout, tol)
         return CoupledMotion(np.array([tau]), np.array([qdd0, qdd1]), measure)
-    n = len(layout.E if layout.E is not None else layout.G)
-    q, qd, acc = _checks.fast_vector(q, n, "q"), _checks.fast_vector(qd, n, "qd"), _checks.fast_vector(acc, len(layout.coords), "acc")
+    B, w = layout.B, layout.w
+    n = len(B) - 3
+    q, qd, acc = _checks.fast_state(q, qd, acc, n, len(w) - n - 3)
     M, b, J, Jdqd = arm.terms(q, qd)
-    # Few, fused NumPy calls: at n ~ 6 each call costs more than its arithmetic.
-    A = layout.G @ np.concatenate((M, J))
+    # Few NumPy calls into scratch buffers: at n ~ 6 each call costs more than its arithmetic.
+    B[:n] = M
+    B[n:] = J
+    A = layout.G @ B
     if layout.E is not None:
         A += layout.E
-    rhs = layout.R @ np.concatenate((b, Jdqd, acc))
-    lu, piv, qdd, _ = dgesv(A, rhs)
-    measure = _measure(M, J, layout, _lu_det(lu, piv))
+    w[:n] = b
+    w[n:n + 3] = Jdqd
+    w[n + 3:] = acc
+    lu, piv, qdd, _ = dgesv(A, layout.R @ w)
+    measure = _measure(A, layout, _lu_det(lu, piv))
     if not abs(measure) >= tol:
         raise _singular(measure, q, layout.coords.names)
     return CoupledMotion((M @ qdd + b)[layout.active], qdd, measure)
@@ -323,11 +335,11 @@ def coupling_torque(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SIN
     >>> pa.coupling_torque(arm, q, [0.0, 0.0], [1.0], controlled=("y",)).shape
     (1,)
     """
+    layout = _layout(arm, controlled)
     if held:
         return _held_motion(arm, q, qd, acc, controlled, held, tol).tau
-    layout = _layout(arm, controlled)
     if layout.two_link:
-        return np.array([_two_link_scalar(arm, q, qd, acc, layout, tol)[0]])
+        return _array((_two_link_scalar(arm, q, qd, acc, layout, tol)[0],))
     return coupled_motion(arm, q, qd, acc, controlled, tol=tol).tau
 
 
@@ -347,11 +359,10 @@ def dynamic_singularity(arm: Arm, q, controlled=("y",)) -> float:
     q = _checks.vector(q, arm.n, "q")
     if layout.two_link:
         return _two_link_scalar(arm, q, (0.0, 0.0), (0.0,), layout, 0.0, measure_only=True)[3]
-    M, J = arm.mass_matrix(q), arm.tip_jacobian(q)
-    A = layout.G @ np.concatenate((M, J))
+    A = layout.G @ np.concatenate((arm.mass_matrix(q), arm.tip_jacobian(q)))
     if layout.E is not None:
         A += layout.E
-    return _measure(M, J, layout, _lu(A)[2])
+    return _measure(A, layout, _lu(A)[2])
 
 
 def compensating_accelerations(arm: Arm, q, qd, acc, controlled, compensating, *, tol: float = SINGULARITY_TOL) -> np.ndarray:

@@ -135,13 +135,18 @@ class PinocchioArm(Arm):
 
     def terms(self, q, qd) -> Terms:
         model, data = self._model, self._data
-        # One pass: M, nle, joint Jacobians and the zero-qdd accelerations (data.a) that give Jdot qd.
-        pin.computeAllTerms(model, data, q, qd)
-        M = self._full(data.M)
-        b = data.nle.copy()
+        # The passes the law needs and no more: crba and nle return fresh arrays (Pinocchio copies
+        # out of Data); one forward kinematics with zero acceleration gives both the placements
+        # for the Jacobian and the bias acceleration that is Jdot qd.
+        M = pin.crba(model, data, q)
+        if not self._crba_full:
+            M = self._full(M)
+        b = pin.nle(model, data, q, qd)
         if self._has_friction:
             b += self._friction * qd
+        pin.forwardKinematics(model, data, q, qd, self._zero)
         Jdqd = pin.getFrameClassicalAcceleration(model, data, self._tip_id, pin.LOCAL_WORLD_ALIGNED).linear
+        pin.computeJointJacobians(model, data)
         J = pin.getFrameJacobian(model, data, self._tip_id, pin.LOCAL_WORLD_ALIGNED)[:3]
         return Terms(M, b, J, Jdqd)
 
