@@ -246,3 +246,55 @@ def test_bad_requests_on_urdf_arms(spatial6):
         pa.coupling_torque(spatial6, np.zeros(6), np.zeros(6), [1.0, 2.0], controlled=("x", "y"))
     with pytest.raises(pa.ConfigurationError, match="q must be finite"):
         pa.coupling_torque(spatial6, [np.nan] * 6, np.zeros(6), np.zeros(4), controlled=("x", "y", "z", "q:j1"))
+
+
+@pytest.fixture
+def numpy_path():
+    from passivearm import coupling
+
+    coupling.use_compiled = False
+    yield
+    coupling.use_compiled = True
+
+
+def test_compiled_kernel_is_built():
+    from passivearm import coupling
+
+    if coupling._compiled is None:
+        pytest.skip("the optional C kernel was not built (no compiler at install time); the NumPy path serves")
+    assert callable(coupling._compiled)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(spec=random_chains(), seed=st.integers(0, 2**32 - 1))
+def test_property_compiled_kernel_equals_numpy_path(tmp_path, spec, seed):
+    from passivearm import coupling
+
+    text, passive = spec
+    path = tmp_path / "random.urdf"
+    path.write_text(text)
+    arm = pa.load_urdf(path, passive=[f"j{i}" for i in passive], tip="tool")
+    rng = np.random.default_rng(seed)
+    q, qd, acc = rng.uniform(-2, 2, arm.n), rng.normal(size=arm.n), rng.normal(size=arm.r)
+    names = tuple(f"q:j{i}" for i in arm.active[: arm.r - 1]) + ("z",)
+    results = []
+    for compiled in (True, False):
+        coupling.use_compiled = compiled
+        try:
+            results.append(pa.coupled_motion(arm, q, qd, acc, names, tol=1e-4))
+        except pa.DynamicSingularityError as exc:
+            results.append(exc.measure)
+        finally:
+            coupling.use_compiled = True
+    if isinstance(results[0], float) or isinstance(results[1], float):
+        measures = [r if isinstance(r, float) else r.measure for r in results]
+        assert measures[0] == pytest.approx(measures[1], abs=1e-9)
+        return
+    np.testing.assert_allclose(results[0].tau, results[1].tau, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(results[0].qdd, results[1].qdd, rtol=1e-9, atol=1e-9)
+    assert results[0].measure == pytest.approx(results[1].measure, rel=1e-9, abs=1e-15)
+
+
+def test_numpy_path_passes_the_physics_checks(numpy_path, planar3, spatial6, rng):
+    # The fallback used where the C kernel is not built: same physics check as above.
+    test_urdf_torques_give_the_requested_accelerations_through_aba(planar3, spatial6, rng)

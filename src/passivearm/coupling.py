@@ -39,6 +39,14 @@ __all__ = [
 _ndarray = np.ndarray
 _array = np.array
 
+try:  # the optional compiled kernel of the direct form (src/passivearm/_direct.c)
+    from ._direct import direct_form as _compiled
+except ImportError:  # no C compiler at install time: the NumPy path below gives the same results
+    _compiled = None
+
+#: Use the compiled kernel for n-joint arms when it was built (tests switch it off to compare).
+use_compiled = True
+
 #: Default threshold on the singularity measure under which the law refuses to compute.
 SINGULARITY_TOL = 1e-6
 
@@ -74,6 +82,7 @@ class _Layout(NamedTuple):
     zero_row: float  # a tip row of A shorter than this [m] is a coordinate that does not move
     B: np.ndarray  # scratch: [M; J_tip]
     w: np.ndarray  # scratch: [b; Jdot qd; acc]
+    spec: bytes  # the layout for the compiled kernel: n, k, r, passive, rows, active (int32)
 
 
 def _make_layout(arm: Arm, names: tuple) -> _Layout:
@@ -101,9 +110,12 @@ def _make_layout(arm: Arm, names: tuple) -> _Layout:
         postures = [np.zeros(n)] + [rng.uniform(-np.pi, np.pi, n) for _ in range(4)]
         longest = max(float(np.max(np.linalg.norm(arm.tip_jacobian(p), axis=1))) for p in postures)
         zero_row = _ZERO_ROW * longest
+    rows = [int(np.nonzero(coords.S[i])[0][0]) if coords.S[i].any() else 3 + int(np.nonzero(coords.E[i])[0][0])
+            for i in range(len(coords))]
+    spec = np.array([n, k, len(coords), *arm.passive, *rows, *arm.active], dtype=np.int32).tobytes()
     return _Layout(coords, np.array(arm.passive, dtype=int), np.array(arm.active, dtype=int), two_link,
                    G, E if E.any() else None, R, tuple(arm.passive), tip_rows, zero_row,
-                   np.empty((n + 3, n)), np.empty(n + 3 + len(coords)))
+                   np.empty((n + 3, n)), np.empty(n + 3 + len(coords)), spec)
 
 
 def _layout(arm: Arm, controlled) -> _Layout:
@@ -266,6 +278,12 @@ def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SING
     n = len(B) - 3
     q, qd, acc = _checks.fast_state(q, qd, acc, n, len(w) - n - 3)
     M, b, J, Jdqd = arm.terms(q, qd)
+    if _compiled is not None and use_compiled:
+        tau, qdd = np.empty(len(acc)), np.empty(n)
+        measure = _compiled(M, b, J, Jdqd, acc, layout.spec, tau, qdd, layout.zero_row)
+        if not abs(measure) >= tol:
+            raise _singular(measure, q, layout.coords.names)
+        return CoupledMotion(tau, qdd, measure)
     # Few NumPy calls into scratch buffers: at n ~ 6 each call costs more than its arithmetic.
     B[:n] = M
     B[n:] = J
