@@ -220,18 +220,6 @@ class Segment(NamedTuple):
     duration: float
 
 
-class SequenceState(NamedTuple):
-    """State of :class:`SequenceController` (fields as in :class:`SwitchingState`)."""
-
-    active: int
-    reference: object
-    integral: tuple
-    since: float
-    measure: float
-    switches: tuple
-    saturated: bool
-
-
 class SequenceController:
     """A planned sequence of controlled sets (see :func:`passivearm.plan.plan_switching`).
 
@@ -264,25 +252,25 @@ class SequenceController:
     def duration(self) -> float:
         return sum(s.duration for s in self.segments)
 
-    def initial_state(self, t: float, q, qd) -> SequenceState:
-        return self._enter(SequenceState(-1, None, (), t, math.nan, (), False), 0, t, q, qd, t)
+    def initial_state(self, t: float, q, qd) -> SwitchingState:
+        return self._enter(SwitchingState(-1, None, (), t, math.nan, (), False), 0, t, q, qd, t)
 
-    def _enter(self, state, index, t, q, qd, origin) -> SequenceState:
+    def _enter(self, state, index, t, q, qd, origin) -> SwitchingState:
         from ..plan.references import Quintic  # built on demand
 
         segment = self.segments[index]
         y, yd = coordinate_state(self.arm, self._coords[index], q, qd)
         reference = Quintic(y, segment.target, self.arrive * segment.duration, t0=t, start_velocity=yd)
         switches = state.switches + ((t, index),) if index else state.switches
-        return SequenceState(index, reference, (0.0,) * self.arm.r, origin, state.measure, switches, False)
+        return SwitchingState(index, reference, (0.0,) * self.arm.r, origin, state.measure, switches, False)
 
-    def desired(self, state: SequenceState, t: float) -> list:
+    def desired(self, state: SwitchingState, t: float) -> list:
         values = [math.nan] * len(self.reference_names)
         for name, value in zip(self.sets[state.active], state.reference.at(t)[0]):
             values[self._names_index[name]] = value
         return values
 
-    def step(self, state: SequenceState, t: float, q, qd):
+    def step(self, state: SwitchingState, t: float, q, qd):
         following = state.active + 1
         if following < len(self.segments) and t - state.since >= self.starts[following] - 1e-9:
             state = self._enter(state, following, t, q, qd, state.since)

@@ -76,7 +76,7 @@ def step_figure(result, controlled: str, compensating: str, *, title: str, targe
 
 
 def stick_diagram(arm, result, *, every: float = 0.1, ax=None, title: str = ""):
-    """The arm's links drawn every ``every`` seconds (the seed's Figs. 2 and 7), braked samples darker."""
+    """The arm's links drawn every ``every`` seconds (the seed's Figs. 2 and 7), coloured by time."""
     if ax is None:
         _, ax = plt.subplots(figsize=(5.5, 5.5), constrained_layout=True)
     step = max(1, int(round(every / result.dt)))
