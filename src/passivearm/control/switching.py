@@ -246,7 +246,6 @@ class SequenceController:
         self.sets = tuple(s.controlled for s in self.segments)
         self.reference_names = tuple(dict.fromkeys(name for names in self.sets for name in names))
         self._names_index = {name: i for i, name in enumerate(self.reference_names)}
-        self._t0 = None
 
     @property
     def duration(self) -> float:
