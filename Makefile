@@ -22,6 +22,7 @@ test: venv
 bench: venv
 	$(BIN)/python benchmarks/bench_coupling.py
 	$(BIN)/python benchmarks/bench_loop.py
+	$(BIN)/python benchmarks/bench_ptp.py
 
 clean:
 	rm -rf $(VENV) results build src/*.egg-info

@@ -160,3 +160,19 @@ def test_switch_and_adapt_commands(tmp_path, capsys):
     assert "compensating_deviation_ratio" in capsys.readouterr().out
     assert main(["switch", "--goal-y", "0.9", "--out", str(tmp_path / "s")]) == 2
     assert "outside the workspace" in capsys.readouterr().err
+
+
+def test_estimator_identifies_a_payload_on_a_urdf_arm(examples_dir):
+    # Pinocchio's joint-torque regressor behind the same estimator: the flat 3R arm, elbow passive,
+    # x and y of the tip controlled, a 0.3 kg payload the controller does not know.
+    model = pa.load_urdf(examples_dir / "planar3.urdf", passive=["elbow"], tip="tool", gravity=(0, 0, 0))
+    q0 = np.array([0.3, 0.9, -0.6])
+    plant = pa.load_urdf(examples_dir / "planar3.urdf", passive=["elbow"], tip="tool", gravity=(0, 0, 0))
+    # planar3 moves in the x-z plane: control x and z.
+    start = pa.coordinates(model, ("x", "z")).value(model, q0)
+    reference = Quintic(start, start + 0.03, 0.8)
+    controller = OperationalController(model, ("x", "z"), reference, triple_pole_gains(8.0), tol=1e-3)
+    result = simulate(make_plant(plant.with_payload(0.3)), [Phase(1.2, controller, (False,))], q0)
+    assert result.stopped is None
+    estimates = estimate_history(PayloadEstimator(model), result)
+    assert estimates[-1] == pytest.approx(0.3, abs=0.01)

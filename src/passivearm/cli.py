@@ -79,6 +79,8 @@ def _nonnegative(text: str) -> float:
 
 
 def _summary(run) -> None:
+    from .analysis import step_metrics
+
     result = run.result
     print(f"{run.label}: {len(result.t) - 1} samples of {result.dt * 1e3:g} ms, {run.controlled} controlled, "
           f"{run.compensating} compensating")
@@ -89,6 +91,11 @@ def _summary(run) -> None:
             unit = {"final_error": "m", "settling_time": "s", "overshoot": "m", "max_abs_torque": "N m",
                     "rms_error": "m", "max_error": "m"}.get(key, "")
             print(f"  {key:>16}: {value:.6g} {unit}" if value is not None else f"  {key:>16}: never")
+    if run.predicted is not None and run.metrics is not None:
+        nominal = step_metrics(run.predicted, run.controlled, float(run.result.reference[run.controlled][0]))
+        print(f"  the unmodelled payload enlarges the transient: {run.controlled} leaves the model's response by up "
+              f"to {run.controlled_deviation * 1e3:.3f} mm; overshoot {run.metrics.overshoot * 1e3:.3f} mm against "
+              f"{nominal.overshoot * 1e3:.3f} mm without it")
     if run.compensating_deviation is not None:
         print(f"  compensating {run.compensating} deviates from its pre-simulation by up to "
               f"{run.compensating_deviation * 1e3:.3f} mm (the unmodelled payload, seed section 5.4)")

@@ -53,6 +53,8 @@ class ScenarioRun:
     compensating_deviation : float or None
         For runs with an unmodelled payload: largest deviation [m] of the compensating coordinate
         from its pre-simulation with the controller's own model (the seed's section 5.4).
+    predicted : SimulationResult or None
+        That pre-simulation (the same run on the controller's model).
     """
 
     label: str
@@ -61,6 +63,14 @@ class ScenarioRun:
     result: SimulationResult
     metrics: object
     compensating_deviation: float | None = None
+    predicted: SimulationResult | None = None
+
+    @property
+    def controlled_deviation(self) -> float | None:
+        """Largest deviation [m] of the controlled coordinate from the pre-simulation: the extra transient."""
+        if self.predicted is None:
+            return None
+        return max_deviation(self.result.coordinate(self.controlled), self.predicted.coordinate(self.controlled))
 
 
 def other(name: str) -> str:
@@ -104,12 +114,13 @@ def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam:
     kwargs = dict(duration=duration, lam=lam, variant=variant, engine=engine, elbow=elbow, seed=seed,
                   label=f"step {controlled}")
     result = _run(controlled, Step([target]), payload=payload, **kwargs)
-    deviation = None
+    deviation, predicted = None, None
     if payload:
         predicted = _run(controlled, Step([target]), payload=0.0, **kwargs)
         deviation = max_deviation(result.coordinate(compensating), predicted.coordinate(compensating))
     metrics = step_metrics(result, controlled, target) if not result.stopped else None
-    return ScenarioRun(f"step {controlled} -> {target:g} m", controlled, compensating, result, metrics, deviation)
+    return ScenarioRun(f"step {controlled} -> {target:g} m", controlled, compensating, result, metrics, deviation,
+                       predicted)
 
 
 def track_scenario(controlled: str, *, amplitude: float = 0.05, rise: float = 1.0, duration: float = 3.0,
