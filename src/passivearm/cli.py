@@ -84,6 +84,9 @@ def _summary(run) -> None:
     result = run.result
     print(f"{run.label}: {len(result.t) - 1} samples of {result.dt * 1e3:g} ms, {run.controlled} controlled, "
           f"{run.compensating} compensating")
+    q0 = result.q[0]
+    print(f"  start x = {result.coordinates['x'][0]:.3f} m, y = {result.coordinates['y'][0]:.3f} m at rest, "
+          f"elbow {'down' if q0[1] > 0 else 'up'} (phi = {q0[0]:+.4f}, psi = {q0[1]:+.4f} rad)")
     if result.stopped:
         print(f"STOPPED: {result.stopped}")
     if run.metrics is not None:

@@ -144,7 +144,7 @@ def reproduce(out, *, config: Config = FULL, progress=None, extra=()) -> dict:
     fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.6), constrained_layout=True)
     stick_diagram(TwoLinkArm(), ramp.result, every=0.06, ax=axes[0], title="motion while y rises at 0.1 m/s (seed Fig. 7)")
     plot_response(ramp.result, ["y"], ax=axes[1])
-    axes[1].set_title("y against its ramp; psi braked during the initial acceleration")
+    axes[1].set_title("y and its ramp (psi braked until 0.3 s)")
     save(fig, out / "fig7_ramp.png")
     figures.append(("fig7_ramp.png", "Fig. 7: stick diagram while y tracks a constant velocity; the first 0.3 s "
                                      "accelerate phi with the passive joint braked."))

@@ -168,7 +168,10 @@ def repeatability_figure(errors, *, paper_std: float | None = None, paper_error:
             ax.axvline(sign * paper_error * 1e3, color="tab:red", ls="--", lw=1.2,
                        label=f"seed: |error| < {paper_error:g} rad" if sign > 0 else None)
     if paper_std is not None:
-        ax.axvspan(-paper_std * 1e3, paper_std * 1e3, color="tab:orange", alpha=0.2, label=f"seed: std {paper_std:g} rad")
+        # The seed's spread, drawn around our mean so that the two spreads compare at a glance.
+        centre = float(np.mean(errors))
+        ax.axvspan((centre - paper_std) * 1e3, (centre + paper_std) * 1e3, color="tab:orange", alpha=0.25,
+                   label=f"seed: std {paper_std:g} rad (around our mean)")
     ax.set_xlabel("final passive joint error [mrad]")
     ax.set_ylabel("runs")
     ax.set_title(title)
