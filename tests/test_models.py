@@ -64,9 +64,12 @@ def test_closed_form_equals_pinocchio_equals_mujoco(seed_urdf, payload, rng):
         np.testing.assert_allclose(b_mj, b, atol=1e-12)
 
 
+@pytest.mark.parametrize("payload", [0.0, 0.4])
 @pytest.mark.parametrize("fixture", ["planar3", "spatial6"])
-def test_urdf_arm_equals_mujoco_loading_the_same_file(fixture, request, rng):
+def test_urdf_arm_equals_mujoco_loading_the_same_file(fixture, payload, request, rng):
     arm = request.getfixturevalue(fixture)
+    if payload:
+        arm = arm.with_payload(payload)  # carried into MuJoCo as the tip link's combined inertia
     mj = mujoco_model(arm)
     data = mujoco.MjData(mj)
     for _ in range(10):

@@ -71,6 +71,27 @@ def _add_brakes(spec: mujoco.MjSpec, arm: Arm, timestep: float) -> None:
         brake.solimp = [0.999, 0.9999, 0.001, 0.5, 2.0]  # impedance near 1: little static give
 
 
+def _add_payload(spec: mujoco.MjSpec, arm: PinocchioArm) -> None:
+    """Carry ``with_payload``'s point mass into MuJoCo: the link moved by the tip's joint gets the
+    combined inertia that Pinocchio holds for that joint (mass, centre of mass, inertia)."""
+    import pinocchio as pin
+
+    model = arm.pinocchio_model
+    joint = model.frames[model.getFrameId(arm.tip)].parentJoint
+    links = [f.name for f in model.frames
+             if f.type == pin.FrameType.BODY and f.parentJoint == joint and f.placement.isIdentity()]
+    body = next((spec.body(name) for name in links if spec.body(name) is not None), None)
+    if body is None:
+        raise ModelError(f"no MuJoCo body for the link moved by joint {model.names[joint]!r} to carry the payload")
+    inertia = model.inertias[joint]
+    I = inertia.inertia
+    body.explicitinertial = True
+    body.mass = float(inertia.mass)
+    body.ipos = inertia.lever.copy()
+    body.iquat = [1.0, 0.0, 0.0, 0.0]
+    body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
+
+
 def mujoco_model(arm: Arm, *, timestep: float = 0.0005, brakes: bool = False) -> mujoco.MjModel:
     """An ``mujoco.MjModel`` of ``arm`` with a motor on every joint (passive ones get zero).
 
@@ -89,8 +110,6 @@ def mujoco_model(arm: Arm, *, timestep: float = 0.0005, brakes: bool = False) ->
             _add_brakes(spec, arm, timestep)
         return spec.compile()
     if isinstance(arm, PinocchioArm):
-        if arm.payload:
-            raise ModelError("a tip payload added to a URDF arm is not carried into MuJoCo; add it to the URDF instead")
         with open(arm.source, encoding="utf-8") as handle:
             text, _ = _normalised_urdf(handle.read(), arm.source)
         try:
@@ -109,6 +128,8 @@ def mujoco_model(arm: Arm, *, timestep: float = 0.0005, brakes: bool = False) ->
             motor.gear[0] = 1.0
         if brakes:
             _add_brakes(spec, arm, timestep)
+        if arm.payload:
+            _add_payload(spec, arm)
         compiled = spec.compile()
         armature = arm.pinocchio_model.armature
         for index, name in enumerate(arm.joints):
