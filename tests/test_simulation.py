@@ -262,3 +262,15 @@ def test_tracking_follows_the_triangle_except_after_the_corners():
     assert min(peak) > 1e-3  # the velocity jumps show
     assert np.max(error[(t > 1.0) & (t < 1.2)]) < 0.3 * peak[0]  # and decay before the turn
     assert np.max(error[t > 3.3]) < 2e-5
+
+
+def test_urdf_example_script_reaches_its_tip_goal_on_both_engines(examples_dir, tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("urdf_cartesian", examples_dir / "urdf_cartesian.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    outcome = module.main(str(tmp_path / "plot.png"))
+    assert outcome["stopped"] is None
+    assert outcome["error"] < 1e-5 and outcome["engines"] < 1e-6
+    assert (tmp_path / "plot.png").stat().st_size > 10_000
