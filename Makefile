@@ -20,9 +20,7 @@ test: venv
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 bench: venv
-	$(BIN)/python benchmarks/bench_coupling.py
-	$(BIN)/python benchmarks/bench_loop.py
-	$(BIN)/python benchmarks/bench_ptp.py
+	$(BIN)/passivearm bench
 
 clean:
 	rm -rf $(VENV) results build src/*.egg-info

@@ -82,3 +82,10 @@ def test_unwritable_output_exits_2(tmp_path, capsys):
     blocker.write_text("x")
     assert main(["step", "--controlled", "y", "--target", "0.05", "--out", str(blocker / "sub")]) == 2
     assert "cannot write" in capsys.readouterr().err
+
+
+def test_bench_command_prints_ratios(capsys):
+    # Speed is reported, never asserted: this checks the command runs and says what it measured.
+    assert main(["bench", "coupling"]) == 0
+    out = capsys.readouterr().out
+    assert "x faster (target >= 25x)" in out and "x their cost (target <= 2x)" in out

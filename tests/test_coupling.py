@@ -10,7 +10,7 @@ from scipy.optimize import brentq
 import passivearm as pa
 from passivearm.models.mujoco_model import mujoco_model
 
-from generate_urdfs import chain  # examples/ is on sys.path (see conftest)
+from passivearm.models.chain import serial_chain_urdf as chain
 
 
 def controlled_acceleration(arm, q, qd, qdd, names):

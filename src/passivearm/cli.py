@@ -247,6 +247,14 @@ def _adapt(args) -> int:
     return 0
 
 
+def _bench(args) -> int:
+    from .bench import report
+
+    for line in report(args.sections):
+        print(line, flush=True)
+    return 0
+
+
 def _run_options(p, *, duration: float) -> None:
     p.add_argument("--controlled", choices=("x", "y"), required=True, help="the controlled tip coordinate")
     p.add_argument("--duration", type=_nonnegative, default=duration, help=f"run length [s] (default {duration:g})")
@@ -300,6 +308,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="a short configuration (fewer runs, shorter, coarser)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(run=_reproduce)
+
+    p = commands.add_parser("bench", help="speed ratios measured in one process (coupling law, loop, PTP study)")
+    p.add_argument("sections", nargs="*", choices=("coupling", "loop", "ptp"), default=["coupling", "loop", "ptp"],
+                   help="which measurements (default all)")
+    p.set_defaults(run=_bench)
 
     p = commands.add_parser("switch", help="beyond the seed: reach y across a dynamic singular point by switching coordinates")
     p.add_argument("--goal-y", type=_finite, default=0.2, help="goal of y [m] from x = 0.4 m, y = 0 (default 0.2)")
