@@ -146,9 +146,24 @@ def test_adaptive_control_shrinks_transient_and_compensating_deviation(controlle
     assert abs(run.adaptive.coordinate(controlled)[-1] - run.target) < 1e-5
 
 
-def test_adaptive_controller_rejects_urdf_models(planar3):
-    with pytest.raises(ValueError, match="TwoLinkArm"):
-        AdaptiveController(planar3, ("x", "z"), Quintic([0, 0], [0, 0], 1.0), triple_pole_gains(5.0))
+def test_adaptive_controller_on_a_urdf_arm(examples_dir):
+    # The flat 3R arm with an unknown 0.3 kg payload: the adaptive controller's model takes it up
+    # and its transient shrinks against the fixed model's.
+    model = pa.load_urdf(examples_dir / "planar3.urdf", passive=["elbow"], tip="tool", gravity=(0, 0, 0))
+    q0 = np.array([0.3, 0.9, -0.6])
+    start = pa.coordinates(model, ("x", "z")).value(model, q0)
+    reference = Quintic(start, start + 0.03, 0.8)
+    gains = triple_pole_gains(8.0)
+    plant = lambda: make_plant(model.with_payload(0.3))  # noqa: E731
+    fixed = simulate(plant(), [Phase(1.2, OperationalController(model, ("x", "z"), reference, gains, tol=1e-3), (False,))], q0)
+    nominal = simulate(make_plant(model), [Phase(1.2, OperationalController(model, ("x", "z"), reference, gains, tol=1e-3),
+                                                 (False,))], q0)
+    adaptive = simulate(plant(), [Phase(1.2, AdaptiveController(model, ("x", "z"), reference, gains, tol=1e-3), (False,))], q0)
+    assert fixed.stopped is None and adaptive.stopped is None
+    deviation = lambda r: max(np.max(np.abs(r.coordinates[c] - nominal.coordinates[c])) for c in ("x", "z"))  # noqa: E731
+    assert deviation(adaptive) < 0.5 * deviation(fixed)
+    with pytest.raises(ValueError, match="TwoLinkArm or a URDF arm"):
+        AdaptiveController(object(), ("x",), reference, gains)
 
 
 def test_switch_and_adapt_commands(tmp_path, capsys):

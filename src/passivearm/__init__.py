@@ -22,7 +22,7 @@ from .errors import (
     PassiveArmError,
     UnreachableError,
 )
-from .models import Arm, PinocchioArm, Terms, TwoLinkArm, load_urdf
+from .models import Arm, PinocchioArm, Terms, TwoLinkArm, load_urdf, serial_chain_urdf
 from .plan import inverse_kinematics
 
 __version__ = "0.1.0"
@@ -50,4 +50,5 @@ __all__ = [
     "eq14_torque",
     "inverse_kinematics",
     "load_urdf",
+    "serial_chain_urdf",
 ]

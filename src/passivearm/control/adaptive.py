@@ -172,15 +172,15 @@ class AdaptiveController:
 
     Each sample the estimator is updated from the measured motion and the torque held over the
     previous sample; the controller's model is replaced when the bounded estimate moves by more
-    than ``resolution`` kg (and only after ``min_updates`` excited samples).
+    than ``resolution`` kg (and only after ``min_updates`` excited samples). Works with the
+    closed-form arm and with URDF arms (``with_payload`` adds the point mass to the Pinocchio model).
     """
 
-    def __init__(self, model: TwoLinkArm, controlled, reference, gains, *, estimator: PayloadEstimator | None = None,
+    def __init__(self, model: Arm, controlled, reference, gains, *, estimator: PayloadEstimator | None = None,
                  dt: float = 0.002, torque_limit=None, tol: float = 1e-6, resolution: float = 1e-3,
                  min_updates: int = 10):
-        if not isinstance(model, TwoLinkArm):
-            raise ConfigurationError("AdaptiveController rebuilds a TwoLinkArm model; for URDF arms use "
-                                     "PayloadEstimator and with_payload() directly")
+        if not isinstance(model, (TwoLinkArm, PinocchioArm)):
+            raise ConfigurationError(f"AdaptiveController needs a TwoLinkArm or a URDF arm, got {type(model).__name__}")
         self.model = model
         self.estimator = estimator or PayloadEstimator(model, dt=dt)
         self.controlled = tuple(controlled)
@@ -192,8 +192,8 @@ class AdaptiveController:
 
     def _controller(self, payload: float) -> OperationalController:
         key = round(payload / self.resolution)
-        if key not in self._inner:
-            arm = dataclasses.replace(self.model, payload=self.model.payload + key * self.resolution)
+        if key not in self._inner:  # one model per resolution step of the estimate, built once
+            arm = self.model.with_payload(key * self.resolution) if key else self.model
             self._inner[key] = OperationalController(arm, self.controlled, self.reference, self.gains, dt=self.dt,
                                                      torque_limit=self.torque_limit, tol=self.tol)
         return self._inner[key]

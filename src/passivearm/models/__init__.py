@@ -1,7 +1,8 @@
 """Arm models behind one interface: closed form (the seed's arm) and Pinocchio (URDF)."""
 
 from .base import Arm, Terms
+from .chain import EXAMPLE_ARMS, serial_chain_urdf
 from .two_link import TwoLinkArm
 from .urdf import PinocchioArm, load_urdf
 
-__all__ = ["Arm", "Terms", "TwoLinkArm", "PinocchioArm", "load_urdf"]
+__all__ = ["Arm", "EXAMPLE_ARMS", "Terms", "TwoLinkArm", "PinocchioArm", "load_urdf", "serial_chain_urdf"]
