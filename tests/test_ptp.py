@@ -116,10 +116,37 @@ def test_ptp_command(tmp_path, capsys):
 @pytest.mark.parametrize("argv, fragment", [
     (["ptp", "--goal", "0.5", "2.6"], "dynamic singular point"),
     (["ptp", "--goal-xy", "0.9", "0.0"], "outside the workspace"),
-    (["ptp", "--goal", "0.5"], "expected 2 arguments"),
+    (["ptp", "--goal", "0.5"], "needs PHI PSI"),
     (["ptp", "--goal", "0.5", "0.9", "--goal-xy", "0.3", "0.3"], "not allowed with"),
 ])
 def test_ptp_bad_goals_exit_2(tmp_path, capsys, argv, fragment):
     assert main(argv + ["--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and len(err.strip().splitlines()) == 1
+
+
+def test_ptp_command_on_a_urdf_arm(examples_dir, tmp_path, capsys):
+    # Sequential release of a 1-motor, 2-passive URDF arm from the command line.
+    argv = ["ptp", "--urdf", str(examples_dir / "underactuated3.urdf"), "--passive", "p2", "p3", "--tip", "tool",
+            "--start", "0", "0.5", "-0.4", "--goal", "1", "-0.3", "0.6", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert out.count("(ii) release") == 2 and "brakes on at the end" in out
+    error = float(out.split("passive error ")[1].split(" rad")[0])
+    assert error < 1e-5
+    header = (tmp_path / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header[:7] == ["t", "q_a1", "q_p2", "q_p3", "dq_a1", "dq_p2", "dq_p3"]
+    assert "brake_p2" in header and "brake_p3" in header and "tau_a1" in header
+
+
+@pytest.mark.parametrize("extra, fragment", [
+    (["--goal", "1", "2"], "needs 3 joint values"),
+    (["--goal", "1", "2", "3", "--start", "0"], "--start needs 3"),
+    ([], "needs --goal"),
+])
+def test_ptp_command_on_a_urdf_arm_rejects_bad_goals(examples_dir, tmp_path, capsys, extra, fragment):
+    argv = ["ptp", "--urdf", str(examples_dir / "underactuated3.urdf"), "--passive", "p2", "p3", "--tip", "tool",
+            "--out", str(tmp_path)] + extra
+    assert main(argv) == 2
     err = capsys.readouterr().err
     assert fragment in err and len(err.strip().splitlines()) == 1

@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from .coupling import coupling_torque, dynamic_singularity
-from .errors import PassiveArmError
+from .errors import ConfigurationError, PassiveArmError
 from .models.two_link import TwoLinkArm
 from .plan.ik import ELBOWS, inverse_kinematics
 
@@ -145,9 +145,15 @@ def _ptp(args) -> int:
 
     out = _out_dir(args.out)
     variant = VARIANTS["realistic" if args.realistic else "ideal"]
-    plan = make_ptp_plan(args.goal, goal_xy=args.goal_xy, elbow=args.elbow, variant=variant)
-    print(f"plan from phi = {plan.q0[0]:+.4f}, psi = {plan.q0[1]:+.4f} rad to phi = {plan.goal[0]:+.4f}, "
-          f"psi = {plan.goal[1]:+.4f} rad ({variant.name}):")
+    if args.urdf:
+        plan = _urdf_ptp_plan(args, variant)
+    else:
+        if args.goal is not None and len(args.goal) != 2:
+            raise ConfigurationError(f"--goal needs PHI PSI for the seed's arm, got {len(args.goal)} values")
+        plan = make_ptp_plan(args.goal, goal_xy=args.goal_xy, elbow=args.elbow, variant=variant)
+    joints = plan.arm.joints
+    print(f"plan from {', '.join(f'{j} = {v:+.4f}' for j, v in zip(joints, plan.q0))} rad to "
+          f"{', '.join(f'{j} = {v:+.4f}' for j, v in zip(joints, plan.goal))} rad ({variant.name}):")
     for period in plan.periods:
         extra = ""
         if math.isfinite(period.predicted_min_singularity):
@@ -166,6 +172,8 @@ def _ptp(args) -> int:
     stick_diagram(arm, run.result, every=0.08, ax=ax, title="point-to-point move (seed Fig. 2)")
     save(fig, out / "stick.png")
     written = ["trajectory.csv", "ptp.png", "stick.png"]
+    if args.urdf and args.runs > 1 and not args.realistic:
+        print("  (ideal runs are identical: use --realistic for a repeatability study)")
     if args.runs > 1:
         study = ptp_repeatability(plan, runs=args.runs, variant=variant)
         print(f"  {study.runs} runs: max |passive error| {study.passive_error:.3g} rad, "
@@ -255,6 +263,28 @@ def _bench(args) -> int:
     return 0
 
 
+def _urdf_ptp_plan(args, variant):
+    from .experiments import make_arm_ptp_plan
+    from .models.urdf import load_urdf
+    from .plan import inverse_kinematics
+
+    if not args.passive or not args.tip:
+        raise ConfigurationError("--urdf needs --passive JOINT [JOINT ...] and --tip FRAME")
+    arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity, allow_underactuated=True)
+    q0 = np.zeros(arm.n) if args.start is None else np.array(args.start)
+    if len(q0) != arm.n:
+        raise ConfigurationError(f"--start needs {arm.n} joint values for {list(arm.joints)}, got {len(q0)}")
+    if args.goal_xy is not None:
+        goal = inverse_kinematics(arm, args.goal_xy, names=("x", "y"), q0=q0)
+    elif args.goal is not None:
+        goal = np.array(args.goal)
+        if len(goal) != arm.n:
+            raise ConfigurationError(f"--goal needs {arm.n} joint values for {list(arm.joints)}, got {len(goal)}")
+    else:
+        raise ConfigurationError("--urdf needs --goal Q [Q ...] or --goal-xy X Y")
+    return make_arm_ptp_plan(arm, q0, goal, variant=variant)
+
+
 def _run_options(p, *, duration: float) -> None:
     p.add_argument("--controlled", choices=("x", "y"), required=True, help="the controlled tip coordinate")
     p.add_argument("--duration", type=_nonnegative, default=duration, help=f"run length [s] (default {duration:g})")
@@ -292,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("ptp", help="the seed's point-to-point positioning with brakes (section 2.2, Fig. 2)")
     goal = p.add_mutually_exclusive_group()
-    goal.add_argument("--goal", nargs=2, type=_finite, metavar=("PHI", "PSI"), help="joint goal [rad]")
+    goal.add_argument("--goal", nargs="+", type=_finite, metavar="Q", help="joint goal [rad]: PHI PSI, or one per URDF joint")
     goal.add_argument("--goal-xy", nargs=2, type=_finite, metavar=("X", "Y"), help="tip goal [m] (by inverse kinematics)")
     p.add_argument("--elbow", choices=ELBOWS, default="down", help="elbow posture for --goal-xy (default down: psi > 0)")
     p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
@@ -301,6 +331,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
     p.add_argument("--seed", type=int, default=0, help="noise seed of the first run")
     p.add_argument("--out", default="results/ptp", help="output folder (default results/ptp)")
+    p.add_argument("--urdf", help="plan for this URDF arm instead of the seed's (needs --passive and --tip)")
+    p.add_argument("--passive", nargs="+", help="passive joints of the URDF arm")
+    p.add_argument("--tip", help="tip frame of the URDF arm")
+    p.add_argument("--start", nargs="+", type=_finite, metavar="Q", help="start joint positions of the URDF arm [rad]")
+    p.add_argument("--gravity", nargs=3, type=_finite, default=(0.0, 0.0, -9.81), metavar=("GX", "GY", "GZ"),
+                   help="gravity of the URDF arm [m/s^2] (default 0 0 -9.81)")
     p.set_defaults(run=_ptp)
 
     p = commands.add_parser("reproduce", help="every experiment of the seed: figures, metrics.json, report.html")

@@ -1,13 +1,13 @@
 """The seed's experiments as data, and the runner behind ``passivearm reproduce``."""
 
-from .ptp import PTP_GOAL, PTPRun, make_ptp_plan, ptp_repeatability, run_plan
+from .ptp import PTP_GOAL, PTPRun, make_arm_ptp_plan, make_ptp_plan, ptp_repeatability, run_plan
 from .scenarios import (
-    DEFAULT_LAMBDA, IDEAL, REALISTIC, START_XY, VARIANTS, ScenarioRun, Variant, ramp_scenario, seed_start, step_scenario,
+    DEFAULT_LAMBDA, IDEAL, REALISTIC, START_XY, VARIANTS, ScenarioRun, Variant, ramp_scenario, seed_start, step_scenario, variant_for,
     track_scenario,
 )
 
 __all__ = [
-    "PTP_GOAL", "PTPRun", "make_ptp_plan", "ptp_repeatability", "run_plan",
-    "DEFAULT_LAMBDA", "IDEAL", "REALISTIC", "START_XY", "VARIANTS", "ScenarioRun", "Variant", "ramp_scenario", "seed_start",
+    "PTP_GOAL", "PTPRun", "make_arm_ptp_plan", "make_ptp_plan", "ptp_repeatability", "run_plan",
+    "DEFAULT_LAMBDA", "IDEAL", "REALISTIC", "START_XY", "VARIANTS", "ScenarioRun", "Variant", "ramp_scenario", "seed_start", "variant_for",
     "step_scenario", "track_scenario",
 ]

@@ -12,7 +12,7 @@ from ..analysis.sweeps import Repeatability, repeatability
 from ..models.two_link import TwoLinkArm
 from ..plan import PTPPlan, goal_from_tip, plan_ptp, ptp_errors
 from ..sim import SimulationResult, make_plant, simulate
-from .scenarios import DT, IDEAL, REALISTIC, Variant, seed_start
+from .scenarios import DT, IDEAL, REALISTIC, Variant, seed_start, variant_for
 
 #: The default PTP goal [rad] (phi, psi) from the seed's start posture (the seed gives no numbers).
 PTP_GOAL = (0.5, 0.9)
@@ -51,10 +51,20 @@ def make_ptp_plan(goal=None, *, goal_xy=None, elbow: str = "down", variant: Vari
                     position_tol=position_tol, velocity_tol=velocity_tol)
 
 
+def make_arm_ptp_plan(arm, q0, goal, *, variant: Variant = IDEAL, lam: float = 12.0,
+                      torque_limit: float | None = PTP_TORQUE_LIMIT) -> PTPPlan:
+    """Plan a point-to-point move of any arm (a URDF arm, say) from rest at ``q0`` to ``goal``."""
+    position_tol, velocity_tol = _tolerances(variant_for(arm, variant))
+    return plan_ptp(arm, q0, goal, lam=lam, dt=DT, torque_limit=torque_limit,
+                    position_tol=position_tol, velocity_tol=velocity_tol)
+
+
 def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, engine: str = "native",
              seed: int = 0) -> PTPRun:
-    """Simulate ``plan`` on the seed's arm (with an unmodelled ``payload``) under ``variant``."""
-    plant = make_plant(TwoLinkArm(payload=payload), engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
+    """Simulate ``plan`` on its arm (with an unmodelled ``payload`` [kg] at the tip) under ``variant``."""
+    variant = variant_for(plan.arm, variant)
+    arm = plan.arm.with_payload(payload) if payload else plan.arm
+    plant = make_plant(arm, engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
     result = simulate(plant, plan.phases(), plan.q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed)
     errors = ptp_errors(plan, result)
     return PTPRun(plan, result, errors["passive_error"], errors["active_error"], errors["brakes_on"])

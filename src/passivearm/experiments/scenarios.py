@@ -40,6 +40,17 @@ REALISTIC = Variant("realistic", REALISTIC_SENSORS, REALISTIC_ACTUATOR, REALISTI
 VARIANTS = {"ideal": IDEAL, "realistic": REALISTIC}
 
 
+def variant_for(arm, variant: Variant) -> Variant:
+    """``variant`` sized for ``arm``: the realistic encoders per joint (active joints as the seed's
+    phi, passive joints as its psi); ideal stays ideal."""
+    counts = variant.sensors.counts_per_rev
+    if counts is None or len(counts) == arm.n:
+        return variant
+    active, passive = counts
+    per_joint = tuple(passive if i in arm.passive else active for i in range(arm.n))
+    return dataclasses.replace(variant, sensors=dataclasses.replace(variant.sensors, counts_per_rev=per_joint))
+
+
 @dataclasses.dataclass(frozen=True)
 class ScenarioRun:
     """One scenario's run and what it shows.
