@@ -130,3 +130,23 @@ def test_report_renders_in_headless_chromium(quick_run, tmp_path):
     loaded, total = (int(v) for v in marker.split("/"))
     assert total == len(list(quick_run.glob("*.png"))) == 15 and loaded == total
     assert "0.14 mm" in dom and "1.3 mrad" in dom
+
+
+def test_joint_singularity_map_of_a_urdf_arm(planar3, tmp_path, capsys):
+    import numpy as np
+
+    import passivearm as pa
+    from passivearm.analysis import joint_singularity_map
+
+    jmap = joint_singularity_map(planar3, ("x", "z"), ("shoulder", "elbow"), base=[0.0, 0.0, 0.0], resolution=21)
+    assert jmap.measure.shape == (21, 21)
+    q = np.array([jmap.values[0][4], jmap.values[1][7], 0.0])
+    assert jmap.measure[7, 4] == pytest.approx(pa.dynamic_singularity(planar3, q, ("x", "z")), abs=1e-12)
+    # Elbow and wrist straight: the x and z rows of J are dependent, the law cannot serve, the measure is 0.
+    straight = np.argmin(np.abs(jmap.values[1]))
+    assert np.max(np.abs(jmap.measure[straight])) < 1e-9
+    argv = ["singularity-map", "--urdf", str(planar3.source), "--passive", "elbow", "--tip", "tool", "--controlled",
+            "x", "z", "--joints", "shoulder", "elbow", "--resolution", "21", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    assert "of the grid below 0.02" in capsys.readouterr().out
+    assert (tmp_path / "singularity_map.png").stat().st_size > 10_000

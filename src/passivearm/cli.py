@@ -210,6 +210,8 @@ def _singularity_map(args) -> int:
     from .viz import save, singularity_figure
 
     out = _out_dir(args.out)
+    if args.urdf:
+        return _joint_singularity_map(args, out)
     smap = singularity_map(TwoLinkArm(payload=args.payload), resolution=args.resolution, elbow=args.elbow)
     save(singularity_figure(smap, start=START_XY), out / "singularity_map.png")
     for key, value in smap.complementarity().items():
@@ -283,6 +285,27 @@ def _urdf_ptp_plan(args, variant):
     else:
         raise ConfigurationError("--urdf needs --goal Q [Q ...] or --goal-xy X Y")
     return make_arm_ptp_plan(arm, q0, goal, variant=variant)
+
+
+def _joint_singularity_map(args, out) -> int:
+    from .analysis import joint_singularity_map
+    from .models.urdf import load_urdf
+    from .viz import joint_singularity_figure, save
+
+    if not (args.passive and args.tip and args.controlled and args.joints):
+        raise ConfigurationError("--urdf needs --passive, --tip, --controlled and --joints")
+    arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity)
+    if args.payload:
+        arm = arm.with_payload(args.payload)
+    jmap = joint_singularity_map(arm, args.controlled, args.joints, base=args.base,
+                                 resolution=min(args.resolution, 201))
+    save(joint_singularity_figure(jmap), out / "singularity_map.png")
+    magnitude = np.abs(jmap.measure)
+    print(f"  controlled {', '.join(jmap.controlled)} over {jmap.joints[0]} x {jmap.joints[1]}: "
+          f"|measure| from {magnitude.min():.3g} to {magnitude.max():.3g}; "
+          f"{np.mean(magnitude < 0.02) * 100:.1f} % of the grid below 0.02")
+    print(f"wrote {out / 'singularity_map.png'}")
+    return 0
 
 
 def _run_options(p, *, duration: float) -> None:
@@ -369,6 +392,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--elbow", choices=ELBOWS, default="down", help="posture of the map (default down)")
     p.add_argument("--payload", type=_nonnegative, default=0.0, help="tip payload [kg]")
     p.add_argument("--out", default="results/singularity", help="output folder")
+    p.add_argument("--urdf", help="map a URDF arm over two of its joints instead of the seed's workspace")
+    p.add_argument("--passive", nargs="+", help="passive joints of the URDF arm")
+    p.add_argument("--tip", help="tip frame of the URDF arm")
+    p.add_argument("--controlled", nargs="+", help="the controlled coordinates (r of them)")
+    p.add_argument("--joints", nargs=2, metavar=("A", "B"), help="the two joints swept (+-pi around --base)")
+    p.add_argument("--base", nargs="+", type=_finite, help="posture of the other joints [rad] (default zeros)")
+    p.add_argument("--gravity", nargs=3, type=_finite, default=(0.0, 0.0, -9.81), metavar=("GX", "GY", "GZ"),
+                   help="gravity of the URDF arm [m/s^2]")
     p.set_defaults(run=_singularity_map)
     return parser
 

@@ -372,6 +372,9 @@ def dynamic_singularity(arm: Arm, q, controlled=("y",)) -> float:
     cancels). ``s = 0`` exactly where ``det A = det(M2 H1) det J = 0``: where ``J`` is regular,
     at the seed's dynamic singular points (section 5.3); ``|s| = 1`` when the rows are
     orthogonal. The sign flips across a singular curve, which is what a map contours.
+    Each row is normalized on its own, so the value (not its zeros) changes when the base frame is
+    rotated about an axis that mixes two controlled tip coordinates; it also falls to zero where
+    the controlled rows of J lose rank (the law cannot serve there either).
     """
     layout = _layout(arm, controlled)
     q = _checks.vector(q, arm.n, "q")

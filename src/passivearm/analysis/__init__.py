@@ -6,9 +6,9 @@ from .metrics import StepMetrics, TrackingMetrics, max_deviation, step_metrics, 
 __all__ = ["Repeatability", "repeatability", "StepMetrics", "TrackingMetrics", "max_deviation", "step_metrics", "tracking_metrics"]
 
 from .singularity import (  # noqa: E402
-    SingularityMap, direct_form_multiplications, eq14_multiplications, literal_eq14_multiplications, singularity_map,
+    JointSingularityMap, SingularityMap, joint_singularity_map, direct_form_multiplications, eq14_multiplications, literal_eq14_multiplications, singularity_map,
     two_link_measure,
 )
 
-__all__ += ["SingularityMap", "direct_form_multiplications", "eq14_multiplications", "literal_eq14_multiplications",
+__all__ += ["JointSingularityMap", "joint_singularity_map", "SingularityMap", "direct_form_multiplications", "eq14_multiplications", "literal_eq14_multiplications",
             "singularity_map", "two_link_measure"]

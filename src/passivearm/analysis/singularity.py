@@ -122,3 +122,53 @@ def direct_form_multiplications(n: int, r: int) -> int:
     lu = (n**3 - n) // 3 + n * (n - 1) // 2
     solves = n * n - n + n
     return lu + solves + r * n
+
+
+@dataclasses.dataclass(frozen=True)
+class JointSingularityMap:
+    """Singularity measure of one controlled set over a grid of two joints (the others fixed).
+
+    Attributes
+    ----------
+    joints : (str, str)
+        The two joints swept (x axis, y axis).
+    values : ((nx,), (ny,)) tuple of ndarray
+        Their grid values [rad or m].
+    measure : (ny, nx) ndarray
+        Signed measure (as :func:`passivearm.dynamic_singularity`).
+    controlled : tuple of str
+    base : (n,) ndarray
+        The posture the other joints keep.
+    """
+
+    joints: tuple
+    values: tuple
+    measure: np.ndarray
+    controlled: tuple
+    base: np.ndarray
+
+
+def joint_singularity_map(arm, controlled, joints, *, base=None, span: float = np.pi, resolution: int = 121) -> JointSingularityMap:
+    """Dynamic singularity measure of ``controlled`` over two joints of any arm (a URDF arm, say).
+
+    The other joints stay at ``base`` (default zeros); each swept joint covers ``base ± span``.
+    """
+    from ..coupling import dynamic_singularity
+
+    if len(joints) != 2:
+        raise ConfigurationError(f"sweep exactly two joints, got {list(joints)}")
+    indices = [arm.joint_index(name) for name in joints]
+    base = np.zeros(arm.n) if base is None else np.array(base, dtype=float)
+    if base.shape != (arm.n,):
+        raise ConfigurationError(f"base needs {arm.n} joint values, got {base.shape}")
+    if resolution < 3:
+        raise ConfigurationError(f"resolution must be at least 3, got {resolution}")
+    grids = tuple(np.linspace(base[i] - span, base[i] + span, resolution) for i in indices)
+    measure = np.empty((resolution, resolution))
+    q = base.copy()
+    for row, b in enumerate(grids[1]):
+        q[indices[1]] = b
+        for column, a in enumerate(grids[0]):
+            q[indices[0]] = a
+            measure[row, column] = dynamic_singularity(arm, q, controlled)
+    return JointSingularityMap(tuple(joints), grids, measure, tuple(controlled), base)

@@ -221,3 +221,19 @@ def operation_count_figure(table, *, title: str = "multiplications of the coupli
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     return fig
+
+
+def joint_singularity_figure(jmap, *, title: str = ""):
+    """|singularity measure| over two joints, singular curves (measure 0) in cyan."""
+    fig, ax = plt.subplots(figsize=(6.4, 5.2), constrained_layout=True)
+    A, B = np.meshgrid(*jmap.values)
+    image = ax.pcolormesh(A, B, np.abs(jmap.measure), cmap="magma", shading="auto",
+                          vmin=0.0, vmax=float(np.nanmax(np.abs(jmap.measure))))
+    ax.contour(A, B, jmap.measure, levels=[0.0], colors="cyan", linewidths=1.8)
+    ax.plot([], [], color="cyan", lw=1.8, label="dynamic singular points")
+    ax.set_xlabel(f"{jmap.joints[0]} [rad]")
+    ax.set_ylabel(f"{jmap.joints[1]} [rad]")
+    ax.set_title(title or f"controlled {', '.join(jmap.controlled)}: |singularity measure|")
+    ax.legend(fontsize=8, loc="lower left", facecolor="0.85")
+    fig.colorbar(image, ax=ax, label="|singularity measure| (0 = singular)")
+    return fig
