@@ -257,19 +257,13 @@ def numpy_path():
     coupling.use_compiled = True
 
 
-def test_compiled_kernel_is_built():
-    from passivearm import coupling
-
-    if coupling._compiled is None:
-        pytest.skip("the optional C kernel was not built (no compiler at install time); the NumPy path serves")
-    assert callable(coupling._compiled)
-
-
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(spec=random_chains(), seed=st.integers(0, 2**32 - 1))
 def test_property_compiled_kernel_equals_numpy_path(tmp_path, spec, seed):
     from passivearm import coupling
 
+    if coupling._compiled is None:
+        pytest.skip("the optional C kernel was not built (no compiler at install time); the NumPy path serves")
     text, passive = spec
     path = tmp_path / "random.urdf"
     path.write_text(text)
