@@ -292,3 +292,13 @@ def test_property_compiled_kernel_equals_numpy_path(tmp_path, spec, seed):
 def test_numpy_path_passes_the_physics_checks(numpy_path, planar3, spatial6, rng):
     # The fallback used where the C kernel is not built: same physics check as above.
     test_urdf_torques_give_the_requested_accelerations_through_aba(planar3, spatial6, rng)
+
+
+def test_a_coordinate_that_cannot_move_is_singular_even_through_round_off():
+    # Stretched along x (phi = 0, psi ~ 0) the tip cannot move in x: J_x is zero up to round-off,
+    # and a row normalized on its own must not hide that (found by hypothesis).
+    arm = pa.TwoLinkArm(m1=1.0, m2=1.0, L=1.0, D1=0.0, JM=0.0)
+    for psi in (0.0, 2.2250738585072014e-308, 1e-300):
+        assert pa.dynamic_singularity(arm, [0.0, psi], ("x",)) == 0.0
+        with pytest.raises(pa.DynamicSingularityError):
+            pa.coupling_torque(arm, [0.0, psi], [0.0, 0.0], [3.0], controlled=("x",))

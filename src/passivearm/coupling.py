@@ -201,8 +201,10 @@ def _two_link_scalar(arm: TwoLinkArm, q, qd, acc, layout: _Layout, tol: float, m
     j0 = L * (sy * (c1 + c12) - sx * (s1 + s12)) + e0
     j1 = L * (sy * c12 - sx * s12) + e1
     det = M12 * j1 - B * j0
-    scale = _hypot(M12, B) * _hypot(j0, j1)
-    measure = det / scale if scale > 0.0 else 0.0
+    row = _hypot(j0, j1)
+    scale = _hypot(M12, B) * row
+    # A controlled row that is zero to round-off (x at the stretched arm) cannot be served.
+    measure = det / scale if row > _ZERO_ROW * L else 0.0
     if measure_only:
         return 0.0, 0.0, 0.0, measure
     if not abs(measure) >= tol:

@@ -28,9 +28,10 @@ def two_link_measure(arm: TwoLinkArm, phi, psi, controlled: str) -> np.ndarray:
     else:
         raise ConfigurationError(f"controlled must be one of 'x', 'y', 'q:phi', 'q:psi', got {controlled!r}")
     det = M12 * j1 - M22 * j0
-    scale = np.hypot(M12, M22) * np.hypot(j0, j1)
+    row = np.hypot(j0, j1)
+    scale = np.hypot(M12, M22) * row
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(scale > 0, det / scale, 0.0)
+        return np.where(row > 1e-12 * L, det / scale, 0.0)  # as passivearm.coupling's zero-row test
 
 
 @dataclasses.dataclass(frozen=True)
