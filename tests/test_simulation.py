@@ -274,3 +274,24 @@ def test_urdf_example_script_reaches_its_tip_goal_on_both_engines(examples_dir, 
     assert outcome["stopped"] is None
     assert outcome["error"] < 1e-5 and outcome["engines"] < 1e-6
     assert (tmp_path / "plot.png").stat().st_size > 10_000
+
+
+def test_robustness_sweep_over_payload_and_mass_scale(tmp_path):
+    from passivearm.analysis import robustness_sweep, write_robustness_csv
+
+    rows = robustness_sweep("y", payloads=(0.0, 0.5, 1.0), scales=(1.0, 1.2), duration=2.5)
+    assert len(rows) == 6 and not any(r.stopped for r in rows)
+    exact = next(r for r in rows if r.scale == 1.0 and r.payload == 0.0)
+    assert exact.extra_transient == 0.0 and exact.compensating_deviation == 0.0
+    # The PID's integral removes every model error here (seed section 5.4)...
+    assert max(r.final_error for r in rows) < 1e-5
+    # ...but the transient grows with the error: more payload, larger deviation from the model's response.
+    nominal = sorted((r for r in rows if r.scale == 1.0), key=lambda r: r.payload)
+    assert nominal[0].extra_transient < nominal[1].extra_transient < nominal[2].extra_transient
+    path = write_robustness_csv(rows, tmp_path / "robustness.csv")
+    assert path.read_text().splitlines()[0].startswith("payload,scale,stopped,final_error")
+
+
+def test_scaled_plant_must_be_physical():
+    with pytest.raises(ValueError, match="scale"):
+        step_scenario("y", 0.05, scale=-1.0)

@@ -308,6 +308,25 @@ def _joint_singularity_map(args, out) -> int:
     return 0
 
 
+def _robustness(args) -> int:
+    from .analysis import robustness_figure, robustness_sweep, write_robustness_csv
+    from .experiments import VARIANTS
+    from .viz import save
+
+    out = _out_dir(args.out)
+    rows = robustness_sweep(args.controlled, args.target, payloads=args.payloads, scales=args.scales,
+                            duration=args.duration, variant=VARIANTS["realistic" if args.realistic else "ideal"])
+    print(f"{'scale':>6} {'payload':>8} {'final error':>12} {'overshoot':>10} {'extra transient':>16} {'compensating':>13}")
+    for r in rows:
+        state = "STOPPED" if r.stopped else f"{r.final_error:12.3g}"
+        print(f"{r.scale:6.2f} {r.payload:8.2f} {state:>12} {r.overshoot * 1e3:8.3f}mm {r.extra_transient * 1e3:14.3f}mm "
+              f"{r.compensating_deviation * 1e3:11.3f}mm")
+    write_robustness_csv(rows, out / "robustness.csv")
+    save(robustness_figure(rows, controlled=args.controlled), out / "robustness.png")
+    print(f"wrote {out / 'robustness.csv'} and {out / 'robustness.png'}")
+    return 0
+
+
 def _run_options(p, *, duration: float) -> None:
     p.add_argument("--controlled", choices=("x", "y"), required=True, help="the controlled tip coordinate")
     p.add_argument("--duration", type=_nonnegative, default=duration, help=f"run length [s] (default {duration:g})")
@@ -367,6 +386,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="a short configuration (fewer runs, shorter, coarser)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(run=_reproduce)
+
+    p = commands.add_parser("robustness", help="the seed's step on plants that differ from the model (payload, mass scale)")
+    p.add_argument("--controlled", choices=("x", "y"), default="y", help="the controlled coordinate (default y)")
+    p.add_argument("--target", type=_finite, default=None, help="target [m] (default 0.05 for y, 0.45 for x)")
+    p.add_argument("--payloads", nargs="+", type=_nonnegative, default=[0.0, 0.25, 0.5, 1.0], help="tip payloads [kg]")
+    p.add_argument("--scales", nargs="+", type=_positive, default=[0.8, 1.0, 1.2], help="plant mass/inertia/friction scales")
+    p.add_argument("--duration", type=_positive, default=3.0, help="run length [s]")
+    p.add_argument("--realistic", action="store_true", help="the realistic sensors and actuators")
+    p.add_argument("--out", default="results/robustness", help="output folder")
+    p.set_defaults(run=_robustness)
 
     p = commands.add_parser("bench", help="speed ratios measured in one process (coupling law, loop, PTP study)")
     p.add_argument("sections", nargs="*", choices=("coupling", "loop", "ptp"), default=["coupling", "loop", "ptp"],

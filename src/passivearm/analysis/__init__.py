@@ -12,3 +12,7 @@ from .singularity import (  # noqa: E402
 
 __all__ += ["JointSingularityMap", "joint_singularity_map", "SingularityMap", "direct_form_multiplications", "eq14_multiplications", "literal_eq14_multiplications",
             "singularity_map", "two_link_measure"]
+
+from .robustness import RobustnessRow, robustness_figure, robustness_sweep, write_robustness_csv  # noqa: E402
+
+__all__ += ["RobustnessRow", "robustness_figure", "robustness_sweep", "write_robustness_csv"]

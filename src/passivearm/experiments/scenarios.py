@@ -105,9 +105,9 @@ def _check_target(arm: TwoLinkArm, controlled: str, target: float) -> float:
     return target
 
 
-def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbow, seed, label):
+def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbow, seed, label, scale=1.0):
     model = TwoLinkArm()
-    plant_arm = TwoLinkArm(payload=payload)
+    plant_arm = TwoLinkArm(payload=payload).scaled(scale) if scale != 1.0 else TwoLinkArm(payload=payload)
     q0 = seed_start(model, elbow)
     controller = OperationalController(model, (controlled,), reference, triple_pole_gains(lam), dt=DT,
                                        torque_limit=variant.actuator.torque_limit, tol=SINGULARITY_GUARD)
@@ -117,16 +117,22 @@ def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbo
 
 
 def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam: float = DEFAULT_LAMBDA,
-                  payload: float = 0.0, variant: Variant = IDEAL, engine: str = "native", elbow: str = "down",
-                  seed: int = 0) -> ScenarioRun:
-    """The seed's Fig. 5 (and section 5.4 with ``payload``): a step of one Cartesian coordinate from rest at x = 0.4 m, y = 0."""
+                  payload: float = 0.0, scale: float = 1.0, variant: Variant = IDEAL, engine: str = "native",
+                  elbow: str = "down", seed: int = 0) -> ScenarioRun:
+    """The seed's Fig. 5 (and section 5.4 with ``payload``): a step of one Cartesian coordinate from rest at x = 0.4 m, y = 0.
+
+    ``payload`` [kg] and ``scale`` (masses, inertia and friction of the plant times this) make the
+    simulated arm differ from the controller's model, Table 1.
+    """
     compensating = other(controlled)
     target = _check_target(TwoLinkArm(), controlled, target)
+    if not (math.isfinite(scale) and scale > 0):
+        raise ConfigurationError(f"scale must be a positive number, got {scale}")
     kwargs = dict(duration=duration, lam=lam, variant=variant, engine=engine, elbow=elbow, seed=seed,
                   label=f"step {controlled}")
-    result = _run(controlled, Step([target]), payload=payload, **kwargs)
+    result = _run(controlled, Step([target]), payload=payload, scale=scale, **kwargs)
     deviation, predicted = None, None
-    if payload:
+    if payload or scale != 1.0:
         predicted = _run(controlled, Step([target]), payload=0.0, **kwargs)
         deviation = max_deviation(result.coordinate(compensating), predicted.coordinate(compensating))
     metrics = step_metrics(result, controlled, target) if not result.stopped else None

@@ -1,0 +1,87 @@
+"""Robustness to model error: the seed's step with the plant differing from the controller's model."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import os
+import pathlib
+import tempfile
+
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class RobustnessRow:
+    """One plant of the sweep and how the step went on it (SI units).
+
+    ``extra_transient`` is the largest deviation of the controlled coordinate from the exact-model
+    response; ``compensating_deviation`` that of the compensating coordinate from its pre-simulation.
+    """
+
+    payload: float
+    scale: float
+    stopped: bool
+    final_error: float
+    settling_time: float
+    overshoot: float
+    max_abs_torque: float
+    extra_transient: float
+    compensating_deviation: float
+
+
+def robustness_sweep(controlled: str = "y", target: float | None = None, *, payloads=(0.0, 0.25, 0.5, 1.0),
+                     scales=(0.8, 1.0, 1.2), duration: float = 3.0, variant=None, lam: float = 10.0) -> list[RobustnessRow]:
+    """Run the step of ``controlled`` for every (payload, scale) plant; the controller keeps Table 1."""
+    from ..experiments.scenarios import IDEAL, step_scenario
+
+    target = (0.05 if controlled == "y" else 0.45) if target is None else target
+    rows = []
+    for scale in scales:
+        for payload in payloads:
+            run = step_scenario(controlled, target, duration=duration, lam=lam, payload=payload, scale=scale,
+                                variant=variant or IDEAL)
+            m = run.metrics
+            nan = float("nan")
+            rows.append(RobustnessRow(
+                float(payload), float(scale), bool(run.result.stopped),
+                m.final_error if m else nan, m.settling_time if m else nan, m.overshoot if m else nan,
+                m.max_abs_torque if m else nan,
+                run.controlled_deviation if run.predicted is not None else 0.0,
+                run.compensating_deviation if run.compensating_deviation is not None else 0.0,
+            ))
+    return rows
+
+
+def write_robustness_csv(rows, path) -> pathlib.Path:
+    """The sweep as CSV (atomically)."""
+    path = pathlib.Path(path)
+    fields = [f.name for f in dataclasses.fields(RobustnessRow)]
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(handle, "w", newline="") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(fields)
+        for row in rows:
+            writer.writerow([getattr(row, f) for f in fields])
+    os.replace(temporary, path)
+    return path
+
+
+def robustness_figure(rows, *, controlled: str):
+    """Final error and extra transient against the payload, one line per mass scale."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0), constrained_layout=True)
+    for scale in sorted({r.scale for r in rows}):
+        subset = sorted((r for r in rows if r.scale == scale), key=lambda r: r.payload)
+        payload = [r.payload for r in subset]
+        axes[0].semilogy(payload, [max(r.final_error, 1e-12) for r in subset], "o-", label=f"plant masses x{scale:g}")
+        axes[1].plot(payload, [r.extra_transient * 1e3 for r in subset], "o-", label=f"plant masses x{scale:g}")
+    axes[0].set_ylabel(f"final error of {controlled} [m]")
+    axes[1].set_ylabel(f"largest deviation of {controlled} from the exact-model response [mm]")
+    for ax in axes:
+        ax.set_xlabel("unmodelled tip payload [kg]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"robustness of the step of {controlled} to model error (controller: Table 1)")
+    return fig
