@@ -8,7 +8,6 @@ import os
 import pathlib
 import tempfile
 
-import numpy as np
 
 
 @dataclasses.dataclass(frozen=True)
