@@ -226,4 +226,18 @@ def _adaptive_task(out, config):
     return "adaptive", entry, figures
 
 
-TASKS = (_switching_task, _adaptive_task)
+def _robustness_task(out, config):
+    from ..analysis import robustness_figure, robustness_sweep, write_robustness_csv
+
+    rows = robustness_sweep("y", payloads=(0.0, 0.5, 1.0) if config.quick else (0.0, 0.25, 0.5, 1.0),
+                            scales=(0.8, 1.0, 1.2), duration=2.5 if config.quick else 3.0)
+    write_robustness_csv(rows, out / "robustness.csv")
+    save(robustness_figure(rows, controlled="y"), out / "robustness.png")
+    entry = {"rows": [dataclasses.asdict(r) for r in rows],
+             "max_final_error": max(r.final_error for r in rows),
+             "max_extra_transient": max(r.extra_transient for r in rows)}
+    return "robustness", entry, [("robustness.png", "Robustness: the step of y on plants with unmodelled payloads "
+                                  "and scaled masses; the error still vanishes, the transient grows with the model error.")]
+
+
+TASKS = (_switching_task, _adaptive_task, _robustness_task)
