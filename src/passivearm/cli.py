@@ -221,8 +221,9 @@ def _singularity_map(args) -> int:
 
 
 def _switch(args) -> int:
-    from .experiments.beyond import switching_figure, switching_scenario
-    from .viz import save
+    from .experiments.beyond import switching_scenario
+    from .experiments.scenarios import SINGULARITY_GUARD
+    from .viz import save, switching_figure
 
     out = _out_dir(args.out)
     candidates = tuple((name,) for name in args.candidates)
@@ -238,14 +239,14 @@ def _switch(args) -> int:
     print(f"switching: final |y - goal| = {metrics['switching_final_error']:.3g} m, "
           f"min |singularity measure| {metrics['min_singularity_switching']:.3f}")
     run.switching.to_csv(out / "trajectory.csv")
-    save(switching_figure(run), out / "switching.png")
+    save(switching_figure(run, guard=SINGULARITY_GUARD), out / "switching.png")
     print(f"wrote {out / 'trajectory.csv'} and {out / 'switching.png'}")
     return 0
 
 
 def _adapt(args) -> int:
-    from .experiments.beyond import adaptive_figure, adaptive_scenario
-    from .viz import save
+    from .experiments.beyond import adaptive_scenario
+    from .viz import adaptive_figure, save
 
     out = _out_dir(args.out)
     run = adaptive_scenario(args.controlled, payload=args.payload, duration=args.duration)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..analysis.metrics import max_deviation
@@ -12,7 +11,7 @@ from ..control import AdaptiveController, OperationalController, PayloadEstimato
 from ..models.two_link import TwoLinkArm
 from ..plan import Quintic, Step, plan_switching
 from ..sim import Phase, SimulationResult, make_plant, simulate
-from ..viz import save
+from ..viz import adaptive_figure, save, switching_figure
 from .scenarios import DEFAULT_LAMBDA, DT, SINGULARITY_GUARD, _check_target, seed_start
 
 #: The switching scenario: y from 0 to this [m], from the seed's start, torque limit [N m].
@@ -70,42 +69,6 @@ def switching_scenario(goal: float = SWITCH_GOAL_Y, *, candidates=SWITCH_CANDIDA
     controller = plan.controller(arm, lam=lam, dt=DT, torque_limit=torque_limit, tol=SINGULARITY_GUARD)
     switching = simulate(make_plant(arm, dt=DT), [Phase(duration, controller, (False,), "switching sets")], q0, dt=DT)
     return SwitchingRun(alone_run, switching, plan, goal)
-
-
-def switching_figure(run: SwitchingRun):
-    fig, axes = plt.subplots(3, 1, figsize=(7.4, 8.0), sharex=True, constrained_layout=True)
-    t_a, t_s = run.alone.t, run.switching.t
-    ax = axes[0]
-    ax.plot(t_s, run.switching.coordinate("y"), lw=1.8, label="y, switching controlled sets")
-    ax.plot(t_a, run.alone.coordinate("y"), lw=1.4, color="tab:red", label="y, y alone")
-    ax.axhline(run.goal, color="k", ls=":", lw=1.4, label=f"goal y = {run.goal:g} m")
-    if run.alone.stopped:
-        ax.plot(t_a[-1], run.alone.coordinate("y")[-1], "rx", ms=10, mew=2, label="y alone stops: singular point")
-    ax.set_ylabel("y [m]")
-    ax.legend(fontsize=8, loc="best")
-    ax.set_title("reaching y across a dynamic singular point by switching coordinates")
-    ax = axes[1]
-    ax.plot(t_s, np.abs(run.switching.singularity), lw=1.4, label="|measure| of the set in use (switching)")
-    ax.plot(t_a, np.abs(run.alone.singularity), lw=1.2, color="tab:red", label="|measure| of y (y alone)")
-    ax.axhline(SINGULARITY_GUARD, color="0.3", ls="--", lw=1.0, label=f"stop threshold {SINGULARITY_GUARD:g}")
-    ax.set_ylabel("|singularity measure|")
-    ax.set_yscale("log")
-    ax.legend(fontsize=8, loc="best")
-    ax = axes[2]
-    ax.plot(t_s, run.switching.q[:, 0], label="phi (switching)")
-    ax.plot(t_s, run.switching.q[:, 1], label="psi (switching)")
-    ax.set_ylabel("joint angle [rad]")
-    ax.set_xlabel("time t [s]")
-    ax.legend(fontsize=8, loc="best")
-    starts = [0.0] + run.switch_times
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-        for t in run.switch_times:
-            ax.axvline(t, color="tab:purple", lw=1.2, ls="--")
-    for t, segment in zip(starts, run.plan.segments):
-        axes[0].annotate(f"control {', '.join(segment.controlled)}", (t, 1.0), xycoords=("data", "axes fraction"),
-                         xytext=(3, -12), textcoords="offset points", fontsize=8, color="tab:purple")
-    return fig
 
 
 # -- online payload identification -------------------------------------------------------------
@@ -178,36 +141,9 @@ def adaptive_scenario(controlled: str = "y", target: float | None = None, *, pay
     return AdaptiveRun(controlled, target, payload, fixed, adaptive, nominal, nominal, predicted_adaptive, estimates)
 
 
-def adaptive_figure(run: AdaptiveRun):
-    c = run.controlled
-    comp = "x" if c == "y" else "y"
-    fig, axes = plt.subplots(3, 1, figsize=(7.4, 8.0), sharex=True, constrained_layout=True)
-    t = run.adaptive.t
-    ax = axes[0]
-    ax.plot(t, run.estimates, lw=1.8, label="estimate (RLS, passive and active rows)")
-    ax.axhline(run.payload, color="k", ls=":", lw=1.4, label=f"true payload {run.payload:g} kg")
-    ax.set_ylabel("payload [kg]")
-    ax.set_title(f"step {c} -> {run.target:g} m with an unmodelled {run.payload:g} kg tip weight")
-    ax.legend(fontsize=8, loc="best")
-    ax = axes[1]
-    ax.plot(t, (run.fixed.coordinate(c) - run.nominal.coordinate(c)) * 1e3, label="fixed model")
-    ax.plot(t, (run.adaptive.coordinate(c) - run.nominal.coordinate(c)) * 1e3, label="identified model")
-    ax.set_ylabel(f"{c} - exact-model {c} [mm]")
-    ax.legend(fontsize=8, loc="best")
-    ax = axes[2]
-    ax.plot(t, (run.fixed.coordinate(comp) - run.predicted_fixed.coordinate(comp)) * 1e3, label="fixed model")
-    ax.plot(t, (run.adaptive.coordinate(comp) - run.predicted_adaptive.coordinate(comp)) * 1e3, label="identified model")
-    ax.set_ylabel(f"{comp} - pre-simulated {comp} [mm]")
-    ax.set_xlabel("time t [s]")
-    ax.legend(fontsize=8, loc="best")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    return fig
-
-
 def _switching_task(out, config):
     run = switching_scenario()
-    save(switching_figure(run), out / "switching.png")
+    save(switching_figure(run, guard=SINGULARITY_GUARD), out / "switching.png")
     return "switching", run.metrics(), [("switching.png", "Beyond the seed: y alone (red) stops at a dynamic "
                                          "singular point; the planned sequence of controlled sets (switching "
                                          "instants dashed) reaches the goal.")]

@@ -148,8 +148,9 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
         Length of period (i) [s].
     settle_time : float
         Longest hold after each move [s]: a period ends, and its brakes engage, as soon as its
-        joints are within ``position_tol`` [rad; one value or one per joint] of their goals and slower than ``velocity_tol``
-        [rad/s] as measured -- so the brake engages at (nearly) zero passive velocity.
+        joints are within ``position_tol`` [rad; one value or one per joint] of their goals and
+        slower than ``velocity_tol`` [rad/s] as measured, so a brake engages at (nearly) zero
+        passive velocity.
     final_time : float, optional
         Length of period (iii) [s]; by default sized from the distance left, at least 0.8 s.
 
@@ -169,7 +170,7 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
     periods = []
     q = q0.copy()
     brakes_on = (True,) * len(arm.passive)
-    for number, group in enumerate(groups):
+    for group in groups:
         # psi of this group: its passive joints plus (r - |group|) active joints positioned with them.
         companions = [j for j in reversed(active)][: arm.r - len(group)]
         psi = list(group) + companions
