@@ -89,3 +89,27 @@ def test_bench_command_prints_ratios(capsys):
     assert main(["bench", "coupling"]) == 0
     out = capsys.readouterr().out
     assert "x faster (target >= 25x)" in out and "x their cost (target <= 2x)" in out
+
+
+def test_move_command_on_a_urdf_arm(examples_dir, tmp_path, capsys):
+    argv = ["move", "--urdf", str(examples_dir / "planar3.urdf"), "--passive", "elbow", "--tip", "tool",
+            "--controlled", "x", "z", "--to", "0.55", "-0.4", "--start", "0.3", "0.9", "-0.6",
+            "--gravity", "0", "-9.81", "0", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    errors = [float(line.split("final error ")[1]) for line in out.splitlines() if "final error" in line]
+    assert len(errors) == 2 and max(errors) < 1e-5
+    assert (tmp_path / "move.png").exists() and (tmp_path / "trajectory.csv").exists()
+
+
+@pytest.mark.parametrize("extra, fragment", [
+    (["--controlled", "x", "--to", "0.5"], "r = 2"),
+    (["--controlled", "x", "z", "--to", "0.5"], "one value per controlled coordinate"),
+    (["--controlled", "x", "w", "--to", "0.5", "0.1"], "unknown operational coordinate 'w'"),
+])
+def test_move_command_rejects_bad_requests(examples_dir, tmp_path, capsys, extra, fragment):
+    argv = ["move", "--urdf", str(examples_dir / "planar3.urdf"), "--passive", "elbow", "--tip", "tool",
+            "--out", str(tmp_path)] + extra
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and len(err.strip().splitlines()) == 1

@@ -328,6 +328,45 @@ def _robustness(args) -> int:
     return 0
 
 
+def _move(args) -> int:
+    from .control import OperationalController, triple_pole_gains
+    from .coordinates import coordinates
+    from .models.urdf import load_urdf
+    from .plan import Quintic
+    from .sim import Phase, make_plant, simulate
+    from .viz import plot_response, save
+
+    out = _out_dir(args.out)
+    arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity)
+    q0 = np.zeros(arm.n) if args.start is None else np.array(args.start)
+    if len(q0) != arm.n:
+        raise ConfigurationError(f"--start needs {arm.n} joint values for {list(arm.joints)}, got {len(q0)}")
+    coords = coordinates(arm, args.controlled)
+    if len(args.to) != len(coords):
+        raise ConfigurationError(f"--to needs one value per controlled coordinate {list(coords.names)}, got {len(args.to)}")
+    start = coords.value(arm, q0)
+    controller = OperationalController(arm, coords.names, Quintic(start, args.to, args.duration),
+                                       triple_pole_gains(args.lam), tol=args.guard)
+    plant_arm = arm.with_payload(args.payload) if args.payload else arm
+    phase = Phase(round((args.duration + args.hold) / 0.002) * 0.002, controller, (False,) * len(arm.passive),
+                  f"{', '.join(coords.names)} controlled")
+    result = simulate(make_plant(plant_arm, engine=args.engine), [phase], q0)
+    print(f"{arm.source}: {', '.join(coords.names)} from {np.round(start, 5).tolist()} to {list(args.to)} "
+          f"in {args.duration:g} s, passive {', '.join(arm.joints[j] for j in arm.passive)} free")
+    if result.stopped:
+        print(f"STOPPED: {result.stopped}")
+    for name, goal in zip(coords.names, args.to):
+        print(f"  {name}: final error {abs(result.coordinate(name)[-1] - goal):.3g}")
+    print(f"  min |singularity measure| {np.nanmin(np.abs(result.singularity)):.3g}, "
+          f"max |tau| {np.max(np.abs(result.tau)):.3g} N m")
+    result.to_csv(out / "trajectory.csv")
+    ax = plot_response(result, list(coords.names))
+    ax.set_title(f"{pathlib.Path(arm.source).name}: {', '.join(coords.names)} controlled")
+    save(ax.figure, out / "move.png")
+    print(f"wrote {out / 'trajectory.csv'} and {out / 'move.png'}")
+    return 0
+
+
 def _run_options(p, *, duration: float) -> None:
     p.add_argument("--controlled", choices=("x", "y"), required=True, help="the controlled tip coordinate")
     p.add_argument("--duration", type=_nonnegative, default=duration, help=f"run length [s] (default {duration:g})")
@@ -387,6 +426,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="a short configuration (fewer runs, shorter, coarser)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(run=_reproduce)
+
+    p = commands.add_parser("move", help="move r coordinates of your URDF arm along a quintic, passive joints free")
+    p.add_argument("--urdf", required=True, help="the arm")
+    p.add_argument("--passive", nargs="+", required=True, help="its passive joints")
+    p.add_argument("--tip", required=True, help="its tip frame")
+    p.add_argument("--controlled", nargs="+", required=True, help="r coordinates: x, y, z or q:<joint>")
+    p.add_argument("--to", nargs="+", type=_finite, required=True, help="their goals [m or rad]")
+    p.add_argument("--start", nargs="+", type=_finite, help="start joint positions, at rest [rad] (default zeros)")
+    p.add_argument("--duration", type=_positive, default=1.0, help="length of the move [s] (default 1)")
+    p.add_argument("--hold", type=_nonnegative, default=0.5, help="time held at the goal afterwards [s]")
+    p.add_argument("--lam", type=_positive, default=8.0, help="triple pole [1/s] (default 8)")
+    p.add_argument("--guard", type=_positive, default=1e-3, help="stop below this |singularity measure| (default 1e-3)")
+    p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
+    p.add_argument("--gravity", nargs=3, type=_finite, default=(0.0, 0.0, -9.81), metavar=("GX", "GY", "GZ"),
+                   help="gravity [m/s^2] (default 0 0 -9.81)")
+    p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine")
+    p.add_argument("--out", default="results/move", help="output folder")
+    p.set_defaults(run=_move)
 
     p = commands.add_parser("robustness", help="the seed's step on plants that differ from the model (payload, mass scale)")
     p.add_argument("--controlled", choices=("x", "y"), default="y", help="the controlled coordinate (default y)")
