@@ -113,3 +113,20 @@ def test_move_command_rejects_bad_requests(examples_dir, tmp_path, capsys, extra
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert fragment in err and len(err.strip().splitlines()) == 1
+
+
+def test_outputs_are_complete_and_readable_files(tmp_path, capsys):
+    import os
+    import stat
+
+    from PIL import Image
+
+    assert main(["ptp", "--gif", "--out", str(tmp_path)]) == 0
+    mask = os.umask(0)
+    os.umask(mask)
+    for name in ("trajectory.csv", "ptp.png", "stick.png", "motion.gif"):
+        mode = stat.S_IMODE((tmp_path / name).stat().st_mode)
+        assert mode == 0o666 & ~mask, (name, oct(mode))  # not a temporary file's private 0600
+    with Image.open(tmp_path / "motion.gif") as gif:
+        assert gif.n_frames > 20  # the whole move, frame by frame
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]

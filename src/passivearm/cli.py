@@ -104,13 +104,16 @@ def _summary(run) -> None:
               f"{run.compensating_deviation * 1e3:.3f} mm (the unmodelled payload, seed section 5.4)")
 
 
-def _write_run(run, out: pathlib.Path, figure_name: str) -> None:
-    from .viz import save, step_figure
+def _write_run(run, out: pathlib.Path, figure_name: str, gif: bool = False) -> None:
+    from .viz import animate, save, step_figure
 
     run.result.to_csv(out / "trajectory.csv")
     fig = step_figure(run.result, run.controlled, run.compensating, title=run.label)
     save(fig, out / figure_name)
     print(f"wrote {out / 'trajectory.csv'} and {out / figure_name}")
+    if gif:
+        animate(TwoLinkArm(), run.result, out / "motion.gif", title=run.label)
+        print(f"wrote {out / 'motion.gif'}")
 
 
 def _step(args) -> int:
@@ -121,7 +124,7 @@ def _step(args) -> int:
                         variant=VARIANTS["realistic" if args.realistic else "ideal"], engine=args.engine,
                         elbow=args.elbow, seed=args.seed)
     _summary(run)
-    _write_run(run, out, "step.png")
+    _write_run(run, out, "step.png", args.gif)
     return 0
 
 
@@ -133,7 +136,7 @@ def _track(args) -> int:
                          lam=args.lam, payload=args.payload, variant=VARIANTS["realistic" if args.realistic else "ideal"],
                          engine=args.engine, elbow=args.elbow, seed=args.seed)
     _summary(run)
-    _write_run(run, out, "track.png")
+    _write_run(run, out, "track.png", args.gif)
     return 0
 
 
@@ -172,6 +175,11 @@ def _ptp(args) -> int:
     stick_diagram(arm, run.result, every=0.08, ax=ax, title="point-to-point move (seed Fig. 2)")
     save(fig, out / "stick.png")
     written = ["trajectory.csv", "ptp.png", "stick.png"]
+    if args.gif:
+        from .viz import animate
+
+        animate(arm, run.result, out / "motion.gif", title="point-to-point")
+        written.append("motion.gif")
     if args.urdf and args.runs > 1 and not args.realistic:
         print("  (ideal runs are identical: use --realistic for a repeatability study)")
     if args.runs > 1:
@@ -377,6 +385,7 @@ def _run_options(p, *, duration: float) -> None:
     p.add_argument("--elbow", choices=ELBOWS, default="down", help="start posture (default down: psi > 0, elbow below the x axis)")
     p.add_argument("--seed", type=int, default=0, help="noise seed of the realistic variant")
     p.add_argument("--out", default="results/run", help="output folder (default results/run)")
+    p.add_argument("--gif", action="store_true", help="also write an animation, motion.gif")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -413,6 +422,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
     p.add_argument("--seed", type=int, default=0, help="noise seed of the first run")
     p.add_argument("--out", default="results/ptp", help="output folder (default results/ptp)")
+    p.add_argument("--gif", action="store_true", help="also write an animation, motion.gif")
     p.add_argument("--urdf", help="plan for this URDF arm instead of the seed's (needs --passive and --tip)")
     p.add_argument("--passive", nargs="+", help="passive joints of the URDF arm")
     p.add_argument("--tip", help="tip frame of the URDF arm")

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import base64
 import html
-import os
 import pathlib
-import tempfile
+
+from ._atomic import atomic_path
 
 _ROWS = [  # (label, metrics key, variant field, paper value path, unit scale, unit)
     ("Step y -> 0.05 m: error after convergence", "step_y", "final_error", "mm"),
@@ -129,8 +129,6 @@ def write_report(path, metrics: dict, figures, folder) -> pathlib.Path:
         parts.append(f"<figure><img alt='{html.escape(name)}' src='data:image/png;base64,{data}'>"
                      f"<figcaption>{html.escape(caption)}</figcaption></figure>")
     parts.append("</body></html>")
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(handle, "w", encoding="utf-8") as stream:
-        stream.write("\n".join(parts))
-    os.replace(temporary, path)
+    with atomic_path(path) as temporary:
+        temporary.write_text("\n".join(parts), encoding="utf-8")
     return path

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import os
 import pathlib
-import tempfile
+
+from .._atomic import atomic_path
 
 
 
@@ -56,13 +56,12 @@ def write_robustness_csv(rows, path) -> pathlib.Path:
     """The sweep as CSV (atomically)."""
     path = pathlib.Path(path)
     fields = [f.name for f in dataclasses.fields(RobustnessRow)]
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(handle, "w", newline="") as stream:
-        writer = csv.writer(stream)
-        writer.writerow(fields)
-        for row in rows:
-            writer.writerow([getattr(row, f) for f in fields])
-    os.replace(temporary, path)
+    with atomic_path(path) as temporary:
+        with open(temporary, "w", newline="") as stream:
+            writer = csv.writer(stream)
+            writer.writerow(fields)
+            for row in rows:
+                writer.writerow([getattr(row, f) for f in fields])
     return path
 
 

@@ -6,14 +6,13 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
 import pathlib
-import tempfile
 import time
 
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .._atomic import atomic_path
 from ..analysis import (direct_form_multiplications, eq14_multiplications, literal_eq14_multiplications,
                         singularity_map)
 from ..models.two_link import TwoLinkArm
@@ -66,11 +65,8 @@ class _Progress:
 
 
 def _write_json(path: pathlib.Path, data) -> None:
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(handle, "w") as stream:
-        json.dump(data, stream, indent=2, sort_keys=False)
-        stream.write("\n")
-    os.replace(temporary, path)
+    with atomic_path(path) as temporary:
+        temporary.write_text(json.dumps(data, indent=2) + "\n")
 
 
 def reproduce(out, *, config: Config = FULL, progress=None, extra=()) -> dict:

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import os
 import pathlib
-import tempfile
 
 import numpy as np
 
+from .._atomic import atomic_path
 from ..errors import ConfigurationError
 
 
@@ -85,19 +84,12 @@ class SimulationResult:
     def to_csv(self, path) -> pathlib.Path:
         """Write the run as CSV (schema of DESIGN.md section 3) atomically: a temporary file, then a rename."""
         path = pathlib.Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-        try:
-            with os.fdopen(handle, "w", newline="") as stream:
+        with atomic_path(path) as temporary:
+            with open(temporary, "w", newline="") as stream:
                 writer = csv.writer(stream)
                 writer.writerow(self.columns)
                 for row in self.table():
                     writer.writerow([repr(float(v)) for v in row])
-            os.replace(temporary, path)
-        except BaseException:
-            if os.path.exists(temporary):
-                os.unlink(temporary)
-            raise
         return path
 
     # -- convenience -------------------------------------------------------------------------

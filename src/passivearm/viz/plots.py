@@ -8,6 +8,8 @@ matplotlib.use("Agg")  # figures are written to files; no display is assumed
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .._atomic import atomic_path  # noqa: E402
+
 _UNITS = {"x": "m", "y": "m", "z": "m"}
 
 
@@ -114,21 +116,11 @@ def _joint_points(arm, q) -> np.ndarray:
 
 def save(fig, path) -> None:
     """Write a figure atomically (temporary name, then rename) and close it."""
-    import os
-    import pathlib
-    import tempfile
-
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(handle)
     try:
-        fig.savefig(temporary, dpi=110)
-        os.replace(temporary, path)
+        with atomic_path(path) as temporary:
+            fig.savefig(temporary, dpi=110)
     finally:
         plt.close(fig)
-        if os.path.exists(temporary):
-            os.unlink(temporary)
 
 
 def ptp_figure(result, plan, *, title: str = "point-to-point positioning"):
@@ -237,3 +229,45 @@ def joint_singularity_figure(jmap, *, title: str = ""):
     ax.legend(fontsize=8, loc="lower left", facecolor="0.85")
     fig.colorbar(image, ax=ax, label="|singularity measure| (0 = singular)")
     return fig
+
+
+def animate(arm, result, path, *, fps: int = 25, title: str = "") -> None:
+    """An animated GIF of the arm's motion (x-y plane), the passive joints red while braked.
+
+    Written atomically; frames every 1/fps s of the run.
+    """
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    step = max(1, int(round(1.0 / (fps * result.dt))))
+    frames = list(range(0, len(result.t), step))
+    fig, ax = plt.subplots(figsize=(4.8, 4.8), constrained_layout=True)
+    points = [_joint_points(arm, q) for q in result.q[frames]]
+    reach = max(float(np.max(np.abs(p))) for p in points) * 1.1 + 1e-9
+    ax.set_xlim(-reach, reach)
+    ax.set_ylim(-reach, reach)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    ax.plot(result.coordinates["x"], result.coordinates["y"], color="0.75", lw=1.0, label="tip path")
+    links, = ax.plot([], [], "-o", lw=3, ms=6, color="tab:blue", label="arm")
+    label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=9)
+    ax.legend(fontsize=8, loc="lower right")
+    if title:
+        ax.set_title(title)
+
+    def draw(i):
+        k = frames[i]
+        p = points[i]
+        links.set_data(p[:, 0], p[:, 1])
+        braked = bool(result.brakes[k].all()) if result.brakes.size else False
+        links.set_color("tab:red" if braked else "tab:blue")
+        label.set_text(f"t = {result.t[k]:.2f} s, brakes {'on' if braked else 'off'}")
+        return links, label
+
+    animation = FuncAnimation(fig, draw, frames=len(frames), blit=True)
+    try:
+        with atomic_path(path) as temporary:
+            animation.save(temporary, writer=PillowWriter(fps=fps))
+    finally:
+        plt.close(fig)
