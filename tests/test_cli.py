@@ -121,12 +121,12 @@ def test_outputs_are_complete_and_readable_files(tmp_path, capsys):
 
     from PIL import Image
 
-    assert main(["ptp", "--gif", "--out", str(tmp_path)]) == 0
+    assert main(["step", "--controlled", "y", "--target", "0.05", "--duration", "1", "--gif", "--out", str(tmp_path)]) == 0
     mask = os.umask(0)
     os.umask(mask)
-    for name in ("trajectory.csv", "ptp.png", "stick.png", "motion.gif"):
+    for name in ("trajectory.csv", "step.png", "motion.gif"):
         mode = stat.S_IMODE((tmp_path / name).stat().st_mode)
         assert mode == 0o666 & ~mask, (name, oct(mode))  # not a temporary file's private 0600
     with Image.open(tmp_path / "motion.gif") as gif:
-        assert gif.n_frames > 20  # the whole move, frame by frame
+        assert gif.n_frames == 16  # 1 s at 15 frames a second, both ends included
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]

@@ -231,7 +231,7 @@ def joint_singularity_figure(jmap, *, title: str = ""):
     return fig
 
 
-def animate(arm, result, path, *, fps: int = 25, title: str = "") -> None:
+def animate(arm, result, path, *, fps: int = 15, title: str = "") -> None:
     """An animated GIF of the arm's motion (x-y plane), the passive joints red while braked.
 
     Written atomically; frames every 1/fps s of the run.
@@ -240,7 +240,7 @@ def animate(arm, result, path, *, fps: int = 25, title: str = "") -> None:
 
     step = max(1, int(round(1.0 / (fps * result.dt))))
     frames = list(range(0, len(result.t), step))
-    fig, ax = plt.subplots(figsize=(4.8, 4.8), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(4.8, 4.8))  # laid out once below: a layout engine per frame is slow
     points = [_joint_points(arm, q) for q in result.q[frames]]
     reach = max(float(np.max(np.abs(p))) for p in points) * 1.1 + 1e-9
     ax.set_xlim(-reach, reach)
@@ -255,6 +255,7 @@ def animate(arm, result, path, *, fps: int = 25, title: str = "") -> None:
     ax.legend(fontsize=8, loc="lower right")
     if title:
         ax.set_title(title)
+    fig.tight_layout()
 
     def draw(i):
         k = frames[i]
