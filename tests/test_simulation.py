@@ -295,3 +295,13 @@ def test_robustness_sweep_over_payload_and_mass_scale(tmp_path):
 def test_scaled_plant_must_be_physical():
     with pytest.raises(ValueError, match="scale"):
         step_scenario("y", 0.05, scale=-1.0)
+
+
+def test_results_plot_themselves_with_labelled_axes():
+    run = step_scenario("y", 0.05, duration=0.5)
+    ax = run.result.plot()
+    assert ax.get_xlabel() == "time t [s]" and "[m]" in ax.get_ylabel()
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert "y (measured)" in labels and "y reference" in labels
+    reference = [line for line in ax.get_lines() if line.get_label() == "y reference"][0]
+    assert reference.get_linestyle() == ":"  # dotted reference, solid response, as in the seed
