@@ -305,3 +305,16 @@ def test_results_plot_themselves_with_labelled_axes():
     assert "y (measured)" in labels and "y reference" in labels
     reference = [line for line in ax.get_lines() if line.get_label() == "y reference"][0]
     assert reference.get_linestyle() == ":"  # dotted reference, solid response, as in the seed
+
+
+def test_a_run_reads_back_from_its_csv(tmp_path):
+    from passivearm.sim import SimulationResult
+
+    run = step_scenario("y", 0.05, duration=0.4, payload=0.5)
+    path = run.result.to_csv(tmp_path / "trajectory.csv")
+    back = SimulationResult.from_csv(path)
+    assert back.joints == run.result.joints and back.active == run.result.active and back.passive == run.result.passive
+    for name in ("t", "q", "qd", "tau", "brakes", "singularity"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(run.result, name))
+    np.testing.assert_array_equal(back.reference["y"], run.result.reference["y"])
+    assert back.dt == pytest.approx(DT)

@@ -92,6 +92,31 @@ class SimulationResult:
                     writer.writerow([repr(float(v)) for v in row])
         return path
 
+    @classmethod
+    def from_csv(cls, path) -> "SimulationResult":
+        """Read a run written by :meth:`to_csv` back (phases and the stop reason are not in the file)."""
+        columns = read_csv(path)
+        names = list(columns)
+        joints = tuple(name[2:] for name in names if name.startswith("q_"))
+        active = tuple(joints.index(name[4:]) for name in names if name.startswith("tau_"))
+        passive = tuple(joints.index(name[6:]) for name in names if name.startswith("brake_"))
+        if not joints or "t" not in columns:
+            raise ConfigurationError(f"{path}: not a passivearm trajectory (no t and q_<joint> columns)")
+
+        def stack(prefix, items):
+            return np.column_stack([columns[f"{prefix}{joints[i]}"] for i in items]) if items else np.zeros((len(columns["t"]), 0))
+
+        t = columns["t"]
+        coordinates = {name: columns[name] for name in ("x", "y", "z") if name in columns}
+        reference = {name[4:]: columns[name] for name in names if name.startswith("ref_")}
+        return cls(
+            joints=joints, active=active, passive=passive, t=t,
+            q=stack("q_", range(len(joints))), qd=stack("dq_", range(len(joints))), tau=stack("tau_", active),
+            brakes=stack("brake_", passive).astype(bool), coordinates=coordinates, reference=reference,
+            singularity=columns.get("singularity", np.full(len(t), np.nan)), phases=((0.0, ""),), stopped=None,
+            dt=float(t[1] - t[0]) if len(t) > 1 else 0.0,
+        )
+
     # -- convenience -------------------------------------------------------------------------
     def coordinate(self, name: str) -> np.ndarray:
         """Time series of an operational coordinate by name (``x``, ``y``, ``q:<joint>``)."""
