@@ -389,7 +389,14 @@ def _run_options(p, *, duration: float) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        __version__ = version("passivearm")
+    except PackageNotFoundError:  # run from a source tree that was not installed
+        __version__ = "unknown"
     parser = _Parser(prog="passivearm", description="Control of manipulators with passive joints (Arai & Tachi).")
+    parser.add_argument("--version", action="version", version=f"passivearm {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = commands.add_parser("coupling", help="coupling torque and singularity measure of the seed's arm at one posture")
