@@ -77,7 +77,6 @@ class _Layout(NamedTuple):
     G: np.ndarray  # (n, n + 3) selection: A = G [M; J_tip] + E, passive rows then controlled rows
     E: np.ndarray | None  # (n, n) the constant joint-coordinate rows of A (None if there are none)
     R: np.ndarray  # (n, n + 3 + r): right side = R [b; Jdot qd; acc]
-    passive_list: tuple  # passive joint indices, as Python ints
     tip_rows: tuple  # rows of A that are tip coordinates
     zero_row: float  # a tip row of A shorter than this [m] is a coordinate that does not move
     B: np.ndarray  # scratch: [M; J_tip]
@@ -104,7 +103,7 @@ def _make_layout(arm: Arm, names: tuple) -> _Layout:
     R[k:, n + 3:] = np.eye(len(coords))
     tip_rows = tuple((k + np.nonzero(coords.S.any(axis=1))[0]).tolist())
     zero_row = 0.0
-    if tip_rows and not two_link:
+    if tip_rows:
         # The arm's length scale: the longest tip Jacobian row over a few postures.
         rng = np.random.default_rng(0)
         postures = [np.zeros(n)] + [rng.uniform(-np.pi, np.pi, n) for _ in range(4)]
@@ -114,7 +113,7 @@ def _make_layout(arm: Arm, names: tuple) -> _Layout:
             for i in range(len(coords))]
     spec = np.array([n, k, len(coords), *arm.passive, *rows, *arm.active], dtype=np.int32).tobytes()
     return _Layout(coords, np.array(arm.passive, dtype=int), np.array(arm.active, dtype=int), two_link,
-                   G, E if E.any() else None, R, tuple(arm.passive), tip_rows, zero_row,
+                   G, E if E.any() else None, R, tip_rows, zero_row,
                    np.empty((n + 3, n)), np.empty(n + 3 + len(coords)), spec)
 
 
@@ -139,14 +138,15 @@ def _layout(arm: Arm, controlled) -> _Layout:
 _ZERO_ROW = 1e-12
 
 
-def _measure(A: np.ndarray, layout: "_Layout", det: float) -> float:
-    """Hadamard ratio det(A) / prod ||A_i|| of A = [M_P; J_C].
+def _measure(A: np.ndarray, tip_rows, zero_row: float, det: float) -> float:
+    """Hadamard ratio det(A) / prod ||A_i|| of A = [M_P; J_C]; 0 if a tip row (index in
+    ``tip_rows``) is shorter than ``zero_row``, i.e. its coordinate does not move.
 
     Small arrays: Python arithmetic on tolist() beats NumPy's per-call overhead here.
     """
     norms = [_hypot(*row) for row in A.tolist()]
-    for i in layout.tip_rows:
-        if norms[i] <= layout.zero_row:
+    for i in tip_rows:
+        if norms[i] <= zero_row:
             return 0.0
     scale = _prod(norms)
     return det / scale if scale > 0.0 else 0.0
@@ -204,7 +204,7 @@ def _two_link_scalar(arm: TwoLinkArm, q, qd, acc, layout: _Layout, tol: float, m
     row = _hypot(j0, j1)
     scale = _hypot(M12, B) * row
     # A controlled row that is zero to round-off (x at the stretched arm) cannot be served.
-    measure = det / scale if row > _ZERO_ROW * L else 0.0
+    measure = det / scale if row > layout.zero_row else 0.0
     if measure_only:
         return 0.0, 0.0, 0.0, measure
     if not abs(measure) >= tol:
@@ -235,28 +235,22 @@ def _held_motion(arm: Arm, q, qd, acc, controlled, held, tol: float) -> CoupledM
         [ M[P_free, F] ] qdd_F = [ -b_P_free          ]
         [ J_C[:, F]    ]         [ acc - (Jdot qd)_C  ]
     """
-    coords = coordinates(arm, controlled)
+    layout = _layout(arm, controlled)  # checks the names and r, and gives the zero-row scale
+    coords = layout.coords
     held = sorted(set(int(j) for j in held))
     if any(j not in arm.passive for j in held):
         raise ConfigurationError(f"held={held}: only passive joints {list(arm.passive)} have brakes")
     free = [i for i in range(arm.n) if i not in held]
     free_passive = [j for j in arm.passive if j not in held]
-    if len(coords) != arm.r:
-        raise CoordinateError(f"controlled={list(coords.names)} must name r = {arm.r} coordinates")
     q, qd, acc = _check_state(arm, q, qd, acc, len(coords))
     qd = qd.copy()
     qd[held] = 0.0  # a braked joint does not move
     M, b, J, Jdqd = arm.terms(q, qd)
-    JC = coords.jacobian(J)
-    A = np.vstack([M[np.ix_(free_passive, free)], JC[:, free]])
+    A = np.vstack([M[np.ix_(free_passive, free)], coords.jacobian(J)[:, free]])
     rhs = np.concatenate([-b[free_passive], acc - coords.jdot_qd(Jdqd)])
     lu, piv, det = _lu(A)
-    norms = np.sqrt(np.sum(A * A, axis=1))
-    longest = float(np.max(np.sqrt(np.sum(J * J, axis=1))))
-    tip_rows = np.nonzero(coords.S.any(axis=1))[0] + len(free_passive)
-    degenerate = np.any(norms[tip_rows] <= _ZERO_ROW * longest) if len(tip_rows) else False
-    scale = float(np.prod(norms))
-    measure = 0.0 if degenerate or scale == 0.0 else det / scale
+    tip_rows = [i - len(arm.passive) + len(free_passive) for i in layout.tip_rows]
+    measure = _measure(A, tip_rows, layout.zero_row, det)
     if not abs(measure) >= tol:
         raise _singular(measure, q, coords.names)
     qdd = np.zeros(arm.n)
@@ -296,7 +290,7 @@ def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SING
     w[n:n + 3] = Jdqd
     w[n + 3:] = acc
     lu, piv, qdd, _ = dgesv(A, layout.R @ w)
-    measure = _measure(A, layout, _lu_det(lu, piv))
+    measure = _measure(A, layout.tip_rows, layout.zero_row, _lu_det(lu, piv))
     if not abs(measure) >= tol:
         raise _singular(measure, q, layout.coords.names)
     return CoupledMotion((M @ qdd + b)[layout.active], qdd, measure)
@@ -385,7 +379,7 @@ def dynamic_singularity(arm: Arm, q, controlled=("y",)) -> float:
     A = layout.G @ np.concatenate((arm.mass_matrix(q), arm.tip_jacobian(q)))
     if layout.E is not None:
         A += layout.E
-    return _measure(A, layout, _lu(A)[2])
+    return _measure(A, layout.tip_rows, layout.zero_row, _lu(A)[2])
 
 
 def compensating_accelerations(arm: Arm, q, qd, acc, controlled, compensating, *, tol: float = SINGULARITY_TOL) -> np.ndarray:

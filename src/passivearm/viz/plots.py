@@ -24,6 +24,13 @@ def _mark_phases(ax, result):
                     textcoords="offset points", fontsize=8, color="0.4")
 
 
+def _finish(axes, result):
+    """Grid and phase marks on every panel."""
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        _mark_phases(ax, result)
+
+
 def plot_response(result, names=None, *, ax=None):
     """The controlled coordinates (solid) and their references (dotted) against time.
 
@@ -71,9 +78,7 @@ def step_figure(result, controlled: str, compensating: str, *, title: str, targe
     ax.set_ylabel("torque [N m]")
     ax.set_xlabel("time t [s]")
     ax.legend(fontsize=8, loc="best")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-        _mark_phases(ax, result)
+    _finish(axes, result)
     return fig
 
 
@@ -142,9 +147,7 @@ def ptp_figure(result, plan, *, title: str = "point-to-point positioning"):
     ax.set_ylabel("brake")
     ax.set_xlabel("time t [s]")
     ax.legend(fontsize=8, loc="center right")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-        _mark_phases(ax, result)
+    _finish(axes, result)
     return fig
 
 
