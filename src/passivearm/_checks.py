@@ -37,18 +37,6 @@ def finite_scalar(value, name: str, *, positive: bool = False, nonnegative: bool
     return number
 
 
-def fast_vector(value, length: int, name: str) -> np.ndarray:
-    """:func:`vector` for the control loop: the finiteness test is one Python sum of floats.
-
-    A sum is non-finite if any entry is NaN or infinite; only a sum that overflows from finite
-    entries falls back to the element-wise test.
-    """
-    array = value if type(value) is np.ndarray and value.dtype == np.float64 else None
-    if array is None or array.shape != (length,) or not math.isfinite(sum(array.tolist())):
-        return vector(value, length, name)
-    return array
-
-
 def fast_state(q, qd, acc, n: int, r: int):
     """(q, qd, acc) checked with one finiteness test; falls back to :func:`vector` for the message."""
     ok = (type(q) is np.ndarray and type(qd) is np.ndarray and type(acc) is np.ndarray

@@ -145,18 +145,6 @@ class TwoLinkArm(Arm):
             D1=self.D1 * factor, D2=self.D2 * factor, payload=self.payload * factor,
         )
 
-    def scalar_forward(self, phi: float, psi: float, dphi: float, dpsi: float, u1: float, u2: float, hold_psi: bool):
-        """Joint accelerations as floats; with ``hold_psi`` the passive joint is braked (psi'' = 0)."""
-        A, B, k = self._A, self._B, self._k
-        c, s = math.cos(psi), math.sin(psi)
-        r1 = u1 + k * s * dpsi * (2.0 * dphi + dpsi) - self.D1 * dphi
-        if hold_psi:
-            return r1 / (A + 2.0 * k * c), 0.0
-        r2 = u2 - k * s * dphi * dphi - self.D2 * dpsi
-        M11, M12 = A + 2.0 * k * c, B + k * c
-        det = M11 * B - M12 * M12
-        return (B * r1 - M12 * r2) / det, (M11 * r2 - M12 * r1) / det
-
     def forward_dynamics(self, q, qd, u, held=()) -> np.ndarray:
         M11, M12, M22, b1, b2 = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))[:5]
         r1, r2 = float(u[0]) - b1, float(u[1]) - b2

@@ -134,11 +134,6 @@ class Quintic:
             accelerations.append(u * (6 * a3 + u * (12 * a4 + 20 * u * a5)) / (T * T))
         return positions, velocities, accelerations
 
-    def peak_acceleration(self) -> float:
-        """Largest |desired acceleration| over the move, sampled finely [units/s^2]."""
-        ts = self.t0 + np.linspace(0.0, self.duration, 201)
-        return max(max(abs(a) for a in self.at(t)[2]) for t in ts)
-
 
 @dataclasses.dataclass(frozen=True)
 class VelocityRamp:
