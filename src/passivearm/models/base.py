@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import ModelError
+from .limits import JointLimits
 
 
 class Terms(NamedTuple):
@@ -64,6 +65,20 @@ class Arm(abc.ABC):
     def revolute(self) -> tuple[bool, ...]:
         """Per joint: True for a rotation (angles wrap by 2 pi), False for a translation."""
         return (True,) * self.n
+
+    @property
+    def limits(self) -> JointLimits:
+        """Position, velocity and effort limits per joint (default: none)."""
+        return JointLimits.unbounded(self.n)
+
+    @property
+    def coulomb(self) -> np.ndarray:
+        """Coulomb friction per joint [N m or N], shape (n,).
+
+        Plants apply it (``-coulomb * sign(qd)``, sticking at rest); the coupling law's model,
+        :meth:`bias`, leaves it out: it is the part of friction a controller cannot rely on.
+        """
+        return np.zeros(self.n)
 
     @property
     def r(self) -> int:

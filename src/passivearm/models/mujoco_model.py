@@ -2,19 +2,21 @@
 
 A :class:`TwoLinkArm` becomes an MJCF model of two uniform rods (``armature`` = J_M and
 ``damping`` = D1 on joint 1, a point mass at the tip for the payload). A :class:`PinocchioArm`
-is loaded from its URDF by MuJoCo's own parser, with its armature, friction and gravity copied.
+becomes the same bodies, inertias, joints, limits, friction and torque limits as its Pinocchio
+model (no meshes).
 Joint names are kept, so ``model.joint(name)`` finds every joint of the arm.
 """
 
 from __future__ import annotations
 
-import numpy as np
 import mujoco
+import numpy as np
+import pinocchio as pin
 
 from ..errors import ModelError
 from .base import Arm
 from .two_link import TwoLinkArm
-from .urdf import PinocchioArm, _normalised_urdf
+from .urdf import PinocchioArm
 
 _TIP_SITE = "tip"
 
@@ -71,25 +73,81 @@ def _add_brakes(spec: mujoco.MjSpec, arm: Arm, timestep: float) -> None:
         brake.solimp = [0.999, 0.9999, 0.001, 0.5, 2.0]  # impedance near 1: little static give
 
 
-def _add_payload(spec: mujoco.MjSpec, arm: PinocchioArm) -> None:
-    """Carry ``with_payload``'s point mass into MuJoCo: the link moved by the tip's joint gets the
-    combined inertia that Pinocchio holds for that joint (mass, centre of mass, inertia)."""
-    import pinocchio as pin
+_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+#: A massless link between two joints gets this much mass [kg] and inertia [kg m^2] in MuJoCo,
+#: which refuses moving bodies without mass; far below anything that shows in the dynamics.
+MASSLESS_MASS, MASSLESS_INERTIA = 1e-9, 1e-12
 
+
+def _joint_kind(joint) -> tuple[bool, np.ndarray]:
+    """(revolute?, axis in the joint frame) of a 1-DOF Pinocchio joint."""
+    kind = joint.shortname().replace("JointModel", "")
+    if kind in ("RX", "RY", "RZ", "PX", "PY", "PZ"):
+        return kind[0] == "R", np.array(_AXES[kind[1]])
+    if kind in ("RevoluteUnaligned", "PrismaticUnaligned"):
+        return kind.startswith("R"), np.array(joint.extract().axis, dtype=float)
+    raise ModelError(f"no MuJoCo joint for Pinocchio's {joint.shortname()}")
+
+
+def _quat(rotation: np.ndarray) -> list:
+    x, y, z, w = pin.Quaternion(rotation).coeffs()
+    return [float(w), float(x), float(y), float(z)]
+
+
+def _pinocchio_spec(arm: PinocchioArm, timestep: float) -> mujoco.MjSpec:
+    """An MjSpec with exactly the Pinocchio model's bodies, inertias, joints, limits and friction.
+
+    Built from the model the law uses (fixed joints merged, off-chain joints locked, the payload
+    added), not from the URDF a second time: MuJoCo needs no mesh, and both engines integrate
+    the same physical parameters with their own algorithms.
+    """
     model = arm.pinocchio_model
-    joint = model.frames[model.getFrameId(arm.tip)].parentJoint
-    links = [f.name for f in model.frames
-             if f.type == pin.FrameType.BODY and f.parentJoint == joint and f.placement.isIdentity()]
-    body = next((spec.body(name) for name in links if spec.body(name) is not None), None)
-    if body is None:
-        raise ModelError(f"no MuJoCo body for the link moved by joint {model.names[joint]!r} to carry the payload")
-    inertia = model.inertias[joint]
-    I = inertia.inertia
-    body.explicitinertial = True
-    body.mass = float(inertia.mass)
-    body.ipos = inertia.lever.copy()
-    body.iquat = [1.0, 0.0, 0.0, 0.0]
-    body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
+    limits, coulomb, viscous = arm.limits, arm.coulomb, arm.friction
+    spec = mujoco.MjSpec()
+    spec.modelname = "passivearm_urdf"
+    spec.compiler.degree = False  # joint ranges in radians
+    spec.option.timestep = timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.gravity = arm.gravity
+    bodies = {0: spec.worldbody}
+    for index in range(1, model.njoints):
+        placement, inertia = model.jointPlacements[index], model.inertias[index]
+        name = model.names[index]
+        body = bodies[model.parents[index]].add_body(name=f"body_{name}", pos=placement.translation.tolist(),
+                                                     quat=_quat(placement.rotation))
+        body.explicitinertial = True
+        massless = inertia.mass <= 0.0
+        body.mass = MASSLESS_MASS if massless else float(inertia.mass)
+        body.ipos = inertia.lever.tolist()
+        body.iquat = [1.0, 0.0, 0.0, 0.0]
+        I = inertia.inertia + np.eye(3) * (MASSLESS_INERTIA if massless else 0.0)
+        body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
+        revolute, axis = _joint_kind(model.joints[index])
+        joint = body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE if revolute else mujoco.mjtJoint.mjJNT_SLIDE,
+                               axis=axis.tolist())
+        k = index - 1
+        joint.armature = float(model.armature[k])
+        joint.damping = [float(viscous[k]), 0.0, 0.0]  # linear term only (MuJoCo 4 takes a polynomial)
+        joint.frictionloss = float(coulomb[k])
+        if np.isfinite(limits.lower[k]) or np.isfinite(limits.upper[k]):
+            joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+            joint.range = [max(float(limits.lower[k]), -1e10), min(float(limits.upper[k]), 1e10)]
+        else:
+            joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+        bodies[index] = body
+    frame = model.frames[arm.tip_frame_id]
+    bodies[frame.parentJoint].add_site(name=_TIP_SITE, pos=frame.placement.translation.tolist(),
+                                       quat=_quat(frame.placement.rotation))
+    for k, name in enumerate(arm.joints):
+        motor = spec.add_actuator()
+        motor.name = name
+        motor.target = name
+        motor.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        motor.gear[0] = 1.0
+        if np.isfinite(limits.effort[k]) and k in arm.active:
+            motor.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            motor.forcerange = [-float(limits.effort[k]), float(limits.effort[k])]
+    return spec
 
 
 def mujoco_model(arm: Arm, *, timestep: float = 0.0005, brakes: bool = False) -> mujoco.MjModel:
@@ -110,33 +168,13 @@ def mujoco_model(arm: Arm, *, timestep: float = 0.0005, brakes: bool = False) ->
             _add_brakes(spec, arm, timestep)
         return spec.compile()
     if isinstance(arm, PinocchioArm):
-        with open(arm.source, encoding="utf-8") as handle:
-            text, _ = _normalised_urdf(handle.read(), arm.source)
-        try:
-            spec = mujoco.MjSpec.from_string(text)
-            spec.compile()
-        except ValueError as exc:
-            raise ModelError(f"{arm.source}: MuJoCo could not load the URDF ({exc})") from None
-        spec.option.timestep = timestep
-        spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-        spec.option.gravity = arm.gravity
-        for name in arm.joints:
-            motor = spec.add_actuator()
-            motor.name = name
-            motor.target = name
-            motor.trntype = mujoco.mjtTrn.mjTRN_JOINT
-            motor.gear[0] = 1.0
+        spec = _pinocchio_spec(arm, timestep)
         if brakes:
             _add_brakes(spec, arm, timestep)
-        if arm.payload:
-            _add_payload(spec, arm)
-        compiled = spec.compile()
-        armature = arm.pinocchio_model.armature
-        for index, name in enumerate(arm.joints):
-            dof = compiled.joint(name).dofadr[0]
-            compiled.dof_armature[dof] = float(armature[index])
-            compiled.dof_damping[dof] = float(arm.friction[index])
-        return compiled
+        try:
+            return spec.compile()
+        except ValueError as exc:
+            raise ModelError(f"{arm.source}: MuJoCo could not compile the arm ({exc})") from None
     raise ModelError(f"no MuJoCo model for {type(arm).__name__}; use TwoLinkArm or load_urdf")
 
 

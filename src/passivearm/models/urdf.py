@@ -1,4 +1,4 @@
-"""Arms from URDF on Pinocchio: any serial chain of revolute/prismatic joints, any tip frame."""
+"""Arms from URDF on Pinocchio: the chain from the base to any tip frame of a URDF as its maker ships it."""
 
 from __future__ import annotations
 
@@ -11,46 +11,187 @@ import pinocchio as pin
 
 from ..errors import ModelError
 from .base import Arm, Terms, check_passive_count
+from .limits import JointLimits
 
-_SUPPORTED = {"revolute", "continuous", "prismatic", "fixed"}
+_CHAIN_TYPES = {"revolute", "continuous", "prismatic", "fixed"}
+_ALL_TYPES = _CHAIN_TYPES | {"floating", "planar"}
+# Top-level URDF elements that describe the kinematic tree; everything else (<transmission>,
+# <gazebo>, <ros2_control>, vendor extensions) is ignored, and nested <joint> elements with it.
+_KINEMATIC = {"link", "joint", "material"}
 _WIDE_LIMIT = "1e9"
+# kg m^2: a link inertia's eigenvalue this far below zero is rounding in the file (a 10 g mass 3 mm off its axis)
+_INERTIA_ROUNDOFF = 1e-7
+#: Suffix given to a link that shares its name with a joint (Pinocchio cannot reduce such a model).
+LINK_SUFFIX = "#link"
 
 
-def _normalised_urdf(text: str, source: str) -> tuple[str, list[tuple[str, str]]]:
-    """Check the joint types and turn ``continuous`` joints into wide-range ``revolute`` ones.
-
-    Pinocchio represents a continuous joint by (cos, sin), so ``nq != nv``; the coupling law
-    works on angles, so a continuous joint becomes a revolute one with unreachable limits.
-    Returns the rewritten XML and the (name, type) of every joint in file order.
-    """
+def _float_attribute(element, name: str, default: float, where: str) -> float:
+    text = element.get(name)
+    if text is None:
+        return default
     try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise ModelError(f"{source}: not valid URDF XML ({exc})") from None
-    if root.tag != "robot":
-        raise ModelError(f"{source}: the root element is <{root.tag}>, expected <robot>")
-    found = []
-    for joint in root.iter("joint"):
-        name, kind = joint.get("name"), joint.get("type")
-        if kind not in _SUPPORTED:
-            raise ModelError(
-                f"{source}: joint {name!r} has type {kind!r}; supported types are {sorted(_SUPPORTED)}"
-            )
-        if joint.find("mimic") is not None:
-            raise ModelError(f"{source}: joint {name!r} is a mimic joint, which the coupling law cannot use")
-        if kind == "continuous":
-            joint.set("type", "revolute")
-            limit = joint.find("limit")
-            if limit is None:
-                limit = ET.SubElement(joint, "limit", effort="0", velocity="0")
-            limit.set("lower", "-" + _WIDE_LIMIT)
-            limit.set("upper", _WIDE_LIMIT)
-        found.append((name, kind))
-    return ET.tostring(root, encoding="unicode"), found
+        value = float(text)
+    except ValueError:
+        raise ModelError(f"{where}: {name}={text!r} is not a number") from None
+    if math.isnan(value):
+        raise ModelError(f"{where}: {name} is NaN")
+    return value
 
 
-def _nonnegative_map(values, joints, what: str) -> np.ndarray:
-    out = np.zeros(len(joints))
+def _check_inertial(link, source: str) -> None:
+    """Mass finite and non-negative, inertia symmetric positive semi-definite.
+
+    An inertia whose smallest eigenvalue is negative by less than ``_INERTIA_ROUNDOFF`` is taken
+    as rounding in the file and replaced, in place, by its nearest positive semi-definite matrix.
+    """
+    inertial = link.find("inertial")
+    if inertial is None:
+        return
+    where = f"{source}: link {link.get('name')!r}"
+    mass_element = inertial.find("mass")
+    mass = 0.0 if mass_element is None else _float_attribute(mass_element, "value", 0.0, where + " <mass>")
+    if not math.isfinite(mass) or mass < 0.0:
+        raise ModelError(f"{where} has mass {mass}; a mass must be finite and non-negative [kg]")
+    element = inertial.find("inertia")
+    if element is None:
+        return
+    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    values = {key: _float_attribute(element, key, 0.0, where + " <inertia>") for key in keys}
+    if not all(math.isfinite(v) for v in values.values()):
+        raise ModelError(f"{where} has a non-finite inertia {values}")
+    I = np.array([[values["ixx"], values["ixy"], values["ixz"]],
+                  [values["ixy"], values["iyy"], values["iyz"]],
+                  [values["ixz"], values["iyz"], values["izz"]]])
+    eigenvalues, vectors = np.linalg.eigh(I)
+    if eigenvalues[0] >= 0.0:
+        return
+    if eigenvalues[0] < -_INERTIA_ROUNDOFF:
+        raise ModelError(f"{where} has an inertia that is not positive semi-definite (smallest eigenvalue "
+                         f"{eigenvalues[0]:.3g} kg m^2): {values}")
+    I = vectors @ np.diag(np.clip(eigenvalues, 0.0, None)) @ vectors.T
+    for key, (row, col) in zip(keys, ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+        element.set(key, repr(float(I[row, col])))
+
+
+class _Tree:
+    """The kinematic tree of a URDF as its maker ships it, checked before Pinocchio sees it.
+
+    Attributes
+    ----------
+    text : str
+        The URDF reduced to its links and joints, continuous joints made revolute with
+        unreachable limits (Pinocchio then has one coordinate per joint), no meshes.
+    joints : dict of str to ET.Element
+        The top-level joints by name, in file order.
+    kinds : dict of str to str
+        Their URDF types (``continuous`` as written, before the rewrite).
+    """
+
+    def __init__(self, text: str, source: str):
+        try:
+            root = ET.fromstring(text)
+        except ET.ParseError as exc:
+            raise ModelError(f"{source}: not valid URDF XML ({exc})") from None
+        if root.tag != "robot":
+            raise ModelError(f"{source}: the root element is <{root.tag}>, expected <robot>")
+        for child in list(root):
+            if child.tag not in _KINEMATIC:
+                root.remove(child)
+        links = {}
+        for link in root.findall("link"):
+            name = link.get("name")
+            if not name:
+                raise ModelError(f"{source}: a <link> has no name")
+            if name in links:
+                raise ModelError(f"{source}: link {name!r} is defined twice")
+            _check_inertial(link, source)
+            for geometry in link.findall("visual") + link.findall("collision"):
+                link.remove(geometry)  # no dynamics depends on meshes
+            links[name] = link
+        self.joints, self.kinds, parent_of = {}, {}, {}
+        for joint in root.findall("joint"):
+            name, kind = joint.get("name"), joint.get("type")
+            if not name:
+                raise ModelError(f"{source}: a <joint> has no name")
+            if name in self.joints:
+                raise ModelError(f"{source}: joint {name!r} is defined twice")
+            if kind not in _ALL_TYPES:
+                raise ModelError(f"{source}: joint {name!r} has type {kind!r}; supported types are {sorted(_ALL_TYPES)}")
+            parent, child = joint.find("parent"), joint.find("child")
+            parent = None if parent is None else parent.get("link")
+            child = None if child is None else child.get("link")
+            for role, link in (("parent", parent), ("child", child)):
+                if link not in links:
+                    raise ModelError(f"{source}: joint {name!r} names {role} link {link!r}, which is not defined")
+            if child in parent_of:
+                raise ModelError(f"{source}: link {child!r} has two parents (joints {parent_of[child][0]!r} and "
+                                 f"{name!r}); a kinematic loop cannot be loaded, only a tree")
+            parent_of[child] = (name, parent)
+            self.joints[name], self.kinds[name] = joint, kind
+            if kind == "continuous":
+                joint.set("type", "revolute")
+                limit = joint.find("limit")
+                if limit is None:
+                    limit = ET.SubElement(joint, "limit", effort="0", velocity="0")
+                limit.set("lower", "-" + _WIDE_LIMIT)
+                limit.set("upper", _WIDE_LIMIT)
+        if not links:
+            raise ModelError(f"{source}: the URDF defines no links")
+        self.renamed = {}
+        for name in [link for link in links if link in self.joints]:
+            new = name + LINK_SUFFIX
+            self.renamed[name] = new
+            links[name].set("name", new)
+            for joint in self.joints.values():
+                for role in ("parent", "child"):
+                    element = joint.find(role)
+                    if element.get("link") == name:
+                        element.set("link", new)
+        roots = [name for name in links if name not in parent_of]
+        if len(roots) != 1:
+            raise ModelError(f"{source}: the links must form one tree with one root; roots found: {roots or 'none'} "
+                             f"(a kinematic loop or disconnected links)")
+        for child in parent_of:  # a cycle detached from the root shows as a walk that never ends there
+            seen, link = set(), child
+            while link in parent_of:
+                if link in seen:
+                    raise ModelError(f"{source}: links {sorted(seen)} form a kinematic loop")
+                seen.add(link)
+                link = parent_of[link][1]
+        self.text = ET.tostring(root, encoding="unicode")
+
+    def limit(self, joint: str) -> tuple[float, float, float, float]:
+        """``(lower, upper, velocity, effort)`` of a joint as written; unbounded where not stated."""
+        element, kind = self.joints[joint], self.kinds[joint]
+        limit = element.find("limit")
+        where = f"joint {joint!r} <limit>"
+        if limit is None:
+            return -math.inf, math.inf, math.inf, math.inf
+        lower = _float_attribute(limit, "lower", 0.0, where)
+        upper = _float_attribute(limit, "upper", 0.0, where)
+        if kind == "continuous" or lower == upper:  # both omitted (URDF's default 0) or written as 0: no limit
+            lower, upper = -math.inf, math.inf
+        elif lower > upper:
+            raise ModelError(f"{where}: lower {lower} is above upper {upper}")
+        velocity = _float_attribute(limit, "velocity", math.inf, where)
+        effort = _float_attribute(limit, "effort", math.inf, where)
+        # URDF writers put 0 where they mean "not stated" (wheels, passive joints): no limit.
+        return lower, upper, velocity if velocity > 0 else math.inf, effort if effort > 0 else math.inf
+
+    def dynamics(self, joint: str) -> tuple[float, float]:
+        """``(damping, friction)`` of ``<dynamics>``: viscous [N m s/rad] and Coulomb [N m]."""
+        element = self.joints[joint].find("dynamics")
+        if element is None:
+            return 0.0, 0.0
+        where = f"joint {joint!r} <dynamics>"
+        values = _float_attribute(element, "damping", 0.0, where), _float_attribute(element, "friction", 0.0, where)
+        if not all(math.isfinite(v) and v >= 0.0 for v in values):
+            raise ModelError(f"{where}: damping and friction must be finite and non-negative, got {values}")
+        return values
+
+
+def _nonnegative_map(values, joints, what: str, default=None) -> np.ndarray:
+    out = np.zeros(len(joints)) if default is None else np.array(default, dtype=float)
     for name, value in dict(values or {}).items():
         if name not in joints:
             raise ModelError(f"{what}: unknown joint {name!r}; the arm's joints are {list(joints)}")
@@ -64,12 +205,14 @@ def _nonnegative_map(values, joints, what: str) -> np.ndarray:
 class PinocchioArm(Arm):
     """An arm whose rigid-body dynamics come from Pinocchio (see :func:`load_urdf`).
 
-    ``Gamma`` is the diagonal ``friction`` map; ``armature`` is added to the diagonal of ``M``
-    by Pinocchio itself. The Pinocchio ``Data`` is private scratch space: one arm serves one
-    thread.
+    ``Gamma`` is the diagonal viscous ``friction``; ``armature`` is added to the diagonal of ``M``
+    by Pinocchio itself; ``coulomb`` is Coulomb friction that plants apply and the law's model
+    leaves out (see :attr:`Arm.coulomb`). The Pinocchio ``Data`` is private scratch space: one
+    arm serves one thread.
     """
 
-    def __init__(self, model: pin.Model, *, passive, tip: str, friction, source: str = "<model>", payload: float = 0.0):
+    def __init__(self, model: pin.Model, *, passive, tip: str, friction, source: str = "<model>", payload: float = 0.0,
+                 limits: JointLimits | None = None, coulomb=None, locked=None):
         self.payload = float(payload)
         self._model = model
         self._data = model.createData()
@@ -78,8 +221,11 @@ class PinocchioArm(Arm):
         self._revolute = tuple("P" not in joint.shortname().replace("JointModel", "")[:1] for joint in model.joints[1:])
         self.passive = tuple(sorted(passive))
         self.tip = tip
-        self._tip_id = model.getFrameId(tip)
+        self._tip_id = _frame_id(model, tip)
         self._friction = np.asarray(friction, dtype=float)
+        self._coulomb = np.zeros(model.nv) if coulomb is None else np.asarray(coulomb, dtype=float)
+        self._limits = limits if limits is not None else JointLimits.unbounded(model.nv)
+        self._locked = dict(locked or {})
         self._has_friction = bool(np.any(self._friction))
         self._zero = np.zeros(model.nv)
         self._gravity = np.array(model.gravity.linear)
@@ -96,6 +242,11 @@ class PinocchioArm(Arm):
         return self._model
 
     @property
+    def tip_frame_id(self) -> int:
+        """Index of the tip frame in :attr:`pinocchio_model`."""
+        return self._tip_id
+
+    @property
     def gravity(self) -> np.ndarray:
         """Gravity vector in the base frame [m/s^2]."""
         return self._gravity.copy()
@@ -104,6 +255,19 @@ class PinocchioArm(Arm):
     def friction(self) -> np.ndarray:
         """Viscous friction per joint [N m s/rad or N s/m]."""
         return self._friction.copy()
+
+    @property
+    def coulomb(self) -> np.ndarray:
+        return self._coulomb.copy()
+
+    @property
+    def limits(self) -> JointLimits:
+        return self._limits
+
+    @property
+    def locked(self) -> dict:
+        """Joints of the URDF that are not joints of the arm, and the positions they are locked at [rad or m]."""
+        return dict(self._locked)
 
     def _full(self, M: np.ndarray) -> np.ndarray:
         if self._crba_full:
@@ -167,13 +331,31 @@ class PinocchioArm(Arm):
         model = self._model.copy()
         frame = model.frames[self._tip_id]
         point = pin.Inertia(mass, frame.placement.translation.copy(), np.zeros((3, 3)))
-        joint = frame.parentJoint if hasattr(frame, "parentJoint") else frame.parent
-        model.inertias[joint] = model.inertias[joint] + point
+        model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
         return PinocchioArm(model, passive=self.passive, tip=self.tip, friction=self._friction, source=self.source,
-                            payload=self.payload + mass)
+                            payload=self.payload + mass, limits=self._limits, coulomb=self._coulomb,
+                            locked=self._locked)
 
     def __repr__(self) -> str:
         return f"PinocchioArm({self.source!r}, joints={self.joints}, passive={self.passive}, tip={self.tip!r})"
+
+
+def _frame_id(model: pin.Model, name: str) -> int:
+    """The frame called ``name``; where a link and a joint share the name, the link's (BODY) frame."""
+    matches = [i for i, frame in enumerate(model.frames) if frame.name == name]
+    if not matches:
+        raise ModelError(f"unknown tip frame {name!r}; the model's frames are {[f.name for f in model.frames]}")
+    bodies = [i for i in matches if model.frames[i].type == pin.FrameType.BODY]
+    return (bodies or matches)[0]
+
+
+def _chain(model: pin.Model, frame: int) -> list[int]:
+    """Joint indices from the base to the joint that moves ``frame``, base first."""
+    joint, chain = model.frames[frame].parentJoint, []
+    while joint > 0:
+        chain.append(joint)
+        joint = model.parents[joint]
+    return chain[::-1]
 
 
 def load_urdf(
@@ -182,47 +364,118 @@ def load_urdf(
     tip: str,
     *,
     friction=None,
+    coulomb=None,
     armature=None,
     gravity=(0.0, 0.0, -9.81),
+    lock=None,
+    limits=None,
     allow_underactuated: bool = False,
 ) -> PinocchioArm:
-    """Load a serial URDF arm on Pinocchio.
+    """Load an arm from a URDF as its maker ships it, on Pinocchio.
+
+    Only the top-level ``<link>`` and ``<joint>`` elements are read: ``<transmission>``,
+    ``<gazebo>``, ``<ros2_control>`` and other extensions are ignored, and so are meshes (no
+    dynamics depends on them). The arm is the chain of joints from the base to ``tip``; every
+    other joint (grippers, fingers, mimic joints, other branches) is locked -- Pinocchio's
+    reduced model -- at its ``lock`` value or at zero, its links' mass staying in the model.
 
     Parameters
     ----------
     path : str or os.PathLike
-        URDF file. Revolute, continuous, prismatic and fixed joints are accepted; fixed joints
-        are merged by Pinocchio, and continuous joints become revolute joints without limits.
+        URDF file. Revolute, continuous and prismatic joints may be joints of the arm; fixed
+        joints are merged by Pinocchio; continuous joints become revolute joints without
+        position limits.
     passive : sequence of str
         Names of the passive joints (brake and encoder, no actuator).
     tip : str
-        Any frame of the model (a link, a fixed joint, a joint) whose origin is the tip.
+        Any frame of the model (a link, a fixed joint, a joint) whose origin is the tip. Where a
+        link and a joint share the name, the link's frame is meant.
     friction : dict of str to float, optional
-        Viscous friction ``Gamma`` per joint [N m s/rad or N s/m].
+        Viscous friction ``Gamma`` per joint [N m s/rad or N s/m]; default the URDF's
+        ``<dynamics damping>``.
+    coulomb : dict of str to float, optional
+        Coulomb friction per joint [N m or N]; default the URDF's ``<dynamics friction>``. The
+        plants apply it; the coupling law's model leaves it out (it is not known that well).
     armature : dict of str to float, optional
         Reflected rotor inertia per joint [kg m^2 or kg], added to the diagonal of ``M``.
     gravity : (3,) array_like
         Gravity in the base frame [m/s^2].
+    lock : dict of str to float, optional
+        Positions [rad or m] at which to lock joints that are not joints of the arm (default
+        zero). A joint of the chain may be locked too; it then leaves the arm.
+    limits : dict of str to dict, optional
+        ``{joint: {"lower": .., "upper": .., "velocity": .., "effort": ..}}``, overriding the
+        URDF's ``<limit>`` (see :class:`~passivearm.models.limits.JointLimits`). A ``velocity``
+        or ``effort`` of 0 in the URDF means "not stated" and becomes ``inf``.
     allow_underactuated : bool
         Accept more passive joints than actuators (r < n/2). Such an arm can only be moved by
         releasing brakes a group at a time (seed, end of section 2.2).
+
+    Returns
+    -------
+    PinocchioArm
+        ``arm.joints`` lists the chain's joints only, base first; ``arm.locked`` the others.
 
     Raises
     ------
     FileNotFoundError
         If ``path`` does not exist.
     ModelError
-        Unknown joint or frame names, unsupported joint types, r < n/2, bad parameters.
+        Unknown joint or frame names, unsupported joint types on the chain, mimic joints on the
+        chain, a kinematic loop or a link with two parents, a non-finite or negative mass, an
+        inertia that is not positive semi-definite, r < n/2, bad parameters.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from passivearm.models.chain import EXAMPLE_ARMS
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "planar3.urdf"
+    >>> _ = path.write_text(EXAMPLE_ARMS["planar3.urdf"])
+    >>> arm = load_urdf(path, passive=["elbow"], tip="tool")
+    >>> arm.joints, arm.passive, arm.limits.effort.tolist()
+    (('shoulder', 'elbow', 'wrist'), (1,), [100.0, 100.0, 100.0])
     """
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise FileNotFoundError(f"URDF file not found: {path}")
     with open(path, encoding="utf-8") as handle:
-        text, _ = _normalised_urdf(handle.read(), path)
+        tree = _Tree(handle.read(), path)
     try:
-        model = pin.buildModelFromXML(text)
+        full = pin.buildModelFromXML(tree.text)
     except (RuntimeError, ValueError) as exc:
         raise ModelError(f"{path}: Pinocchio could not build a model ({exc})") from None
+    if not isinstance(tip, str):
+        raise ModelError(f"tip must be a frame name, got {tip!r}")
+    tip_frame = tree.renamed.get(tip, tip)
+    chain = _chain(full, _frame_id(full, tip_frame))
+    chain_names = [full.names[j] for j in chain]
+    lock = dict(lock or {})
+    for name, value in lock.items():
+        if name not in tree.joints or not full.existJointName(name):
+            raise ModelError(f"lock: unknown joint {name!r}; the URDF's movable joints are {list(full.names[1:])}")
+        if not (isinstance(value, (int, float)) and math.isfinite(value)):
+            raise ModelError(f"lock[{name!r}] must be a finite number [rad or m], got {value!r}")
+    arm_joints = [j for j in chain if full.names[j] not in lock]
+    for j in arm_joints:
+        name, kind = full.names[j], tree.kinds[full.names[j]]
+        if kind not in _CHAIN_TYPES:
+            raise ModelError(f"{path}: joint {name!r} on the chain to {tip!r} has type {kind!r}; the arm's joints must be "
+                             f"revolute, continuous or prismatic (lock it to leave it out)")
+        if tree.joints[name].find("mimic") is not None:
+            raise ModelError(f"{path}: joint {name!r} on the chain to {tip!r} is a mimic joint, which the coupling law "
+                             f"cannot use (lock it to leave it out)")
+    if not arm_joints:
+        raise ModelError(f"{path}: no movable joint on the chain from the base to {tip!r}")
+    locked = {full.names[j]: float(lock.get(full.names[j], 0.0)) for j in range(1, full.njoints) if j not in arm_joints}
+    reference = pin.neutral(full)
+    for name, value in locked.items():
+        joint = full.joints[full.getJointId(name)]
+        if joint.nq == 1:
+            reference[joint.idx_q] = value
+        elif name in lock:
+            raise ModelError(f"lock[{name!r}]: joint {name!r} has {joint.nq} coordinates; only 1-DOF joints take a value")
+    to_lock = [full.getJointId(name) for name in locked]
+    model = pin.buildReducedModel(full, to_lock, reference) if to_lock else full
     for joint in model.joints[1:]:
         if joint.nq != 1 or joint.nv != 1:
             raise ModelError(f"{path}: joint {joint.shortname()} has nq={joint.nq}, nv={joint.nv}; only 1-DOF joints are supported")
@@ -232,19 +485,21 @@ def load_urdf(
     indices = []
     for name in passive:
         if name not in joints:
-            raise ModelError(f"unknown passive joint {name!r}; the arm's joints are {joints}")
+            raise ModelError(f"unknown passive joint {name!r}; the arm's joints (base to {tip!r}) are {joints}")
         indices.append(joints.index(name))
     if len(set(indices)) != len(indices):
         raise ModelError(f"passive joints listed twice: {list(passive)}")
     if not allow_underactuated:
         check_passive_count(len(joints), indices)
-    if not isinstance(tip, str) or not model.existFrame(tip):
-        frames = [frame.name for frame in model.frames]
-        raise ModelError(f"unknown tip frame {tip!r}; the model's frames are {frames}")
     model.armature = _nonnegative_map(armature, joints, "armature")
-    friction = _nonnegative_map(friction, joints, "friction")
+    urdf_dynamics = [tree.dynamics(name) for name in joints]
+    viscous = _nonnegative_map(friction, joints, "friction", default=[d for d, _ in urdf_dynamics])
+    dry = _nonnegative_map(coulomb, joints, "coulomb", default=[c for _, c in urdf_dynamics])
+    bounds = np.array([tree.limit(name) for name in joints]).T
+    joint_limits = JointLimits(*bounds).replace(joints, limits)
     g = np.asarray(gravity, dtype=float)
     if g.shape != (3,) or not np.isfinite(g).all():
         raise ModelError(f"gravity must be 3 finite numbers [m/s^2], got {gravity!r}")
     model.gravity = pin.Motion(np.concatenate([g, np.zeros(3)]))
-    return PinocchioArm(model, passive=indices, tip=tip, friction=friction, source=path)
+    return PinocchioArm(model, passive=indices, tip=tip_frame, friction=viscous, source=path, limits=joint_limits,
+                        coulomb=dry, locked=locked)
