@@ -1,3 +1,4 @@
+import math
 import pathlib
 
 import numpy as np
@@ -21,7 +22,8 @@ def rng():
 
 @pytest.fixture(scope="session")
 def seed_arm():
-    return pa.TwoLinkArm()
+    """Table 1's arm with an unlimited motor: the law's tests ask for any acceleration at any state."""
+    return pa.TwoLinkArm(effort=math.inf)
 
 
 @pytest.fixture(scope="session")

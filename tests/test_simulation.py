@@ -1,6 +1,8 @@
 """Closed-loop simulation: the seed's step responses, brakes, the digital loop, engines, results."""
 
 
+import math
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -120,13 +122,20 @@ def test_engaging_a_moving_joint_conserves_the_free_joints_momentum(seed_arm, sp
     np.testing.assert_allclose(engaged.qd, impact_velocities(seed_arm, [0.3, 0.7], [1.0, -2.0], [1]))
 
 
+#: The free 3R pendulum swings past its URDF's +-pi and 10 rad/s: lift them for the energy test.
+UNLIMITED_PLANAR3 = {j: {"lower": -math.inf, "upper": math.inf, "velocity": math.inf}
+                     for j in ("shoulder", "elbow", "wrist")}
+
+
 def test_energy_is_conserved_without_friction_or_input(planar3):
     frictionless = pa.TwoLinkArm(D1=0.0)
     cases = [(frictionless, [0.3, 1.0], [2.0, -3.0]),
-             (pa.load_urdf(planar3.source, passive=["elbow"], tip="tool"), [0.3, 1.0, -0.5], [1.0, -1.0, 2.0])]
+             (pa.load_urdf(planar3.source, passive=["elbow"], tip="tool", limits=UNLIMITED_PLANAR3),
+              [0.3, 1.0, -0.5], [1.0, -1.0, 2.0])]
     for arm, q0, qd0 in cases:
         zero = TorqueSequence(np.zeros((1, arm.r)), dt=DT)
         result = simulate(make_plant(arm, substeps=4), [Phase(2.0, zero, (False,) * len(arm.passive))], q0, qd0)
+        assert result.stopped is None
         energy = [arm.kinetic_energy(q, qd) + arm.potential_energy(q) for q, qd in zip(result.q, result.qd)]
         assert np.ptp(energy) < 1e-8 * max(1.0, abs(energy[0]))
 
@@ -188,7 +197,7 @@ def test_recorded_csv_reproduces_the_run_when_its_torques_are_replayed(tmp_path)
     assert header[:7] == ["t", "q_phi", "q_psi", "dq_phi", "dq_psi", "tau_phi", "brake_psi"]
     assert {"x", "y"} <= set(header)
     np.testing.assert_allclose(columns["t"], np.arange(len(columns["t"])) * DT)
-    plant = make_plant(pa.TwoLinkArm(payload=0.5))
+    plant = make_plant(pa.TwoLinkArm(payload=0.5, effort=math.inf))  # the ideal run's unlimited motor
     replay = simulate(plant, [Phase(1.0, TorqueSequence(columns["tau_phi"][:, None], dt=DT), (False,))],
                       [columns["q_phi"][0], columns["q_psi"][0]])
     np.testing.assert_allclose(replay.q[:, 0], columns["q_phi"], atol=1e-12)

@@ -38,12 +38,25 @@ class PIDState(NamedTuple):
     saturated: bool
 
 
-def _limit(torque_limit, r: int):
+def torque_limits(torque_limit, arm: Arm):
+    """Per active joint, the torque limit a controller clips to, or None for no limit.
+
+    ``None`` takes the active joints' ``arm.limits.effort``; a number or one per active joint
+    overrides it (``inf`` for no limit on that joint).
+    """
+    r = arm.r
     if torque_limit is None:
+        limit = arm.limits.effort[list(arm.active)]
+    else:
+        try:
+            limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (r,)).copy()
+        except ValueError:
+            raise ConfigurationError(f"torque_limit must be one value or {r} (one per active joint), "
+                                     f"got {torque_limit!r}") from None
+    if np.any(np.isnan(limit)) or np.any(limit <= 0.0):
+        raise ConfigurationError(f"torque_limit must be positive [N m], got {torque_limit!r}")
+    if not np.isfinite(limit).any():
         return None
-    limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (r,)).copy()
-    if not np.all(np.isfinite(limit)) or np.any(limit <= 0.0):
-        raise ConfigurationError(f"torque_limit must be positive and finite [N m], got {torque_limit!r}")
     return tuple(limit.tolist())
 
 
@@ -110,7 +123,7 @@ class OperationalController:
         self.reference = reference
         self.gains = gains
         self.dt = _checks.finite_scalar(dt, "dt", positive=True)
-        self.torque_limit = _limit(torque_limit, arm.r)
+        self.torque_limit = torque_limits(torque_limit, arm)
         self.tol = tol
         self.reference_names = self.controlled
 
@@ -174,7 +187,7 @@ class BrakeLockedController:
         self.duration = None if goal is None else _checks.finite_scalar(duration, "duration", positive=True)
         self.gains = gains
         self.dt = _checks.finite_scalar(dt, "dt", positive=True)
-        self.torque_limit = _limit(torque_limit, arm.r)
+        self.torque_limit = torque_limits(torque_limit, arm)
         self._active = list(arm.active)
         self.reference_names = tuple(f"q:{arm.joints[j]}" for j in self._active)
 

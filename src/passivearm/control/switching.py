@@ -23,7 +23,7 @@ from ..coordinates import coordinate_state, coordinates
 from ..coupling import SINGULARITY_TOL, torque_and_measure
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
-from .controllers import _limit, pid_coupling_step
+from .controllers import pid_coupling_step, torque_limits
 from .gains import Gains
 
 
@@ -145,7 +145,7 @@ class SwitchingController:
         self.dt = dt
         self.switch_below, self.return_above = float(switch_below), float(return_above)
         self.blend_time, self.dwell = float(blend_time), float(dwell)
-        self.torque_limit = _limit(torque_limit, arm.r)
+        self.torque_limit = torque_limits(torque_limit, arm)
         self.tol = tol
         self.reference_names = tuple(dict.fromkeys(name for names in sets for name in names))
         self._names_index = {name: i for i, name in enumerate(self.reference_names)}
@@ -240,7 +240,7 @@ class SequenceController:
             if len(c) != arm.r or len(s.target) != arm.r:
                 raise ConfigurationError(f"segment {s}: needs r = {arm.r} coordinates and targets")
         self.gains, self.dt, self.arrive = gains, dt, float(arrive)
-        self.torque_limit = _limit(torque_limit, arm.r)
+        self.torque_limit = torque_limits(torque_limit, arm)
         self.tol = tol
         self.starts = tuple(np.cumsum([0.0] + [s.duration for s in self.segments[:-1]]).tolist())
         self.sets = tuple(s.controlled for s in self.segments)

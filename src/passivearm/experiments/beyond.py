@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import dataclasses
 
 import numpy as np
@@ -120,11 +122,11 @@ def adaptive_scenario(controlled: str = "y", target: float | None = None, *, pay
     the adaptive one. The controlled transient is the largest deviation from the exact-model run.
     """
     target = (0.05 if controlled == "y" else 0.45) if target is None else target
-    model = TwoLinkArm()
+    model = TwoLinkArm(effort=math.inf)  # exact sensing and an unlimited motor, as the ideal variant
     q0 = seed_start(model)
     gains = triple_pole_gains(lam)
     reference = Step([target])
-    plant = lambda: make_plant(TwoLinkArm(payload=payload), dt=DT)  # noqa: E731
+    plant = lambda: make_plant(model.with_payload(payload), dt=DT)  # noqa: E731
 
     def run(controller, arm_plant):
         return simulate(arm_plant, [Phase(duration, controller, (False,), controller.__class__.__name__)], q0, dt=DT)
@@ -135,7 +137,7 @@ def adaptive_scenario(controlled: str = "y", target: float | None = None, *, pay
     estimator = PayloadEstimator(model, dt=DT)
     adaptive = run(AdaptiveController(model, (controlled,), reference, gains, estimator=estimator, dt=DT), plant())
     estimates = estimate_history(estimator, adaptive)
-    identified = TwoLinkArm(payload=float(estimates[-1]))
+    identified = model.with_payload(float(estimates[-1]))
     predicted_adaptive = run(OperationalController(identified, (controlled,), reference, gains, dt=DT),
                              make_plant(identified, dt=DT))
     return AdaptiveRun(controlled, target, payload, fixed, adaptive, nominal, nominal, predicted_adaptive, estimates)

@@ -33,10 +33,17 @@ class Variant:
     sensors: SensorModel
     actuator: ActuatorModel
     passive_coulomb: float
+    #: The seed arm's motor limit [N m] in this variant: unlimited in the ideal one.
+    effort: float = math.inf
+
+    def seed_arm(self, payload: float = 0.0) -> TwoLinkArm:
+        """The seed's arm (Table 1) with this variant's motor and a tip ``payload`` [kg]."""
+        return TwoLinkArm(payload=payload, effort=self.effort)
 
 
 IDEAL = Variant("ideal", IDEAL_SENSORS, IDEAL_ACTUATOR, 0.0)
-REALISTIC = Variant("realistic", REALISTIC_SENSORS, REALISTIC_ACTUATOR, REALISTIC_PASSIVE_COULOMB)
+REALISTIC = Variant("realistic", REALISTIC_SENSORS, REALISTIC_ACTUATOR, REALISTIC_PASSIVE_COULOMB,
+                    REALISTIC_ACTUATOR.torque_limit)
 VARIANTS = {"ideal": IDEAL, "realistic": REALISTIC}
 
 
@@ -106,8 +113,8 @@ def _check_target(arm: TwoLinkArm, controlled: str, target: float) -> float:
 
 
 def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbow, seed, label, scale=1.0):
-    model = TwoLinkArm()
-    plant_arm = TwoLinkArm(payload=payload).scaled(scale) if scale != 1.0 else TwoLinkArm(payload=payload)
+    model = variant.seed_arm()
+    plant_arm = variant.seed_arm(payload).scaled(scale) if scale != 1.0 else variant.seed_arm(payload)
     q0 = seed_start(model, elbow)
     controller = OperationalController(model, (controlled,), reference, triple_pole_gains(lam), dt=DT,
                                        torque_limit=variant.actuator.torque_limit, tol=SINGULARITY_GUARD)
@@ -162,7 +169,7 @@ def ramp_scenario(*, speed: float = 0.1, accel_time: float = 0.3, track_time: fl
     from ..control import BrakeLockedController
     from ..plan import Ramp, VelocityRamp
 
-    model = TwoLinkArm()
+    model = variant.seed_arm()
     q0 = seed_start(model, elbow)
     L = model.L
 
@@ -181,7 +188,7 @@ def ramp_scenario(*, speed: float = 0.1, accel_time: float = 0.3, track_time: fl
     accelerate = BrakeLockedController(model, ramp, gains, dt=DT, torque_limit=limit)
     track = OperationalController(model, ("y",), Ramp([y_release], [speed], t0=accel_time), gains, dt=DT,
                                   torque_limit=limit, tol=SINGULARITY_GUARD)
-    plant = make_plant(TwoLinkArm(), engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
+    plant = make_plant(model, engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
     phases = [Phase(accel_time, accelerate, (True,), "psi braked: initial acceleration"),
               Phase(track_time, track, (False,), "released: y tracks the ramp")]
     result = simulate(plant, phases, q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed)

@@ -9,6 +9,8 @@ Joint names are kept, so ``model.joint(name)`` finds every joint of the arm.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -29,6 +31,7 @@ def _two_link_mjcf(arm: TwoLinkArm, timestep: float) -> str:
         i = m * L * L / 12.0
         return f'<inertial pos="{L / 2!r} 0 0" mass="{m!r}" diaginertia="{i * 1e-6!r} {i!r} {i!r}"/>'
 
+    forcerange = f' forcerange="{-arm.effort!r} {arm.effort!r}"' if math.isfinite(arm.effort) else ""
     payload = ""
     if arm.payload > 0.0:
         payload = (
@@ -54,7 +57,7 @@ def _two_link_mjcf(arm: TwoLinkArm, timestep: float) -> str:
     </body>
   </worldbody>
   <actuator>
-    <motor name="phi" joint="phi" gear="1"/>
+    <motor name="phi" joint="phi" gear="1"{forcerange}/>
     <motor name="psi_brake_test" joint="psi" gear="1"/>
   </actuator>
 </mujoco>

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import ModelError
 from .base import Arm
+from .limits import JointLimits
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,6 +35,9 @@ class TwoLinkArm(Arm):
         Point mass at the tip [kg].
     D2 : float
         Viscous friction of the passive joint [N m s/rad]; zero in the seed.
+    effort : float
+        Torque limit of the motor [N m] (``inf`` for an unlimited one). The seed gives none;
+        20 N m is our assumption for its harmonic-drive motor (README, realistic variant).
 
     Examples
     --------
@@ -49,18 +53,21 @@ class TwoLinkArm(Arm):
     JM: float = 0.24
     payload: float = 0.0
     D2: float = 0.0
+    effort: float = 20.0
 
     joints = ("phi", "psi")
     passive = (1,)
 
     def __post_init__(self):
-        for name in ("m1", "m2", "L", "D1", "JM", "payload", "D2"):
+        for name in ("m1", "m2", "L", "D1", "JM", "payload", "D2", "effort"):
             value = getattr(self, name)
             try:
                 value = float(value)
             except (TypeError, ValueError):
                 raise ModelError(f"TwoLinkArm: {name} must be a number, got {value!r}") from None
-            if not math.isfinite(value):
+            if name == "effort" and not value > 0.0:
+                raise ModelError(f"TwoLinkArm: effort must be positive [N m], got {value}")
+            if not math.isfinite(value) and name != "effort":
                 raise ModelError(f"TwoLinkArm: {name} must be finite, got {value}")
             if name in ("m1", "m2", "L") and value <= 0.0:
                 raise ModelError(f"TwoLinkArm: {name} must be positive, got {value}")
@@ -74,6 +81,12 @@ class TwoLinkArm(Arm):
         object.__setattr__(self, "_k", L2 * (self.m2 / 2 + self.payload))
         # The constants of the coupling law's inlined 2-DOF kernel (passivearm.coupling).
         object.__setattr__(self, "_consts", (self._A, self._B, self._k, self.L, self.D1, self.D2))
+
+    @property
+    def limits(self) -> JointLimits:
+        """No position or velocity limits (the seed's joints turn freely); the motor's ``effort`` on phi."""
+        inf = math.inf
+        return JointLimits((-inf, -inf), (inf, inf), (inf, inf), (self.effort, inf))
 
     # -- scalar kernel: the fast path used by the coupling law and the native simulator ---------
     def scalar_terms(self, phi: float, psi: float, dphi: float, dpsi: float):

@@ -54,6 +54,29 @@ def whole_steps(duration: float, dt: float, what: str = "duration") -> int:
     return steps
 
 
+#: Relative slack on the limits before a run is stopped (round-off at a limit is not a violation).
+LIMIT_SLACK = 1e-9
+
+
+def _limit_violation(arm: Arm, state, t: float, position: bool, velocity: bool):
+    """The stop reason if the true state is outside the arm's position or velocity limits, else None."""
+    limits = arm.limits
+    if position:
+        slack = LIMIT_SLACK * np.maximum(1.0, np.abs(state.q))
+        bad = np.flatnonzero((state.q < limits.lower - slack) | (state.q > limits.upper + slack))
+        if bad.size:
+            j = int(bad[0])
+            return (f"joint {arm.joints[j]} left its position limits [{limits.lower[j]:.4g}, {limits.upper[j]:.4g}] "
+                    f"at t = {t:.3f} s (q = {state.q[j]:.4g}); brakes engaged, motors off")
+    if velocity:
+        bad = np.flatnonzero(np.abs(state.qd) > limits.velocity * (1.0 + LIMIT_SLACK))
+        if bad.size:
+            j = int(bad[0])
+            return (f"joint {arm.joints[j]} exceeded its velocity limit {limits.velocity[j]:.4g} at t = {t:.3f} s "
+                    f"(qd = {state.qd[j]:.4g}); brakes engaged, motors off")
+    return None
+
+
 def _tip_series(arm: Arm, q: np.ndarray) -> dict:
     if isinstance(arm, TwoLinkArm):
         L = arm.L
@@ -95,6 +118,15 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     qd0 = np.zeros(arm.n) if qd0 is None else np.array(qd0, dtype=float)
     if q0.shape != (arm.n,) or qd0.shape != (arm.n,) or not (np.isfinite(q0).all() and np.isfinite(qd0).all()):
         raise ConfigurationError(f"q0 and qd0 must be {arm.n} finite numbers")
+    limits = arm.limits
+    outside = limits.outside(q0)
+    if outside is not None:
+        raise ConfigurationError(f"q0: joint {arm.joints[outside]} starts at {q0[outside]:.6g}, outside its position "
+                                 f"limits [{limits.lower[outside]:.6g}, {limits.upper[outside]:.6g}]")
+    effort = limits.effort[list(arm.active)]
+    clamp = bool(np.isfinite(effort).any())
+    watch_position = bool(np.isfinite(limits.lower).any() or np.isfinite(limits.upper).any())
+    watch_velocity = bool(np.isfinite(limits.velocity).any())
     plan = []
     for phase in phases:
         if len(phase.brakes) != len(arm.passive):
@@ -157,6 +189,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                            f"(singularity measure {exc.measure:.2g}); brakes engaged, motors off")
                 break
             applied = sensing.actuate(tau)
+            if clamp:  # the motors give at most their effort (the plant clamps the same way)
+                applied = np.clip(applied, -effort, effort)
             record(state, applied, phase.brakes, getattr(cstate, "measure", nan), ref)
             try:
                 after = plant.advance(state, applied, dt, phase.brakes)
@@ -171,6 +205,10 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
             state = after
             k += 1
             t = k * dt
+            if watch_position or watch_velocity:
+                stopped = _limit_violation(arm, state, t, watch_position, watch_velocity)
+                if stopped:
+                    break
         last_controller, last_cstate = controller, cstate
         if stopped:
             break

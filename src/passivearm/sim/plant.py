@@ -76,7 +76,8 @@ class NativePlant:
     substeps : int
         RK4 steps per control sample.
     passive_coulomb : float
-        Unmodelled Coulomb friction on every passive joint [N m] (smoothed over 1e-3 rad/s).
+        Unmodelled Coulomb friction on every passive joint [N m], added to the arm's own
+        ``arm.coulomb`` (both smoothed as ``tanh(qd / 1e-3 rad/s)``).
     holding_torque : float
         Brake holding torque [N m]; ``inf`` for a brake that never slips.
     """
@@ -96,7 +97,13 @@ class NativePlant:
         self.holding_torque = float(holding_torque)
         self._passive = list(arm.passive)
         self._active = list(arm.active)
-        self._fast = isinstance(arm, TwoLinkArm) and self.holding_torque == math.inf
+        self._coulomb = arm.coulomb
+        self._coulomb[self._passive] += self.passive_coulomb
+        self._has_coulomb = bool(np.any(self._coulomb))
+        self.effort = arm.limits.effort[self._active]
+        self._clamped = bool(np.isfinite(self.effort).any())
+        self._fast = (isinstance(arm, TwoLinkArm) and self.holding_torque == math.inf
+                      and not np.any(self._coulomb[self._active]))
 
     def reset(self, q, qd, brakes) -> PlantState:
         q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
@@ -113,14 +120,18 @@ class NativePlant:
         return PlantState(state.q, qd, brakes)
 
     def _torques(self, u: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        if self.passive_coulomb == 0.0:
+        if not self._has_coulomb:
             return u
-        u = u.copy()
-        u[self._passive] -= self.passive_coulomb * np.tanh(qd[self._passive] / _COULOMB_SMOOTHING)
-        return u
+        return u - self._coulomb * np.tanh(qd / _COULOMB_SMOOTHING)
 
     def advance(self, state: PlantState, tau, dt: float, brakes) -> PlantState:
-        """Integrate one sample of length ``dt`` with the active torques ``tau`` held constant."""
+        """Integrate one sample of length ``dt`` with the active torques ``tau`` held constant.
+
+        The torques are clamped at the active joints' ``arm.limits.effort`` first (the motors
+        cannot give more).
+        """
+        if self._clamped:
+            tau = np.clip(np.asarray(tau, dtype=float), -self.effort, self.effort)
         if self._fast:
             return self._advance_two_link(state, tau, dt)
         u = np.zeros(self.arm.n)
@@ -184,7 +195,7 @@ class NativePlant:
         phi, psi = state.q.tolist()
         dphi, dpsi = state.qd.tolist()
         u1 = float(tau[0])
-        fc = self.passive_coulomb
+        fc = float(self._coulomb[1])
         cos, sin, tanh = math.cos, math.sin, math.tanh
         h = dt / self.substeps
 
@@ -220,6 +231,11 @@ class NativePlant:
 class MujocoPlant:
     """The same arm simulated by MuJoCo (RK4), brakes as joint equality constraints switched at run time.
 
+    The model carries the arm's limits (joint ranges, the motors' force ranges at
+    ``arm.limits.effort``) and friction (``damping``, and ``frictionloss`` for ``arm.coulomb``
+    plus ``passive_coulomb``: MuJoCo's soft dry friction, which lets a joint creep where the
+    native engine's smoothed Coulomb law would too, but with another profile).
+
     An engaged brake activates the equality ``q_j = q_j(engage)`` (stiff solref), so the held
     joint is still up to MuJoCo's constraint softness; the impact of engaging a moving joint is
     resolved by MuJoCo's constraint solver rather than by the momentum formula.
@@ -228,6 +244,8 @@ class MujocoPlant:
     engine = "mujoco"
 
     def __init__(self, arm: Arm, *, substeps: int = 4, dt: float = 0.002, passive_coulomb: float = 0.0):
+        if not (passive_coulomb >= 0 and math.isfinite(passive_coulomb)):
+            raise ConfigurationError(f"passive_coulomb must be finite and non-negative [N m], got {passive_coulomb}")
         if int(substeps) != substeps or substeps < 1:
             raise ConfigurationError(f"substeps must be a positive whole number, got {substeps!r}")
         self.arm = arm
@@ -240,9 +258,10 @@ class MujocoPlant:
         self._dof = [self.model.joint(name).dofadr[0] for name in arm.joints]
         self._qpos = [self.model.joint(name).qposadr[0] for name in arm.joints]
         self._act = [self.model.actuator(arm.joints[j]).id for j in self._active]
+        self.effort = arm.limits.effort[self._active]  # the motors' forcerange in the model
         if passive_coulomb:
             for j in self._passive:
-                self.model.dof_frictionloss[self._dof[j]] = float(passive_coulomb)
+                self.model.dof_frictionloss[self._dof[j]] += float(passive_coulomb)
 
     def _read(self) -> tuple[np.ndarray, np.ndarray]:
         return self.data.qpos[self._qpos].copy(), self.data.qvel[self._dof].copy()
