@@ -51,11 +51,15 @@ def make_ptp_plan(goal=None, *, goal_xy=None, elbow: str = "down", variant: Vari
                     position_tol=position_tol, velocity_tol=velocity_tol)
 
 
-def make_arm_ptp_plan(arm, q0, goal, *, variant: Variant = IDEAL, lam: float = 12.0,
-                      torque_limit: float | None = PTP_TORQUE_LIMIT) -> PTPPlan:
-    """Plan a point-to-point move of any arm (a URDF arm, say) from rest at ``q0`` to ``goal``."""
+def make_arm_ptp_plan(arm, q0, goal, *, variant: Variant = IDEAL, lam: float = 12.0, torque_limit=None,
+                      drive=None) -> PTPPlan:
+    """Plan a point-to-point move of any arm (a URDF arm, say) from rest at ``q0`` to ``goal``.
+
+    ``torque_limit`` defaults to the active joints' ``arm.limits.effort``; ``drive`` names the
+    active joints that drive the passive ones (default: chosen by the planner, see :func:`plan_ptp`).
+    """
     position_tol, velocity_tol = _tolerances(variant_for(arm, variant))
-    return plan_ptp(arm, q0, goal, lam=lam, dt=DT, torque_limit=torque_limit,
+    return plan_ptp(arm, q0, goal, lam=lam, dt=DT, torque_limit=torque_limit, drive=drive,
                     position_tol=position_tol, velocity_tol=velocity_tol)
 
 

@@ -30,8 +30,12 @@ from ..models.base import Arm
 from .references import Quintic, VelocityRamp
 
 #: Candidate lengths of the coupled move of period (ii) [s], tried shortest first.
-MOVE_DURATIONS = (0.6, 0.8, 1.0, 1.3, 1.7, 2.2, 3.0)
-#: Candidate cruise velocities of the other active joints at the start of period (ii) [rad/s].
+MOVE_DURATIONS = (0.6, 0.8, 1.0, 1.3, 1.7, 2.2, 3.0, 4.5, 6.0)
+#: A drive joint that would reach its velocity limit within this time [s] just to hold the
+#: released passive joints against gravity explains a refusal (and the message says so).
+DEMAND_HORIZON = 1.0
+#: Candidate cruise velocities of the drive joints at the start of period (ii) [rad/s], each
+#: capped at half the joint's velocity limit.
 CRUISE_VELOCITIES = (0.0, 1.0, -1.0)
 
 
@@ -105,11 +109,28 @@ class Settled:
 
 
 def wrap_goal(arm: Arm, q, goal) -> np.ndarray:
-    """The goal with each revolute joint moved by whole turns to the nearest equivalent of ``q``."""
+    """The goal with each revolute joint moved by whole turns to the nearest equivalent of ``q``
+    that lies within the joint's position limits.
+
+    Raises
+    ------
+    ConfigurationError
+        A goal outside a joint's position limits, whatever whole turn is added.
+    """
     goal = np.array(goal, dtype=float)
+    limits = arm.limits
     for i in range(arm.n):
+        lo, hi = limits.lower[i], limits.upper[i]
         if arm.revolute[i]:
-            goal[i] = q[i] + math.remainder(goal[i] - q[i], 2 * math.pi)
+            nearest = q[i] + math.remainder(goal[i] - q[i], 2 * math.pi)
+            turns = [nearest + k * 2 * math.pi for k in (0, -1, 1, -2, 2)]
+            inside = [v for v in turns if lo <= v <= hi]
+            if inside:
+                goal[i] = min(inside, key=lambda v: abs(v - q[i]))
+                continue
+        if not lo <= goal[i] <= hi:
+            raise ConfigurationError(f"goal of joint {arm.joints[i]} ({goal[i]:.4g}) is outside its position limits "
+                                     f"[{lo:.4g}, {hi:.4g}]")
     return goal
 
 
@@ -125,23 +146,76 @@ def _presimulate(arm: Arm, phases, q0, dt):
     return simulate(make_plant(arm, dt=dt), phases, q0, dt=dt)
 
 
-def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque_limit: float | None = None,
+def _check_torque(arm: Arm, tau: np.ndarray, limit, what: str):
+    """None if every active joint's |tau| stays within ``limit``; else the reason, in numbers."""
+    if limit is None or not len(tau):
+        return None
+    peak = np.max(np.abs(tau), axis=0)
+    over = np.flatnonzero(peak > np.asarray(limit) * 0.999)
+    if not over.size:
+        return None
+    k = int(over[0])
+    return (f"torque: {what} needs {peak[k]:.4g} N m on {arm.joints[arm.active[k]]}, beyond its limit {limit[k]:.4g} N m")
+
+
+def _path_measures(arm, q, goal, psi, names, held, samples: int = 61) -> np.ndarray:
+    """The singularity measure along the straight joint path of ``psi`` from ``q`` to ``goal`` (others at ``q``)."""
+    from ..coupling import coupled_motion
+
+    measures = []
+    for u in np.linspace(0.0, 1.0, samples):
+        point = q.copy()
+        point[psi] = q[psi] + u * (goal[psi] - q[psi])
+        measures.append(coupled_motion(arm, point, np.zeros(arm.n), np.zeros(arm.r), names, tol=-1.0, held=held).measure)
+    return np.array(measures)
+
+
+def _drive_candidates(arm: Arm, group, drive):
+    """Sets of active joints that may drive ``group`` (its size each): ``drive`` if given, else every set."""
+    import itertools
+
+    active = list(arm.active)
+    if drive is not None:
+        indices = []
+        for name in drive:
+            j = arm.joint_index(name)
+            if j not in active:
+                raise ConfigurationError(f"drive joint {name!r} is passive; the active joints are "
+                                         f"{[arm.joints[k] for k in active]}")
+            indices.append(j)
+        if len(indices) < len(group):
+            raise ConfigurationError(f"drive needs at least {len(group)} active joint(s) for passive "
+                                     f"{[arm.joints[j] for j in group]}, got {list(drive)}")
+        return [tuple(indices[:len(group)])]
+    return list(itertools.combinations(active, len(group)))
+
+
+def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque_limit=None,
              guard: float = 0.02, accel_time: float = 0.2, settle_time: float = 1.5, final_time: float | None = None,
-             position_tol=1e-7, velocity_tol: float = 1e-6,
+             position_tol=1e-7, velocity_tol: float = 1e-6, drive=None,
              durations=MOVE_DURATIONS, cruise_velocities=CRUISE_VELOCITIES) -> PTPPlan:
     """Plan the three-period (or sequential-release) move of ``arm`` from rest at ``q0`` to ``goal``.
+
+    In period (ii) the r coordinates psi are the released passive joints and r - g active joints
+    (g passive joints released); the other g active joints *drive* them through the coupling. By
+    default the planner tries every set of drive joints and keeps the one whose straight path
+    stays farthest from dynamic singular points (largest smallest |singularity measure|).
+
+    Every period is pre-simulated on ``arm`` (with its gravity, friction, position, velocity and
+    effort limits); a candidate that leaves a limit is dropped, and the plan is refused with the
+    reason -- in numbers -- when no candidate is left.
 
     Parameters
     ----------
     arm : Arm
         The controller's model (the plan is checked on it).
     q0, goal : (n,) array_like
-        Start (at rest, brakes on) and goal joint positions [rad]; revolute goals are taken modulo
-        a full turn, nearest to the start.
+        Start (at rest, brakes on) and goal joint positions [rad]; a revolute goal may be moved by
+        whole turns to the equivalent nearest the start, where its position limits allow.
     lam : float
         Triple pole of every PID loop [1/s].
-    torque_limit : float, optional
-        Actuator limit [N m] the pre-simulated torque must respect (and the controllers clip to).
+    torque_limit : float or (r,) array_like, optional
+        Actuator limits [N m] per active joint; default the active joints' ``arm.limits.effort``.
     guard : float
         Smallest allowed |dynamic singularity measure| along each period (ii).
     accel_time : float
@@ -152,100 +226,182 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
         slower than ``velocity_tol`` [rad/s] as measured, so a brake engages at (nearly) zero
         passive velocity.
     final_time : float, optional
-        Length of period (iii) [s]; by default sized from the distance left, at least 0.8 s.
+        Length of period (iii) [s]; by default the shortest of a few that keeps the limits.
+    drive : sequence of str, optional
+        Names of the active joints that drive the passive ones (one per passive joint of a
+        group); default chosen by the singularity margin.
+
+    Returns
+    -------
+    PTPPlan
 
     Raises
     ------
     DynamicSingularityError
         No candidate timing/route keeps clear of dynamic singular points.
     ConfigurationError
-        Bad input, or every candidate exceeds the torque limit.
+        Bad input, a goal outside the position limits, or every candidate leaves a torque,
+        velocity or position limit (the message names the joint and the numbers).
     """
+    from ..control.controllers import torque_limits
+
     q0 = _checks.vector(q0, arm.n, "q0")
+    outside = arm.limits.outside(q0)
+    if outside is not None:
+        raise ConfigurationError(f"q0: joint {arm.joints[outside]} starts at {q0[outside]:.4g}, outside its position "
+                                 f"limits [{arm.limits.lower[outside]:.4g}, {arm.limits.upper[outside]:.4g}]")
     goal = wrap_goal(arm, q0, _checks.vector(goal, arm.n, "goal"))
+    limit = torque_limits(torque_limit, arm)
     position_tol = tuple(np.broadcast_to(np.asarray(position_tol, dtype=float), (arm.n,)).tolist())
     gains = triple_pole_gains(lam)
-    groups = _groups(arm)
     active = list(arm.active)
     periods = []
     q = q0.copy()
     brakes_on = (True,) * len(arm.passive)
-    for group in groups:
-        # psi of this group: its passive joints plus (r - |group|) active joints positioned with them.
-        companions = [j for j in reversed(active)][: arm.r - len(group)]
-        psi = list(group) + companions
-        others = [j for j in active if j not in companions]
-        names = tuple(f"q:{arm.joints[j]}" for j in psi)
+    for group in _groups(arm):
         held = tuple(j for j in arm.passive if j not in group)
         brakes = tuple(j in held for j in arm.passive)
-        goal = _route(arm, q, goal, psi, names, held)
+        # Rank the drive sets by the singularity margin of their straight path.
+        ranked = []
+        for drivers in _drive_candidates(arm, group, drive):
+            psi = list(group) + [j for j in active if j not in drivers]
+            names = tuple(f"q:{arm.joints[j]}" for j in psi)
+            margin = float(np.min(np.abs(_path_measures(arm, q, goal, psi, names, held))))
+            ranked.append((margin, drivers, psi, names))
+        ranked.sort(key=lambda item: -item[0])
         best, reasons = None, []
-        for duration in durations:
-            for cruise in cruise_velocities:
-                if cruise and not others:
-                    continue
-                candidate = _candidate(arm, q, goal, psi, others, names, held, brakes, gains, duration, cruise,
-                                       accel_time, settle_time, dt, torque_limit, guard, (position_tol, velocity_tol))
-                if isinstance(candidate, str):
-                    reasons.append(candidate)
-                    continue
-                if best is None or candidate[2] < best[2]:
-                    best = candidate
+        for margin, drivers, psi, names in ranked[:3]:
+            others = list(drivers)
+            try:
+                route = _route(arm, q, goal, psi, names, held)
+            except DynamicSingularityError as exc:
+                reasons.append(f"singular: {exc}")
+                continue
+            for duration in durations:
+                for cruise in cruise_velocities:
+                    if cruise and not others:
+                        continue
+                    candidate = _candidate(arm, q, route, psi, others, names, held, brakes, gains, duration, cruise,
+                                           accel_time, settle_time, dt, limit, guard, (position_tol, velocity_tol))
+                    if isinstance(candidate, str):
+                        reasons.append(candidate)
+                        continue
+                    if best is None or candidate[2] < best[2]:
+                        best = candidate + (route,)
+                if best is not None:
+                    break
             if best is not None:
                 break
         if best is None:
-            singular = [r for r in reasons if "singular" in r]
-            message = (f"no feasible timing for period (ii) of group {[arm.joints[j] for j in group]}: "
-                       f"{singular[0] if singular else reasons[0]}")
-            if singular:
+            demand = _drive_demand(arm, q, group, ranked[0][1], held) if ranked else ""
+            message = (f"no feasible timing for period (ii) of group {[arm.joints[j] for j in group]} "
+                       f"(drive tried: {', '.join(arm.joints[j] for j in ranked[0][1]) if ranked else 'none'}): "
+                       f"{demand}{_main_reason(reasons)}")
+            if all(r.startswith("singular") for r in reasons):
                 raise DynamicSingularityError(message, measure=0.0, q=q)
             raise ConfigurationError(message)
-        new_periods, q, _ = best
+        new_periods, q, _, goal = best
         periods.extend(new_periods)
-    # (iii): brakes on, the active joints go to their goals from where the coupled moves left them.
-    distance = float(np.max(np.abs(goal[active] - q[active]))) if active else 0.0
-    final = final_time if final_time is not None else max(0.8, round(math.sqrt(10.0 / math.sqrt(3.0) * distance / 20.0) + 0.3, 1))
-    controller = BrakeLockedController(arm, goal=goal[active], duration=final, gains=gains, dt=dt, torque_limit=torque_limit)
-    # Ends once the active joints have settled (checked from the period's own start).
-    until = Settled(tuple(active), tuple(goal[active].tolist()), final, position_tol, velocity_tol)
-    periods.append(PTPPeriod("(iii) brakes on: active joints to goal", final + settle_time, brakes_on,
-                             tuple(f"q:{arm.joints[j]}" for j in active), _controller=controller, _until=until))
+    periods.append(_final_period(arm, q, goal, gains, dt, limit, final_time, settle_time, position_tol, velocity_tol))
     return PTPPlan(arm, q0, goal, tuple(periods), dt)
 
 
-def _path_crossing(arm, q, goal, psi, names, held):
-    """Where the straight joint path of ``psi`` (other joints at ``q``) crosses a dynamic singular point, or None."""
-    from ..coupling import coupled_motion
+def _drive_demand(arm: Arm, q, group, drivers, held) -> str:
+    """What holding the released ``group`` still at ``q`` asks of its drive joints, in numbers.
 
-    samples = np.linspace(0.0, 1.0, 181)
-    previous = None
-    for u in samples:
-        point = q.copy()
-        point[psi] = q[psi] + u * (goal[psi] - q[psi])
-        measure = coupled_motion(arm, point, np.zeros(arm.n), np.zeros(arm.r), names, tol=-1.0, held=held).measure
-        if previous is not None and (measure == 0.0 or np.sign(measure) != np.sign(previous)):
-            return point
-        previous = measure
-    return None
+    With every other joint still, the passive rows ``M_PD qdd_D + b_P(q, 0) = 0`` give the drive
+    accelerations that keep the passive joints from falling; at that acceleration a drive joint
+    reaches its velocity limit after ``velocity / |qdd|`` seconds.
+    """
+    group, drivers = list(group), list(drivers)
+    b = arm.bias(q, np.zeros(arm.n))[group]
+    if not np.any(np.abs(b) > 1e-9):
+        return ""
+    M = arm.mass_matrix(q)
+    try:
+        qdd = np.linalg.solve(M[np.ix_(group, drivers)], -b)
+    except np.linalg.LinAlgError:
+        return ""
+    held_torque = ", ".join(f"{arm.joints[j]} {abs(v):.3g} N m" for j, v in zip(group, b))
+    parts, binding = [], False
+    for j, a in zip(drivers, qdd):
+        v = arm.limits.velocity[j]
+        reach = ""
+        if np.isfinite(v) and a:
+            reach = f", reaching its velocity limit {v:.3g} rad/s within {v / abs(a):.2f} s"
+            binding = binding or v / abs(a) < DEMAND_HORIZON
+        parts.append(f"{arm.joints[j]} to accelerate at {abs(a):.3g} rad/s^2{reach}")
+    if not binding:
+        return ""
+    return (f"released at rest, the passive joints feel {held_torque} of gravity; keeping them still through the "
+            f"coupling needs {'; '.join(parts)}. One candidate: ")
+
+
+def _main_reason(reasons) -> str:
+    """The reason to report: a limit if any candidate hit one (the physical obstacle), else the first."""
+    for kind in ("torque", "limit", "singular"):
+        for reason in reasons:
+            if reason.startswith(kind):
+                return reason
+    return reasons[0] if reasons else "no candidate"
+
+
+def _final_period(arm, q, goal, gains, dt, limit, final_time, settle_time, position_tol, velocity_tol):
+    """Period (iii): brakes on, the active joints from ``q`` to their goals, pre-simulated within the limits."""
+    from ..sim.loop import Phase
+
+    active = list(arm.active)
+    brakes_on = (True,) * len(arm.passive)
+    distance = float(np.max(np.abs(goal[active] - q[active]))) if active else 0.0
+    first = max(0.8, round(math.sqrt(10.0 / math.sqrt(3.0) * distance / 20.0) + 0.3, 1))
+    lengths = [final_time] if final_time is not None else [first, 1.5 * first, 2.2 * first, 3.5 * first, 5.0 * first]
+    reason = None
+    for final in lengths:
+        controller = BrakeLockedController(arm, goal=goal[active], duration=final, gains=gains, dt=dt, torque_limit=limit)
+        until = Settled(tuple(active), tuple(goal[active].tolist()), final, position_tol, velocity_tol)
+        period = PTPPeriod("(iii) brakes on: active joints to goal", final + settle_time, brakes_on,
+                           tuple(f"q:{arm.joints[j]}" for j in active), _controller=controller, _until=until)
+        result = _presimulate(arm, [Phase(final, controller, brakes_on, period.label)], q, dt)
+        reason = (f"limit: {result.stopped}" if result.stopped
+                  else _check_torque(arm, result.tau, limit, f"period (iii) in {final:.2f} s"))
+        if reason is None:
+            peak = float(np.max(np.abs(result.tau))) if result.tau.size else 0.0
+            return dataclasses.replace(period, predicted_peak_torque=peak)
+    raise ConfigurationError(f"no feasible timing for period (iii) (active joints to their goals): {reason}")
 
 
 def _route(arm, q, goal, psi, names, held):
-    """The goal itself, or a whole turn away for a revolute psi joint, whose path keeps clear of singular points."""
-    crossing = _path_crossing(arm, q, goal, psi, names, held)
+    """The goal itself, or a whole turn away for a revolute psi joint (within its limits), whose
+    straight path keeps clear of singular points."""
+    measures = _path_measures(arm, q, goal, psi, names, held, samples=181)
+    crossing = _first_crossing(measures)
     if crossing is None:
         return goal
+    limits = arm.limits
     for j in psi:
         if not arm.revolute[j]:
             continue
         for turn in (2 * math.pi, -2 * math.pi):
             other = goal.copy()
             other[j] += turn
-            if _path_crossing(arm, q, other, psi, names, held) is None:
+            if not limits.lower[j] <= other[j] <= limits.upper[j]:
+                continue
+            if _first_crossing(_path_measures(arm, q, other, psi, names, held, samples=181)) is None:
                 return other
-    where = ", ".join(f"{arm.joints[j]} = {crossing[j]:.4f} rad" for j in psi)
+    point = q.copy()
+    point[psi] = q[psi] + crossing / 180.0 * (goal[psi] - q[psi])
+    where = ", ".join(f"{arm.joints[j]} = {point[j]:.4f} rad" for j in psi)
     raise DynamicSingularityError(
-        f"every route of {', '.join(names)} to the goal crosses a dynamic singular point (at {where}); "
-        f"the joint-space law (eqs. 5-6) cannot pass it", measure=0.0, q=crossing)
+        f"every route of {', '.join(names)} to the goal within the limits crosses a dynamic singular point "
+        f"(at {where}); the joint-space law (eqs. 5-6) cannot pass it", measure=0.0, q=point)
+
+
+def _first_crossing(measures: np.ndarray):
+    """Index of the first sample at which the measure is zero or has changed sign, or None."""
+    for k in range(1, len(measures)):
+        if measures[k] == 0.0 or np.sign(measures[k]) != np.sign(measures[k - 1]):
+            return k
+    return None
 
 
 def _candidate(arm, q, goal, psi, others, names, held, brakes, gains, duration, cruise, accel_time, settle_time,
@@ -256,10 +412,12 @@ def _candidate(arm, q, goal, psi, others, names, held, brakes, gains, duration, 
     periods = []
     velocity = np.zeros(arm.r)
     if others and accel_time > 0:
-        velocity[[active.index(j) for j in others]] = cruise
+        cap = 0.5 * arm.limits.velocity[others]
+        velocity[[active.index(j) for j in others]] = np.clip(cruise, -cap, cap)
         ramp = VelocityRamp(q[active], velocity, accel_time)
         accel = BrakeLockedController(arm, ramp, gains, dt=dt, torque_limit=torque_limit)
-        label = f"(i) brakes on: initial acceleration to {cruise:+g} rad/s" if cruise else "(i) brakes on: hold"
+        label = (f"(i) brakes on: initial acceleration to {', '.join(f'{v:+.3g}' for v in velocity if v)} rad/s"
+                 if cruise else "(i) brakes on: hold")
         periods.append(PTPPeriod(label, accel_time, brakes_on, (), _controller=accel))
     # Positions of psi at the start of (ii) follow from (i); pre-simulate to know them.
     t_start = accel_time if periods else 0.0
@@ -268,20 +426,25 @@ def _candidate(arm, q, goal, psi, others, names, held, brakes, gains, duration, 
         start_q[active] = np.asarray(ramp.at(accel_time)[0])
     reference = Quintic(start_q[psi], goal[psi], duration, t0=t_start)
     move = OperationalController(arm, names, reference, gains, dt=dt, torque_limit=torque_limit, tol=guard, held=held)
-    label = f"(ii) release {', '.join(arm.joints[j] for j in arm.passive if j not in held)}: {', '.join(names)} to goal"
+    drivers = ", ".join(arm.joints[j] for j in others)
+    label = (f"(ii) release {', '.join(arm.joints[j] for j in arm.passive if j not in held)}: "
+             f"{', '.join(names)} to goal" + (f", driven by {drivers}" if drivers else ""))
     until = Settled(tuple(psi), tuple(goal[psi].tolist()), duration, *tolerances)
     periods.append(PTPPeriod(label, duration + settle_time, brakes, names, _controller=move, _until=until))
+    timing = f"(duration {duration} s, cruise {cruise:+g} rad/s, drive {drivers or 'none'})"
     try:
         from ..sim.loop import Phase
 
         result = _presimulate(arm, [Phase(p.duration, p._controller, p.brakes, p.label, p._until) for p in periods], q, dt)
     except DynamicSingularityError as exc:
-        return f"singular: {exc}"
+        return f"singular: {exc} {timing}"
     if result.stopped:
-        return f"singular: {result.stopped} (duration {duration} s, cruise {cruise:+g} rad/s)"
+        kind = "singular" if "singular" in result.stopped else "limit"
+        return f"{kind}: {result.stopped} {timing}"
+    reason = _check_torque(arm, result.tau, torque_limit, f"the move {timing}")
+    if reason is not None:
+        return reason
     peak = float(np.max(np.abs(result.tau)))
-    if torque_limit is not None and peak > torque_limit * 0.999:
-        return f"torque {peak:.3g} N m exceeds the limit {torque_limit:g} N m (duration {duration} s)"
     free = result.singularity[np.isfinite(result.singularity)]
     minimum = float(np.min(np.abs(free))) if free.size else math.nan
     periods[-1] = dataclasses.replace(periods[-1], predicted_min_singularity=minimum, predicted_peak_torque=peak)
