@@ -269,13 +269,14 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
             margin = float(np.min(np.abs(_path_measures(arm, q, goal, psi, names, held))))
             ranked.append((margin, drivers, psi, names))
         ranked.sort(key=lambda item: -item[0])
-        best, reasons = None, []
+        best, reasons, crossings = None, [], []
         for margin, drivers, psi, names in ranked[:3]:
             others = list(drivers)
             try:
                 route = _route(arm, q, goal, psi, names, held)
             except DynamicSingularityError as exc:
                 reasons.append(f"singular: {exc}")
+                crossings.append(exc)
                 continue
             for duration in durations:
                 for cruise in cruise_velocities:
@@ -292,6 +293,8 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
                     break
             if best is not None:
                 break
+        if best is None and crossings and len(crossings) == len(reasons):
+            raise crossings[0]  # every drive's every route crosses a singular point: say where
         if best is None:
             demand = _drive_demand(arm, q, group, ranked[0][1], held) if ranked else ""
             message = (f"no feasible timing for period (ii) of group {[arm.joints[j] for j in group]} "
