@@ -42,3 +42,17 @@ def planar3():
 def spatial6():
     return pa.load_urdf(EXAMPLES / "spatial6.urdf", passive=["j3", "j5"], tip="tool",
                         friction={"j1": 0.3, "j2": 0.3}, armature={"j1": 0.05, "j2": 0.05})
+
+
+@pytest.fixture(scope="session")
+def robots():
+    """example-robot-data's URDFs, fetched once into a cache folder (examples/example_robots.py)."""
+    import sys
+
+    sys.path.insert(0, str(EXAMPLES))
+    try:
+        import example_robots
+    finally:
+        sys.path.remove(str(EXAMPLES))
+    example_robots.robots_dir()
+    return example_robots
