@@ -57,9 +57,12 @@ def test_track_command_realistic(tmp_path, capsys):
     assert (tmp_path / "track.png").exists()
 
 
-def test_step_into_a_singular_point_stops_and_still_writes(tmp_path, capsys):
-    assert main(["step", "--controlled", "y", "--target", "0.1", "--out", str(tmp_path)]) == 0
-    assert "STOPPED" in capsys.readouterr().out
+def test_step_into_a_singular_point_stops_exits_3_and_still_writes(tmp_path, capsys):
+    # A run that stopped early is not a success (DESIGN.md: exit status 3, the reason on stderr).
+    assert main(["step", "--controlled", "y", "--target", "0.1", "--out", str(tmp_path)]) == 3
+    captured = capsys.readouterr()
+    assert "STOPPED" in captured.out
+    assert captured.err.count("\n") == 1 and "dynamic singular point" in captured.err
     assert (tmp_path / "trajectory.csv").exists()
 
 
@@ -97,7 +100,7 @@ def test_move_command_on_a_urdf_arm(examples_dir, tmp_path, capsys):
             "--gravity", "0", "-9.81", "0", "--out", str(tmp_path)]
     assert main(argv) == 0
     out = capsys.readouterr().out
-    errors = [float(line.split("final error ")[1]) for line in out.splitlines() if "final error" in line]
+    errors = [float(line.split("final error ")[1].split()[0]) for line in out.splitlines() if "final error" in line]
     assert len(errors) == 2 and max(errors) < 1e-5
     assert (tmp_path / "move.png").exists() and (tmp_path / "trajectory.csv").exists()
 

@@ -219,3 +219,49 @@ def test_a_run_that_leaves_the_position_limits_stops_with_the_brakes_engaged(rob
     assert "panda_joint4 left its position limits" in result.stopped
     assert result.brakes[-1].all() and not np.any(result.tau[-1])
     assert result.q[-2, 3] <= arm.limits.upper[3] < result.q[-1, 3]
+
+
+def _ur5_args(robots, *extra):
+    return ["--urdf", str(robots.urdf("ur5")), "--passive", "wrist_2_joint", "--tip", "tool0", *extra]
+
+
+def test_cli_ptp_on_the_stock_ur5_with_and_without_a_torque_limit_it_does_not_have(robots, tmp_path, capsys):
+    from passivearm.cli import main
+
+    start = ["--start", "0", "-1.2", "1.2", "0", "0", "0", "--goal", "0.3", "-1.0", "1.0", "0", "0.8", "0"]
+    assert main(["ptp", *_ur5_args(robots, *start), "--drive", "shoulder_pan_joint", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "driven by shoulder_pan_joint" in out and "brakes on at the end" in out
+    assert {p.name for p in tmp_path.iterdir()} == {"trajectory.csv", "ptp.png", "run.png", "stick.png"}
+    # Holding the UR5's shoulder against gravity takes about 31 N m: a 20 N m motor is refused, in numbers.
+    assert main(["ptp", *_ur5_args(robots, *start), "--torque-limit", "20", "--out", str(tmp_path / "weak")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "beyond its limit 20 N m" in err
+    assert main(["ptp", *_ur5_args(robots, *start), "--drive", "wrist_2_joint", "--out", str(tmp_path / "x")]) == 2
+    assert "drive joint 'wrist_2_joint' is passive" in capsys.readouterr().err
+
+
+def test_cli_move_and_map_on_stock_arms_keep_to_their_limits(robots, tmp_path, capsys):
+    from passivearm.cli import main
+
+    panda = ["--urdf", str(robots.urdf("panda")), "--passive", "panda_joint7", "--tip", "panda_hand"]
+    controlled = ["--controlled", *(f"q:panda_joint{k}" for k in range(1, 7))]
+    # The default start is printed (joint 4 at mid-range: zero is outside [-3.07, -0.07]); a goal
+    # of joint 4 beyond its limit is refused before it runs.
+    argv = ["move", *panda, *controlled, "--to", "0", "0", "0", "0.2", "0", "1.6", "--duration", "4",
+            "--out", str(tmp_path)]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert "panda_joint4 = -1.5708" in captured.out
+    assert "refused" in captured.err and "panda_joint4 left its position limits" in captured.err
+    assert main(["singularity-map", *_ur5_args(robots, "--lock", "wrist_3_joint=0.5"), "--controlled", "x", "y", "z",
+                 "q:wrist_1_joint", "--joints", "shoulder_lift_joint", "elbow_joint", "--resolution", "9",
+                 "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "singularity_map.png").exists()
+    for resolution in ("2", "402"):
+        assert main(["singularity-map", *_ur5_args(robots), "--controlled", "x", "y", "z", "q:wrist_1_joint",
+                     "q:wrist_3_joint", "--joints", "shoulder_lift_joint", "elbow_joint",
+                     "--resolution", resolution, "--out", str(tmp_path)]) == 2
+        assert "resolution must be a whole number from 3 to 401" in capsys.readouterr().err
+    assert main(["singularity-map", "--resolution", "5000", "--out", str(tmp_path)]) == 2
+    assert "from 3 to 2001" in capsys.readouterr().err

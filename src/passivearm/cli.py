@@ -21,7 +21,12 @@ START_XY = (0.4, 0.0)
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports a bad argument in one line and exits with status 2."""
+    """argparse that reports a bad argument in one line and exits with status 2, and takes no
+    abbreviated options (``--dur`` is not ``--duration``)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         raise _UsageError(f"{self.prog}: {message}")
@@ -78,6 +83,96 @@ def _nonnegative(text: str) -> float:
     return value
 
 
+def _pair(text: str) -> tuple[str, float]:
+    """``JOINT=VALUE`` with a finite number."""
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE, got {text!r}")
+    try:
+        number = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE with a number, got {text!r}") from None
+    if not math.isfinite(number):
+        raise argparse.ArgumentTypeError(f"the value must be finite, got {text!r}")
+    return name, number
+
+
+def _limit_value(text: str):
+    """A torque limit: one positive number for every motor, or ``JOINT=VALUE``."""
+    if "=" in text:
+        name, value = _pair(text)
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"a torque limit must be positive, got {text!r}")
+        return name, value
+    return _positive(text)
+
+
+def _urdf_options(*, required: bool) -> argparse.ArgumentParser:
+    """The options that describe one's own arm, shared by every command that takes ``--urdf``."""
+    p = _Parser(add_help=False, allow_abbrev=False)
+    group = p.add_argument_group("your own arm (URDF as its maker ships it)")
+    group.add_argument("--urdf", required=required, help="the arm's URDF file")
+    group.add_argument("--passive", nargs="+", metavar="JOINT", help="its passive joints")
+    group.add_argument("--tip", metavar="FRAME", help="its tip frame (a link, a fixed joint or a joint)")
+    group.add_argument("--gravity", nargs=3, type=_finite, default=(0.0, 0.0, -9.81), metavar=("GX", "GY", "GZ"),
+                       help="gravity in the base frame [m/s^2] (default 0 0 -9.81)")
+    group.add_argument("--lock", nargs="+", type=_pair, default=[], metavar="J=V",
+                       help="lock joints at positions [rad or m] (joints off the chain lock at 0 by default)")
+    group.add_argument("--friction", nargs="+", type=_pair, default=[], metavar="J=V",
+                       help="viscous friction [N m s/rad] (default the URDF's <dynamics damping>)")
+    group.add_argument("--coulomb", nargs="+", type=_pair, default=[], metavar="J=V",
+                       help="Coulomb friction of the plant [N m] (default the URDF's <dynamics friction>)")
+    group.add_argument("--armature", nargs="+", type=_pair, default=[], metavar="J=V",
+                       help="reflected rotor inertia [kg m^2]")
+    group.add_argument("--torque-limit", nargs="+", type=_limit_value, default=None, metavar="N_or_J=V",
+                       help="motor torque limits [N m]: one value for all, or J=V (default the URDF's effort)")
+    return p
+
+
+def _load_arm(args, *, allow_underactuated: bool = False):
+    """The URDF arm the options describe (``--torque-limit J=V`` becomes an effort limit)."""
+    from .models.urdf import load_urdf
+
+    if not args.passive or not args.tip:
+        raise ConfigurationError("--urdf needs --passive JOINT [JOINT ...] and --tip FRAME")
+    limits = {}
+    for item in args.torque_limit or ():
+        if isinstance(item, tuple):
+            limits[item[0]] = {"effort": item[1]}
+    arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity, lock=dict(args.lock),
+                    friction=dict(args.friction), coulomb=dict(args.coulomb), armature=dict(args.armature),
+                    limits=limits, allow_underactuated=allow_underactuated)
+    overall = [item for item in args.torque_limit or () if not isinstance(item, tuple)]
+    if len(overall) > 1:
+        raise ConfigurationError(f"--torque-limit takes one value for all motors or J=V pairs, got {overall}")
+    if overall:
+        arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity, lock=dict(args.lock),
+                        friction=dict(args.friction), coulomb=dict(args.coulomb), armature=dict(args.armature),
+                        limits={**{arm.joints[j]: {"effort": overall[0]} for j in arm.active}, **limits},
+                        allow_underactuated=allow_underactuated)
+    return arm
+
+
+def _start(args, arm) -> np.ndarray:
+    """``--start`` or the arm's home posture (zero where the limits allow, else mid-range), said aloud."""
+    if args.start is None:
+        q0 = arm.limits.home()
+        print(f"start (default: zero where the limits allow, else mid-range): "
+              f"{', '.join(f'{j} = {v:+.4f}' for j, v in zip(arm.joints, q0))} rad")
+        return q0
+    if len(args.start) != arm.n:
+        raise ConfigurationError(f"--start needs {arm.n} joint values for {list(arm.joints)}, got {len(args.start)}")
+    return np.array(args.start)
+
+
+def _stopped(result) -> int:
+    """Exit status of a finished run: 0, or 3 with the reason on stderr when it stopped early."""
+    if result.stopped:
+        print(f"passivearm: stopped: {result.stopped}", file=sys.stderr)
+        return 3
+    return 0
+
+
 def _summary(run) -> None:
     from .analysis import step_metrics
 
@@ -125,7 +220,7 @@ def _step(args) -> int:
                         elbow=args.elbow, seed=args.seed)
     _summary(run)
     _write_run(run, out, "step.png", args.gif)
-    return 0
+    return _stopped(run.result)
 
 
 def _track(args) -> int:
@@ -137,19 +232,21 @@ def _track(args) -> int:
                          engine=args.engine, elbow=args.elbow, seed=args.seed)
     _summary(run)
     _write_run(run, out, "track.png", args.gif)
-    return 0
+    return _stopped(run.result)
 
 
 def _ptp(args) -> int:
     import matplotlib.pyplot as plt
 
     from .experiments import VARIANTS, make_ptp_plan, ptp_repeatability, run_plan
-    from .viz import ptp_figure, repeatability_figure, save, stick_diagram
+    from .viz import arm_figure, ptp_figure, repeatability_figure, run_figure, save, stick_diagram
 
     out = _out_dir(args.out)
     variant = VARIANTS["realistic" if args.realistic else "ideal"]
     if args.urdf:
         plan = _urdf_ptp_plan(args, variant)
+    elif args.drive or args.torque_limit or args.lock or args.friction or args.coulomb or args.armature:
+        raise ConfigurationError("--drive, --torque-limit, --lock, --friction, --coulomb and --armature go with --urdf")
     else:
         if args.goal is not None and len(args.goal) != 2:
             raise ConfigurationError(f"--goal needs PHI PSI for the seed's arm, got {len(args.goal)} values")
@@ -171,10 +268,15 @@ def _ptp(args) -> int:
     run.result.to_csv(out / "trajectory.csv")
     arm = plan.arm
     save(ptp_figure(run.result, plan, title=f"point-to-point ({variant.name})"), out / "ptp.png")
-    fig, ax = plt.subplots(figsize=(5.8, 5.6), constrained_layout=True)
-    stick_diagram(arm, run.result, every=0.08, ax=ax, title="point-to-point move (seed Fig. 2)")
-    save(fig, out / "stick.png")
-    written = ["trajectory.csv", "ptp.png", "stick.png"]
+    if args.urdf:
+        save(run_figure(run.result, arm, title=f"{pathlib.Path(arm.source).name}: point-to-point"), out / "run.png")
+        save(arm_figure(arm, run.result, every=0.1, title="point-to-point move"), out / "stick.png")
+        written = ["trajectory.csv", "ptp.png", "run.png", "stick.png"]
+    else:
+        fig, ax = plt.subplots(figsize=(5.8, 5.6), constrained_layout=True)
+        stick_diagram(arm, run.result, every=0.08, ax=ax, title="point-to-point move (seed Fig. 2)")
+        save(fig, out / "stick.png")
+        written = ["trajectory.csv", "ptp.png", "stick.png"]
     if args.gif:
         from .viz import animate
 
@@ -189,7 +291,7 @@ def _ptp(args) -> int:
         save(repeatability_figure(study.errors, paper_std=1.7e-4, paper_error=1.3e-3), out / "repeatability.png")
         written.append("repeatability.png")
     print(f"wrote {', '.join(str(out / name) for name in written)}")
-    return 0
+    return _stopped(run.result)
 
 
 def _reproduce(args) -> int:
@@ -220,7 +322,8 @@ def _singularity_map(args) -> int:
     out = _out_dir(args.out)
     if args.urdf:
         return _joint_singularity_map(args, out)
-    smap = singularity_map(TwoLinkArm(payload=args.payload), resolution=args.resolution, elbow=args.elbow)
+    smap = singularity_map(TwoLinkArm(payload=args.payload), resolution=501 if args.resolution is None else args.resolution,
+                           elbow=args.elbow)
     save(singularity_figure(smap, start=START_XY), out / "singularity_map.png")
     for key, value in smap.complementarity().items():
         print(f"  {key}: {value:.4g}")
@@ -276,15 +379,10 @@ def _bench(args) -> int:
 
 def _urdf_ptp_plan(args, variant):
     from .experiments import make_arm_ptp_plan
-    from .models.urdf import load_urdf
     from .plan import inverse_kinematics
 
-    if not args.passive or not args.tip:
-        raise ConfigurationError("--urdf needs --passive JOINT [JOINT ...] and --tip FRAME")
-    arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity, allow_underactuated=True)
-    q0 = np.zeros(arm.n) if args.start is None else np.array(args.start)
-    if len(q0) != arm.n:
-        raise ConfigurationError(f"--start needs {arm.n} joint values for {list(arm.joints)}, got {len(q0)}")
+    arm = _load_arm(args, allow_underactuated=True)
+    q0 = _start(args, arm)
     if args.goal_xy is not None:
         goal = inverse_kinematics(arm, args.goal_xy, names=("x", "y"), q0=q0)
     elif args.goal is not None:
@@ -293,21 +391,20 @@ def _urdf_ptp_plan(args, variant):
             raise ConfigurationError(f"--goal needs {arm.n} joint values for {list(arm.joints)}, got {len(goal)}")
     else:
         raise ConfigurationError("--urdf needs --goal Q [Q ...] or --goal-xy X Y")
-    return make_arm_ptp_plan(arm, q0, goal, variant=variant)
+    return make_arm_ptp_plan(arm, q0, goal, variant=variant, drive=args.drive)
 
 
 def _joint_singularity_map(args, out) -> int:
     from .analysis import joint_singularity_map
-    from .models.urdf import load_urdf
     from .viz import joint_singularity_figure, save
 
     if not (args.passive and args.tip and args.controlled and args.joints):
         raise ConfigurationError("--urdf needs --passive, --tip, --controlled and --joints")
-    arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity)
+    arm = _load_arm(args)
     if args.payload:
         arm = arm.with_payload(args.payload)
-    jmap = joint_singularity_map(arm, args.controlled, args.joints, base=args.base,
-                                 resolution=min(args.resolution, 201))
+    resolution = 121 if args.resolution is None else args.resolution
+    jmap = joint_singularity_map(arm, args.controlled, args.joints, base=args.base, resolution=resolution)
     save(joint_singularity_figure(jmap), out / "singularity_map.png")
     magnitude = np.abs(jmap.measure)
     print(f"  controlled {', '.join(jmap.controlled)} over {jmap.joints[0]} x {jmap.joints[1]}: "
@@ -337,42 +434,27 @@ def _robustness(args) -> int:
 
 
 def _move(args) -> int:
-    from .control import OperationalController, triple_pole_gains
-    from .coordinates import coordinates
-    from .models.urdf import load_urdf
-    from .plan import Quintic
-    from .sim import Phase, make_plant, simulate
-    from .viz import plot_response, save
+    from .experiments import move_scenario
+    from .viz import arm_figure, run_figure, save
 
     out = _out_dir(args.out)
-    arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity)
-    q0 = np.zeros(arm.n) if args.start is None else np.array(args.start)
-    if len(q0) != arm.n:
-        raise ConfigurationError(f"--start needs {arm.n} joint values for {list(arm.joints)}, got {len(q0)}")
-    coords = coordinates(arm, args.controlled)
-    if len(args.to) != len(coords):
-        raise ConfigurationError(f"--to needs one value per controlled coordinate {list(coords.names)}, got {len(args.to)}")
-    start = coords.value(arm, q0)
-    controller = OperationalController(arm, coords.names, Quintic(start, args.to, args.duration),
-                                       triple_pole_gains(args.lam), tol=args.guard)
-    plant_arm = arm.with_payload(args.payload) if args.payload else arm
-    phase = Phase(round((args.duration + args.hold) / 0.002) * 0.002, controller, (False,) * len(arm.passive),
-                  f"{', '.join(coords.names)} controlled")
-    result = simulate(make_plant(plant_arm, engine=args.engine), [phase], q0)
-    print(f"{arm.source}: {', '.join(coords.names)} from {np.round(start, 5).tolist()} to {list(args.to)} "
-          f"in {args.duration:g} s, passive {', '.join(arm.joints[j] for j in arm.passive)} free")
-    if result.stopped:
-        print(f"STOPPED: {result.stopped}")
-    for name, goal in zip(coords.names, args.to):
-        print(f"  {name}: final error {abs(result.coordinate(name)[-1] - goal):.3g}")
+    arm = _load_arm(args)
+    q0 = _start(args, arm)
+    run = move_scenario(arm, args.controlled, args.to, start=q0, duration=args.duration, hold=args.hold, lam=args.lam,
+                        guard=args.guard, payload=args.payload, engine=args.engine)
+    print(f"{arm.source}: {', '.join(run.controlled)} from {np.round(run.start, 5).tolist()} to {list(run.goal)} "
+          f"in {args.duration:g} s, passive {', '.join(arm.joints[j] for j in arm.passive)} free ({args.engine})")
+    result = run.result
+    for name, error in run.final_errors().items():
+        print(f"  {name}: final error {error:.3g} {'m' if name in ('x', 'y', 'z') else 'rad'}")
     print(f"  min |singularity measure| {np.nanmin(np.abs(result.singularity)):.3g}, "
           f"max |tau| {np.max(np.abs(result.tau)):.3g} N m")
     result.to_csv(out / "trajectory.csv")
-    ax = plot_response(result, list(coords.names))
-    ax.set_title(f"{pathlib.Path(arm.source).name}: {', '.join(coords.names)} controlled")
-    save(ax.figure, out / "move.png")
-    print(f"wrote {out / 'trajectory.csv'} and {out / 'move.png'}")
-    return 0
+    title = f"{pathlib.Path(arm.source).name}: {', '.join(run.controlled)} controlled"
+    save(run_figure(result, arm, title=title, guard=args.guard), out / "move.png")
+    save(arm_figure(arm, result, every=0.1, title=title), out / "arm.png")
+    print(f"wrote {out / 'trajectory.csv'}, {out / 'move.png'} and {out / 'arm.png'}")
+    return _stopped(result)
 
 
 def _run_options(p, *, duration: float) -> None:
@@ -395,9 +477,11 @@ def build_parser() -> argparse.ArgumentParser:
         __version__ = version("passivearm")
     except PackageNotFoundError:  # run from a source tree that was not installed
         __version__ = "unknown"
-    parser = _Parser(prog="passivearm", description="Control of manipulators with passive joints (Arai & Tachi).")
+    parser = _Parser(prog="passivearm", description="Control of manipulators with passive joints (Arai & Tachi).",
+                     allow_abbrev=False)
     parser.add_argument("--version", action="version", version=f"passivearm {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    optional_arm, required_arm = _urdf_options(required=False), _urdf_options(required=True)
 
     p = commands.add_parser("coupling", help="coupling torque and singularity measure of the seed's arm at one posture")
     p.add_argument("--x", type=float, default=START_XY[0], help="tip x [m] (default 0.4)")
@@ -418,7 +502,8 @@ def build_parser() -> argparse.ArgumentParser:
     _run_options(p, duration=3.0)
     p.set_defaults(run=_track)
 
-    p = commands.add_parser("ptp", help="the seed's point-to-point positioning with brakes (section 2.2, Fig. 2)")
+    p = commands.add_parser("ptp", help="the seed's point-to-point positioning with brakes (section 2.2, Fig. 2)",
+                            parents=[optional_arm], allow_abbrev=False)
     goal = p.add_mutually_exclusive_group()
     goal.add_argument("--goal", nargs="+", type=_finite, metavar="Q", help="joint goal [rad]: PHI PSI, or one per URDF joint")
     goal.add_argument("--goal-xy", nargs=2, type=_finite, metavar=("X", "Y"), help="tip goal [m] (by inverse kinematics)")
@@ -430,12 +515,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="noise seed of the first run")
     p.add_argument("--out", default="results/ptp", help="output folder (default results/ptp)")
     p.add_argument("--gif", action="store_true", help="also write an animation, motion.gif")
-    p.add_argument("--urdf", help="plan for this URDF arm instead of the seed's (needs --passive and --tip)")
-    p.add_argument("--passive", nargs="+", help="passive joints of the URDF arm")
-    p.add_argument("--tip", help="tip frame of the URDF arm")
-    p.add_argument("--start", nargs="+", type=_finite, metavar="Q", help="start joint positions of the URDF arm [rad]")
-    p.add_argument("--gravity", nargs=3, type=_finite, default=(0.0, 0.0, -9.81), metavar=("GX", "GY", "GZ"),
-                   help="gravity of the URDF arm [m/s^2] (default 0 0 -9.81)")
+    p.add_argument("--start", nargs="+", type=_finite, metavar="Q",
+                   help="start joint positions of the URDF arm [rad] (default zero where the limits allow, else mid-range)")
+    p.add_argument("--drive", nargs="+", metavar="JOINT",
+                   help="active joints that drive the passive ones (default: the planner's choice by singularity margin)")
     p.set_defaults(run=_ptp)
 
     p = commands.add_parser("reproduce", help="every experiment of the seed: figures, metrics.json, report.html")
@@ -444,20 +527,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(run=_reproduce)
 
-    p = commands.add_parser("move", help="move r coordinates of your URDF arm along a quintic, passive joints free")
-    p.add_argument("--urdf", required=True, help="the arm")
-    p.add_argument("--passive", nargs="+", required=True, help="its passive joints")
-    p.add_argument("--tip", required=True, help="its tip frame")
+    p = commands.add_parser("move", help="move r coordinates of your URDF arm along a quintic, passive joints free",
+                            parents=[required_arm], allow_abbrev=False)
     p.add_argument("--controlled", nargs="+", required=True, help="r coordinates: x, y, z or q:<joint>")
     p.add_argument("--to", nargs="+", type=_finite, required=True, help="their goals [m or rad]")
-    p.add_argument("--start", nargs="+", type=_finite, help="start joint positions, at rest [rad] (default zeros)")
+    p.add_argument("--start", nargs="+", type=_finite,
+                   help="start joint positions, at rest [rad] (default zero where the limits allow, else mid-range)")
     p.add_argument("--duration", type=_positive, default=1.0, help="length of the move [s] (default 1)")
     p.add_argument("--hold", type=_nonnegative, default=0.5, help="time held at the goal afterwards [s]")
     p.add_argument("--lam", type=_positive, default=8.0, help="triple pole [1/s] (default 8)")
     p.add_argument("--guard", type=_positive, default=1e-3, help="stop below this |singularity measure| (default 1e-3)")
     p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
-    p.add_argument("--gravity", nargs=3, type=_finite, default=(0.0, 0.0, -9.81), metavar=("GX", "GY", "GZ"),
-                   help="gravity [m/s^2] (default 0 0 -9.81)")
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine")
     p.add_argument("--out", default="results/move", help="output folder")
     p.set_defaults(run=_move)
@@ -491,25 +571,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/adapt", help="output folder")
     p.set_defaults(run=_adapt)
 
-    p = commands.add_parser("singularity-map", help="the seed's Fig. 8: dynamic singular points over the workspace")
-    p.add_argument("--resolution", type=int, default=501, help="grid points per axis (default 501)")
+    p = commands.add_parser("singularity-map", help="the seed's Fig. 8: dynamic singular points over the workspace",
+                            parents=[optional_arm], allow_abbrev=False)
+    p.add_argument("--resolution", type=int, default=None,
+                   help="grid points per axis: 3 to 2001 for the seed's map (default 501), 3 to 401 over two joints "
+                        "of a URDF arm (default 121)")
     p.add_argument("--elbow", choices=ELBOWS, default="down", help="posture of the map (default down)")
     p.add_argument("--payload", type=_nonnegative, default=0.0, help="tip payload [kg]")
     p.add_argument("--out", default="results/singularity", help="output folder")
-    p.add_argument("--urdf", help="map a URDF arm over two of its joints instead of the seed's workspace")
-    p.add_argument("--passive", nargs="+", help="passive joints of the URDF arm")
-    p.add_argument("--tip", help="tip frame of the URDF arm")
-    p.add_argument("--controlled", nargs="+", help="the controlled coordinates (r of them)")
-    p.add_argument("--joints", nargs=2, metavar=("A", "B"), help="the two joints swept (+-pi around --base)")
-    p.add_argument("--base", nargs="+", type=_finite, help="posture of the other joints [rad] (default zeros)")
-    p.add_argument("--gravity", nargs=3, type=_finite, default=(0.0, 0.0, -9.81), metavar=("GX", "GY", "GZ"),
-                   help="gravity of the URDF arm [m/s^2]")
+    p.add_argument("--controlled", nargs="+", help="the controlled coordinates of the URDF arm (r of them)")
+    p.add_argument("--joints", nargs=2, metavar=("A", "B"),
+                   help="the two joints swept (over their position limits; +-pi around --base without limits)")
+    p.add_argument("--base", nargs="+", type=_finite,
+                   help="posture of the other joints [rad] (default zero where the limits allow, else mid-range)")
     p.set_defaults(run=_singularity_map)
     return parser
 
 
 def main(argv=None) -> int:
-    """Run the command line; returns the exit status (2 for bad input, one line on stderr)."""
+    """Run the command line; returns the exit status (2 for bad input, one line on stderr; 3 for a
+    run that stopped early, the reason on stderr)."""
+    import matplotlib
+
+    matplotlib.use("Agg")  # the command line writes figures to files; the library leaves the backend alone
     try:
         args = build_parser().parse_args(argv)
         return args.run(args)

@@ -76,6 +76,10 @@ class SingularityMap:
         return self._psi
 
 
+#: Grid points per axis of the seed arm's workspace map (vectorised over the grid).
+MAX_MAP_RESOLUTION = 2001
+
+
 def singularity_map(arm: TwoLinkArm, *, resolution: int = 401, elbow: str = "down") -> SingularityMap:
     """Measures of x and y control over the 2-DOF arm's workspace, vectorised (no loop per point)."""
     if not isinstance(arm, TwoLinkArm):
@@ -83,6 +87,9 @@ def singularity_map(arm: TwoLinkArm, *, resolution: int = 401, elbow: str = "dow
     if elbow not in ("down", "up"):
         raise ConfigurationError(f"elbow must be 'down' or 'up', got {elbow!r}")
     reach = 2.0 * arm.L
+    if isinstance(resolution, bool) or int(resolution) != resolution or not 3 <= resolution <= MAX_MAP_RESOLUTION:
+        raise ConfigurationError(f"resolution must be a whole number from 3 to {MAX_MAP_RESOLUTION}, got {resolution}")
+    resolution = int(resolution)
     x = np.linspace(-reach, reach, resolution)
     y = np.linspace(-reach, reach, resolution)
     X, Y = np.meshgrid(x, y)
@@ -149,22 +156,58 @@ class JointSingularityMap:
     base: np.ndarray
 
 
+#: Grid points per axis of a map over two joints of an n-joint arm (one law evaluation each).
+MAX_JOINT_MAP_RESOLUTION = 401
+
+
 def joint_singularity_map(arm, controlled, joints, *, base=None, span: float = np.pi, resolution: int = 121) -> JointSingularityMap:
     """Dynamic singularity measure of ``controlled`` over two joints of any arm (a URDF arm, say).
 
-    The other joints stay at ``base`` (default zeros); each swept joint covers ``base ± span``.
+    Parameters
+    ----------
+    arm : Arm
+    controlled : sequence of str
+        The r controlled coordinates.
+    joints : (2,) sequence of str
+        The swept joints. Each covers its position limits ``[lower, upper]``; a joint without
+        limits covers ``base ± span``.
+    base : (n,) array_like, optional
+        Posture of the other joints [rad]; default ``arm.limits.home()``.
+    span : float
+        Half-width of the sweep of a joint without limits [rad].
+    resolution : int
+        Grid points per axis, 3 to ``MAX_JOINT_MAP_RESOLUTION``.
+
+    Returns
+    -------
+    JointSingularityMap
+
+    Raises
+    ------
+    ConfigurationError
+        Not two joints, a bad base, a resolution out of range.
     """
     from ..coupling import dynamic_singularity
 
     if len(joints) != 2:
         raise ConfigurationError(f"sweep exactly two joints, got {list(joints)}")
     indices = [arm.joint_index(name) for name in joints]
-    base = np.zeros(arm.n) if base is None else np.array(base, dtype=float)
+    base = arm.limits.home() if base is None else np.array(base, dtype=float)
     if base.shape != (arm.n,):
         raise ConfigurationError(f"base needs {arm.n} joint values, got {base.shape}")
-    if resolution < 3:
-        raise ConfigurationError(f"resolution must be at least 3, got {resolution}")
-    grids = tuple(np.linspace(base[i] - span, base[i] + span, resolution) for i in indices)
+    if isinstance(resolution, bool) or int(resolution) != resolution or not 3 <= resolution <= MAX_JOINT_MAP_RESOLUTION:
+        raise ConfigurationError(f"resolution must be a whole number from 3 to {MAX_JOINT_MAP_RESOLUTION}, "
+                                 f"got {resolution}")
+    resolution = int(resolution)
+    limits = arm.limits
+
+    def sweep(i):
+        lo, hi = limits.lower[i], limits.upper[i]
+        if np.isfinite(lo) and np.isfinite(hi):
+            return np.linspace(lo, hi, resolution)
+        return np.linspace(max(lo, base[i] - span), min(hi, base[i] + span), resolution)
+
+    grids = tuple(sweep(i) for i in indices)
     measure = np.empty((resolution, resolution))
     q = base.copy()
     for row, b in enumerate(grids[1]):

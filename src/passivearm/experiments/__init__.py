@@ -1,5 +1,6 @@
 """The seed's experiments as data, and the runner behind ``passivearm reproduce``."""
 
+from .move import MoveRun, move_scenario
 from .ptp import PTP_GOAL, PTPRun, make_arm_ptp_plan, make_ptp_plan, ptp_repeatability, run_plan
 from .scenarios import (
     DEFAULT_LAMBDA, IDEAL, REALISTIC, START_XY, VARIANTS, ScenarioRun, Variant, ramp_scenario, seed_start, step_scenario, variant_for,
@@ -7,7 +8,7 @@ from .scenarios import (
 )
 
 __all__ = [
-    "PTP_GOAL", "PTPRun", "make_arm_ptp_plan", "make_ptp_plan", "ptp_repeatability", "run_plan",
+    "MoveRun", "PTP_GOAL", "PTPRun", "move_scenario", "make_arm_ptp_plan", "make_ptp_plan", "ptp_repeatability", "run_plan",
     "DEFAULT_LAMBDA", "IDEAL", "REALISTIC", "START_XY", "VARIANTS", "ScenarioRun", "Variant", "ramp_scenario", "seed_start", "variant_for",
     "step_scenario", "track_scenario",
 ]

@@ -112,6 +112,13 @@ class Arm(abc.ABC):
     def tip_jdot_qd(self, q, qd) -> np.ndarray:
         """``Jdot qd`` of the tip in the base frame [m/s^2], shape (3,)."""
 
+    def joint_positions(self, q) -> np.ndarray:
+        """Base, joint origins and tip in the base frame [m], shape (k, 3), base first (for drawings).
+
+        The default knows only the base and the tip; backends give every joint.
+        """
+        return np.vstack([np.zeros(3), self.tip_position(q)])
+
     @abc.abstractmethod
     def potential_energy(self, q) -> float:
         """Gravitational potential energy [J] (zero for a horizontal arm)."""

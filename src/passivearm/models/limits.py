@@ -93,6 +93,15 @@ class JointLimits:
                     raise ModelError(f"limits[{joint!r}][{field!r}] must be a number, got {value!r}") from None
         return JointLimits(**arrays)
 
+    def home(self) -> np.ndarray:
+        """A default start posture [rad or m], shape (n,): zero where the limits allow it, else the
+        middle of the joint's range (a Panda's joint 4 lives in [-3.07, -0.07] rad)."""
+        bounded = np.isfinite(self.lower) & np.isfinite(self.upper)
+        middle = np.where(bounded, 0.5 * (np.where(bounded, self.lower, 0.0) + np.where(bounded, self.upper, 0.0)), 0.0)
+        inside = (self.lower <= 0.0) & (0.0 <= self.upper)
+        one_sided = np.where(np.isfinite(self.lower), self.lower, self.upper)  # a half-bounded joint: at its bound
+        return np.where(inside, 0.0, np.where(bounded, middle, one_sided))
+
     def outside(self, q, *, tol: float = 0.0):
         """Index of the first joint of ``q`` outside ``[lower - tol, upper + tol]``, or None."""
         q = np.asarray(q, dtype=float)

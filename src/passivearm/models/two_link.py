@@ -145,6 +145,13 @@ class TwoLinkArm(Arm):
             np.array([[t[5], t[6]], [t[7], t[8]], [0.0, 0.0]]), np.array([t[9], t[10], 0.0]),
         )
 
+    def joint_positions(self, q) -> np.ndarray:
+        """Base, elbow (joint psi) and tip [m], shape (3, 3), by eq. (18)."""
+        phi, psi = float(q[0]), float(q[1])
+        L = self.L
+        elbow = (L * math.cos(phi), L * math.sin(phi), 0.0)
+        return np.array([(0.0, 0.0, 0.0), elbow, self.tip_position(q)])
+
     def potential_energy(self, q) -> float:
         return 0.0
 

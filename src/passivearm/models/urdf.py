@@ -314,6 +314,12 @@ class PinocchioArm(Arm):
         J = pin.getFrameJacobian(model, data, self._tip_id, pin.LOCAL_WORLD_ALIGNED)[:3]
         return Terms(M, b, J, Jdqd)
 
+    def joint_positions(self, q) -> np.ndarray:
+        """Base, every joint origin (base to tip) and the tip [m], shape (n + 2, 3)."""
+        pin.framesForwardKinematics(self._model, self._data, np.asarray(q, dtype=float))
+        joints = [self._data.oMi[j].translation for j in range(1, self._model.njoints)]
+        return np.vstack([np.zeros(3), *joints, self._data.oMf[self._tip_id].translation])
+
     def potential_energy(self, q) -> float:
         return float(pin.computePotentialEnergy(self._model, self._data, np.asarray(q, dtype=float)))
 

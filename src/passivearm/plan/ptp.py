@@ -252,6 +252,11 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
                                  f"limits [{arm.limits.lower[outside]:.4g}, {arm.limits.upper[outside]:.4g}]")
     goal = wrap_goal(arm, q0, _checks.vector(goal, arm.n, "goal"))
     limit = torque_limits(torque_limit, arm)
+    for where, posture in (("the start", q0), ("the goal", goal)):
+        reason = _check_torque(arm, arm.bias(posture, np.zeros(arm.n))[list(arm.active)][None, :], limit,
+                               f"holding the arm still at {where} (brakes on) against gravity")
+        if reason:
+            raise ConfigurationError(f"refused: {reason}")
     position_tol = tuple(np.broadcast_to(np.asarray(position_tol, dtype=float), (arm.n,)).tolist())
     gains = triple_pole_gains(lam)
     active = list(arm.active)

@@ -18,7 +18,7 @@ from .. import _checks
 from ..control import SequenceController, triple_pole_gains
 from ..control.switching import Segment
 from ..coordinates import coordinate_state, coordinates
-from ..errors import DynamicSingularityError
+from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
 
 
@@ -102,6 +102,7 @@ def plan_switching(arm: Arm, q0, primary, goal, *, candidates=(("q:psi",), ("q:p
     goal = tuple(float(v) for v in _checks.vector(goal, arm.r, "goal"))
     gains = triple_pole_gains(lam)
     tried = 0
+    limit_stops = []  # pre-simulations that left a position or velocity limit of the arm
 
     def evaluate(segments):
         nonlocal tried
@@ -110,6 +111,8 @@ def plan_switching(arm: Arm, q0, primary, goal, *, candidates=(("q:psi",), ("q:p
         duration = sum(s.duration for s in segments)
         result = simulate(make_plant(arm, dt=dt), [Phase(duration, controller, (False,) * len(arm.passive))], q0, dt=dt)
         if result.stopped:
+            if "limit" in result.stopped:
+                limit_stops.append(result.stopped)
             return None
         values = np.array([coordinate_state(arm, coordinates(arm, primary), result.q[-1], result.qd[-1])[0]])
         error = float(np.max(np.abs(values - np.array(goal))))
@@ -138,9 +141,11 @@ def plan_switching(arm: Arm, q0, primary, goal, *, candidates=(("q:psi",), ("q:p
             if outcome is not None and (best is None or outcome[0] > best[1][0]):
                 best = (segments, outcome)
     if best is None:
-        raise DynamicSingularityError(
-            f"no sequence of controlled sets among {[primary] + [tuple(c) for c in candidates]} brings "
-            f"{list(primary)} to {list(goal)} clear of dynamic singular points ({tried} tried)",
-            measure=0.0, q=q0)
+        message = (f"no sequence of controlled sets among {[primary] + [tuple(c) for c in candidates]} brings "
+                   f"{list(primary)} to {list(goal)} clear of dynamic singular points and within the arm's limits "
+                   f"({tried} tried")
+        if len(limit_stops) == tried:
+            raise ConfigurationError(f"{message}, every one stopped at a limit; first: {limit_stops[0]})")
+        raise DynamicSingularityError(f"{message}; {len(limit_stops)} stopped at a limit)", measure=0.0, q=q0)
     segments, (margin, error) = best
     return SwitchPlan(tuple(segments), margin, error, tried)

@@ -1,8 +1,26 @@
-"""Figures: time responses, step figures, stick diagrams."""
+"""Figures: time responses, step figures, stick diagrams, n-joint runs, the arm in 3D.
+
+Nothing here chooses a matplotlib backend: that is the user's (the command line picks Agg).
+"""
 
 from .beyond import adaptive_figure, switching_figure
-from .plots import (animate, joint_singularity_figure, operation_count_figure, plot_response, ptp_figure, repeatability_figure, save, singularity_figure,
-                    step_figure, stick_diagram)
+from .plots import (
+    animate,
+    arm_figure,
+    joint_singularity_figure,
+    operation_count_figure,
+    plot_response,
+    ptp_figure,
+    repeatability_figure,
+    run_figure,
+    save,
+    singularity_figure,
+    step_figure,
+    stick_diagram,
+)
 
-__all__ = ["adaptive_figure", "animate", "switching_figure", "joint_singularity_figure", "operation_count_figure", "plot_response", "ptp_figure", "repeatability_figure", "save", "singularity_figure",
-           "step_figure", "stick_diagram"]
+__all__ = [
+    "adaptive_figure", "animate", "arm_figure", "joint_singularity_figure", "operation_count_figure", "plot_response",
+    "ptp_figure", "repeatability_figure", "run_figure", "save", "singularity_figure", "step_figure", "stick_diagram",
+    "switching_figure",
+]

@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")  # figures are written to files; no display is assumed
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .._atomic import atomic_path  # noqa: E402
+from .._atomic import atomic_path
 
 _UNITS = {"x": "m", "y": "m", "z": "m"}
 
@@ -110,13 +107,125 @@ def stick_diagram(arm, result, *, every: float = 0.1, ax=None, title: str = ""):
 
 
 def _joint_points(arm, q) -> np.ndarray:
-    """Base, elbow and tip of a planar 2-link arm (or base and tip of another arm) in the x-y plane."""
-    if hasattr(arm, "L") and arm.n == 2:
-        L = arm.L
-        elbow = (L * np.cos(q[0]), L * np.sin(q[0]))
-        tip = (elbow[0] + L * np.cos(q[0] + q[1]), elbow[1] + L * np.sin(q[0] + q[1]))
-        return np.array([(0.0, 0.0), elbow, tip])
-    return np.array([(0.0, 0.0), tuple(arm.tip_position(q)[:2])])
+    """Base, joints and tip of the arm in the x-y plane [m], shape (k, 2)."""
+    return arm.joint_positions(q)[:, :2]
+
+
+_AXIS_NAMES = ("x", "y", "z")
+#: A drawing is planar when the arm's points spread less than this [m] along one base axis.
+PLANAR_SPREAD = 1e-6
+
+
+def arm_figure(arm, result, *, every: float = 0.1, title: str = ""):
+    """The arm drawn every ``every`` seconds, coloured by time, with the tip path.
+
+    A planar motion (all joints and the tip within ``PLANAR_SPREAD`` of a plane x = c, y = c or
+    z = c) is drawn in that plane; any other in 3D, with equal scales on the three axes.
+    Returns the figure.
+    """
+    step = max(1, int(round(every / result.dt)))
+    indices = list(range(0, len(result.t), step))
+    if indices[-1] != len(result.t) - 1:
+        indices.append(len(result.t) - 1)
+    frames = [arm.joint_positions(result.q[k]) for k in indices]
+    tip = np.array([arm.tip_position(q) for q in result.q])
+    everything = np.vstack(frames + [tip])
+    spread = np.ptp(everything, axis=0)
+    flat = [axis for axis in range(3) if spread[axis] < PLANAR_SPREAD]
+    colours = plt.cm.viridis(np.linspace(0.0, 1.0, len(indices)))
+    norm = plt.Normalize(result.t[0], result.t[-1])
+    passive_points = [1 + j for j in result.passive]  # row of each passive joint in joint_positions
+    if flat:
+        a, b = [axis for axis in range(3) if axis != flat[0]]
+        fig, ax = plt.subplots(figsize=(5.8, 5.6), constrained_layout=True)
+        for colour, points in zip(colours, frames):
+            ax.plot(points[:, a], points[:, b], "-o", color=colour, lw=1.2, ms=2.5, alpha=0.9)
+        ax.plot(tip[:, a], tip[:, b], color="tab:red", lw=1.0, label="tip path")
+        last = frames[-1]
+        rows = [r for r in passive_points if r < len(last) - 1]
+        ax.plot(last[rows, a], last[rows, b], "o", mfc="none", mec="tab:red", ms=9, label="passive joint (end)")
+        ax.plot([0], [0], "ks", ms=6, label="base")
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"{_AXIS_NAMES[a]} [m]")
+        ax.set_ylabel(f"{_AXIS_NAMES[b]} [m]")
+        ax.grid(True, alpha=0.3)
+    else:
+        fig = plt.figure(figsize=(6.4, 6.0), constrained_layout=True)
+        ax = fig.add_subplot(projection="3d")
+        for colour, points in zip(colours, frames):
+            ax.plot(points[:, 0], points[:, 1], points[:, 2], "-o", color=colour, lw=1.2, ms=2.5, alpha=0.9)
+        ax.plot(tip[:, 0], tip[:, 1], tip[:, 2], color="tab:red", lw=1.2, label="tip path")
+        last = frames[-1]
+        rows = [r for r in passive_points if r < len(last) - 1]
+        ax.plot(last[rows, 0], last[rows, 1], last[rows, 2], "o", mfc="none", mec="tab:red", ms=9,
+                label="passive joint (end)")
+        ax.plot([0], [0], [0], "ks", ms=6, label="base")
+        centre = 0.5 * (everything.max(axis=0) + everything.min(axis=0))
+        half = 0.5 * max(float(spread.max()), 1e-3)
+        for axis, setter in enumerate((ax.set_xlim, ax.set_ylim, ax.set_zlim)):
+            setter(centre[axis] - half, centre[axis] + half)
+        ax.set_box_aspect((1, 1, 1))
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_zlabel("z [m]")
+    fig.colorbar(plt.cm.ScalarMappable(cmap="viridis", norm=norm), ax=ax, label="time t [s]", shrink=0.7)
+    ax.legend(fontsize=8, loc="upper left")
+    if title:
+        ax.set_title(title)
+    return fig
+
+
+def run_figure(result, arm, *, title: str = "", guard: float | None = None):
+    """Four panels of an n-joint run: joint angles [rad] (passive dashed), tip coordinates [m]
+    with their references, torques against the effort limits [N m], and the singularity measure.
+
+    Returns the figure.
+    """
+    fig, axes = plt.subplots(4, 1, figsize=(7.4, 9.6), sharex=True, constrained_layout=True,
+                             gridspec_kw={"height_ratios": [3, 2, 2, 1.4]})
+    ax = axes[0]
+    for i, joint in enumerate(result.joints):
+        passive = i in result.passive
+        ax.plot(result.t, result.q[:, i], lw=2.2 if passive else 1.3, ls="--" if passive else "-",
+                label=f"{joint} ({'passive' if passive else 'active'})")
+        name = f"q:{joint}"
+        if name in result.reference:
+            ax.plot(result.t, result.reference[name], ls=":", lw=1.2, color=ax.lines[-1].get_color())
+    ax.set_ylabel("joint angle [rad]")
+    ax.legend(fontsize=7, loc="best", ncol=2)
+    if title:
+        ax.set_title(title)
+    ax = axes[1]
+    for name in ("x", "y", "z"):
+        if name not in result.coordinates:
+            continue
+        line, = ax.plot(result.t, result.coordinates[name], lw=1.5, label=f"tip {name}")
+        if name in result.reference:
+            ax.plot(result.t, result.reference[name], ls=":", lw=1.5, color=line.get_color(), label=f"{name} reference")
+    ax.set_ylabel("tip position [m]")
+    ax.legend(fontsize=7, loc="best", ncol=3)
+    ax = axes[2]
+    effort = arm.limits.effort
+    for k, joint in enumerate(result.active):
+        line, = ax.plot(result.t, result.tau[:, k], lw=1.2, label=f"{result.joints[joint]}")
+        if np.isfinite(effort[joint]):
+            for sign in (-1, 1):
+                ax.axhline(sign * effort[joint], ls=":", lw=1.0, color=line.get_color())
+    ax.plot([], [], "k:", lw=1.0, label="effort limits")
+    peak = float(np.max(np.abs(result.tau))) if result.tau.size else 1.0
+    ax.set_ylim(-1.3 * peak - 1e-9, 1.3 * peak + 1e-9)  # limits beyond the torques stay off the panel
+    ax.set_ylabel("torque [N m]")
+    ax.legend(fontsize=7, loc="best", ncol=3)
+    ax = axes[3]
+    ax.plot(result.t, np.abs(result.singularity), color="tab:purple", lw=1.2, label="|singularity measure|")
+    if guard is not None:
+        ax.axhline(guard, color="tab:red", ls="--", lw=1.0, label=f"guard {guard:g}")
+    ax.set_ylim(bottom=0.0)
+    ax.set_ylabel("|measure|")
+    ax.set_xlabel("time t [s]")
+    ax.legend(fontsize=7, loc="best")
+    _finish(axes, result)
+    return fig
 
 
 def save(fig, path) -> None:

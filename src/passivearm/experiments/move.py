@@ -1,0 +1,133 @@
+"""Moves of any arm's r coordinates along a quintic with the passive joints free (``passivearm move``)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .. import _checks
+from ..control import OperationalController, triple_pole_gains
+from ..coordinates import coordinates
+from ..errors import ConfigurationError, DynamicSingularityError
+from ..models.base import Arm
+from ..plan import Quintic
+from ..sim import Phase, SimulationResult, make_plant, simulate
+
+DT = 0.002
+
+
+@dataclasses.dataclass(frozen=True)
+class MoveRun:
+    """A checked move and its run.
+
+    Attributes
+    ----------
+    controlled : tuple of str
+        The r controlled coordinates.
+    start, goal : tuple of float
+        Their values at the start and their goals [m or rad].
+    predicted : SimulationResult
+        The pre-simulation on the controller's model (exact sensing), which kept every limit.
+    result : SimulationResult
+        The run on the plant (the model with ``payload``, on ``engine``).
+    """
+
+    controlled: tuple
+    start: tuple
+    goal: tuple
+    predicted: SimulationResult
+    result: SimulationResult
+
+    def final_errors(self) -> dict:
+        """|value - goal| of each controlled coordinate at the end of the run [m or rad]."""
+        return {name: abs(float(self.result.coordinate(name)[-1]) - g) for name, g in zip(self.controlled, self.goal)}
+
+
+def _saturation(arm: Arm, result: SimulationResult):
+    """The first sample at which a motor gives its whole effort in ``result``, as a message, or None."""
+    effort = arm.limits.effort[list(arm.active)]
+    if not np.isfinite(effort).any():
+        return None
+    hit = np.argwhere(np.abs(result.tau) >= effort * (1.0 - 1e-9))
+    if not hit.size:
+        return None
+    k, j = (int(v) for v in hit[0])
+    joint = arm.joints[arm.active[j]]
+    return (f"joint {joint} needs more than its effort limit {effort[j]:.4g} N m at t = {result.t[k]:.3f} s "
+            f"(try a longer duration)")
+
+
+def move_scenario(arm: Arm, controlled, goal, *, start=None, duration: float = 1.0, hold: float = 0.5,
+                  lam: float = 8.0, guard: float = 1e-3, payload: float = 0.0, engine: str = "native",
+                  torque_limit=None) -> MoveRun:
+    """Move ``controlled`` from rest at ``start`` to ``goal`` along a quintic, passive joints free.
+
+    The move is pre-simulated on ``arm`` (the controller's model): one that leaves a position or
+    velocity limit, saturates a motor at its effort or meets a dynamic singular point is refused
+    before it runs. Then it runs on the plant, ``arm`` with an unmodelled tip ``payload``.
+
+    Parameters
+    ----------
+    arm : Arm
+        The controller's model.
+    controlled : sequence of str
+        r coordinates (``"x"``, ``"y"``, ``"z"``, ``"q:<joint>"``).
+    goal : sequence of float
+        Their goals [m or rad].
+    start : (n,) array_like, optional
+        Start posture at rest [rad]; default ``arm.limits.home()``.
+    duration, hold : float
+        Length of the quintic and the time held at the goal afterwards [s].
+    lam : float
+        Triple pole of the PID [1/s].
+    guard : float
+        Smallest |singularity measure| allowed.
+    payload : float
+        Unmodelled tip payload of the plant [kg].
+    engine : str
+        ``"native"`` or ``"mujoco"``.
+    torque_limit : float or (r,) array_like, optional
+        Default the active joints' effort.
+
+    Returns
+    -------
+    MoveRun
+        Its ``result.stopped`` says why the run on the plant stopped early, if it did.
+
+    Raises
+    ------
+    ConfigurationError
+        Bad input, a start outside the limits, or a move whose pre-simulation leaves a limit.
+    DynamicSingularityError
+        The pre-simulated move meets a dynamic singular point.
+    """
+    start = arm.limits.home() if start is None else _checks.vector(start, arm.n, "start")
+    coords = coordinates(arm, controlled)
+    if np.ndim(goal) != 1 or len(goal) != len(coords):
+        raise ConfigurationError(f"goal needs one value per controlled coordinate {list(coords.names)}, "
+                                 f"got {np.size(goal)}")
+    goal = _checks.vector(goal, len(coords), "goal")
+    if len(coords) != arm.r:
+        raise ConfigurationError(f"controlled={list(coords.names)} must name r = {arm.r} coordinates (one per motor)")
+    duration = _checks.finite_scalar(duration, "duration", positive=True)
+    hold = _checks.finite_scalar(hold, "hold", nonnegative=True)
+    payload = _checks.finite_scalar(payload, "payload", nonnegative=True)
+    values = coords.value(arm, start)
+    controller = OperationalController(arm, coords.names, Quintic(values, goal, duration), triple_pole_gains(lam),
+                                       dt=DT, torque_limit=torque_limit, tol=guard)
+    length = math.ceil((duration + hold) / DT - 1e-9) * DT
+    phases = [Phase(length, controller, (False,) * len(arm.passive), f"{', '.join(coords.names)} controlled")]
+    predicted = simulate(make_plant(arm, dt=DT), phases, start, dt=DT)
+    if predicted.stopped:
+        if "singular" in predicted.stopped:
+            raise DynamicSingularityError(f"refused: on the controller's model the move stops {predicted.stopped}",
+                                          measure=float(np.nanmin(np.abs(predicted.singularity))), q=predicted.q[-1])
+        raise ConfigurationError(f"refused: on the controller's model the move stops: {predicted.stopped}")
+    saturated = _saturation(arm, predicted)
+    if saturated:
+        raise ConfigurationError(f"refused: on the controller's model {saturated}")
+    plant_arm = arm.with_payload(payload) if payload else arm
+    result = simulate(make_plant(plant_arm, engine=engine, dt=DT), phases, start, dt=DT)
+    return MoveRun(coords.names, tuple(values.tolist()), tuple(goal.tolist()), predicted, result)
