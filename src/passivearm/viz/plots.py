@@ -14,11 +14,18 @@ def _unit(name: str) -> str:
     return _UNITS.get(name, "rad")
 
 
+#: Phase labels longer than this are shortened to their part before the first colon on plots.
+_LABEL_CHARACTERS = 32
+
+
 def _mark_phases(ax, result):
     for start, label in result.phases[1:]:
         ax.axvline(start, color="0.6", lw=0.8, ls="--")
-        ax.annotate(label, (start, 1.0), xycoords=("data", "axes fraction"), xytext=(3, -12),
-                    textcoords="offset points", fontsize=8, color="0.4")
+        if len(label) > _LABEL_CHARACTERS:
+            label = label.split(":")[0]
+        note = ax.annotate(label, (start, 1.0), xycoords=("data", "axes fraction"), xytext=(3, -12),
+                           textcoords="offset points", fontsize=8, color="0.4", annotation_clip=True)
+        note.set_in_layout(False)  # a label never shrinks the panel
 
 
 def _finish(axes, result):
@@ -239,16 +246,23 @@ def save(fig, path) -> None:
 
 def ptp_figure(result, plan, *, title: str = "point-to-point positioning"):
     """Joint angles against their goals with the three periods marked, and the brake state."""
-    fig, axes = plt.subplots(2, 1, figsize=(7.0, 5.6), sharex=True, constrained_layout=True,
+    many = len(result.joints) > 2
+    fig, axes = plt.subplots(2, 1, figsize=(8.4 if many else 7.0, 5.6), sharex=True, constrained_layout=True,
                              gridspec_kw={"height_ratios": [3, 1]})
     ax = axes[0]
     for i, joint in enumerate(result.joints):
-        kind = "passive" if i in result.passive else "active"
-        line, = ax.plot(result.t, result.q[:, i], lw=1.6, label=f"{joint} ({kind})")
-        ax.axhline(plan.goal[i], ls=":", lw=1.4, color=line.get_color(), label=f"{joint} goal")
+        passive = i in result.passive
+        line, = ax.plot(result.t, result.q[:, i], lw=2.2 if passive else 1.6, ls="--" if passive and many else "-",
+                        label=f"{joint} ({'passive' if passive else 'active'})")
+        ax.axhline(plan.goal[i], ls=":", lw=1.4, color=line.get_color(), label=None if many else f"{joint} goal")
+    if many:
+        ax.plot([], [], "k:", lw=1.4, label="goals (dotted)")
     ax.set_ylabel("joint angle [rad]")
     ax.set_title(title)
-    ax.legend(fontsize=8, loc="best")
+    if many:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    else:
+        ax.legend(fontsize=8, loc="best")
     ax = axes[1]
     for k, joint in enumerate(result.passive):
         ax.step(result.t, result.brakes[:, k].astype(float) + 0.02 * k, where="post", label=f"brake {result.joints[joint]}")
