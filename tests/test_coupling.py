@@ -16,7 +16,7 @@ from passivearm.models.chain import serial_chain_urdf as chain
 def controlled_acceleration(arm, q, qd, qdd, names):
     """ydd = J_C qdd + (Jdot qd)_C: what the arm's motion gives the controlled coordinates."""
     coords = pa.coordinates(arm, names)
-    return coords.jacobian(arm.tip_jacobian(q)) @ qdd + coords.jdot_qd(arm.tip_jdot_qd(q, qd))
+    return coords.jacobian(arm.tip_spatial_jacobian(q)) @ qdd + coords.jdot_qd(arm.tip_spatial_jdot_qd(q, qd))
 
 
 def full_torque(arm, tau):
@@ -69,7 +69,7 @@ def test_direct_form_equals_literal_eq14(seed_arm, planar3, rng):
     for arm, controlled, compensating in cases:
         for _ in range(20):
             q, qd, acc = rng.uniform(-np.pi, np.pi, arm.n), rng.normal(size=arm.n), rng.normal(size=arm.r)
-            J = pa.coordinates(arm, compensating + controlled).jacobian(arm.tip_jacobian(q))
+            J = pa.coordinates(arm, compensating + controlled).jacobian(arm.tip_spatial_jacobian(q))
             if abs(np.linalg.det(J)) < 1e-3 or abs(pa.dynamic_singularity(arm, q, controlled)) < 1e-3:
                 continue
             np.testing.assert_allclose(

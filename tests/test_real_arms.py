@@ -141,7 +141,7 @@ def test_the_law_gives_the_requested_accelerations_under_pinocchio_forward_dynam
         u[list(arm.active)] = tau  # the passive joint gets exactly zero torque
         qdd = pin.aba(arm.pinocchio_model, arm.pinocchio_model.createData(), q, qd, u - arm.friction * qd)
         coords = pa.coordinates(arm, names)
-        got = coords.jacobian(arm.tip_jacobian(q)) @ qdd + coords.jdot_qd(arm.tip_jdot_qd(q, qd))
+        got = coords.jacobian(arm.tip_spatial_jacobian(q)) @ qdd + coords.jdot_qd(arm.tip_spatial_jdot_qd(q, qd))
         np.testing.assert_allclose(got, acc, rtol=LAW_RTOL, atol=LAW_RTOL * np.abs(acc).max())
         checked += 1
     assert checked >= 40

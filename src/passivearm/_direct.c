@@ -5,9 +5,11 @@
  * Written by hand because no library offers this small fused step without per-call overhead
  * that dominates at n ~ 6 (see passivearm/coupling.py for the NumPy path it mirrors).
  *
- * direct_form(M, b, J, Jdqd, acc, spec, tau_out, qdd_out, zero_row) -> measure
- *   spec: int32 buffer [n, k, r, passive[k], rows[r], active[r]] where rows[i] < 3 is a tip
- *         axis and rows[i] >= 3 is joint rows[i] - 3.
+ * direct_form(M, b, J, Jdqd, acc, spec, tau_out, qdd_out, zero_row, zero_row_angular) -> measure
+ *   J (6, n) and Jdqd (6,): the tip's spatial Jacobian and bias, linear rows then angular rows.
+ *   spec: int32 buffer [n, k, r, passive[k], rows[r], active[r]] where rows[i] < 6 is a row of J
+ *         and rows[i] >= 6 is joint rows[i] - 6. A controlled row of J shorter than zero_row
+ *         (linear) or zero_row_angular (angular) is a coordinate that does not move: measure 0.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -15,6 +17,7 @@
 #include <string.h>
 
 #define MAX_N 32
+#define TIP_ROWS 6
 
 static double at2(const Py_buffer *v, Py_ssize_t i, Py_ssize_t j) {
     return *(const double *)((const char *)v->buf + i * v->strides[0] + j * v->strides[1]);
@@ -36,9 +39,9 @@ static int check(const Py_buffer *v, int ndim, Py_ssize_t d0, Py_ssize_t d1, con
 static PyObject *direct_form(PyObject *self, PyObject *args) {
     PyObject *objects[8];
     Py_buffer views[8];
-    double zero_row;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOd", &objects[0], &objects[1], &objects[2], &objects[3], &objects[4],
-                          &objects[5], &objects[6], &objects[7], &zero_row))
+    double zero_row, zero_row_angular;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOdd", &objects[0], &objects[1], &objects[2], &objects[3], &objects[4],
+                          &objects[5], &objects[6], &objects[7], &zero_row, &zero_row_angular))
         return NULL;
     int got = 0;
     for (; got < 8; got++) {
@@ -61,8 +64,8 @@ static PyObject *direct_form(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "direct_form: bad layout");
         goto done;
     }
-    if (!check(&M, 2, n, n, "M") || !check(&b, 1, n, 0, "b") || !check(&J, 2, 3, n, "J") ||
-        !check(&Jd, 1, 3, 0, "Jdqd") || !check(&acc, 1, r, 0, "acc") || !check(&tau, 1, r, 0, "tau") ||
+    if (!check(&M, 2, n, n, "M") || !check(&b, 1, n, 0, "b") || !check(&J, 2, TIP_ROWS, n, "J") ||
+        !check(&Jd, 1, TIP_ROWS, 0, "Jdqd") || !check(&acc, 1, r, 0, "acc") || !check(&tau, 1, r, 0, "tau") ||
         !check(&qdd, 1, n, 0, "qdd"))
         goto done;
     for (int i = 0; i < k; i++) {
@@ -72,12 +75,12 @@ static PyObject *direct_form(PyObject *self, PyObject *args) {
     for (int i = 0; i < r; i++) {
         int row = rows[i];
         double *a = A[k + i];
-        if (row < 3) {
+        if (row < TIP_ROWS) {
             for (int j = 0; j < n; j++) a[j] = at2(&J, row, j);
             rhs[k + i] = at1(&acc, i) - at1(&Jd, row);
         } else {
             for (int j = 0; j < n; j++) a[j] = 0.0;
-            a[row - 3] = 1.0;
+            a[row - TIP_ROWS] = 1.0;
             rhs[k + i] = at1(&acc, i);
         }
     }
@@ -88,7 +91,8 @@ static PyObject *direct_form(PyObject *self, PyObject *args) {
         for (int j = 0; j < n; j++) sum += A[i][j] * A[i][j];
         norms[i] = sqrt(sum);
         scale *= norms[i];
-        if (i >= k && rows[i - k] < 3 && norms[i] <= zero_row) degenerate = 1;
+        if (i >= k && rows[i - k] < TIP_ROWS && norms[i] <= (rows[i - k] < 3 ? zero_row : zero_row_angular))
+            degenerate = 1;
     }
     double det = 1.0;
     for (int c = 0; c < n; c++) {

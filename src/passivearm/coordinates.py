@@ -1,9 +1,16 @@
-"""Operational coordinates by name: ``"x"``, ``"y"``, ``"z"`` (tip position in the base frame)
-and ``"q:<joint>"`` (a joint position).
+"""Operational coordinates by name: ``"x"``, ``"y"``, ``"z"`` (tip position in the base frame),
+``"rx"``, ``"ry"``, ``"rz"`` (tip rotation about the base frame's axes) and ``"q:<joint>"``.
 
-A set of coordinates is linear in the tip quantities and the joint vector, so its Jacobian rows
-and ``Jdot qd`` come from the arm's :class:`~passivearm.models.Terms` by two fixed selections:
-``J_C = S_tip J_tip + E`` and ``(Jdot qd)_C = S_tip (Jdot qd)_tip``.
+The velocity of ``"rx"``, ``"ry"``, ``"rz"`` is the tip's angular velocity omega in the base frame;
+their Jacobian rows are the angular rows of the tip Jacobian (Pinocchio ``LOCAL_WORLD_ALIGNED``)
+and their ``Jdot qd`` the angular part of the tip's acceleration bias. Their values are the
+components of the rotation vector ``log3(R)`` of the tip orientation (on the planar seed arm,
+``"rz"`` is exactly the absolute angle ``phi + psi``); feedback on them acts on
+``log3(R_ref R^T)`` (:mod:`passivearm.control`), not on differences of values.
+
+A set of coordinates is linear in the tip's spatial velocity and the joint vector, so its
+Jacobian rows and ``Jdot qd`` come from the arm's :class:`~passivearm.models.Terms` by two fixed
+selections: ``J_C = S J_tip + E`` and ``(Jdot qd)_C = S (Jdot qd)_tip``, ``J_tip`` (6, n).
 """
 
 from __future__ import annotations
@@ -17,7 +24,9 @@ from .errors import CoordinateError
 from .models.base import Arm
 from .models.two_link import TwoLinkArm
 
-_TIP_AXES = {"x": 0, "y": 1, "z": 2}
+_TIP_AXES = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
+#: The coordinate names of the tip's orientation.
+ROTATION_NAMES = ("rx", "ry", "rz")
 
 
 def coordinate_names(arm: Arm) -> tuple[str, ...]:
@@ -32,15 +41,15 @@ class CoordinateSet:
     ----------
     names : tuple of str
         The coordinate names, in order.
-    S : (k, 3) ndarray
-        Selection of tip axes.
+    S : (k, 6) ndarray
+        Selection of rows of the spatial tip Jacobian (x, y, z, rx, ry, rz).
     E : (k, n) ndarray
         Selection of joints.
     """
 
     def __init__(self, arm: Arm, names: tuple[str, ...]):
         self.names = names
-        self.S = np.zeros((len(names), 3))
+        self.S = np.zeros((len(names), 6))
         self.E = np.zeros((len(names), arm.n))
         for row, name in enumerate(names):
             if name in _TIP_AXES:
@@ -53,10 +62,14 @@ class CoordinateSet:
                 )
         self.S.flags.writeable = False
         self.E.flags.writeable = False
-        # Scalar weights for the 2-DOF fast path: J_C = sx J[0] + sy J[1] + E.
-        self.scalar = tuple(self.S[:, :2].ravel().tolist() + self.E.ravel().tolist())
+        #: Row index of each rotation coordinate in the set, and its axis (0, 1, 2 for rx, ry, rz).
+        self.rotation_rows = tuple((row, _TIP_AXES[name] - 3) for row, name in enumerate(names) if name in ROTATION_NAMES)
+        self._position = self.S[:, :3]
+        self._rotation = self.S[:, 3:]
+        # Scalar weights for the 2-DOF fast path: J_C = sx J[0] + sy J[1] + srz [1, 1] + E.
+        self.scalar = tuple(self.S[:, [0, 1, 5]].ravel().tolist() + self.E.ravel().tolist())
         if arm.n == 2:
-            self.rows = tuple(tuple(self.S[i, :2].tolist() + self.E[i].tolist()) for i in range(len(names)))
+            self.rows = tuple(tuple(self.S[i, [0, 1, 5]].tolist() + self.E[i].tolist()) for i in range(len(names)))
 
     def __len__(self) -> int:
         return len(self.names)
@@ -65,27 +78,31 @@ class CoordinateSet:
         return f"CoordinateSet({self.names})"
 
     def jacobian(self, J_tip: np.ndarray) -> np.ndarray:
-        """Rows of the coordinates' Jacobian, shape (k, n), from the tip Jacobian (3, n)."""
+        """Rows of the coordinates' Jacobian, shape (k, n), from the spatial tip Jacobian (6, n)."""
         return self.S @ J_tip + self.E
 
     def jdot_qd(self, Jdqd_tip: np.ndarray) -> np.ndarray:
-        """``Jdot qd`` of the coordinates, shape (k,), from that of the tip (3,)."""
+        """``Jdot qd`` of the coordinates, shape (k,), from that of the tip (6,)."""
         return self.S @ Jdqd_tip
 
     def value(self, arm: Arm, q) -> np.ndarray:
-        """Coordinate values at ``q`` [m or rad], shape (k,)."""
+        """Coordinate values at ``q`` [m or rad], shape (k,); rotation rows are components of ``log3(R)``."""
         q = np.asarray(q, dtype=float)
-        return self.S @ arm.tip_position(q) + self.E @ q
+        value = self._position @ arm.tip_position(q) + self.E @ q
+        if self.rotation_rows:
+            value = value + self._rotation @ arm.tip_rotation_vector(q)
+        return value
 
     def velocity(self, arm: Arm, q, qd) -> np.ndarray:
-        """Coordinate velocities ``J_C qd``, shape (k,)."""
-        return self.jacobian(arm.tip_jacobian(q)) @ np.asarray(qd, dtype=float)
+        """Coordinate velocities ``J_C qd``, shape (k,) (omega components for rotation rows)."""
+        return self.jacobian(arm.tip_spatial_jacobian(q)) @ np.asarray(qd, dtype=float)
 
 
 def coordinate_state(arm: Arm, coords: CoordinateSet, q, qd) -> tuple[list, list]:
     """Values and velocities of ``coords`` at ``(q, qd)`` as lists of floats (for control loops).
 
-    The 2-DOF closed-form arm uses eq. (18)-(19) on floats; other arms go through NumPy.
+    The 2-DOF closed-form arm uses eq. (18)-(19) on floats (``"rz"`` = phi + psi); other arms go
+    through NumPy.
     """
     if isinstance(arm, TwoLinkArm):
         phi, psi = (q.tolist() if type(q) is np.ndarray else [float(v) for v in q])
@@ -96,9 +113,9 @@ def coordinate_state(arm: Arm, coords: CoordinateSet, q, qd) -> tuple[list, list
         w = dphi + dpsi
         xd, yd = -L * (s1 * dphi + s12 * w), L * (c1 * dphi + c12 * w)
         values, rates = [], []
-        for sx, sy, e0, e1 in coords.rows:
-            values.append(sx * x + sy * y + e0 * phi + e1 * psi)
-            rates.append(sx * xd + sy * yd + e0 * dphi + e1 * dpsi)
+        for sx, sy, sr, e0, e1 in coords.rows:
+            values.append(sx * x + sy * y + sr * (phi + psi) + e0 * phi + e1 * psi)
+            rates.append(sx * xd + sy * yd + sr * w + e0 * dphi + e1 * dpsi)
         return values, rates
     q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)

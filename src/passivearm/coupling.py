@@ -74,11 +74,11 @@ class _Layout(NamedTuple):
     passive: np.ndarray
     active: np.ndarray
     two_link: bool
-    G: np.ndarray  # (n, n + 3) selection: A = G [M; J_tip] + E, passive rows then controlled rows
+    G: np.ndarray  # (n, n + 6) selection: A = G [M; J_tip] + E, passive rows then controlled rows
     E: np.ndarray | None  # (n, n) the constant joint-coordinate rows of A (None if there are none)
-    R: np.ndarray  # (n, n + 3 + r): right side = R [b; Jdot qd; acc]
-    tip_rows: tuple  # rows of A that are tip coordinates
-    zero_row: float  # a tip row of A shorter than this [m] is a coordinate that does not move
+    R: np.ndarray  # (n, n + 6 + r): right side = R [b; Jdot qd; acc]
+    tip_rows: tuple  # (row of A, shortest length) of each tip coordinate: shorter = it does not move
+    zero_row: float  # a linear tip row of A shorter than this [m] is a coordinate that does not move
     B: np.ndarray  # scratch: [M; J_tip]
     w: np.ndarray  # scratch: [b; Jdot qd; acc]
     spec: bytes  # the layout for the compiled kernel: n, k, r, passive, rows, active (int32)
@@ -93,28 +93,30 @@ def _make_layout(arm: Arm, names: tuple) -> _Layout:
         )
     two_link = isinstance(arm, TwoLinkArm)
     n, k = arm.n, len(arm.passive)
-    G = np.zeros((n, n + 3))
+    G = np.zeros((n, n + 6))
     G[np.arange(k), list(arm.passive)] = 1.0
     G[k:, n:] = coords.S
     E = np.zeros((n, n))
     E[k:] = coords.E
-    R = np.zeros((n, n + 3 + len(coords)))
-    R[:, : n + 3] = -G
-    R[k:, n + 3:] = np.eye(len(coords))
-    tip_rows = tuple((k + np.nonzero(coords.S.any(axis=1))[0]).tolist())
+    R = np.zeros((n, n + 6 + len(coords)))
+    R[:, : n + 6] = -G
+    R[k:, n + 6:] = np.eye(len(coords))
+    linear = coords.S[:, :3].any(axis=1)
     zero_row = 0.0
-    if tip_rows:
+    if linear.any():
         # The arm's length scale: the longest tip Jacobian row over a few postures.
         rng = np.random.default_rng(0)
         postures = [np.zeros(n)] + [rng.uniform(-np.pi, np.pi, n) for _ in range(4)]
         longest = max(float(np.max(np.linalg.norm(arm.tip_jacobian(p), axis=1))) for p in postures)
         zero_row = _ZERO_ROW * longest
-    rows = [int(np.nonzero(coords.S[i])[0][0]) if coords.S[i].any() else 3 + int(np.nonzero(coords.E[i])[0][0])
+    # Angular rows are dimensionless (unit axes): their zero is _ZERO_ROW itself.
+    tip_rows = tuple((k + i, zero_row if linear[i] else _ZERO_ROW) for i in range(len(coords)) if coords.S[i].any())
+    rows = [int(np.nonzero(coords.S[i])[0][0]) if coords.S[i].any() else 6 + int(np.nonzero(coords.E[i])[0][0])
             for i in range(len(coords))]
     spec = np.array([n, k, len(coords), *arm.passive, *rows, *arm.active], dtype=np.int32).tobytes()
     return _Layout(coords, np.array(arm.passive, dtype=int), np.array(arm.active, dtype=int), two_link,
                    G, E if E.any() else None, R, tip_rows, zero_row,
-                   np.empty((n + 3, n)), np.empty(n + 3 + len(coords)), spec)
+                   np.empty((n + 6, n)), np.empty(n + 6 + len(coords)), spec)
 
 
 def _layout(arm: Arm, controlled) -> _Layout:
@@ -138,15 +140,15 @@ def _layout(arm: Arm, controlled) -> _Layout:
 _ZERO_ROW = 1e-12
 
 
-def _measure(A: np.ndarray, tip_rows, zero_row: float, det: float) -> float:
-    """Hadamard ratio det(A) / prod ||A_i|| of A = [M_P; J_C]; 0 if a tip row (index in
-    ``tip_rows``) is shorter than ``zero_row``, i.e. its coordinate does not move.
+def _measure(A: np.ndarray, tip_rows, det: float) -> float:
+    """Hadamard ratio det(A) / prod ||A_i|| of A = [M_P; J_C]; 0 if a tip row is shorter than its
+    threshold (``tip_rows`` holds (row, threshold) pairs), i.e. its coordinate does not move.
 
     Small arrays: Python arithmetic on tolist() beats NumPy's per-call overhead here.
     """
     norms = [_hypot(*row) for row in A.tolist()]
-    for i in tip_rows:
-        if norms[i] <= zero_row:
+    for i, shortest in tip_rows:
+        if norms[i] <= shortest:
             return 0.0
     scale = _prod(norms)
     return det / scale if scale > 0.0 else 0.0
@@ -191,15 +193,16 @@ def _two_link_scalar(arm: TwoLinkArm, q, qd, acc, layout: _Layout, tol: float, m
     if not ok:
         _check_state(arm, q, qd, acc, 1)
         raise ConfigurationError(f"acc must have 1 finite entry, got {acc!r}")
-    sx, sy, e0, e1 = layout.coords.scalar
+    sx, sy, sr, e0, e1 = layout.coords.scalar
     A, B, k, L, D1, D2 = arm._consts
     c, s = _cos(psi), _sin(psi)
     c1, s1 = _cos(phi), _sin(phi)
     c12, s12 = _cos(phi + psi), _sin(phi + psi)
     M12 = B + k * c
-    # Controlled row J_C = sx J[0] + sy J[1] + E (eq. 19) and passive row [M12, M22 = B].
-    j0 = L * (sy * (c1 + c12) - sx * (s1 + s12)) + e0
-    j1 = L * (sy * c12 - sx * s12) + e1
+    # Controlled row J_C = sx J[0] + sy J[1] + sr [1, 1] + E (eq. 19; rz = phi + psi) and
+    # passive row [M12, M22 = B].
+    j0 = L * (sy * (c1 + c12) - sx * (s1 + s12)) + sr + e0
+    j1 = L * (sy * c12 - sx * s12) + sr + e1
     det = M12 * j1 - B * j0
     row = _hypot(j0, j1)
     scale = _hypot(M12, B) * row
@@ -249,8 +252,8 @@ def _held_motion(arm: Arm, q, qd, acc, controlled, held, tol: float) -> CoupledM
     A = np.vstack([M[np.ix_(free_passive, free)], coords.jacobian(J)[:, free]])
     rhs = np.concatenate([-b[free_passive], acc - coords.jdot_qd(Jdqd)])
     lu, piv, det = _lu(A)
-    tip_rows = [i - len(arm.passive) + len(free_passive) for i in layout.tip_rows]
-    measure = _measure(A, tip_rows, layout.zero_row, det)
+    tip_rows = [(i - len(arm.passive) + len(free_passive), shortest) for i, shortest in layout.tip_rows]
+    measure = _measure(A, tip_rows, det)
     if not abs(measure) >= tol:
         raise _singular(measure, q, coords.names)
     qdd = np.zeros(arm.n)
@@ -271,12 +274,12 @@ def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SING
         tau, qdd0, qdd1, measure = _two_link_scalar(arm, q, qd, acc, layout, tol)
         return CoupledMotion(np.array([tau]), np.array([qdd0, qdd1]), measure)
     B, w = layout.B, layout.w
-    n = len(B) - 3
-    q, qd, acc = _checks.fast_state(q, qd, acc, n, len(w) - n - 3)
+    n = len(B) - 6
+    q, qd, acc = _checks.fast_state(q, qd, acc, n, len(w) - n - 6)
     M, b, J, Jdqd = arm.terms(q, qd)
     if _compiled is not None and use_compiled:
         tau, qdd = np.empty(len(acc)), np.empty(n)
-        measure = _compiled(M, b, J, Jdqd, acc, layout.spec, tau, qdd, layout.zero_row)
+        measure = _compiled(M, b, J, Jdqd, acc, layout.spec, tau, qdd, layout.zero_row, _ZERO_ROW)
         if not abs(measure) >= tol:
             raise _singular(measure, q, layout.coords.names)
         return CoupledMotion(tau, qdd, measure)
@@ -287,10 +290,10 @@ def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SING
     if layout.E is not None:
         A += layout.E
     w[:n] = b
-    w[n:n + 3] = Jdqd
-    w[n + 3:] = acc
+    w[n:n + 6] = Jdqd
+    w[n + 6:] = acc
     lu, piv, qdd, _ = dgesv(A, layout.R @ w)
-    measure = _measure(A, layout.tip_rows, layout.zero_row, _lu_det(lu, piv))
+    measure = _measure(A, layout.tip_rows, _lu_det(lu, piv))
     if not abs(measure) >= tol:
         raise _singular(measure, q, layout.coords.names)
     return CoupledMotion((M @ qdd + b)[layout.active], qdd, measure)
@@ -322,7 +325,9 @@ def coupling_torque(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SIN
         Desired accelerations of the controlled coordinates, in the order of ``controlled``
         [m/s^2 or rad/s^2].
     controlled : sequence of str
-        Exactly r coordinate names: ``"x"``, ``"y"``, ``"z"`` or ``"q:<joint>"``.
+        Exactly r coordinate names: ``"x"``, ``"y"``, ``"z"``, ``"rx"``, ``"ry"``, ``"rz"`` or
+        ``"q:<joint>"``, in any mix; the accelerations of ``"rx"``, ``"ry"``, ``"rz"`` are the
+        components of the tip's angular acceleration in the base frame [rad/s^2].
     tol : float
         The law refuses states whose :func:`dynamic_singularity` magnitude is below ``tol``.
     held : sequence of int
@@ -376,10 +381,10 @@ def dynamic_singularity(arm: Arm, q, controlled=("y",)) -> float:
     q = _checks.vector(q, arm.n, "q")
     if layout.two_link:
         return _two_link_scalar(arm, q, (0.0, 0.0), (0.0,), layout, 0.0, measure_only=True)[3]
-    A = layout.G @ np.concatenate((arm.mass_matrix(q), arm.tip_jacobian(q)))
+    A = layout.G @ np.concatenate((arm.mass_matrix(q), arm.tip_spatial_jacobian(q)))
     if layout.E is not None:
         A += layout.E
-    return _measure(A, layout.tip_rows, layout.zero_row, _lu(A)[2])
+    return _measure(A, layout.tip_rows, _lu(A)[2])
 
 
 def compensating_accelerations(arm: Arm, q, qd, acc, controlled, compensating, *, tol: float = SINGULARITY_TOL) -> np.ndarray:

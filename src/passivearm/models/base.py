@@ -5,8 +5,9 @@ An arm obeys the seed's eq. (1),
     M(q) qdd + b(q, qd) = u,   b = h(q, qd) + Gamma qd + g(q),
 
 with ``u`` zero at the passive joints while their brakes are released. Besides ``M`` and ``b``
-an arm knows its tip: position, translational Jacobian and ``Jdot qd`` in the base frame, which
-is all the operational coordinates ``"x"``, ``"y"``, ``"z"`` need.
+an arm knows its tip: position and orientation, and the spatial Jacobian and ``Jdot qd`` of the
+tip in the base frame (linear rows, then angular rows: Pinocchio's ``LOCAL_WORLD_ALIGNED``),
+which is all the operational coordinates ``"x"``, ``"y"``, ``"z"``, ``"rx"``, ``"ry"``, ``"rz"`` need.
 """
 
 from __future__ import annotations
@@ -29,10 +30,12 @@ class Terms(NamedTuple):
         Inertia matrix [kg m^2 or kg].
     b : (n,) ndarray
         Bias torques h + Gamma qd + g [N m or N].
-    J : (3, n) ndarray
-        Translational Jacobian of the tip in the base frame [m/rad or 1].
-    Jdqd : (3,) ndarray
-        ``Jdot qd`` of the tip in the base frame [m/s^2].
+    J : (6, n) ndarray
+        Spatial Jacobian of the tip in the base frame: rows 0-2 the tip's linear velocity
+        [m/rad or 1], rows 3-5 its angular velocity [1 or rad/m].
+    Jdqd : (6,) ndarray
+        ``Jdot qd`` of the tip in the base frame: classical linear acceleration [m/s^2], then
+        angular acceleration [rad/s^2].
     """
 
     M: np.ndarray
@@ -112,6 +115,28 @@ class Arm(abc.ABC):
     def tip_jdot_qd(self, q, qd) -> np.ndarray:
         """``Jdot qd`` of the tip in the base frame [m/s^2], shape (3,)."""
 
+    @abc.abstractmethod
+    def tip_rotation(self, q) -> np.ndarray:
+        """Orientation of the tip frame in the base frame, a rotation matrix, shape (3, 3)."""
+
+    @abc.abstractmethod
+    def tip_spatial_jacobian(self, q) -> np.ndarray:
+        """Spatial tip Jacobian in the base frame, shape (6, n): linear rows, then angular rows."""
+
+    @abc.abstractmethod
+    def tip_spatial_jdot_qd(self, q, qd) -> np.ndarray:
+        """``Jdot qd`` of the tip in the base frame, shape (6,): linear [m/s^2], then angular [rad/s^2]."""
+
+    def tip_rotation_vector(self, q) -> np.ndarray:
+        """The tip's orientation as a rotation vector ``log3(R)`` [rad], shape (3,), angle in [0, pi].
+
+        These are the values of the coordinates ``"rx"``, ``"ry"``, ``"rz"``. (Feedback acts on
+        ``log3(R_ref R^T)``, not on differences of these values.)
+        """
+        from .rotations import log3
+
+        return log3(self.tip_rotation(q))
+
     def joint_positions(self, q) -> np.ndarray:
         """Base, joint origins and tip in the base frame [m], shape (k, 3), base first (for drawings).
 
@@ -128,8 +153,8 @@ class Arm(abc.ABC):
         """A copy of the arm with an extra point mass [kg] at the tip."""
 
     def terms(self, q, qd) -> Terms:
-        """``M``, ``b``, tip Jacobian and tip ``Jdot qd`` at one state (backends may fuse the passes)."""
-        return Terms(self.mass_matrix(q), self.bias(q, qd), self.tip_jacobian(q), self.tip_jdot_qd(q, qd))
+        """``M``, ``b``, spatial tip Jacobian and tip ``Jdot qd`` at one state (backends may fuse the passes)."""
+        return Terms(self.mass_matrix(q), self.bias(q, qd), self.tip_spatial_jacobian(q), self.tip_spatial_jdot_qd(q, qd))
 
     def kinetic_energy(self, q, qd) -> float:
         """Kinetic energy ``qd^T M qd / 2`` [J]."""

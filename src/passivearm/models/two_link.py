@@ -136,13 +136,32 @@ class TwoLinkArm(Arm):
         t = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))
         return np.array([t[9], t[10], 0.0])
 
+    def tip_rotation(self, q) -> np.ndarray:
+        """Rotation about z by the link 2 angle ``phi + psi`` (the arm is planar)."""
+        angle = float(q[0]) + float(q[1])
+        c, s = math.cos(angle), math.sin(angle)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def tip_rotation_vector(self, q) -> np.ndarray:
+        """``(0, 0, phi + psi)``: ``"rz"`` is the tip's absolute angle exactly, not wrapped."""
+        return np.array([0.0, 0.0, float(q[0]) + float(q[1])])
+
+    def tip_spatial_jacobian(self, q) -> np.ndarray:
+        t = self.scalar_terms(float(q[0]), float(q[1]), 0.0, 0.0)
+        return np.array([[t[5], t[6]], [t[7], t[8]], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [1.0, 1.0]])
+
+    def tip_spatial_jdot_qd(self, q, qd) -> np.ndarray:
+        t = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))
+        return np.array([t[9], t[10], 0.0, 0.0, 0.0, 0.0])
+
     def terms(self, q, qd):
         from .base import Terms
 
         t = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))
         return Terms(
             np.array([[t[0], t[1]], [t[1], t[2]]]), np.array([t[3], t[4]]),
-            np.array([[t[5], t[6]], [t[7], t[8]], [0.0, 0.0]]), np.array([t[9], t[10], 0.0]),
+            np.array([[t[5], t[6]], [t[7], t[8]], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [1.0, 1.0]]),
+            np.array([t[9], t[10], 0.0, 0.0, 0.0, 0.0]),
         )
 
     def joint_positions(self, q) -> np.ndarray:

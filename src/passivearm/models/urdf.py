@@ -297,6 +297,20 @@ class PinocchioArm(Arm):
         acc = pin.getFrameClassicalAcceleration(self._model, self._data, self._tip_id, pin.LOCAL_WORLD_ALIGNED)
         return acc.linear.copy()
 
+    def tip_rotation(self, q) -> np.ndarray:
+        pin.framesForwardKinematics(self._model, self._data, np.asarray(q, dtype=float))
+        return self._data.oMf[self._tip_id].rotation.copy()
+
+    def tip_spatial_jacobian(self, q) -> np.ndarray:
+        return pin.computeFrameJacobian(
+            self._model, self._data, np.asarray(q, dtype=float), self._tip_id, pin.LOCAL_WORLD_ALIGNED
+        ).copy()
+
+    def tip_spatial_jdot_qd(self, q, qd) -> np.ndarray:
+        pin.forwardKinematics(self._model, self._data, np.asarray(q, dtype=float), np.asarray(qd, dtype=float), self._zero)
+        acc = pin.getFrameClassicalAcceleration(self._model, self._data, self._tip_id, pin.LOCAL_WORLD_ALIGNED)
+        return np.concatenate([acc.linear, acc.angular])
+
     def terms(self, q, qd) -> Terms:
         model, data = self._model, self._data
         # The passes the law needs and no more: crba and nle return fresh arrays (Pinocchio copies
@@ -309,9 +323,9 @@ class PinocchioArm(Arm):
         if self._has_friction:
             b += self._friction * qd
         pin.forwardKinematics(model, data, q, qd, self._zero)
-        Jdqd = pin.getFrameClassicalAcceleration(model, data, self._tip_id, pin.LOCAL_WORLD_ALIGNED).linear
+        Jdqd = pin.getFrameClassicalAcceleration(model, data, self._tip_id, pin.LOCAL_WORLD_ALIGNED).vector
         pin.computeJointJacobians(model, data)
-        J = pin.getFrameJacobian(model, data, self._tip_id, pin.LOCAL_WORLD_ALIGNED)[:3]
+        J = pin.getFrameJacobian(model, data, self._tip_id, pin.LOCAL_WORLD_ALIGNED)
         return Terms(M, b, J, Jdqd)
 
     def joint_positions(self, q) -> np.ndarray:

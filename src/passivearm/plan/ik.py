@@ -51,7 +51,7 @@ def inverse_kinematics(arm: Arm, target, *, elbow: str = "down", names=("x", "y"
     result = least_squares(
         lambda q: coords.value(arm, q) - target,
         start,
-        jac=lambda q: coords.jacobian(arm.tip_jacobian(q)),
+        jac=lambda q: coords.jacobian(arm.tip_spatial_jacobian(q)),
         xtol=1e-14, ftol=1e-14, gtol=1e-14,
     )
     error = float(np.max(np.abs(coords.value(arm, result.x) - target)))

@@ -1,0 +1,102 @@
+"""Rotations at the interface: checked rotation matrices from matrices, quaternions or roll-pitch-yaw,
+and SO(3)'s exponential and logarithm (Pinocchio's ``exp3`` / ``log3``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ConfigurationError
+
+#: How far from orthonormal (max |R^T R - I|) and from det +1 a given matrix may be.
+ORTHONORMAL_TOL = 1e-6
+
+
+def log3(R) -> np.ndarray:
+    """The rotation vector (axis times angle, angle in [0, pi]) of a rotation matrix, shape (3,)."""
+    return np.asarray(pin.log3(np.asarray(R, dtype=float)), dtype=float).copy()
+
+
+def exp3(w) -> np.ndarray:
+    """The rotation matrix of a rotation vector ``w`` [rad], shape (3, 3)."""
+    return np.asarray(pin.exp3(np.asarray(w, dtype=float)), dtype=float).copy()
+
+
+def rotation_matrix(value, name: str = "rotation") -> np.ndarray:
+    """A checked 3x3 rotation matrix.
+
+    Parameters
+    ----------
+    value : (3, 3) array_like
+        Must be orthonormal with determinant +1 (to ``ORTHONORMAL_TOL``); it is re-orthonormalised.
+    name : str
+        The argument's name for messages.
+
+    Raises
+    ------
+    ConfigurationError
+        Not 3x3, not finite, not orthonormal, or a reflection.
+    """
+    try:
+        R = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{name} must be a 3x3 rotation matrix, got {value!r}") from None
+    if R.shape != (3, 3):
+        raise ConfigurationError(f"{name} must be a 3x3 rotation matrix, got shape {R.shape}")
+    if not np.isfinite(R).all():
+        raise ConfigurationError(f"{name} must be finite, got {R.tolist()}")
+    error = float(np.max(np.abs(R.T @ R - np.eye(3))))
+    if error > ORTHONORMAL_TOL:
+        raise ConfigurationError(f"{name} is not orthonormal (max |R^T R - I| = {error:.3g}); "
+                                 f"give a rotation matrix, a quaternion or roll-pitch-yaw angles")
+    if np.linalg.det(R) < 0.0:
+        raise ConfigurationError(f"{name} has determinant -1: a reflection, not a rotation")
+    U, _, Vt = np.linalg.svd(R)
+    return U @ Vt
+
+
+def rotation_from_quaternion(w, x, y, z, name: str = "quaternion") -> np.ndarray:
+    """The rotation of the quaternion ``w + x i + y j + z k`` (scalar first, normalised here).
+
+    Raises
+    ------
+    ConfigurationError
+        A zero or non-finite quaternion.
+    """
+    try:
+        values = np.array([w, x, y, z], dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{name} must be four numbers (w, x, y, z), got {(w, x, y, z)!r}") from None
+    if not np.isfinite(values).all():
+        raise ConfigurationError(f"{name} must be finite, got {values.tolist()}")
+    norm = float(np.linalg.norm(values))
+    if norm < 1e-12:
+        raise ConfigurationError(f"{name} is zero: it describes no rotation")
+    w, x, y, z = values / norm
+    return np.array(pin.Quaternion(w, x, y, z).toRotationMatrix())
+
+
+def rotation_from_rpy(roll, pitch, yaw, name: str = "rpy") -> np.ndarray:
+    """``Rz(yaw) Ry(pitch) Rx(roll)``: URDF's roll-pitch-yaw [rad] about the fixed base axes."""
+    try:
+        values = np.array([roll, pitch, yaw], dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{name} must be three angles [rad], got {(roll, pitch, yaw)!r}") from None
+    if not np.isfinite(values).all():
+        raise ConfigurationError(f"{name} must be finite, got {values.tolist()}")
+    return np.array(pin.rpy.rpyToMatrix(*values))
+
+
+def rotation_angle(R) -> float:
+    """The angle of a rotation matrix [rad], in [0, pi]."""
+    return float(np.linalg.norm(log3(R)))
+
+
+def relative_angle(R_a, R_b) -> float:
+    """The angle of the rotation from ``R_b`` to ``R_a`` [rad], ``|log3(R_a R_b^T)|``."""
+    return rotation_angle(np.asarray(R_a) @ np.asarray(R_b).T)
+
+
+__all__ = ["ORTHONORMAL_TOL", "exp3", "log3", "relative_angle", "rotation_angle", "rotation_from_quaternion",
+           "rotation_from_rpy", "rotation_matrix"]
+
