@@ -435,17 +435,23 @@ def _robustness(args) -> int:
 
 def _move(args) -> int:
     from .experiments import move_scenario
+    from .models.rotations import rotation_from_quaternion, rotation_from_rpy
     from .viz import arm_figure, run_figure, save
 
     out = _out_dir(args.out)
     arm = _load_arm(args)
     q0 = _start(args, arm)
-    run = move_scenario(arm, args.controlled, args.to, start=q0, duration=args.duration, hold=args.hold, lam=args.lam,
-                        guard=args.guard, payload=args.payload, engine=args.engine)
+    orientation = None
+    if args.to_rpy is not None:
+        orientation = rotation_from_rpy(*args.to_rpy, name="--to-rpy")
+    elif args.to_quat is not None:
+        orientation = rotation_from_quaternion(*args.to_quat, name="--to-quat")
+    run = move_scenario(arm, args.controlled, args.to or [], start=q0, orientation=orientation, duration=args.duration,
+                        hold=args.hold, lam=args.lam, guard=args.guard, payload=args.payload, engine=args.engine)
     print(f"{arm.source}: {', '.join(run.controlled)} from {np.round(run.start, 5).tolist()} to {list(run.goal)} "
           f"in {args.duration:g} s, passive {', '.join(arm.joints[j] for j in arm.passive)} free ({args.engine})")
     result = run.result
-    for name, error in run.final_errors().items():
+    for name, error in run.final_errors(arm).items():
         print(f"  {name}: final error {error:.3g} {'m' if name in ('x', 'y', 'z') else 'rad'}")
     print(f"  min |singularity measure| {np.nanmin(np.abs(result.singularity)):.3g}, "
           f"max |tau| {np.max(np.abs(result.tau)):.3g} N m")
@@ -529,8 +535,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("move", help="move r coordinates of your URDF arm along a quintic, passive joints free",
                             parents=[required_arm], allow_abbrev=False)
-    p.add_argument("--controlled", nargs="+", required=True, help="r coordinates: x, y, z or q:<joint>")
-    p.add_argument("--to", nargs="+", type=_finite, required=True, help="their goals [m or rad]")
+    p.add_argument("--controlled", nargs="+", required=True,
+                   help="r coordinates: x, y, z (tip position), rx, ry, rz (tip orientation) or q:<joint>")
+    p.add_argument("--to", nargs="+", type=_finite, default=None,
+                   help="goals of the controlled coordinates in their order [m or rad]; rotations rx/ry/rz "
+                        "take --to-rpy or --to-quat instead, except one alone (a planar arm's rz: its angle)")
+    orientation = p.add_mutually_exclusive_group()
+    orientation.add_argument("--to-rpy", nargs=3, type=_finite, metavar=("ROLL", "PITCH", "YAW"),
+                             help="goal orientation of the tip for rx/ry/rz, URDF roll-pitch-yaw about the base axes "
+                                  "[rad] (default: the start orientation, e.g. to keep a tool axis)")
+    orientation.add_argument("--to-quat", nargs=4, type=_finite, metavar=("W", "X", "Y", "Z"),
+                             help="goal orientation as a quaternion, scalar first")
     p.add_argument("--start", nargs="+", type=_finite,
                    help="start joint positions, at rest [rad] (default zero where the limits allow, else mid-range)")
     p.add_argument("--duration", type=_positive, default=1.0, help="length of the move [s] (default 1)")

@@ -67,9 +67,30 @@ def _saturate(tau: list, limit) -> tuple[list, bool]:
     return clipped, clipped != tau
 
 
+def _rotation_errors(arm: Arm, coords, reference, t: float, q, errors: list) -> list:
+    """Errors of the rotation rows as components of ``log3(R_ref R^T)`` (base frame).
+
+    The rotation from the tip's orientation to the reference, as a rotation vector: no Euler
+    angles, no singularity short of half a turn, and the short way round (at most pi).
+    """
+    from ..models.rotations import log3
+
+    R_ref = reference.rotation_at(t)[0]
+    e = log3(np.asarray(R_ref) @ arm.tip_rotation(np.asarray(q, dtype=float)).T)
+    errors = list(errors)
+    for row, axis in coords.rotation_rows:
+        errors[row] = float(e[axis])
+    return errors
+
+
 def pid_coupling_step(arm: Arm, coords, reference, integral: tuple, gains: Gains, dt: float, t: float, q, qd, *,
                       torque_limit=None, tol: float = SINGULARITY_TOL, held=()):
     """One sample of eqs. (13)-(15): PID on ``coords`` along ``reference``, then the coupling law.
+
+    Rotation rows (``"rx"``, ``"ry"``, ``"rz"``) with an orientation reference (one that has
+    ``rotation_at``, e.g. :class:`passivearm.plan.TaskReference`) take as error the components of
+    ``log3(R_ref R^T)`` and as rate error ``omega_ref - omega``; without one (a planar arm's
+    ``"rz"`` as an angle) they are scalars like the others.
 
     Returns ``(tau, integral, measure, saturated)``; the integral of ``y_d - y`` is frozen while
     the torque saturates (anti-windup).
@@ -77,6 +98,8 @@ def pid_coupling_step(arm: Arm, coords, reference, integral: tuple, gains: Gains
     y, yd = coordinate_state(arm, coords, q, qd)
     y_ref, yd_ref, ydd_ref = reference.at(t)
     errors = [r - v for r, v in zip(y_ref, y)]
+    if coords.rotation_rows and hasattr(reference, "rotation_at"):
+        errors = _rotation_errors(arm, coords, reference, t, q, errors)
     # Eq. (15): ydd_d' = ydd_d + Kv (yd_d - yd) + Kp (y_d - y) + Ki int(y_d - y).
     acc = [a + gains.Kv * (vr - v) + gains.Kp * e + gains.Ki * i
            for a, vr, v, e, i in zip(ydd_ref, yd_ref, yd, errors, integral)]

@@ -9,10 +9,11 @@ import numpy as np
 
 from .. import _checks
 from ..control import OperationalController, triple_pole_gains
-from ..coordinates import coordinates
+from ..coordinates import ROTATION_NAMES, coordinates
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
-from ..plan import Quintic
+from ..models.rotations import exp3, log3, rotation_matrix
+from ..plan import Quintic, RotationQuintic, TaskReference
 from ..sim import Phase, SimulationResult, make_plant, simulate
 
 DT = 0.002
@@ -27,11 +28,13 @@ class MoveRun:
     controlled : tuple of str
         The r controlled coordinates.
     start, goal : tuple of float
-        Their values at the start and their goals [m or rad].
+        Their values at the start and their goals [m or rad] (rotation rows: ``log3(R)`` components).
     predicted : SimulationResult
         The pre-simulation on the controller's model (exact sensing), which kept every limit.
     result : SimulationResult
         The run on the plant (the model with ``payload``, on ``engine``).
+    orientation : (3, 3) ndarray or None
+        The goal orientation, when rotation rows are controlled.
     """
 
     controlled: tuple
@@ -39,10 +42,21 @@ class MoveRun:
     goal: tuple
     predicted: SimulationResult
     result: SimulationResult
+    orientation: np.ndarray | None = None
 
-    def final_errors(self) -> dict:
-        """|value - goal| of each controlled coordinate at the end of the run [m or rad]."""
-        return {name: abs(float(self.result.coordinate(name)[-1]) - g) for name, g in zip(self.controlled, self.goal)}
+    def final_errors(self, arm: Arm | None = None) -> dict:
+        """|value - goal| of each controlled coordinate at the end of the run [m or rad].
+
+        With ``arm`` given, a rotation row's error is that component of ``log3(R_goal R^T)``.
+        """
+        errors = {}
+        for name, g in zip(self.controlled, self.goal):
+            if name in ROTATION_NAMES and arm is not None and self.orientation is not None:
+                e = log3(self.orientation @ arm.tip_rotation(self.result.q[-1]).T)
+                errors[name] = abs(float(e[ROTATION_NAMES.index(name)]))
+            else:
+                errors[name] = abs(float(self.result.coordinate(name)[-1]) - g)
+        return errors
 
 
 def _saturation(arm: Arm, result: SimulationResult):
@@ -59,10 +73,15 @@ def _saturation(arm: Arm, result: SimulationResult):
             f"(try a longer duration)")
 
 
-def move_scenario(arm: Arm, controlled, goal, *, start=None, duration: float = 1.0, hold: float = 0.5,
-                  lam: float = 8.0, guard: float = 1e-3, payload: float = 0.0, engine: str = "native",
-                  torque_limit=None) -> MoveRun:
+def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, duration: float = 1.0,
+                  hold: float = 0.5, lam: float = 8.0, guard: float = 1e-3, payload: float = 0.0,
+                  engine: str = "native", torque_limit=None) -> MoveRun:
     """Move ``controlled`` from rest at ``start`` to ``goal`` along a quintic, passive joints free.
+
+    Controlled rotation rows (``"rx"``, ``"ry"``, ``"rz"``) follow the tip's orientation from the
+    start to ``orientation`` along a SLERP with the same timing (:class:`RotationQuintic`), with
+    feedback on ``log3(R_ref R^T)``: controlling ``"rx"`` and ``"ry"`` with the start orientation
+    keeps the tool axis where it is while the tip moves.
 
     The move is pre-simulated on ``arm`` (the controller's model): one that leaves a position or
     velocity limit, saturates a motor at its effort or meets a dynamic singular point is refused
@@ -73,9 +92,16 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, duration: float = 1
     arm : Arm
         The controller's model.
     controlled : sequence of str
-        r coordinates (``"x"``, ``"y"``, ``"z"``, ``"q:<joint>"``).
+        r coordinates (``"x"``, ``"y"``, ``"z"``, ``"rx"``, ``"ry"``, ``"rz"``, ``"q:<joint>"``).
     goal : sequence of float
-        Their goals [m or rad].
+        Goals of the controlled rows that are not rotations, in their order [m or rad]. When a
+        single rotation row is controlled it may have a value too (in its place): the tip then
+        turns about that base axis until the coordinate reads it (exact for a planar arm's
+        ``"rz"``, its absolute angle).
+    orientation : (3, 3) array_like, optional
+        Goal orientation of the tip when rotation rows are controlled (see
+        :mod:`passivearm.models.rotations` for quaternions and roll-pitch-yaw); default the
+        start orientation.
     start : (n,) array_like, optional
         Start posture at rest [rad]; default ``arm.limits.home()``.
     duration, hold : float
@@ -105,17 +131,43 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, duration: float = 1
     """
     start = arm.limits.home() if start is None else _checks.vector(start, arm.n, "start")
     coords = coordinates(arm, controlled)
-    if np.ndim(goal) != 1 or len(goal) != len(coords):
-        raise ConfigurationError(f"goal needs one value per controlled coordinate {list(coords.names)}, "
-                                 f"got {np.size(goal)}")
-    goal = _checks.vector(goal, len(coords), "goal")
     if len(coords) != arm.r:
         raise ConfigurationError(f"controlled={list(coords.names)} must name r = {arm.r} coordinates (one per motor)")
+    rotations = [name for name in coords.names if name in ROTATION_NAMES]
+    scalars = [name for name in coords.names if name not in ROTATION_NAMES]
+    angle_goal = None
+    if (len(rotations) == 1 and orientation is None and np.ndim(goal) == 1 and len(goal) == len(coords)):
+        # One rotation row given as a value (a planar arm's rz): turn about that base axis.
+        row = coords.names.index(rotations[0])
+        angle_goal = (ROTATION_NAMES.index(rotations[0]), _checks.finite_scalar(goal[row], f"goal of {rotations[0]}"))
+        goal = [v for i, v in enumerate(goal) if i != row]
+    if np.ndim(goal) != 1 or len(goal) != len(scalars):
+        raise ConfigurationError(f"goal needs one value per controlled coordinate that is not a rotation {scalars}, "
+                                 f"got {np.size(goal)}")
+    goal = _checks.vector(goal, len(scalars), "goal")
+    if orientation is not None and not rotations:
+        raise ConfigurationError(f"an orientation goal needs rx, ry or rz among the controlled coordinates "
+                                 f"{list(coords.names)}")
     duration = _checks.finite_scalar(duration, "duration", positive=True)
     hold = _checks.finite_scalar(hold, "hold", nonnegative=True)
     payload = _checks.finite_scalar(payload, "payload", nonnegative=True)
     values = coords.value(arm, start)
-    controller = OperationalController(arm, coords.names, Quintic(values, goal, duration), triple_pole_gains(lam),
+    scalar_start = [v for name, v in zip(coords.names, values) if name not in ROTATION_NAMES]
+    if rotations:
+        R0 = arm.tip_rotation(start)
+        R1 = R0 if orientation is None else rotation_matrix(orientation, "orientation")
+        if angle_goal is not None:
+            axis, value = angle_goal
+            turn = np.zeros(3)
+            turn[axis] = value - float(arm.tip_rotation_vector(start)[axis])
+            R1 = exp3(turn) @ R0
+        reference = TaskReference(coords.names, scalar=Quintic(scalar_start, goal, duration) if scalars else None,
+                                  rotation=RotationQuintic(R0, R1, duration))
+        goal_values = reference.at(duration)[0]
+    else:
+        reference = Quintic(values, goal, duration)
+        goal_values = goal.tolist()
+    controller = OperationalController(arm, coords.names, reference, triple_pole_gains(lam),
                                        dt=DT, torque_limit=torque_limit, tol=guard)
     length = math.ceil((duration + hold) / DT - 1e-9) * DT
     phases = [Phase(length, controller, (False,) * len(arm.passive), f"{', '.join(coords.names)} controlled")]
@@ -130,4 +182,5 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, duration: float = 1
         raise ConfigurationError(f"refused: on the controller's model {saturated}")
     plant_arm = arm.with_payload(payload) if payload else arm
     result = simulate(make_plant(plant_arm, engine=engine, dt=DT), phases, start, dt=DT)
-    return MoveRun(coords.names, tuple(values.tolist()), tuple(goal.tolist()), predicted, result)
+    return MoveRun(coords.names, tuple(values.tolist()), tuple(goal_values), predicted, result,
+                   None if not rotations else R1)

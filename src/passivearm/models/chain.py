@@ -63,6 +63,12 @@ EXAMPLE_ARMS = {
         ("j1", "0 0 1", "0 0 0", 0.1, 3.0), ("j2", "0 1 0", "0 0 0", 0.4, 2.5), ("j3", "0 1 0", "0 0 0", 0.35, 2.0),
         ("j4", "0 0 1", "0 0 0", 0.25, 1.0), ("j5", "0 1 0", "0 0 0", 0.15, 0.8), ("j6", "0 0 1", "0 0 0", 0.1, 0.3),
     ]),
+    # A horizontal planar arm of three motors and a passive elbow (z axes, gravity has no torque on
+    # it): its tip x, y and absolute angle rz are controlled by the three motors.
+    "planar4.urdf": serial_chain_urdf("planar4", [
+        ("shoulder", "0 0 1", "0 0 0", 0.35, 2.0), ("elbow", "0 0 1", "0 0 0", 0.3, 1.2),
+        ("wrist", "0 0 1", "0 0 0", 0.15, 0.6), ("hand", "0 0 1", "0 0 0", 0.1, 0.4),
+    ]),
     # A horizontal 3R arm with a single actuator (joint 1) and two passive joints: positioned
     # by releasing one brake at a time (seed, end of section 2.2).
     "underactuated3.urdf": serial_chain_urdf("underactuated3", [

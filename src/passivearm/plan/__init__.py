@@ -3,8 +3,8 @@
 from .ik import ELBOWS, inverse_kinematics
 from .ptp import PTPPeriod, PTPPlan, goal_from_tip, plan_ptp, ptp_errors, wrap_goal
 from .switching import SwitchPlan, plan_switching
-from .references import Quintic, Ramp, Step, Triangle, VelocityRamp
+from .references import Quintic, Ramp, RotationQuintic, Step, TaskReference, Triangle, VelocityRamp
 
 __all__ = [
     "SwitchPlan", "plan_switching",
-    "PTPPeriod", "PTPPlan", "goal_from_tip", "plan_ptp", "ptp_errors", "wrap_goal","ELBOWS", "Quintic", "Ramp", "Step", "Triangle", "VelocityRamp", "inverse_kinematics"]
+    "PTPPeriod", "PTPPlan", "goal_from_tip", "plan_ptp", "ptp_errors", "wrap_goal","ELBOWS", "Quintic", "Ramp", "RotationQuintic", "Step", "TaskReference", "Triangle", "VelocityRamp", "inverse_kinematics"]

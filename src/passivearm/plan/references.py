@@ -164,3 +164,134 @@ class VelocityRamp:
         slope = 30.0 * u * u * (1.0 - u) ** 2 / T
         positions = [a + v * (integral + extra) for a, v in zip(self.start, self.velocity)]
         return positions, [v * blend for v in self.velocity], [v * slope for v in self.velocity]
+
+
+def _smoothstep(u: float) -> tuple[float, float, float]:
+    """s(u) = 10u^3 - 15u^4 + 6u^5 and its first two derivatives in u, with u clipped to [0, 1]."""
+    if u <= 0.0:
+        return 0.0, 0.0, 0.0
+    if u >= 1.0:
+        return 1.0, 0.0, 0.0
+    return (u * u * u * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u * u * (1.0 - u) ** 2,
+            60.0 * u * (1.0 - u) * (1.0 - 2.0 * u))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class RotationQuintic:
+    """An orientation from ``start`` to ``goal``: SLERP with the quintic's smooth timing.
+
+    ``R(t) = exp3(s(u) w) R0`` with ``w = log3(R1 R0^T)`` (the relative rotation, base frame),
+    ``s(u) = 10u^3 - 15u^4 + 6u^5``, ``u = (t - t0) / duration``: a rotation about one fixed base
+    axis by the shorter way (at most pi), at rest at both ends. Its angular velocity and
+    acceleration are ``s' w / T`` and ``s'' w / T^2`` in the base frame.
+
+    Parameters
+    ----------
+    start, goal : (3, 3) array_like
+        Rotation matrices (checked: orthonormal, determinant +1).
+    duration : float
+        [s].
+    t0 : float
+        Start time [s].
+    """
+
+    start: np.ndarray
+    goal: np.ndarray
+    duration: float
+    t0: float = 0.0
+
+    def __post_init__(self):
+        from ..models.rotations import log3, rotation_matrix
+
+        object.__setattr__(self, "start", rotation_matrix(self.start, "start orientation"))
+        object.__setattr__(self, "goal", rotation_matrix(self.goal, "goal orientation"))
+        object.__setattr__(self, "duration", _checks.finite_scalar(self.duration, "duration", positive=True))
+        object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
+        object.__setattr__(self, "_w", log3(self.goal @ self.start.T))
+
+    def rotation_at(self, t: float):
+        """``(R_ref (3, 3), omega_ref (3,) [rad/s], omegadot_ref (3,) [rad/s^2])`` in the base frame."""
+        from ..models.rotations import exp3
+
+        T = self.duration
+        s, ds, dds = _smoothstep((t - self.t0) / T)
+        return exp3(s * self._w) @ self.start, self._w * (ds / T), self._w * (dds / (T * T))
+
+
+class TaskReference:
+    """The reference of a mixed controlled set: tip position or joint rows and rotation rows.
+
+    Rows named ``"rx"``, ``"ry"``, ``"rz"`` follow ``rotation`` (an orientation reference with
+    ``rotation_at(t) -> (R, omega, omegadot)``, e.g. :class:`RotationQuintic`, or a fixed
+    rotation matrix); the other rows follow ``scalar`` (any reference over them, in their order).
+    ``at(t)`` gives every row in the order of ``names``: for a rotation row its value is the
+    component of ``log3(R_ref)`` (for logging), its rate and acceleration those of omega. The
+    controllers act on ``log3(R_ref R^T)`` for the rotation rows (:meth:`rotation_at`).
+
+    Parameters
+    ----------
+    names : sequence of str
+        The controlled coordinates.
+    scalar : object with ``at(t)``, optional
+        Reference of the non-rotation rows (required when there are any).
+    rotation : RotationQuintic or (3, 3) array_like, optional
+        Reference of the orientation (required when a rotation row is controlled).
+
+    Raises
+    ------
+    ConfigurationError
+        A reference missing for rows that need one, or given for none.
+    """
+
+    _AXES = {"rx": 0, "ry": 1, "rz": 2}
+
+    def __init__(self, names, *, scalar=None, rotation=None):
+        from ..models.rotations import rotation_matrix
+
+        self.names = tuple(names)
+        self._rotation_rows = [(i, self._AXES[n]) for i, n in enumerate(self.names) if n in self._AXES]
+        self._scalar_rows = [i for i, n in enumerate(self.names) if n not in self._AXES]
+        if self._scalar_rows and scalar is None:
+            raise ConfigurationError(f"coordinates {[self.names[i] for i in self._scalar_rows]} need a scalar reference")
+        if self._rotation_rows and rotation is None:
+            raise ConfigurationError(f"coordinates {[self.names[i] for i, _ in self._rotation_rows]} need an "
+                                     f"orientation reference (a rotation matrix, quaternion or roll-pitch-yaw)")
+        if not self._rotation_rows and rotation is not None:
+            raise ConfigurationError(f"an orientation reference was given, but none of {list(self.names)} is rx, ry or rz")
+        if rotation is not None and not hasattr(rotation, "rotation_at"):
+            fixed = rotation_matrix(rotation, "orientation")
+            zero = np.zeros(3)
+            rotation = _FixedRotation(fixed, zero)
+        self.scalar, self.rotation = scalar, rotation
+
+    def rotation_at(self, t: float):
+        """``(R_ref, omega_ref, omegadot_ref)`` of the orientation reference at ``t``."""
+        return self.rotation.rotation_at(t)
+
+    def at(self, t: float):
+        from ..models.rotations import log3
+
+        count = len(self.names)
+        positions, velocities, accelerations = [0.0] * count, [0.0] * count, [0.0] * count
+        if self._scalar_rows:
+            values = self.scalar.at(t)
+            if len(values[0]) != len(self._scalar_rows):
+                raise ConfigurationError(f"the scalar reference gives {len(values[0])} values for "
+                                         f"{len(self._scalar_rows)} coordinates")
+            for k, i in enumerate(self._scalar_rows):
+                positions[i], velocities[i], accelerations[i] = values[0][k], values[1][k], values[2][k]
+        if self._rotation_rows:
+            R, w, dw = self.rotation.rotation_at(t)
+            vector = log3(R)
+            for i, axis in self._rotation_rows:
+                positions[i], velocities[i], accelerations[i] = float(vector[axis]), float(w[axis]), float(dw[axis])
+        return positions, velocities, accelerations
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _FixedRotation:
+    matrix: np.ndarray
+    zero: np.ndarray
+
+    def rotation_at(self, t: float):
+        return self.matrix, self.zero, self.zero

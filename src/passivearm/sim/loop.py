@@ -77,13 +77,17 @@ def _limit_violation(arm: Arm, state, t: float, position: bool, velocity: bool):
     return None
 
 
-def _tip_series(arm: Arm, q: np.ndarray) -> dict:
+def _tip_series(arm: Arm, q: np.ndarray) -> tuple[dict, dict]:
+    """Tip position coordinates and orientation (rotation-vector components) over the run."""
     if isinstance(arm, TwoLinkArm):
         L = arm.L
         phi, psi = q[:, 0], q[:, 1]
-        return {"x": L * (np.cos(phi) + np.cos(phi + psi)), "y": L * (np.sin(phi) + np.sin(phi + psi))}
+        return ({"x": L * (np.cos(phi) + np.cos(phi + psi)), "y": L * (np.sin(phi) + np.sin(phi + psi))},
+                {"rz": phi + psi})
     tip = np.array([arm.tip_position(row) for row in q])
-    return {"x": tip[:, 0], "y": tip[:, 1], "z": tip[:, 2]}
+    rotation = np.array([arm.tip_rotation_vector(row) for row in q])
+    return ({"x": tip[:, 0], "y": tip[:, 1], "z": tip[:, 2]},
+            {"rx": rotation[:, 0], "ry": rotation[:, 1], "rz": rotation[:, 2]})
 
 
 def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: SensorModel = IDEAL_SENSORS,
@@ -233,10 +237,12 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         for name in ref_names:
             REF[name].append(values.get(name, nan))
     q = np.array(Q)
+    tip, orientation = _tip_series(arm, q)
     return SimulationResult(
         joints=arm.joints, active=arm.active, passive=arm.passive,
         t=np.arange(len(Q)) * dt, q=q, qd=np.array(QD), tau=np.array(TAU, dtype=float).reshape(len(Q), r),
         brakes=np.array(BRAKES, dtype=bool).reshape(len(Q), len(arm.passive)),
-        coordinates=_tip_series(arm, q), reference={name: np.array(v) for name, v in REF.items()},
+        coordinates=tip, reference={name: np.array(v) for name, v in REF.items()},
         singularity=np.array(MEASURE, dtype=float), phases=tuple(phase_marks), stopped=stopped, dt=dt,
+        orientation=orientation,
     )

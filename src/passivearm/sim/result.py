@@ -44,6 +44,10 @@ class SimulationResult:
         Why the run stopped early (a dynamic singular point), or None if it ran to the end.
     dt : float
         Sample period [s].
+    orientation : dict of str to (N,) ndarray
+        The tip's orientation as rotation-vector components ``rx``, ``ry``, ``rz`` of ``log3(R)``
+        [rad] (on the seed's planar arm only ``rz`` = phi + psi, unwrapped). CSV columns after
+        ``singularity``.
     """
 
     joints: tuple
@@ -60,6 +64,7 @@ class SimulationResult:
     phases: tuple
     stopped: str | None
     dt: float
+    orientation: dict = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
         for name in ("t", "q", "qd", "tau", "brakes", "singularity"):
@@ -68,17 +73,19 @@ class SimulationResult:
     # -- CSV ---------------------------------------------------------------------------------
     @property
     def columns(self) -> list[str]:
-        """CSV header: t, q_*, dq_* (every joint), tau_* (active), brake_* (passive), coordinates, ref_*, singularity."""
+        """CSV header: t, q_*, dq_* (every joint), tau_* (active), brake_* (passive), tip position
+        coordinates, ref_*, singularity, then the tip orientation rx, ry, rz."""
         names = ["t"] + [f"q_{j}" for j in self.joints] + [f"dq_{j}" for j in self.joints]
         names += [f"tau_{self.joints[i]}" for i in self.active] + [f"brake_{self.joints[i]}" for i in self.passive]
         names += list(self.coordinates) + [f"ref_{name}" for name in self.reference] + ["singularity"]
-        return names
+        return names + list(self.orientation)
 
     def table(self) -> np.ndarray:
         """All columns as one (N, len(columns)) float array."""
         parts = [self.t[:, None], self.q, self.qd, self.tau, self.brakes.astype(float)]
         parts += [v[:, None] for v in self.coordinates.values()] + [v[:, None] for v in self.reference.values()]
         parts.append(self.singularity[:, None])
+        parts += [v[:, None] for v in self.orientation.values()]
         return np.hstack(parts)
 
     def to_csv(self, path) -> pathlib.Path:
@@ -108,13 +115,14 @@ class SimulationResult:
 
         t = columns["t"]
         coordinates = {name: columns[name] for name in ("x", "y", "z") if name in columns}
+        orientation = {name: columns[name] for name in ("rx", "ry", "rz") if name in columns}
         reference = {name[4:]: columns[name] for name in names if name.startswith("ref_")}
         return cls(
             joints=joints, active=active, passive=passive, t=t,
             q=stack("q_", range(len(joints))), qd=stack("dq_", range(len(joints))), tau=stack("tau_", active),
             brakes=stack("brake_", passive).astype(bool), coordinates=coordinates, reference=reference,
             singularity=columns.get("singularity", np.full(len(t), np.nan)), phases=((0.0, ""),), stopped=None,
-            dt=float(t[1] - t[0]) if len(t) > 1 else 0.0,
+            dt=float(t[1] - t[0]) if len(t) > 1 else 0.0, orientation=orientation,
         )
 
     # -- convenience -------------------------------------------------------------------------
@@ -122,9 +130,12 @@ class SimulationResult:
         """Time series of an operational coordinate by name (``x``, ``y``, ``q:<joint>``)."""
         if name in self.coordinates:
             return self.coordinates[name]
+        if name in self.orientation:
+            return self.orientation[name]
         if name.startswith("q:") and name[2:] in self.joints:
             return self.q[:, self.joints.index(name[2:])]
-        raise ConfigurationError(f"no coordinate {name!r} in this result; it has {list(self.coordinates)} and q:<joint>")
+        raise ConfigurationError(f"no coordinate {name!r} in this result; it has "
+                                 f"{list(self.coordinates) + list(self.orientation)} and q:<joint>")
 
     def plot(self, names=None, *, ax=None):
         """Controlled coordinates (solid) against their references (dotted); see :func:`passivearm.viz.plot_response`."""

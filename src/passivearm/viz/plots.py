@@ -188,8 +188,10 @@ def run_figure(result, arm, *, title: str = "", guard: float | None = None):
 
     Returns the figure.
     """
-    fig, axes = plt.subplots(4, 1, figsize=(7.4, 9.6), sharex=True, constrained_layout=True,
-                             gridspec_kw={"height_ratios": [3, 2, 2, 1.4]})
+    rotations = [name for name in ("rx", "ry", "rz") if name in result.reference]
+    panels = 5 if rotations else 4
+    fig, axes = plt.subplots(panels, 1, figsize=(7.4, 11.6 if rotations else 9.6), sharex=True,
+                             constrained_layout=True, gridspec_kw={"height_ratios": [3, 2] + [2] * (panels - 3) + [1.4]})
     ax = axes[0]
     for i, joint in enumerate(result.joints):
         passive = i in result.passive
@@ -211,7 +213,14 @@ def run_figure(result, arm, *, title: str = "", guard: float | None = None):
             ax.plot(result.t, result.reference[name], ls=":", lw=1.5, color=line.get_color(), label=f"{name} reference")
     ax.set_ylabel("tip position [m]")
     ax.legend(fontsize=7, loc="best", ncol=3)
-    ax = axes[2]
+    if rotations:
+        ax = axes[2]
+        for name in rotations:
+            line, = ax.plot(result.t, result.coordinate(name), lw=1.5, label=f"tip {name}")
+            ax.plot(result.t, result.reference[name], ls=":", lw=1.5, color=line.get_color(), label=f"{name} reference")
+        ax.set_ylabel("tip rotation\nvector [rad]")
+        ax.legend(fontsize=7, loc="best", ncol=2)
+    ax = axes[-2]
     effort = arm.limits.effort
     for k, joint in enumerate(result.active):
         line, = ax.plot(result.t, result.tau[:, k], lw=1.2, label=f"{result.joints[joint]}")
@@ -223,7 +232,7 @@ def run_figure(result, arm, *, title: str = "", guard: float | None = None):
     ax.set_ylim(-1.3 * peak - 1e-9, 1.3 * peak + 1e-9)  # limits beyond the torques stay off the panel
     ax.set_ylabel("torque [N m]")
     ax.legend(fontsize=7, loc="best", ncol=3)
-    ax = axes[3]
+    ax = axes[-1]
     ax.plot(result.t, np.abs(result.singularity), color="tab:purple", lw=1.2, label="|singularity measure|")
     if guard is not None:
         ax.axhline(guard, color="tab:red", ls="--", lw=1.0, label=f"guard {guard:g}")
