@@ -16,6 +16,8 @@ from .errors import ConfigurationError, PassiveArmError
 from .models.two_link import TwoLinkArm
 from .plan.ik import ELBOWS, inverse_kinematics
 
+#: What ``passivearm bench`` measures.
+BENCH_SECTIONS = ("coupling", "loop", "ptp")
 #: The seed's start posture for all Cartesian experiments (section 5.2) [m].
 START_XY = (0.4, 0.0)
 
@@ -372,7 +374,10 @@ def _adapt(args) -> int:
 def _bench(args) -> int:
     from .bench import report
 
-    for line in report(args.sections):
+    unknown = [name for name in args.sections if name not in BENCH_SECTIONS]
+    if unknown:
+        raise ConfigurationError(f"unknown bench section {unknown[0]!r}; valid sections are {list(BENCH_SECTIONS)}")
+    for line in report(args.sections or list(BENCH_SECTIONS)):
         print(line, flush=True)
     return 0
 
@@ -568,8 +573,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_robustness)
 
     p = commands.add_parser("bench", help="speed ratios measured in one process (coupling law, loop, PTP study)")
-    p.add_argument("sections", nargs="*", choices=("coupling", "loop", "ptp"), default=["coupling", "loop", "ptp"],
-                   help="which measurements (default all)")
+    # No choices= here: argparse 3.11 checks an empty list against them and refuses it.
+    p.add_argument("sections", nargs="*", metavar="{coupling,loop,ptp}", help="which measurements (default all)")
     p.set_defaults(run=_bench)
 
     p = commands.add_parser("switch", help="beyond the seed: reach y across a dynamic singular point by switching coordinates")
