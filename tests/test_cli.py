@@ -133,3 +133,11 @@ def test_outputs_are_complete_and_readable_files(tmp_path, capsys):
     with Image.open(tmp_path / "motion.gif") as gif:
         assert gif.n_frames == 16  # 1 s at 15 frames a second, both ends included
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_bench_takes_no_section_or_known_ones(capsys):
+    from passivearm.cli import build_parser
+
+    assert build_parser().parse_args(["bench"]).sections == []  # all of them (make bench)
+    assert main(["bench", "nope"]) == 2
+    assert "unknown bench section 'nope'" in capsys.readouterr().err
