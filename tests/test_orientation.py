@@ -202,7 +202,9 @@ def test_results_with_orientation_round_trip_through_csv(tmp_path, examples_dir)
     move = move_scenario(arm, ("x", "y", "rz"), (0.6, 0.5, 0.35), start=[0.3, 1.0, -0.6, -0.4], duration=0.4, hold=0.0)
     path = move.result.to_csv(tmp_path / "run.csv")
     header = path.read_text().splitlines()[0].split(",")
-    assert header[-4:] == ["singularity", "rx", "ry", "rz"] and "ref_rz" in header
+    at = header.index("singularity")
+    assert header[at:at + 4] == ["singularity", "rx", "ry", "rz"] and "ref_rz" in header
+    assert header[at + 4:] == ["applied_shoulder", "applied_wrist", "applied_hand", "brake_actual_elbow"]
     back = SimulationResult.from_csv(path)
     np.testing.assert_allclose(back.coordinate("rz"), move.result.coordinate("rz"))
     np.testing.assert_allclose(back.reference["rz"], move.result.reference["rz"])

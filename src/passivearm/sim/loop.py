@@ -8,13 +8,18 @@ from math import isfinite as _isfinite
 
 import numpy as np
 
+from .. import _checks
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
 from ..models.two_link import TwoLinkArm
 from .result import SimulationResult
+from ..supervisor import Supervision, Supervisor
+from .faults import FaultSchedule
 from .sensors import IDEAL_ACTUATOR, IDEAL_SENSORS, ActuatorModel, Sensing, SensorModel
 
 DEFAULT_DT = 0.002  # the seed's 2 ms sampling (section 5.2)
+#: The supervisor's thresholds of every run unless told otherwise.
+DEFAULT_SUPERVISION = Supervision()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,14 +96,21 @@ def _tip_series(arm: Arm, q: np.ndarray) -> tuple[dict, dict]:
 
 
 def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: SensorModel = IDEAL_SENSORS,
-             actuator: ActuatorModel = IDEAL_ACTUATOR, seed=None) -> SimulationResult:
+             actuator: ActuatorModel = IDEAL_ACTUATOR, seed=None, faults=(),
+             supervision: Supervision | None = DEFAULT_SUPERVISION) -> SimulationResult:
     """Run ``phases`` in order on ``plant`` from ``(q0, qd0)`` with a sampled controller.
 
-    Each sample: the sensors read the true state, the phase's controller computes the torque, the
-    actuator applies it, and the plant integrates one period with the torque held (zero-order
-    hold). Brake commands and controller resets (integral included) happen at phase starts, which
-    are sample instants. A dynamic singular point stops the run cleanly: every brake is engaged,
-    the motors are switched off, and the result says where (``stopped``).
+    Each sample: the sensors read the true state (through any injected ``faults``), the
+    supervisor checks the readings, the phase's controller computes the torque, the supervisor
+    checks it, the actuator applies it, and the plant integrates one period with the torque held
+    (zero-order hold). Brake commands and controller resets (integral included) happen at phase
+    starts, which are sample instants.
+
+    A run stops early -- every brake engaged and the motors off on that same sample, the result
+    saying why in ``stopped`` and, for a detected fault, ``faults`` -- at a dynamic singular
+    point, on a fault the supervisor detects, when the true state leaves the arm's position or
+    velocity limits, or when it stops being finite. It never raises for what happens during the
+    run.
 
     Parameters
     ----------
@@ -112,16 +124,28 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         Default ideal.
     seed : int or None
         Seed of the sensor/actuator noise.
+    faults : sequence of Fault or str
+        Faults to inject (:mod:`passivearm.sim.faults`), e.g. ``["nan:psi@0.5"]``.
+    supervision : Supervision or None
+        Thresholds of the supervisor (default :class:`~passivearm.supervisor.Supervision`);
+        ``None`` runs unsupervised (the law's singularity guard and the plant's limits still stop).
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ConfigurationError
+        Bad input: phases, shapes, a start outside the limits, faults that do not fit the arm.
     """
     arm = plant.arm
     if not phases:
         raise ConfigurationError("a run needs at least one phase")
     if not (math.isfinite(dt) and dt > 0):
         raise ConfigurationError(f"dt must be positive and finite [s], got {dt}")
-    q0 = np.array(q0, dtype=float)
-    qd0 = np.zeros(arm.n) if qd0 is None else np.array(qd0, dtype=float)
-    if q0.shape != (arm.n,) or qd0.shape != (arm.n,) or not (np.isfinite(q0).all() and np.isfinite(qd0).all()):
-        raise ConfigurationError(f"q0 and qd0 must be {arm.n} finite numbers")
+    q0 = _checks.vector(q0, arm.n, "q0")
+    qd0 = np.zeros(arm.n) if qd0 is None else _checks.vector(qd0, arm.n, "qd0")
     limits = arm.limits
     outside = limits.outside(q0)
     if outside is not None:
@@ -139,6 +163,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         if abs(controller_dt - dt) > 1e-12:
             raise ConfigurationError(f"phase {phase.label!r}: the controller samples at {controller_dt} s, the loop at {dt} s")
         plan.append((whole_steps(phase.duration, dt, f"phase {phase.label!r} duration"), phase))
+    schedule = FaultSchedule(faults, arm)
+    supervisor = None if supervision is None else Supervisor(getattr(plan[0][1].controller, "arm", arm), dt, supervision)
 
     sensing = Sensing(sensors, actuator, arm.n, dt, seed)
     ref_names = []
@@ -146,43 +172,63 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         for name in getattr(phase.controller, "reference_names", ()):
             if name not in ref_names:
                 ref_names.append(name)
-    Q, QD, TAU, BRAKES, MEASURE = [], [], [], [], []
-    REF = {name: [] for name in ref_names}
+    Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REFS = [], [], [], [], [], [], [], []
     phase_marks = []
-    stopped = None
-    state = plant.reset(q0, qd0, plan[0][1].brakes)
+    stopped, detected = None, []
+    actual = schedule.brakes(0.0, plan[0][1].brakes)
+    plant.set_holding_torques(schedule.holding(0.0))
+    state = plant.reset(q0, qd0, actual)
     k = 0
     r = len(arm.active)
     nan = math.nan
+    phase_names = [tuple(getattr(phase.controller, "reference_names", ())) for _, phase in plan]
 
-    REFS = []  # per sample: (phase number, desired positions) for the reference columns
-
-    def record(state, tau, brakes, measure, ref):
+    def record(state, tau, applied, brakes, actual, measure, ref):
         Q.append(state.q)
         QD.append(state.qd)
         TAU.append(tau)
+        APPLIED.append(applied)
         BRAKES.append(brakes)
+        ACTUAL.append(actual)
         MEASURE.append(measure)
         REFS.append(ref)
 
     def reference_of(controller, cstate, t):
         return (phase_index, controller.desired(cstate, t)) if phase_names[phase_index] else None
 
-    phase_names = [tuple(getattr(phase.controller, "reference_names", ())) for _, phase in plan]
+    def stop_on(fault):
+        detected.append(fault)
+        return f"{fault}; brakes engaged, motors off"
+
     phase_index = -1
     last_controller, last_cstate = None, None
     for steps, phase in plan:
         phase_index += 1
         t = k * dt
         phase_marks.append((t, phase.label))
-        state = plant.switch_brakes(state, phase.brakes)
-        controller = phase.controller
-        q_m, qd_m = sensing.measure(state.q, state.qd)
-        cstate = controller.initial_state(t, q_m, qd_m)
+        controller, cstate = phase.controller, None
+        q_m, qd_m = sensing.measure(state.q, state.qd, t, schedule)
+        if supervisor is not None:
+            supervisor.reset_phase()
+            fault = supervisor.check_reading(t, q_m, qd_m, phase.brakes)
+            if fault:
+                stopped = stop_on(fault)
+                break
+        try:
+            cstate = controller.initial_state(t, q_m, qd_m)
+        except (ValueError, ArithmeticError) as exc:
+            stopped = f"the controller could not start at t = {t:.3f} s ({exc}); brakes engaged, motors off"
+            break
         until, phase_start = phase.until, t
+        set_key = getattr(cstate, "active", None)
         for step in range(steps):
             if step:
-                q_m, qd_m = sensing.measure(state.q, state.qd)
+                q_m, qd_m = sensing.measure(state.q, state.qd, t, schedule)
+                if supervisor is not None:
+                    fault = supervisor.check_reading(t, q_m, qd_m, phase.brakes)
+                    if fault:
+                        stopped = stop_on(fault)
+                        break
                 if until is not None and until(t - phase_start, q_m, qd_m):
                     break
             ref = reference_of(controller, cstate, t)
@@ -192,19 +238,47 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 stopped = (f"at a dynamic singular point at t = {t:.3f} s, q = {np.round(state.q, 4).tolist()} rad "
                            f"(singularity measure {exc.measure:.2g}); brakes engaged, motors off")
                 break
+            except (ValueError, ArithmeticError) as exc:  # a reading the controller cannot use (unsupervised)
+                stopped = f"the controller failed at t = {t:.3f} s ({exc}); brakes engaged, motors off"
+                break
+            measure = getattr(cstate, "measure", nan)
+            if supervisor is not None:
+                key = getattr(cstate, "active", None)
+                if key != set_key:  # a switching controller changed its controlled set
+                    supervisor.reset_phase()
+                    set_key = key
+                fault = supervisor.check_command(t, tau, measure)
+                if fault:
+                    stopped = stop_on(fault)
+                    break
+            if not _isfinite(sum(float(v) for v in tau)):
+                stopped = (f"the controller asked a non-finite torque at t = {t:.3f} s ({list(tau)}); "
+                           f"brakes engaged, motors off")
+                break
             applied = sensing.actuate(tau)
             if clamp:  # the motors give at most their effort (the plant clamps the same way)
                 applied = np.clip(applied, -effort, effort)
-            record(state, applied, phase.brakes, getattr(cstate, "measure", nan), ref)
+            applied = schedule.torques(t, applied) if schedule else list(applied)
+            now = schedule.brakes(t, phase.brakes)
+            holding = schedule.holding(t)
+            if holding:
+                plant.set_holding_torques(holding)
+            if now != actual or holding:
+                state = plant.switch_brakes(state, now)
+                actual = now
+            record(state, list(tau), list(applied), phase.brakes, actual, measure, ref)
+            if supervisor is not None:
+                supervisor.advance_model(applied, actual)
             try:
-                after = plant.advance(state, applied, dt, phase.brakes)
+                after = plant.advance(state, applied, dt, actual)
                 finite = _isfinite(sum(after.q.tolist()) + sum(after.qd.tolist()))
             except (ValueError, OverflowError, ArithmeticError):  # math.cos(inf) and kin: the state blew up
                 finite = False
             if not finite:
                 stopped = (f"the motion diverged after t = {t:.3f} s from q = {np.round(state.q, 4).tolist()} rad "
                            f"(no torque limit?); brakes engaged, motors off")
-                Q.pop(), QD.pop(), TAU.pop(), BRAKES.pop(), MEASURE.pop(), REFS.pop()
+                for series in (Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REFS):
+                    series.pop()
                 break
             state = after
             k += 1
@@ -220,29 +294,33 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     t = k * dt
     final_brakes = tuple(True for _ in arm.passive) if stopped else plan[-1][1].brakes
     if stopped:
-        state = plant.switch_brakes(state, final_brakes)
+        actual = schedule.brakes(t, final_brakes)
+        state = plant.switch_brakes(state, actual)
         tau, measure, ref = [0.0] * r, nan, None
     else:
-        q_m, qd_m = sensing.measure(state.q, state.qd)
+        q_m, qd_m = sensing.measure(state.q, state.qd, t, schedule)
         ref = reference_of(last_controller, last_cstate, t)
         try:
             tau, after = last_controller.step(last_cstate, t, q_m, qd_m)
             measure = getattr(after, "measure", nan)
-        except DynamicSingularityError as exc:
-            tau, measure = [0.0] * r, exc.measure
-    record(state, list(tau), final_brakes, measure, ref)
+        except (ValueError, ArithmeticError) as exc:
+            tau, measure = [0.0] * r, getattr(exc, "measure", nan)
+    record(state, list(tau), [0.0] * r if stopped else list(tau), final_brakes, actual, measure, ref)
 
+    REF = {name: [] for name in ref_names}
     for entry in REFS:
         values = dict(zip(phase_names[entry[0]], entry[1])) if entry is not None else {}
         for name in ref_names:
             REF[name].append(values.get(name, nan))
     q = np.array(Q)
     tip, orientation = _tip_series(arm, q)
+    rows = len(Q)
     return SimulationResult(
         joints=arm.joints, active=arm.active, passive=arm.passive,
-        t=np.arange(len(Q)) * dt, q=q, qd=np.array(QD), tau=np.array(TAU, dtype=float).reshape(len(Q), r),
-        brakes=np.array(BRAKES, dtype=bool).reshape(len(Q), len(arm.passive)),
+        t=np.arange(rows) * dt, q=q, qd=np.array(QD), tau=np.array(TAU, dtype=float).reshape(rows, r),
+        brakes=np.array(BRAKES, dtype=bool).reshape(rows, len(arm.passive)),
         coordinates=tip, reference={name: np.array(v) for name, v in REF.items()},
         singularity=np.array(MEASURE, dtype=float), phases=tuple(phase_marks), stopped=stopped, dt=dt,
-        orientation=orientation,
+        orientation=orientation, tau_applied=np.array(APPLIED, dtype=float).reshape(rows, r),
+        brakes_actual=np.array(ACTUAL, dtype=bool).reshape(rows, len(arm.passive)), faults=tuple(detected),
     )

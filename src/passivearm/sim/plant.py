@@ -95,6 +95,7 @@ class NativePlant:
         self.substeps = int(substeps)
         self.passive_coulomb = float(passive_coulomb)
         self.holding_torque = float(holding_torque)
+        self.holding = [self.holding_torque] * len(arm.passive)  # per brake [N m]
         self._passive = list(arm.passive)
         self._active = list(arm.active)
         self._coulomb = arm.coulomb
@@ -104,6 +105,15 @@ class NativePlant:
         self._clamped = bool(np.isfinite(self.effort).any())
         self._fast = (isinstance(arm, TwoLinkArm) and self.holding_torque == math.inf
                       and not np.any(self._coulomb[self._active]))
+        self._two_link = self._fast
+
+    def set_holding_torques(self, holding: dict) -> None:
+        """Brakes that hold at most ``holding[position]`` [N m] from now on (a brake-slip fault)."""
+        if not holding:
+            return
+        for index, value in holding.items():
+            self.holding[index] = float(value)
+        self._fast = self._two_link and all(h == math.inf for h in self.holding)
 
     def reset(self, q, qd, brakes) -> PlantState:
         q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
@@ -148,7 +158,7 @@ class NativePlant:
                 u_ = self._torques(u, qd_)
                 for j, _ in slipping:
                     u_ = u_.copy() if u_ is u else u_
-                    u_[j] -= self.holding_torque * np.sign(before[j])
+                    u_[j] -= self.holding[self._passive.index(j)] * np.sign(before[j])
                 return self.arm.forward_dynamics(q_, qd_, u_, held)
 
             k1v, k1a = qd, f(q, qd)
@@ -171,7 +181,7 @@ class NativePlant:
 
     def _update_grip(self, q, qd, u, brakes, locked):
         """Which engaged brakes hold at this instant (finite holding torque)."""
-        if self.holding_torque == math.inf:
+        if all(h == math.inf for h in self.holding):
             return [bool(b) for b in brakes]
         result = []
         for index, (j, on) in enumerate(zip(self._passive, brakes)):
@@ -184,7 +194,7 @@ class NativePlant:
             held = tuple(jj for jj, b in zip(self._passive, brakes) if b)
             qdd = self.arm.forward_dynamics(q, qd, self._torques(u, qd), held)
             reaction = (self.arm.mass_matrix(q) @ qdd + self.arm.bias(q, qd) - self._torques(u, qd))[j]
-            result.append(abs(reaction) <= self.holding_torque)
+            result.append(abs(reaction) <= self.holding[index])
         return result
 
     def _advance_two_link(self, state: PlantState, tau, dt: float) -> PlantState:
@@ -262,6 +272,17 @@ class MujocoPlant:
         if passive_coulomb:
             for j in self._passive:
                 self.model.dof_frictionloss[self._dof[j]] += float(passive_coulomb)
+        self._friction = [float(self.model.dof_frictionloss[self._dof[j]]) for j in self._passive]
+        self.holding = [math.inf] * len(self._passive)
+
+    def set_holding_torques(self, holding: dict) -> None:
+        """Brakes that hold at most ``holding[position]`` [N m] from now on (a brake-slip fault).
+
+        A slipping brake is MuJoCo's dry friction (``frictionloss``) at its holding torque in
+        place of the joint equality.
+        """
+        for index, value in (holding or {}).items():
+            self.holding[index] = float(value)
 
     def _read(self) -> tuple[np.ndarray, np.ndarray]:
         return self.data.qpos[self._qpos].copy(), self.data.qvel[self._dof].copy()
@@ -277,10 +298,12 @@ class MujocoPlant:
     def switch_brakes(self, state: PlantState, brakes) -> PlantState:
         brakes = tuple(bool(b) for b in brakes)
         for index, (j, on) in enumerate(zip(self._passive, brakes)):
+            slips = self.holding[index] != math.inf
             if on and not state.locked[index]:
                 self.model.eq_data[index][:] = 0.0
                 self.model.eq_data[index][0] = self.data.qpos[self._qpos[j]]
-            self.data.eq_active[index] = on
+            self.data.eq_active[index] = on and not slips
+            self.model.dof_frictionloss[self._dof[j]] = self._friction[index] + (self.holding[index] if on and slips else 0.0)
         return PlantState(state.q, state.qd, brakes)
 
     def advance(self, state: PlantState, tau, dt: float, brakes) -> PlantState:
@@ -288,9 +311,14 @@ class MujocoPlant:
             raise ConfigurationError(f"this MuJoCo plant was built for dt = {self.dt} s, got {dt}")
         self.data.ctrl[:] = 0.0
         self.data.ctrl[self._act] = tau
+        warned = int(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
         for _ in range(self.substeps):
             mujoco.mj_step(self.model, self.data)
-        return PlantState(*self._read(), state.locked)
+        q, qd = self._read()
+        if int(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number) != warned:
+            # MuJoCo resets a state whose accelerations blew up; report it as the divergence it is.
+            q, qd = np.full_like(q, np.nan), np.full_like(qd, np.nan)
+        return PlantState(q, qd, state.locked)
 
 
 def make_plant(arm: Arm, *, engine: str = "native", dt: float = 0.002, substeps: int | None = None,

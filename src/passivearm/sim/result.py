@@ -48,6 +48,14 @@ class SimulationResult:
         The tip's orientation as rotation-vector components ``rx``, ``ry``, ``rz`` of ``log3(R)``
         [rad] (on the seed's planar arm only ``rz`` = phi + psi, unwrapped). CSV columns after
         ``singularity``.
+    tau_applied : (N, r) ndarray
+        The torque the motors gave (after the actuator model, the effort limits and any motor
+        fault) [N m]; ``tau`` is what the controller commanded. CSV ``applied_<joint>``.
+    brakes_actual : (N, n - r) ndarray of bool
+        What each brake actually did (a stuck brake differs from its command ``brakes``). CSV
+        ``brake_actual_<joint>``.
+    faults : tuple of FaultRecord
+        The faults the supervisor detected (the run stops at the first).
     """
 
     joints: tuple
@@ -65,20 +73,30 @@ class SimulationResult:
     stopped: str | None
     dt: float
     orientation: dict = dataclasses.field(default_factory=dict)
+    tau_applied: np.ndarray | None = None
+    brakes_actual: np.ndarray | None = None
+    faults: tuple = ()
 
     def __post_init__(self):
-        for name in ("t", "q", "qd", "tau", "brakes", "singularity"):
+        if self.tau_applied is None:
+            object.__setattr__(self, "tau_applied", np.array(self.tau, dtype=float))
+        if self.brakes_actual is None:
+            object.__setattr__(self, "brakes_actual", np.array(self.brakes, dtype=bool))
+        for name in ("t", "q", "qd", "tau", "brakes", "singularity", "tau_applied", "brakes_actual"):
             getattr(self, name).flags.writeable = False
 
     # -- CSV ---------------------------------------------------------------------------------
     @property
     def columns(self) -> list[str]:
         """CSV header: t, q_*, dq_* (every joint), tau_* (active), brake_* (passive), tip position
-        coordinates, ref_*, singularity, then the tip orientation rx, ry, rz."""
+        coordinates, ref_*, singularity, then the tip orientation rx, ry, rz, the applied torques
+        applied_* and the actual brake states brake_actual_*."""
         names = ["t"] + [f"q_{j}" for j in self.joints] + [f"dq_{j}" for j in self.joints]
         names += [f"tau_{self.joints[i]}" for i in self.active] + [f"brake_{self.joints[i]}" for i in self.passive]
         names += list(self.coordinates) + [f"ref_{name}" for name in self.reference] + ["singularity"]
-        return names + list(self.orientation)
+        names += list(self.orientation)
+        names += [f"applied_{self.joints[i]}" for i in self.active] + [f"brake_actual_{self.joints[i]}" for i in self.passive]
+        return names
 
     def table(self) -> np.ndarray:
         """All columns as one (N, len(columns)) float array."""
@@ -86,6 +104,7 @@ class SimulationResult:
         parts += [v[:, None] for v in self.coordinates.values()] + [v[:, None] for v in self.reference.values()]
         parts.append(self.singularity[:, None])
         parts += [v[:, None] for v in self.orientation.values()]
+        parts += [self.tau_applied, self.brakes_actual.astype(float)]
         return np.hstack(parts)
 
     def to_csv(self, path) -> pathlib.Path:
@@ -106,7 +125,8 @@ class SimulationResult:
         names = list(columns)
         joints = tuple(name[2:] for name in names if name.startswith("q_"))
         active = tuple(joints.index(name[4:]) for name in names if name.startswith("tau_"))
-        passive = tuple(joints.index(name[6:]) for name in names if name.startswith("brake_"))
+        passive = tuple(joints.index(name[6:]) for name in names
+                        if name.startswith("brake_") and not name.startswith("brake_actual_"))
         if not joints or "t" not in columns:
             raise ConfigurationError(f"{path}: not a passivearm trajectory (no t and q_<joint> columns)")
 
@@ -123,6 +143,9 @@ class SimulationResult:
             brakes=stack("brake_", passive).astype(bool), coordinates=coordinates, reference=reference,
             singularity=columns.get("singularity", np.full(len(t), np.nan)), phases=((0.0, ""),), stopped=None,
             dt=float(t[1] - t[0]) if len(t) > 1 else 0.0, orientation=orientation,
+            tau_applied=stack("applied_", active) if all(f"applied_{joints[i]}" in columns for i in active) else None,
+            brakes_actual=(stack("brake_actual_", passive).astype(bool)
+                           if all(f"brake_actual_{joints[i]}" in columns for i in passive) else None),
         )
 
     # -- convenience -------------------------------------------------------------------------

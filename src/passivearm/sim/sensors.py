@@ -99,9 +99,13 @@ class Sensing:
         self.previous = None
         self.velocity = None
 
-    def measure(self, q: np.ndarray, qd: np.ndarray):
-        """Measured (q, qd) from the true state, advancing the velocity estimator by one sample."""
-        if self.sensors.ideal:
+    def measure(self, q: np.ndarray, qd: np.ndarray, t: float = 0.0, faults=None):
+        """Measured (q, qd) from the true state, advancing the velocity estimator by one sample.
+
+        ``faults`` (a :class:`~passivearm.sim.faults.FaultSchedule`) acts on the encoder readings
+        at ``t``, before the velocity estimate.
+        """
+        if self.sensors.ideal and not faults:
             return q, qd
         q_m = q
         if self.sensors.position_noise is not None:
@@ -109,7 +113,15 @@ class Sensing:
         if self.quantum is not None:
             safe = np.where(self.quantum > 0, self.quantum, 1.0)
             q_m = np.where(self.quantum > 0, np.round(q_m / safe) * safe, q_m)
+        if faults:
+            q_m, affected = faults.read(t, q_m)
+        else:
+            affected = {}
         if self.sensors.velocity == "exact":
+            if affected:
+                qd = np.array(qd, dtype=float)
+                for j, kind in affected.items():
+                    qd[j] = math.nan if kind == "nan" else 0.0
             return q_m, qd
         if self.previous is None:
             velocity = np.zeros_like(q_m)  # a digital controller starts from rest

@@ -1,0 +1,266 @@
+"""The supervisor: checks every sample of a run and, on a fault, engages every brake and cuts the
+motors on that same sample. The same object serves the simulator and the hardware loop
+(:mod:`passivearm.safety`).
+
+An arm with passive joints is dangerous in a way a fully actuated one is not: when control
+fails, the passive joints swing free unless their brakes engage. Each sample the supervisor
+checks, against thresholds with documented defaults (:class:`Supervision`):
+
+* readings that are not finite;
+* readings that jump further than the joint can move in one sample (a dropout, a glitch);
+* readings outside the joint's position or velocity limits;
+* a braked joint that moves (brake slip or failure);
+* the motion against the controller's model: from the readings of a short window ago, the model
+  driven by the torques applied since predicts where every joint is now; a joint far from its
+  prediction means a frozen encoder, a biased one, a brake that does not release or does not
+  hold, or a motor weaker than assumed;
+* torques that are not finite, or saturated for longer than a set time;
+* the dynamic singularity measure changing sign between two samples (a singular point crossed
+  between the instants the law looked);
+* (on hardware) the loop's period overrun.
+
+A detected fault is a :class:`FaultRecord`: time, kind, joint, value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .errors import ConfigurationError
+from .models.base import Arm
+
+
+@dataclasses.dataclass(frozen=True)
+class FaultRecord:
+    """A fault the supervisor detected.
+
+    Attributes
+    ----------
+    t : float
+        Sample instant [s].
+    kind : str
+        ``"non-finite reading"``, ``"jump"``, ``"position limit"``, ``"velocity limit"``,
+        ``"braked joint moved"``, ``"model mismatch"``, ``"non-finite torque"``,
+        ``"torque saturated"``, ``"singular point crossed"``, ``"period overrun"``.
+    joint : str or None
+        The joint, where one is to blame.
+    value : float
+        The offending value (reading [rad], jump [rad], distance from the model [rad], time [s]...).
+    detail : str
+        One sentence for people.
+    """
+
+    t: float
+    kind: str
+    joint: str | None
+    value: float
+    detail: str
+
+    def __str__(self) -> str:
+        return f"fault at t = {self.t:.3f} s: {self.kind}{f' ({self.joint})' if self.joint else ''}: {self.detail}"
+
+
+@dataclasses.dataclass(frozen=True)
+class Supervision:
+    """Thresholds of the supervisor (all in SI units; ``None`` switches a check off).
+
+    Attributes
+    ----------
+    max_speed : float
+        Speed assumed for joints whose limits state none [rad/s or m/s] (for the jump check).
+    jump_factor : float
+        A reading may move at most ``jump_factor * speed * dt`` in one sample (default 2: twice
+        the joint's fastest).
+    brake_creep : float or None
+        How far a braked joint may move from where its brake engaged [rad] (default 2e-3,
+        above a few encoder counts and MuJoCo's soft brakes).
+    model_window : float or None
+        Length of the model prediction [s] (default 0.1).
+    model_tolerance : float or None
+        Largest distance of a joint from the model's prediction [rad] (default 0.02), plus
+        ``model_relative`` times the joint's predicted travel over the window.
+    model_relative : float
+        The share of the predicted travel a joint may miss (default 0.5: model errors such as an
+        unmodelled payload pass; a frozen encoder or a stuck brake misses all of it).
+    saturation_time : float or None
+        Longest time a torque may stay at its limit [s] (default 0.5).
+    crossing : bool
+        Stop when the singularity measure changes sign between samples (default True).
+    limit_margin : float
+        Readings may pass the position limits by this much before it is a fault [rad] (default 1e-3).
+    period_tolerance : float or None
+        On hardware, the largest overrun of the loop period as a fraction of it (default 0.5).
+    """
+
+    max_speed: float = 50.0
+    jump_factor: float = 2.0
+    brake_creep: float | None = 2e-3
+    model_window: float | None = 0.1
+    model_tolerance: float | None = 0.02
+    model_relative: float = 0.5
+    saturation_time: float | None = 0.5
+    crossing: bool = True
+    limit_margin: float = 1e-3
+    period_tolerance: float | None = 0.5
+
+    def __post_init__(self):
+        for name in ("max_speed", "jump_factor", "brake_creep", "model_window", "model_tolerance", "model_relative",
+                     "saturation_time", "limit_margin", "period_tolerance"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ConfigurationError(f"Supervision.{name} must be a finite non-negative number or None, got {value!r}")
+        if self.max_speed <= 0 or self.jump_factor <= 0:
+            raise ConfigurationError("Supervision.max_speed and jump_factor must be positive")
+
+
+class Supervisor:
+    """Watches one run sample by sample (see the module docstring). Not thread-safe: one per run.
+
+    Parameters
+    ----------
+    arm : Arm
+        The controller's model (limits, dynamics for the prediction).
+    dt : float
+        Sample period [s].
+    supervision : Supervision
+        Thresholds.
+    """
+
+    def __init__(self, arm: Arm, dt: float, supervision: Supervision = Supervision()):
+        self.arm, self.dt, self.config = arm, float(dt), supervision
+        limits = arm.limits
+        speed = np.where(np.isfinite(limits.velocity), limits.velocity, supervision.max_speed)
+        self._max_step = supervision.jump_factor * speed * self.dt
+        self._lower, self._upper = limits.lower - supervision.limit_margin, limits.upper + supervision.limit_margin
+        self._velocity = limits.velocity * (1.0 + 0.05)  # a differenced reading overshoots a little
+        self._effort = limits.effort[list(arm.active)]
+        self._passive = list(arm.passive)
+        self._window = None if supervision.model_window is None else max(1, round(supervision.model_window / self.dt))
+        self.previous = None
+        self._anchor = {}          # passive position -> reading where its brake engaged
+        self._prediction = None    # (q, qd) of the model, and samples since it was synchronised
+        self._since = 0
+        self._saturated = 0.0
+        self._measure = math.nan
+
+    def _fault(self, t, kind, joint, value, detail) -> FaultRecord:
+        return FaultRecord(float(t), kind, None if joint is None else self.arm.joints[joint], float(value), detail)
+
+    def check_reading(self, t: float, q, qd, brakes) -> FaultRecord | None:
+        """Checks of the readings at ``t`` (before the controller runs); the fault, or None."""
+        q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        bad = np.flatnonzero(~(np.isfinite(q) & np.isfinite(qd)))
+        if bad.size:
+            j = int(bad[0])
+            return self._fault(t, "non-finite reading", j, q[j] if not np.isfinite(q[j]) else qd[j],
+                               f"the encoder of {self.arm.joints[j]} reads {q[j]} rad, velocity {qd[j]}")
+        if self.previous is not None:
+            jump = np.abs(q - self.previous[0])
+            over = np.flatnonzero(jump > self._max_step)
+            if over.size:
+                j = int(over[0])
+                return self._fault(t, "jump", j, jump[j], f"the reading of {self.arm.joints[j]} jumped {jump[j]:.4g} rad "
+                                   f"in one sample (at most {self._max_step[j]:.3g} possible): dropout or glitch")
+        outside = np.flatnonzero((q < self._lower) | (q > self._upper))
+        if outside.size:
+            j = int(outside[0])
+            return self._fault(t, "position limit", j, q[j], f"{self.arm.joints[j]} reads {q[j]:.4g}, outside "
+                               f"[{self.arm.limits.lower[j]:.4g}, {self.arm.limits.upper[j]:.4g}]")
+        fast = np.flatnonzero(np.abs(qd) > self._velocity)
+        if fast.size:
+            j = int(fast[0])
+            return self._fault(t, "velocity limit", j, qd[j], f"{self.arm.joints[j]} moves at {qd[j]:.4g}, beyond "
+                               f"its limit {self.arm.limits.velocity[j]:.4g}")
+        fault = self._check_brakes(t, q, brakes) or self._check_model(t, q, qd, brakes)
+        self.previous = (q.copy(), qd.copy())
+        return fault
+
+    def _check_brakes(self, t, q, brakes):
+        creep = self.config.brake_creep
+        for index, (j, on) in enumerate(zip(self._passive, brakes)):
+            if not on:
+                self._anchor.pop(index, None)
+                continue
+            anchor = self._anchor.setdefault(index, q[j])
+            if creep is not None and abs(q[j] - anchor) > creep:
+                return self._fault(t, "braked joint moved", j, q[j] - anchor,
+                                   f"{self.arm.joints[j]} moved {q[j] - anchor:+.4g} rad with its brake engaged "
+                                   f"(more than {creep:g}): brake slipping or not engaged")
+        return None
+
+    def _check_model(self, t, q, qd, brakes):
+        tolerance = self.config.model_tolerance
+        if self._window is None or tolerance is None:
+            return None
+        if self._prediction is None or self._since >= self._window:
+            self._prediction, self._since, self._synced = (q.copy(), qd.copy()), 0, q.copy()
+            return None
+        distance = np.abs(q - self._prediction[0])
+        allowed = tolerance + self.config.model_relative * np.abs(self._prediction[0] - self._synced)
+        far = np.flatnonzero(distance > allowed)
+        if far.size:
+            j = int(far[0])
+            return self._fault(t, "model mismatch", j, q[j] - self._prediction[0][j],
+                               f"{self.arm.joints[j]} reads {q[j]:.4g} rad where the model, driven by the applied "
+                               f"torques for {self._since * self.dt:.3f} s, predicts {self._prediction[0][j]:.4g}: "
+                               f"a frozen or biased encoder, a brake that does not release or hold, or a motor "
+                               f"weaker than assumed")
+        return None
+
+    def advance_model(self, tau, brakes) -> None:
+        """Move the model's prediction one sample on with the torques applied (call after the step)."""
+        if self._prediction is None or self._window is None:
+            return
+        q, qd = self._prediction
+        u = np.zeros(self.arm.n)
+        u[list(self.arm.active)] = tau
+        held = tuple(j for j, on in zip(self._passive, brakes) if on)
+        qd = qd.copy()
+        qd[list(held)] = 0.0
+        try:  # semi-implicit Euler: the prediction is a check, good to a small fraction of a window
+            qdd = self.arm.forward_dynamics(q, qd, u - self.arm.coulomb * np.tanh(qd / 1e-3), held)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+            self._prediction = None
+            return
+        qd = qd + self.dt * qdd
+        self._prediction = (q + self.dt * qd, qd)
+        self._since += 1
+
+    def check_command(self, t: float, tau, measure: float) -> FaultRecord | None:
+        """Checks of the controller's output at ``t``: torques and the singularity measure."""
+        tau = np.asarray(tau, dtype=float)
+        bad = np.flatnonzero(~np.isfinite(tau))
+        if bad.size:
+            j = self.arm.active[int(bad[0])]
+            return self._fault(t, "non-finite torque", j, tau[bad[0]], f"the controller asked {tau[bad[0]]} N m of "
+                               f"{self.arm.joints[j]}")
+        if self.config.saturation_time is not None and np.isfinite(self._effort).any():
+            if np.any(np.abs(tau) >= self._effort * (1.0 - 1e-9)):
+                self._saturated += self.dt
+                if self._saturated > self.config.saturation_time:
+                    k = int(np.argmax(np.abs(tau) / self._effort))
+                    j = self.arm.active[k]
+                    return self._fault(t, "torque saturated", j, self._saturated,
+                                       f"{self.arm.joints[j]} has been at its torque limit {self._effort[k]:.4g} N m "
+                                       f"for {self._saturated:.3f} s (more than {self.config.saturation_time:g})")
+            else:
+                self._saturated = 0.0
+        if self.config.crossing and math.isfinite(measure):
+            previous, self._measure = self._measure, measure
+            if math.isfinite(previous) and previous * measure < 0.0:
+                return self._fault(t, "singular point crossed", None, measure,
+                                   f"the singularity measure changed sign between samples ({previous:.3g} to "
+                                   f"{measure:.3g}): a dynamic singular point was crossed")
+        elif not math.isfinite(measure):
+            self._measure = math.nan
+        return None
+
+    def reset_phase(self) -> None:
+        """At a mode switch the measure of a new controlled set starts afresh."""
+        self._measure = math.nan
+        self._saturated = 0.0
