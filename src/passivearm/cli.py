@@ -170,6 +170,9 @@ def _start(args, arm) -> np.ndarray:
 def _stopped(result) -> int:
     """Exit status of a finished run: 0, or 3 with the reason on stderr when it stopped early."""
     if result.stopped:
+        if result.faults:
+            print(f"  detected: {result.faults[0].kind} of {result.faults[0].joint or 'the arm'} at "
+                  f"t = {result.faults[0].t:.3f} s (value {result.faults[0].value:.4g})")
         print(f"passivearm: stopped: {result.stopped}", file=sys.stderr)
         return 3
     return 0
@@ -219,7 +222,7 @@ def _step(args) -> int:
     out = _out_dir(args.out)
     run = step_scenario(args.controlled, args.target, duration=args.duration, lam=args.lam, payload=args.payload,
                         variant=VARIANTS["realistic" if args.realistic else "ideal"], engine=args.engine,
-                        elbow=args.elbow, seed=args.seed)
+                        elbow=args.elbow, seed=args.seed, faults=args.fault)
     _summary(run)
     _write_run(run, out, "step.png", args.gif)
     return _stopped(run.result)
@@ -231,7 +234,7 @@ def _track(args) -> int:
     out = _out_dir(args.out)
     run = track_scenario(args.controlled, amplitude=args.amplitude, rise=args.rise, duration=args.duration,
                          lam=args.lam, payload=args.payload, variant=VARIANTS["realistic" if args.realistic else "ideal"],
-                         engine=args.engine, elbow=args.elbow, seed=args.seed)
+                         engine=args.engine, elbow=args.elbow, seed=args.seed, faults=args.fault)
     _summary(run)
     _write_run(run, out, "track.png", args.gif)
     return _stopped(run.result)
@@ -262,7 +265,7 @@ def _ptp(args) -> int:
             extra = (f"; predicted min |singularity| {period.predicted_min_singularity:.3f}, "
                      f"peak torque {period.predicted_peak_torque:.2f} N m")
         print(f"  {period.label}: up to {period.duration:.2f} s{extra}")
-    run = run_plan(plan, variant=variant, payload=args.payload, engine=args.engine, seed=args.seed)
+    run = run_plan(plan, variant=variant, payload=args.payload, engine=args.engine, seed=args.seed, faults=args.fault)
     if run.result.stopped:
         print(f"STOPPED: {run.result.stopped}")
     print(f"  passive error {run.passive_error:.3g} rad, active error {run.active_error:.3g} rad, "
@@ -452,7 +455,8 @@ def _move(args) -> int:
     elif args.to_quat is not None:
         orientation = rotation_from_quaternion(*args.to_quat, name="--to-quat")
     run = move_scenario(arm, args.controlled, args.to or [], start=q0, orientation=orientation, duration=args.duration,
-                        hold=args.hold, lam=args.lam, guard=args.guard, payload=args.payload, engine=args.engine)
+                        hold=args.hold, lam=args.lam, guard=args.guard, payload=args.payload, engine=args.engine,
+                        faults=args.fault)
     print(f"{arm.source}: {', '.join(run.controlled)} from {np.round(run.start, 5).tolist()} to {list(run.goal)} "
           f"in {args.duration:g} s, passive {', '.join(arm.joints[j] for j in arm.passive)} free ({args.engine})")
     result = run.result
@@ -468,6 +472,22 @@ def _move(args) -> int:
     return _stopped(result)
 
 
+def _fault(text: str):
+    from .sim.faults import parse_fault
+
+    try:
+        return parse_fault(text)
+    except PassiveArmError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _fault_option(p) -> None:
+    from .sim.faults import FAULT_KINDS
+
+    p.add_argument("--fault", action="append", type=_fault, default=[], metavar="KIND[=V][:JOINT]@T",
+                   help=f"inject a fault at T seconds (repeatable); kinds: {', '.join(FAULT_KINDS)}")
+
+
 def _run_options(p, *, duration: float) -> None:
     p.add_argument("--controlled", choices=("x", "y"), required=True, help="the controlled tip coordinate")
     p.add_argument("--duration", type=_nonnegative, default=duration, help=f"run length [s] (default {duration:g})")
@@ -479,6 +499,7 @@ def _run_options(p, *, duration: float) -> None:
     p.add_argument("--seed", type=int, default=0, help="noise seed of the realistic variant")
     p.add_argument("--out", default="results/run", help="output folder (default results/run)")
     p.add_argument("--gif", action="store_true", help="also write an animation, motion.gif")
+    _fault_option(p)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -530,6 +551,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="start joint positions of the URDF arm [rad] (default zero where the limits allow, else mid-range)")
     p.add_argument("--drive", nargs="+", metavar="JOINT",
                    help="active joints that drive the passive ones (default: the planner's choice by singularity margin)")
+    _fault_option(p)
     p.set_defaults(run=_ptp)
 
     p = commands.add_parser("reproduce", help="every experiment of the seed: figures, metrics.json, report.html")
@@ -559,6 +581,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--guard", type=_positive, default=1e-3, help="stop below this |singularity measure| (default 1e-3)")
     p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine")
+    _fault_option(p)
     p.add_argument("--out", default="results/move", help="output folder")
     p.set_defaults(run=_move)
 

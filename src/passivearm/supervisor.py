@@ -74,6 +74,9 @@ class Supervision:
     jump_factor : float
         A reading may move at most ``jump_factor * speed * dt`` in one sample (default 2: twice
         the joint's fastest).
+    step_tolerance : float or None
+        A reading may move at most this much [rad] more in one sample than its previous velocity
+        reading explains (default 0.01: a step in the reading, such as a bias or a dropout).
     brake_creep : float or None
         How far a braked joint may move from where its brake engaged [rad] (default 2e-3,
         above a few encoder counts and MuJoCo's soft brakes).
@@ -97,6 +100,7 @@ class Supervision:
 
     max_speed: float = 50.0
     jump_factor: float = 2.0
+    step_tolerance: float | None = 0.01
     brake_creep: float | None = 2e-3
     model_window: float | None = 0.1
     model_tolerance: float | None = 0.02
@@ -107,7 +111,7 @@ class Supervision:
     period_tolerance: float | None = 0.5
 
     def __post_init__(self):
-        for name in ("max_speed", "jump_factor", "brake_creep", "model_window", "model_tolerance", "model_relative",
+        for name in ("max_speed", "jump_factor", "step_tolerance", "brake_creep", "model_window", "model_tolerance", "model_relative",
                      "saturation_time", "limit_margin", "period_tolerance"):
             value = getattr(self, name)
             if value is None:
@@ -166,6 +170,16 @@ class Supervisor:
                 j = int(over[0])
                 return self._fault(t, "jump", j, jump[j], f"the reading of {self.arm.joints[j]} jumped {jump[j]:.4g} rad "
                                    f"in one sample (at most {self._max_step[j]:.3g} possible): dropout or glitch")
+            tolerance = self.config.step_tolerance
+            if tolerance is not None:
+                unexplained = np.abs(q - self.previous[0] - self.dt * self.previous[1])
+                over = np.flatnonzero(unexplained > tolerance)
+                if over.size:
+                    j = int(over[0])
+                    return self._fault(t, "jump", j, unexplained[j],
+                                       f"the reading of {self.arm.joints[j]} moved {q[j] - self.previous[0][j]:+.4g} rad "
+                                       f"in one sample, {unexplained[j]:.4g} rad more than its velocity explains: a "
+                                       f"step in the reading (bias, dropout, glitch)")
         outside = np.flatnonzero((q < self._lower) | (q > self._upper))
         if outside.size:
             j = int(outside[0])

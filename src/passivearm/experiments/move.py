@@ -75,7 +75,7 @@ def _saturation(arm: Arm, result: SimulationResult):
 
 def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, duration: float = 1.0,
                   hold: float = 0.5, lam: float = 8.0, guard: float = 1e-3, payload: float = 0.0,
-                  engine: str = "native", torque_limit=None) -> MoveRun:
+                  engine: str = "native", torque_limit=None, faults=()) -> MoveRun:
     """Move ``controlled`` from rest at ``start`` to ``goal`` along a quintic, passive joints free.
 
     Controlled rotation rows (``"rx"``, ``"ry"``, ``"rz"``) follow the tip's orientation from the
@@ -116,6 +116,8 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, d
         ``"native"`` or ``"mujoco"``.
     torque_limit : float or (r,) array_like, optional
         Default the active joints' effort.
+    faults : sequence of Fault or str
+        Faults injected into the run on the plant (not into the pre-simulation).
 
     Returns
     -------
@@ -181,6 +183,6 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, d
     if saturated:
         raise ConfigurationError(f"refused: on the controller's model {saturated}")
     plant_arm = arm.with_payload(payload) if payload else arm
-    result = simulate(make_plant(plant_arm, engine=engine, dt=DT), phases, start, dt=DT)
+    result = simulate(make_plant(plant_arm, engine=engine, dt=DT), phases, start, dt=DT, faults=faults)
     return MoveRun(coords.names, tuple(values.tolist()), tuple(goal_values), predicted, result,
                    None if not rotations else R1)

@@ -64,12 +64,14 @@ def make_arm_ptp_plan(arm, q0, goal, *, variant: Variant = IDEAL, lam: float = 1
 
 
 def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, engine: str = "native",
-             seed: int = 0) -> PTPRun:
-    """Simulate ``plan`` on its arm (with an unmodelled ``payload`` [kg] at the tip) under ``variant``."""
+             seed: int = 0, faults=()) -> PTPRun:
+    """Simulate ``plan`` on its arm (with an unmodelled ``payload`` [kg] at the tip) under ``variant``,
+    with ``faults`` injected."""
     variant = variant_for(plan.arm, variant)
     arm = plan.arm.with_payload(payload) if payload else plan.arm
     plant = make_plant(arm, engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
-    result = simulate(plant, plan.phases(), plan.q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed)
+    result = simulate(plant, plan.phases(), plan.q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed,
+                      faults=faults)
     errors = ptp_errors(plan, result)
     return PTPRun(plan, result, errors["passive_error"], errors["active_error"], errors["brakes_on"])
 

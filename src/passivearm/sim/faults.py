@@ -13,7 +13,7 @@ kind                      what happens                                          
 ``dropout``               the encoder reads a constant                            [rad], 0
 ``freeze``                the encoder keeps its last reading                      --
 ``spike``                 one reading is off by VALUE                             [rad], 0.5
-``bias``                  every reading is off by VALUE                           [rad], 0.01
+``bias``                  every reading is off by VALUE                           [rad], 0.05
 ``weak-motor``            the motor gives VALUE times the commanded torque        0..1, 0.5
 ``dead-motor``            the motor gives no torque                               --
 ``brake-stuck-off``       the brake does not engage when commanded                --
@@ -40,7 +40,7 @@ MOTOR_FAULTS = ("weak-motor", "dead-motor")
 BRAKE_FAULTS = ("brake-stuck-off", "brake-stuck-on", "brake-slip")
 FAULT_KINDS = SENSOR_FAULTS + MOTOR_FAULTS + BRAKE_FAULTS
 #: Default VALUE of the kinds that take one.
-DEFAULT_VALUES = {"dropout": 0.0, "spike": 0.5, "bias": 0.01, "weak-motor": 0.5, "brake-slip": 0.5}
+DEFAULT_VALUES = {"dropout": 0.0, "spike": 0.5, "bias": 0.05, "weak-motor": 0.5, "brake-slip": 0.5}
 
 
 @dataclasses.dataclass(frozen=True)

@@ -176,7 +176,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     phase_marks = []
     stopped, detected = None, []
     actual = schedule.brakes(0.0, plan[0][1].brakes)
-    plant.set_holding_torques(schedule.holding(0.0))
+    last_holding = schedule.holding(0.0)
+    plant.set_holding_torques(last_holding)
     state = plant.reset(q0, qd0, actual)
     k = 0
     r = len(arm.active)
@@ -255,20 +256,23 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 stopped = (f"the controller asked a non-finite torque at t = {t:.3f} s ({list(tau)}); "
                            f"brakes engaged, motors off")
                 break
-            applied = sensing.actuate(tau)
+            intended = sensing.actuate(tau)
             if clamp:  # the motors give at most their effort (the plant clamps the same way)
-                applied = np.clip(applied, -effort, effort)
-            applied = schedule.torques(t, applied) if schedule else list(applied)
+                intended = np.clip(intended, -effort, effort)
+            # What the motors give (a motor fault changes it); the supervisor knows only `intended`.
+            applied = schedule.torques(t, intended) if schedule else list(intended)
             now = schedule.brakes(t, phase.brakes)
             holding = schedule.holding(t)
-            if holding:
+            if holding != last_holding:  # a brake starts to slip: the plant learns its holding torque once
                 plant.set_holding_torques(holding)
-            if now != actual or holding:
+                last_holding = holding
                 state = plant.switch_brakes(state, now)
-                actual = now
+            elif now != actual:
+                state = plant.switch_brakes(state, now)
+            actual = now
             record(state, list(tau), list(applied), phase.brakes, actual, measure, ref)
             if supervisor is not None:
-                supervisor.advance_model(applied, actual)
+                supervisor.advance_model(intended, phase.brakes)
             try:
                 after = plant.advance(state, applied, dt, actual)
                 finite = _isfinite(sum(after.q.tolist()) + sum(after.qd.tolist()))

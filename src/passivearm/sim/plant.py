@@ -158,7 +158,10 @@ class NativePlant:
                 u_ = self._torques(u, qd_)
                 for j, _ in slipping:
                     u_ = u_.copy() if u_ is u else u_
-                    u_[j] -= self.holding[self._passive.index(j)] * np.sign(before[j])
+                    # Kinetic brake torque against the slip: its direction is the velocity's (at the
+                    # step's start, or within it for a joint that starts slipping from rest).
+                    direction = np.sign(before[j]) or np.sign(qd_[j])
+                    u_[j] -= self.holding[self._passive.index(j)] * direction
                 return self.arm.forward_dynamics(q_, qd_, u_, held)
 
             k1v, k1a = qd, f(q, qd)
@@ -171,7 +174,7 @@ class NativePlant:
             q = q + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
             qd = qd + h / 6.0 * (k1a + 2 * k2a + 2 * k3a + k4a)
             for index, (j, _) in enumerate(slipping):
-                if np.sign(qd[j]) != np.sign(before[j]):  # the slip stopped within the step
+                if before[j] != 0.0 and np.sign(qd[j]) != np.sign(before[j]):  # the slip stopped within the step
                     qd = qd.copy()
                     qd[j] = 0.0
             if held:
