@@ -72,11 +72,12 @@ class Supervision:
     max_speed : float
         Speed assumed for joints whose limits state none [rad/s or m/s] (for the jump check).
     jump_factor : float
-        A reading may move at most ``jump_factor * speed * dt`` in one sample (default 2: twice
-        the joint's fastest).
+        Without ``step_tolerance``: a reading may move at most ``jump_factor * speed * dt`` in one
+        sample (twice the joint's fastest by default).
     step_tolerance : float or None
-        A reading may move at most this much [rad] more in one sample than its previous velocity
-        reading explains (default 0.01: a step in the reading, such as a bias or a dropout).
+        A reading may move at most this much [rad] more in one sample than its previous reading,
+        velocity and the model's acceleration under the commanded torque explain (default 0.01:
+        a step in the reading, such as a bias, a dropout or a spike).
     brake_creep : float or None
         How far a braked joint may move from where its brake engaged [rad] (default 2e-3,
         above a few encoder counts and MuJoCo's soft brakes).
@@ -151,6 +152,7 @@ class Supervisor:
         self._since = 0
         self._saturated = 0.0
         self._measure = math.nan
+        self._step_qdd = np.zeros(arm.n)
 
     def _fault(self, t, kind, joint, value, detail) -> FaultRecord:
         return FaultRecord(float(t), kind, None if joint is None else self.arm.joints[joint], float(value), detail)
@@ -163,23 +165,25 @@ class Supervisor:
             j = int(bad[0])
             return self._fault(t, "non-finite reading", j, q[j] if not np.isfinite(q[j]) else qd[j],
                                f"the encoder of {self.arm.joints[j]} reads {q[j]} rad, velocity {qd[j]}")
-        if self.previous is not None:
+        if self.previous is not None and self.config.step_tolerance is None:
             jump = np.abs(q - self.previous[0])
             over = np.flatnonzero(jump > self._max_step)
             if over.size:
                 j = int(over[0])
                 return self._fault(t, "jump", j, jump[j], f"the reading of {self.arm.joints[j]} jumped {jump[j]:.4g} rad "
                                    f"in one sample (at most {self._max_step[j]:.3g} possible): dropout or glitch")
-            tolerance = self.config.step_tolerance
-            if tolerance is not None:
-                unexplained = np.abs(q - self.previous[0] - self.dt * self.previous[1])
-                over = np.flatnonzero(unexplained > tolerance)
-                if over.size:
-                    j = int(over[0])
-                    return self._fault(t, "jump", j, unexplained[j],
-                                       f"the reading of {self.arm.joints[j]} moved {q[j] - self.previous[0][j]:+.4g} rad "
-                                       f"in one sample, {unexplained[j]:.4g} rad more than its velocity explains: a "
-                                       f"step in the reading (bias, dropout, glitch)")
+        if self.previous is not None and self.config.step_tolerance is not None:
+            # One sample on from the previous reading with the model's acceleration under the
+            # torque commanded then: what a sound encoder can read now.
+            expected = self.previous[0] + self.dt * self.previous[1] + 0.5 * self.dt ** 2 * self._step_qdd
+            unexplained = np.abs(q - expected)
+            over = np.flatnonzero(unexplained > self.config.step_tolerance)
+            if over.size:
+                j = int(over[0])
+                return self._fault(t, "jump", j, unexplained[j],
+                                   f"the reading of {self.arm.joints[j]} moved {q[j] - self.previous[0][j]:+.4g} rad "
+                                   f"in one sample, {unexplained[j]:.4g} rad more than its velocity and the model's "
+                                   f"acceleration explain: a step in the reading (bias, dropout, glitch)")
         outside = np.flatnonzero((q < self._lower) | (q > self._upper))
         if outside.size:
             j = int(outside[0])
@@ -227,13 +231,22 @@ class Supervisor:
         return None
 
     def advance_model(self, tau, brakes) -> None:
-        """Move the model's prediction one sample on with the torques applied (call after the step)."""
-        if self._prediction is None or self._window is None:
-            return
-        q, qd = self._prediction
+        """Move the model's predictions one sample on with the torques commanded (call after the step)."""
         u = np.zeros(self.arm.n)
         u[list(self.arm.active)] = tau
         held = tuple(j for j, on in zip(self._passive, brakes) if on)
+        self._step_qdd = np.zeros(self.arm.n)
+        if self.previous is not None and self.config.step_tolerance is not None:
+            q, qd = self.previous
+            qd = qd.copy()
+            qd[list(held)] = 0.0
+            try:
+                self._step_qdd = self.arm.forward_dynamics(q, qd, u - self.arm.coulomb * np.tanh(qd / 1e-3), held)
+            except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+                self._step_qdd = np.zeros(self.arm.n)
+        if self._prediction is None or self._window is None:
+            return
+        q, qd = self._prediction
         qd = qd.copy()
         qd[list(held)] = 0.0
         try:  # semi-implicit Euler: the prediction is a check, good to a small fraction of a window
