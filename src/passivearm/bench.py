@@ -62,8 +62,9 @@ def coupling_six_joint() -> dict:
     return {"coupling_torque_s": ours, "unavoidable_s": floor, "ratio": ours / floor, "target": "<= 2"}
 
 
-def closed_loop(engine: str) -> float:
-    """Seconds for a 10 s closed loop at 2 ms (5000 control steps) on the seed's arm."""
+def closed_loop(engine: str, supervised: bool = True) -> float:
+    """Seconds for a 10 s closed loop at 2 ms (5000 control steps) on the seed's arm, with the
+    default supervisor or without one."""
     from .control import OperationalController, triple_pole_gains
     from .experiments.scenarios import seed_start
     from .plan import Step
@@ -73,18 +74,21 @@ def closed_loop(engine: str) -> float:
     controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0))
     plant = make_plant(arm, engine=engine)
     start = time.perf_counter()
-    result = simulate(plant, [Phase(10.0, controller, (False,), "y controlled")], seed_start(arm))
+    options = {} if supervised else {"supervision": None}
+    result = simulate(plant, [Phase(10.0, controller, (False,), "y controlled")], seed_start(arm), **options)
     elapsed = time.perf_counter() - start
     assert len(result.t) == 5001
     return elapsed
 
 
 def loop() -> dict:
-    """The closed loop on the native engine and on MuJoCo, best of three each."""
+    """The closed loop on the native engine and on MuJoCo (supervised), and native unsupervised; best of three each."""
     closed_loop("native"), closed_loop("mujoco")  # warm up
     native = min(closed_loop("native") for _ in range(3))
+    bare = min(closed_loop("native", supervised=False) for _ in range(3))
     mujoco = min(closed_loop("mujoco") for _ in range(3))
-    return {"native_s": native, "mujoco_s": mujoco, "ratio": native / mujoco, "target": "native < 0.25 s, ratio <= 1"}
+    return {"native_s": native, "unsupervised_s": bare, "mujoco_s": mujoco, "ratio": native / mujoco,
+            "supervision_ratio": native / bare, "target": "native < 0.25 s, ratio <= 1"}
 
 
 def ptp_repeatability_time(runs: int = 100, workers: int = 2) -> dict:
@@ -113,8 +117,9 @@ def _coupling_lines() -> list[str]:
 
 def _loop_lines() -> list[str]:
     closed = loop()
-    return [f"10 s closed loop, 5000 steps: native {closed['native_s']:.3f} s (target < 0.25 s), MuJoCo "
-            f"{closed['mujoco_s']:.3f} s; native/MuJoCo = {closed['ratio']:.2f} (target <= 1)"]
+    return [f"10 s closed loop, 5000 steps: native {closed['native_s']:.3f} s supervised, "
+            f"{closed['unsupervised_s']:.3f} s without the supervisor (x{closed['supervision_ratio']:.2f}; target < 0.25 s), "
+            f"MuJoCo {closed['mujoco_s']:.3f} s supervised; native/MuJoCo = {closed['ratio']:.2f} (target <= 1)"]
 
 
 def _ptp_lines() -> list[str]:

@@ -144,6 +144,10 @@ class Supervisor:
         self._lower, self._upper = limits.lower - supervision.limit_margin, limits.upper + supervision.limit_margin
         self._velocity = limits.velocity * (1.0 + 0.05)  # a differenced reading overshoots a little
         self._effort = limits.effort[list(arm.active)]
+        self._watch_position = bool(np.isfinite(self._lower).any() or np.isfinite(self._upper).any())
+        self._watch_velocity = bool(np.isfinite(self._velocity).any())
+        self._coulomb = arm.coulomb if np.any(arm.coulomb) else None
+        self._active_list = list(arm.active)
         self._passive = list(arm.passive)
         self._window = None if supervision.model_window is None else max(1, round(supervision.model_window / self.dt))
         self.previous = None
@@ -160,9 +164,8 @@ class Supervisor:
     def check_reading(self, t: float, q, qd, brakes) -> FaultRecord | None:
         """Checks of the readings at ``t`` (before the controller runs); the fault, or None."""
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
-        bad = np.flatnonzero(~(np.isfinite(q) & np.isfinite(qd)))
-        if bad.size:
-            j = int(bad[0])
+        if not math.isfinite(sum(q.tolist()) + sum(qd.tolist())):  # cheap for a few joints
+            j = int(np.flatnonzero(~(np.isfinite(q) & np.isfinite(qd)))[0])
             return self._fault(t, "non-finite reading", j, q[j] if not np.isfinite(q[j]) else qd[j],
                                f"the encoder of {self.arm.joints[j]} reads {q[j]} rad, velocity {qd[j]}")
         if self.previous is not None and self.config.step_tolerance is None:
@@ -177,21 +180,20 @@ class Supervisor:
             # torque commanded then: what a sound encoder can read now.
             expected = self.previous[0] + self.dt * self.previous[1] + 0.5 * self.dt ** 2 * self._step_qdd
             unexplained = np.abs(q - expected)
-            over = np.flatnonzero(unexplained > self.config.step_tolerance)
-            if over.size:
-                j = int(over[0])
+            if unexplained.max() > self.config.step_tolerance:
+                j = int(np.argmax(unexplained > self.config.step_tolerance))
                 return self._fault(t, "jump", j, unexplained[j],
                                    f"the reading of {self.arm.joints[j]} moved {q[j] - self.previous[0][j]:+.4g} rad "
                                    f"in one sample, {unexplained[j]:.4g} rad more than its velocity and the model's "
                                    f"acceleration explain: a step in the reading (bias, dropout, glitch)")
-        outside = np.flatnonzero((q < self._lower) | (q > self._upper))
-        if outside.size:
-            j = int(outside[0])
+        outside = ((q < self._lower) | (q > self._upper)) if self._watch_position else None
+        if outside is not None and outside.any():
+            j = int(np.argmax(outside))
             return self._fault(t, "position limit", j, q[j], f"{self.arm.joints[j]} reads {q[j]:.4g}, outside "
                                f"[{self.arm.limits.lower[j]:.4g}, {self.arm.limits.upper[j]:.4g}]")
-        fast = np.flatnonzero(np.abs(qd) > self._velocity)
-        if fast.size:
-            j = int(fast[0])
+        fast = (np.abs(qd) > self._velocity) if self._watch_velocity else None
+        if fast is not None and fast.any():
+            j = int(np.argmax(fast))
             return self._fault(t, "velocity limit", j, qd[j], f"{self.arm.joints[j]} moves at {qd[j]:.4g}, beyond "
                                f"its limit {self.arm.limits.velocity[j]:.4g}")
         fault = self._check_brakes(t, q, brakes) or self._check_model(t, q, qd, brakes)
@@ -220,9 +222,9 @@ class Supervisor:
             return None
         distance = np.abs(q - self._prediction[0])
         allowed = tolerance + self.config.model_relative * np.abs(self._prediction[0] - self._synced)
-        far = np.flatnonzero(distance > allowed)
-        if far.size:
-            j = int(far[0])
+        far = distance > allowed
+        if far.any():
+            j = int(np.argmax(far))
             return self._fault(t, "model mismatch", j, q[j] - self._prediction[0][j],
                                f"{self.arm.joints[j]} reads {q[j]:.4g} rad where the model, driven by the applied "
                                f"torques for {self._since * self.dt:.3f} s, predicts {self._prediction[0][j]:.4g}: "
@@ -231,32 +233,44 @@ class Supervisor:
         return None
 
     def advance_model(self, tau, brakes) -> None:
-        """Move the model's predictions one sample on with the torques commanded (call after the step)."""
+        """Move the model's predictions one sample on with the torques commanded (call after the step).
+
+        One forward-dynamics evaluation a sample, at the latest reading: the one-sample check uses
+        it as is, the window's prediction integrates it (semi-implicit Euler; a check, good to a
+        fraction of a window). A reading that stays where the commanded torques would move the
+        model, or that moves where they would not, separates from the prediction.
+        """
+        if self.previous is None:
+            return
         u = np.zeros(self.arm.n)
-        u[list(self.arm.active)] = tau
+        u[self._active_list] = tau
         held = tuple(j for j, on in zip(self._passive, brakes) if on)
-        self._step_qdd = np.zeros(self.arm.n)
-        if self.previous is not None and self.config.step_tolerance is not None:
-            q, qd = self.previous
-            qd = qd.copy()
-            qd[list(held)] = 0.0
-            try:
-                self._step_qdd = self.arm.forward_dynamics(q, qd, u - self.arm.coulomb * np.tanh(qd / 1e-3), held)
-            except (ValueError, ArithmeticError, np.linalg.LinAlgError):
-                self._step_qdd = np.zeros(self.arm.n)
+        qdd = self._acceleration(*self.previous, u, held)
+        if qdd is None:
+            self._step_qdd = np.zeros(self.arm.n)
+            self._prediction = None
+            return
+        self._step_qdd = qdd
         if self._prediction is None or self._window is None:
             return
         q, qd = self._prediction
-        qd = qd.copy()
-        qd[list(held)] = 0.0
-        try:  # semi-implicit Euler: the prediction is a check, good to a small fraction of a window
-            qdd = self.arm.forward_dynamics(q, qd, u - self.arm.coulomb * np.tanh(qd / 1e-3), held)
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError):
-            self._prediction = None
-            return
         qd = qd + self.dt * qdd
+        if held:
+            qd[list(held)] = 0.0
         self._prediction = (q + self.dt * qd, qd)
         self._since += 1
+
+    def _acceleration(self, q, qd, u, held):
+        """The model's joint accelerations (its Coulomb friction included), or None if it fails."""
+        if held:
+            qd = qd.copy()
+            qd[list(held)] = 0.0
+        if self._coulomb is not None:
+            u = u - self._coulomb * np.tanh(qd / 1e-3)
+        try:
+            return self.arm.forward_dynamics(q, qd, u, held)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+            return None
 
     def check_command(self, t: float, tau, measure: float) -> FaultRecord | None:
         """Checks of the controller's output at ``t``: torques and the singularity measure."""

@@ -152,6 +152,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         raise ConfigurationError(f"q0: joint {arm.joints[outside]} starts at {q0[outside]:.6g}, outside its position "
                                  f"limits [{limits.lower[outside]:.6g}, {limits.upper[outside]:.6g}]")
     effort = limits.effort[list(arm.active)]
+    effort_list = effort.tolist()
     clamp = bool(np.isfinite(effort).any())
     watch_position = bool(np.isfinite(limits.lower).any() or np.isfinite(limits.upper).any())
     watch_velocity = bool(np.isfinite(limits.velocity).any())
@@ -258,7 +259,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 break
             intended = sensing.actuate(tau)
             if clamp:  # the motors give at most their effort (the plant clamps the same way)
-                intended = np.clip(intended, -effort, effort)
+                intended = [min(max(float(v), -e), e) for v, e in zip(intended, effort_list)]
             # What the motors give (a motor fault changes it); the supervisor knows only `intended`.
             applied = schedule.torques(t, intended) if schedule else list(intended)
             now = schedule.brakes(t, phase.brakes)
