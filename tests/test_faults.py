@@ -1,0 +1,125 @@
+"""Safe on faults: every injected fault kind, on both engines, ends stopped with the brakes engaged
+on the sample the fault became detectable, with the right reason; the CLI exits 3."""
+
+import re
+
+import numpy as np
+import pytest
+
+from passivearm.cli import main
+from passivearm.experiments import make_ptp_plan, run_plan, step_scenario
+from passivearm.sim import read_csv
+from passivearm.sim.faults import FAULT_KINDS, Fault, parse_fault
+from passivearm.supervisor import Supervision
+
+#: kind -> (fault text, scenario, detection kind, earliest and latest detection time [s]).
+#: Sensor and motor faults during the seed's y step (psi released); brake faults in its PTP.
+MATRIX = {
+    "nan": ("nan:psi@0.5", "step", "non-finite reading", 0.5, 0.5),
+    "dropout": ("dropout:psi@0.5", "step", "jump", 0.5, 0.5),
+    "spike": ("spike:psi@0.5", "step", "jump", 0.5, 0.5),
+    "bias": ("bias:psi@0.3", "step", "jump", 0.3, 0.3),
+    "freeze": ("freeze:psi@0.1", "step", "model mismatch", 0.1, 0.25),
+    "weak-motor": ("weak-motor:phi@0.1", "step", "model mismatch", 0.1, 0.4),
+    "dead-motor": ("dead-motor:phi@0.1", "step", "model mismatch", 0.1, 0.4),
+    "brake-stuck-off": ("brake-stuck-off:psi@0", "ptp", "braked joint moved", 0.0, 0.2),
+    "brake-stuck-on": ("brake-stuck-on:psi@0", "ptp", "model mismatch", 0.2, 0.4),
+    "brake-slip": ("brake-slip=0.05:psi@0", "ptp", "braked joint moved", 0.0, 0.2),
+}
+
+
+def test_the_matrix_covers_every_fault_kind():
+    assert sorted(MATRIX) == sorted(FAULT_KINDS)
+
+
+def _run(scenario, fault, engine):
+    if scenario == "step":
+        return step_scenario("y", 0.05, duration=1.5, engine=engine, faults=[fault]).result
+    return run_plan(make_ptp_plan(None), engine=engine, faults=[fault]).result
+
+
+@pytest.mark.parametrize("engine", ["native", "mujoco"])
+@pytest.mark.parametrize("kind", sorted(MATRIX))
+def test_each_fault_stops_the_run_with_the_brakes_engaged(kind, engine, tmp_path):
+    text, scenario, detection, earliest, latest = MATRIX[kind]
+    result = _run(scenario, text, engine)
+    assert result.stopped and result.faults, f"{kind} on {engine} was not detected"
+    fault = result.faults[0]
+    assert fault.kind == detection
+    assert earliest - 1e-9 <= fault.t <= latest + 1e-9
+    # Stopped on that sample: the last row is the fault's instant, brakes commanded on, motors off.
+    assert result.t[-1] == pytest.approx(fault.t)
+    assert result.brakes[-1].all() and not np.any(result.tau[-1]) and not np.any(result.tau_applied[-1])
+    columns = read_csv(result.to_csv(tmp_path / "run.csv"))
+    for name, values in columns.items():
+        if not (name.startswith("ref_") or name == "singularity"):  # NaN there means "not controlled"
+            assert np.isfinite(values).all(), f"{name} has NaN after {kind} on {engine}"
+
+
+def test_the_csv_records_what_happened_not_what_was_commanded(tmp_path):
+    result = _run("ptp", "brake-stuck-off:psi@0", "native")
+    assert result.brakes[0].all() and not result.brakes_actual[0].any()  # commanded on, actually off
+    weak = step_scenario("y", 0.05, duration=0.2, faults=["weak-motor=0.25:phi@0.05"]).result
+    after = weak.t >= 0.05
+    np.testing.assert_allclose(weak.tau_applied[after][:-1], 0.25 * weak.tau[after][:-1])
+
+
+def test_a_singular_point_crossed_between_samples_stops_at_the_crossing():
+    # x -> 0.5999 m: the stretched arm (x = 0.6 m) is singular for x control; the measure changes
+    # sign between two samples long before any sample lands on the singular point.
+    for engine in ("native", "mujoco"):
+        result = step_scenario("x", 0.5999, duration=1.0, engine=engine).result
+        assert result.faults and result.faults[0].kind == "singular point crossed"
+        measure = result.singularity[np.isfinite(result.singularity)]
+        assert measure[-1] < 0 and abs(result.faults[0].value) > 0.1  # a clear change of sign, not a zero
+        assert result.brakes[-1].all()
+
+
+def test_the_native_and_mujoco_engines_stop_the_same_way():
+    for text in ("nan:psi@0.5", "dead-motor:phi@0.1"):
+        native, mj = (step_scenario("y", 0.05, duration=1.0, engine=e, faults=[text]).result for e in ("native", "mujoco"))
+        assert native.faults[0].kind == mj.faults[0].kind
+        assert native.faults[0].t == pytest.approx(mj.faults[0].t, abs=0.01)
+
+
+def test_clean_runs_raise_no_false_alarm():
+    from passivearm.experiments import REALISTIC
+
+    for run in (step_scenario("y", 0.05, variant=REALISTIC), step_scenario("x", 0.45, payload=0.5, variant=REALISTIC),
+                step_scenario("y", 0.05, scale=1.2)):
+        assert run.result.stopped is None and not run.result.faults
+    assert run_plan(make_ptp_plan(None, variant=REALISTIC), variant=REALISTIC, seed=3).result.stopped is None
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("nan:psi", "KIND[=VALUE][:JOINT]@T"),
+    ("melt:psi@1", "unknown fault kind 'melt'"),
+    ("nan:psi@-1", "non-negative"),
+    ("nan=3:psi@1", "takes no value"),
+    ("weak-motor=1.5:phi@1", "in [0, 1)"),
+    ("bias=:psi@1", "value after '=' is missing"),
+    ("bias=x:psi@1", "must be numbers"),
+])
+def test_malformed_faults_are_refused(text, fragment):
+    with pytest.raises(ValueError, match=re.escape(fragment)):
+        parse_fault(text)
+
+
+def test_faults_must_fit_the_arm():
+    with pytest.raises(ValueError, match="has no motor"):
+        step_scenario("y", 0.05, duration=0.1, faults=[Fault("dead-motor", 0.0, "psi")])
+    with pytest.raises(ValueError, match="unknown joint 'wrist'"):
+        step_scenario("y", 0.05, duration=0.1, faults=["nan:wrist@0"])
+    with pytest.raises(ValueError, match="Supervision.model_window"):
+        Supervision(model_window=-1.0)
+
+
+def test_cli_fault_runs_exit_3_with_the_reason_and_keep_their_files(tmp_path, capsys):
+    assert main(["step", "--controlled", "y", "--target", "0.05", "--fault", "nan:psi@0.5", "--out", str(tmp_path)]) == 3
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and "non-finite reading (psi)" in captured.err
+    assert (tmp_path / "trajectory.csv").exists()
+    assert main(["ptp", "--fault", "brake-stuck-on:psi@0", "--engine", "mujoco", "--out", str(tmp_path)]) == 3
+    assert "model mismatch" in capsys.readouterr().err
+    assert main(["step", "--controlled", "y", "--target", "0.05", "--fault", "melt@1", "--out", str(tmp_path)]) == 2
+    assert "unknown fault kind 'melt'" in capsys.readouterr().err
