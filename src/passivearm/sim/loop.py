@@ -209,6 +209,11 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         t = k * dt
         phase_marks.append((t, phase.label))
         controller, cstate = phase.controller, None
+        # The brake command changes at the phase's first sample instant, before it is measured.
+        now = schedule.brakes(t, phase.brakes)
+        if now != actual:
+            state = plant.switch_brakes(state, now)
+            actual = now
         q_m, qd_m = sensing.measure(state.q, state.qd, t, schedule)
         if supervisor is not None:
             supervisor.reset_phase()

@@ -1,0 +1,92 @@
+"""The hardware loop over ArmIO: the same controller and supervisor as the simulator, and every way
+out of a run ends with the brakes engaged and the motors off."""
+
+import numpy as np
+import pytest
+
+import passivearm as pa
+from passivearm.control import OperationalController, triple_pole_gains
+from passivearm.experiments import make_ptp_plan, run_plan, seed_start
+from passivearm.plan import Step
+from passivearm.safety import ArmIO, SimulatedArm, run_loop
+from passivearm.sim import Phase, make_plant
+
+
+def test_the_loop_over_the_simulated_arm_is_the_simulation():
+    plan = make_ptp_plan(None)
+    io = SimulatedArm(make_plant(plan.arm), plan.q0)
+    record = run_loop(io, plan.arm, plan.phases())
+    reference = run_plan(plan).result
+    assert record.stopped is None and record.timing["overruns"] == 0
+    np.testing.assert_allclose(record.q, reference.q[: len(record.q)], atol=1e-12)
+    np.testing.assert_allclose(record.tau, reference.tau[: len(record.tau)], atol=1e-12)
+    assert io.brakes == (True,) and io.tau == [0.0]  # ended braked, motors off, as every run does
+
+
+class Recording(SimulatedArm):
+    """A simulated arm that fails on demand: an exception or Ctrl-C inside a driver call."""
+
+    def __init__(self, *args, fail_at=None, error=None, late_at=None, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.fail_at, self.error, self.late_at = fail_at, error, late_at
+        self.commands = []
+
+    def read(self):
+        if self.fail_at is not None and self.clock >= self.fail_at:
+            self.fail_at = None
+            raise self.error
+        return super().read()
+
+    def set_brakes(self, engaged):
+        self.commands.append(("brakes", tuple(engaged)))
+        super().set_brakes(engaged)
+
+    def write_torques(self, tau):
+        self.commands.append(("tau", list(tau)))
+        super().write_torques(tau)
+
+    def now(self):
+        if self.late_at is not None and self.clock >= self.late_at:
+            return self.clock + 0.004  # the computer fell two periods behind
+        return super().now()
+
+
+def _step(arm):
+    return [Phase(1.0, OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02), (False,))]
+
+
+@pytest.mark.parametrize("error, interrupted", [(RuntimeError("encoder bus timeout"), False), (KeyboardInterrupt(), True)])
+def test_an_exception_or_ctrl_c_ends_braked_with_the_partial_record(error, interrupted):
+    arm = pa.TwoLinkArm()
+    io = Recording(make_plant(arm), seed_start(arm), fail_at=0.3, error=error)
+    record = run_loop(io, arm, _step(arm))
+    assert record.interrupted is interrupted
+    assert record.stopped and "brakes engaged, motors off" in record.stopped
+    assert len(record.t) == 150 and record.t[-1] == pytest.approx(0.298)  # what happened until then
+    assert io.commands[-2:] == [("tau", [0.0]), ("brakes", (True,))]
+    if not interrupted:
+        assert "RuntimeError" in record.stopped and "encoder bus timeout" in record.stopped
+
+
+def test_a_period_overrun_is_a_fault():
+    arm = pa.TwoLinkArm()
+    io = Recording(make_plant(arm), seed_start(arm), late_at=0.2)
+    record = run_loop(io, arm, _step(arm))
+    assert record.faults and record.faults[0].kind == "period overrun"
+    assert record.faults[0].t == pytest.approx(0.2)
+    assert io.commands[-1] == ("brakes", (True,))
+
+
+def test_faults_on_the_simulated_arm_stop_the_hardware_loop_like_the_simulator():
+    arm = pa.TwoLinkArm()
+    for text, kind in (("nan:psi@0.5", "non-finite reading"), ("dead-motor:phi@0.1", "model mismatch")):
+        io = SimulatedArm(make_plant(arm), seed_start(arm), faults=[text])
+        record = run_loop(io, arm, _step(arm))
+        assert record.faults[0].kind == kind and io.brakes == (True,) and io.tau == [0.0]
+
+
+def test_armio_is_a_protocol_checked_at_the_boundary():
+    arm = pa.TwoLinkArm()
+    assert isinstance(SimulatedArm(make_plant(arm), seed_start(arm)), ArmIO)
+    with pytest.raises(ValueError, match="io must provide read, write_torques"):
+        run_loop(object(), arm, _step(arm))
