@@ -64,22 +64,56 @@ def _out_dir(path: str) -> pathlib.Path:
     return out
 
 
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+
+
 def _positive(text: str) -> float:
-    value = float(text)
+    value = _number(text)
     if not math.isfinite(value) or value <= 0:
         raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
     return value
 
 
+#: The most repetitions one ``ptp --runs`` takes (100 realistic runs take seconds; this, hours).
+MAX_RUNS = 100_000
+
+
+def _count(highest: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+        if not 1 <= value <= highest:
+            raise argparse.ArgumentTypeError(f"must be from 1 to {highest}, got {value}")
+        return value
+
+    return parse
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if not 0 <= value < 2**32:
+        raise argparse.ArgumentTypeError(f"must be from 0 to 2**32 - 1, got {value}")
+    return value
+
+
 def _finite(text: str) -> float:
-    value = float(text)
+    value = _number(text)
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
     return value
 
 
 def _nonnegative(text: str) -> float:
-    value = float(text)
+    value = _number(text)
     if not math.isfinite(value) or value < 0:
         raise argparse.ArgumentTypeError(f"must be a non-negative number, got {text}")
     return value
@@ -165,6 +199,26 @@ def _start(args, arm) -> np.ndarray:
     if len(args.start) != arm.n:
         raise ConfigurationError(f"--start needs {arm.n} joint values for {list(arm.joints)}, got {len(args.start)}")
     return np.array(args.start)
+
+
+class _Bar:
+    """A progress bar on a terminal (tqdm), nothing when stderr is not one; ``bar(done, total)``."""
+
+    def __init__(self, label: str):
+        self.label, self.bar = label, None
+
+    def __call__(self, done: int, total: int) -> None:
+        if not sys.stderr.isatty():
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=self.label, unit="run", file=sys.stderr, leave=False)
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _stopped(result) -> int:
@@ -290,7 +344,11 @@ def _ptp(args) -> int:
     if args.urdf and args.runs > 1 and not args.realistic:
         print("  (ideal runs are identical: use --realistic for a repeatability study)")
     if args.runs > 1:
-        study = ptp_repeatability(plan, runs=args.runs, variant=variant)
+        bar = _Bar("repeatability")
+        try:
+            study = ptp_repeatability(plan, runs=args.runs, variant=variant, progress=bar)
+        finally:
+            bar.close()
         print(f"  {study.runs} runs: max |passive error| {study.passive_error:.3g} rad, "
               f"std {study.repeatability_std:.3g} rad (seed hardware: < 1.3e-3 rad, 1.7e-4 rad over 100 runs)")
         save(repeatability_figure(study.errors, paper_std=1.7e-4, paper_error=1.3e-3), out / "repeatability.png")
@@ -305,7 +363,8 @@ def _reproduce(args) -> int:
 
     out = _out_dir(args.out)
     start = time.perf_counter()
-    metrics = reproduce(out, config=QUICK if args.quick else FULL, progress=None if args.quiet else sys.stderr,
+    quiet = args.quiet or not sys.stderr.isatty()  # progress lines on a terminal only
+    metrics = reproduce(out, config=QUICK if args.quick else FULL, progress=None if quiet else sys.stderr,
                         extra=_extra_tasks())
     print(markdown_table(metrics))
     print(f"wrote {out / 'report.html'}, {out / 'metrics.json'} and the figures in {time.perf_counter() - start:.1f} s")
@@ -428,8 +487,13 @@ def _robustness(args) -> int:
     from .viz import save
 
     out = _out_dir(args.out)
-    rows = robustness_sweep(args.controlled, args.target, payloads=args.payloads, scales=args.scales,
-                            duration=args.duration, variant=VARIANTS["realistic" if args.realistic else "ideal"])
+    bar = _Bar("robustness")
+    try:
+        rows = robustness_sweep(args.controlled, args.target, payloads=args.payloads, scales=args.scales,
+                                duration=args.duration, variant=VARIANTS["realistic" if args.realistic else "ideal"],
+                                progress=bar)
+    finally:
+        bar.close()
     print(f"{'scale':>6} {'payload':>8} {'final error':>12} {'overshoot':>10} {'extra transient':>16} {'compensating':>13}")
     for r in rows:
         state = "STOPPED" if r.stopped else f"{r.final_error:12.3g}"
@@ -496,7 +560,7 @@ def _run_options(p, *, duration: float) -> None:
     p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
     p.add_argument("--elbow", choices=ELBOWS, default="down", help="start posture (default down: psi > 0, elbow below the x axis)")
-    p.add_argument("--seed", type=int, default=0, help="noise seed of the realistic variant")
+    p.add_argument("--seed", type=_seed, default=0, help="noise seed of the realistic variant (0 to 2**32 - 1)")
     p.add_argument("--out", default="results/run", help="output folder (default results/run)")
     p.add_argument("--gif", action="store_true", help="also write an animation, motion.gif")
     _fault_option(p)
@@ -541,10 +605,11 @@ def build_parser() -> argparse.ArgumentParser:
     goal.add_argument("--goal-xy", nargs=2, type=_finite, metavar=("X", "Y"), help="tip goal [m] (by inverse kinematics)")
     p.add_argument("--elbow", choices=ELBOWS, default="down", help="elbow posture for --goal-xy (default down: psi > 0)")
     p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
-    p.add_argument("--runs", type=int, default=1, help="repeat N times with different noise seeds (repeatability)")
+    p.add_argument("--runs", type=_count(MAX_RUNS), default=1,
+                   help=f"repeat N times with different noise seeds (repeatability), 1 to {MAX_RUNS}")
     p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
-    p.add_argument("--seed", type=int, default=0, help="noise seed of the first run")
+    p.add_argument("--seed", type=_seed, default=0, help="noise seed of the first run (0 to 2**32 - 1)")
     p.add_argument("--out", default="results/ptp", help="output folder (default results/ptp)")
     p.add_argument("--gif", action="store_true", help="also write an animation, motion.gif")
     p.add_argument("--start", nargs="+", type=_finite, metavar="Q",
@@ -616,7 +681,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("singularity-map", help="the seed's Fig. 8: dynamic singular points over the workspace",
                             parents=[optional_arm], allow_abbrev=False)
-    p.add_argument("--resolution", type=int, default=None,
+    p.add_argument("--resolution", type=_count(10**6), default=None,
                    help="grid points per axis: 3 to 2001 for the seed's map (default 501), 3 to 401 over two joints "
                         "of a URDF arm (default 121)")
     p.add_argument("--elbow", choices=ELBOWS, default="down", help="posture of the map (default down)")
@@ -646,6 +711,11 @@ def main(argv=None) -> int:
     except (PassiveArmError, OSError) as exc:
         print(f"passivearm: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        # Simulated runs hold no real brakes; a run over ArmIO (passivearm.safety.run_loop) has
+        # engaged them before this point. Files not renamed into place were never complete.
+        print("passivearm: interrupted; brakes engaged, motors off", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -30,8 +30,12 @@ class RobustnessRow:
 
 
 def robustness_sweep(controlled: str = "y", target: float | None = None, *, payloads=(0.0, 0.25, 0.5, 1.0),
-                     scales=(0.8, 1.0, 1.2), duration: float = 3.0, variant=None, lam: float = 10.0) -> list[RobustnessRow]:
-    """Run the step of ``controlled`` for every (payload, scale) plant; the controller keeps Table 1."""
+                     scales=(0.8, 1.0, 1.2), duration: float = 3.0, variant=None, lam: float = 10.0,
+                     progress=None) -> list[RobustnessRow]:
+    """Run the step of ``controlled`` for every (payload, scale) plant; the controller keeps Table 1.
+
+    ``progress(done, total)`` is called after each run.
+    """
     from ..experiments.scenarios import IDEAL, step_scenario
 
     target = (0.05 if controlled == "y" else 0.45) if target is None else target
@@ -49,6 +53,8 @@ def robustness_sweep(controlled: str = "y", target: float | None = None, *, payl
                 run.controlled_deviation if run.predicted is not None else 0.0,
                 run.compensating_deviation if run.compensating_deviation is not None else 0.0,
             ))
+            if progress is not None:
+                progress(len(rows), len(scales) * len(payloads))
     return rows
 
 

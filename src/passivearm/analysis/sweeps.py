@@ -8,6 +8,8 @@ import os
 
 import numpy as np
 
+from ..errors import ConfigurationError
+
 
 @dataclasses.dataclass(frozen=True)
 class Repeatability:
@@ -39,20 +41,51 @@ def _one_run(job):
     return run_function(seed)
 
 
-def repeatability(run_function, runs: int, *, workers: int | None = None, first_seed: int = 0) -> Repeatability:
+def _die_with_parent() -> None:
+    """In a worker: ask Linux to end this process when its parent dies (a killed study leaves no
+    workers behind); elsewhere nothing."""
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def repeatability(run_function, runs: int, *, workers: int | None = None, first_seed: int = 0,
+                  progress=None) -> Repeatability:
     """Call ``run_function(seed) -> passive errors (array)`` for ``runs`` seeds, on up to ``workers`` processes.
 
     ``run_function`` must be picklable (a module-level function or a ``functools.partial`` of one).
+    ``progress(done, total)`` is called after each run. Workers end with their parent: on Ctrl-C
+    or an error they are terminated, and on Linux they die if the parent is killed.
     """
-    if runs < 1:
-        raise ValueError(f"runs must be at least 1, got {runs}")
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise ConfigurationError(f"runs must be a whole number of at least 1, got {runs!r}")
     seeds = range(first_seed, first_seed + runs)
     workers = min(workers or os.cpu_count() or 1, runs)
     if workers > 1 and runs >= 4:
-        with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
-            errors = list(pool.map(_one_run, [(run_function, s) for s in seeds], chunksize=max(1, runs // (4 * workers))))
+        pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_die_with_parent)
+        try:
+            chunks = pool.map(_one_run, [(run_function, s) for s in seeds], chunksize=max(1, runs // (4 * workers)))
+            errors = []
+            for value in chunks:
+                errors.append(value)
+                if progress is not None:
+                    progress(len(errors), runs)
+        except BaseException:  # Ctrl-C or a failed run: no worker outlives the study
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
     else:
-        errors = [run_function(s) for s in seeds]
+        errors = []
+        for s in seeds:
+            errors.append(run_function(s))
+            if progress is not None:
+                progress(len(errors), runs)
     errors = np.atleast_2d(np.array(errors, dtype=float))
     if errors.shape[0] != runs:
         errors = errors.T

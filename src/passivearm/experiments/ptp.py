@@ -81,6 +81,8 @@ def _passive_errors(plan: PTPPlan, variant: Variant, seed: int) -> np.ndarray:
     return np.array([math.remainder(run.result.q[-1, j] - plan.goal[j], 2 * math.pi) for j in plan.arm.passive])
 
 
-def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REALISTIC, workers: int | None = None) -> Repeatability:
-    """Run ``plan`` ``runs`` times with different noise seeds (the seed: 100 runs, std 1.7e-4 rad)."""
-    return repeatability(functools.partial(_passive_errors, plan, variant), runs, workers=workers)
+def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REALISTIC, workers: int | None = None,
+                      progress=None) -> Repeatability:
+    """Run ``plan`` ``runs`` times with different noise seeds (the seed: 100 runs, std 1.7e-4 rad);
+    ``progress(done, total)`` after each."""
+    return repeatability(functools.partial(_passive_errors, plan, variant), runs, workers=workers, progress=progress)

@@ -18,6 +18,8 @@ from .faults import FaultSchedule
 from .sensors import IDEAL_ACTUATOR, IDEAL_SENSORS, ActuatorModel, Sensing, SensorModel
 
 DEFAULT_DT = 0.002  # the seed's 2 ms sampling (section 5.2)
+#: The longest run one result holds (memory stays bounded: about 1 kB a sample for a 6-joint arm).
+MAX_SAMPLES = 2_000_000
 #: The supervisor's thresholds of every run unless told otherwise.
 DEFAULT_SUPERVISION = Supervision()
 
@@ -164,6 +166,10 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         if abs(controller_dt - dt) > 1e-12:
             raise ConfigurationError(f"phase {phase.label!r}: the controller samples at {controller_dt} s, the loop at {dt} s")
         plan.append((whole_steps(phase.duration, dt, f"phase {phase.label!r} duration"), phase))
+    total = sum(steps for steps, _ in plan)
+    if total > MAX_SAMPLES:
+        raise ConfigurationError(f"a run of {total} samples ({total * dt:g} s at dt = {dt:g} s) is longer than the "
+                                 f"{MAX_SAMPLES} samples one result holds; split it into shorter runs")
     schedule = FaultSchedule(faults, arm)
     supervisor = None if supervision is None else Supervisor(getattr(plan[0][1].controller, "arm", arm), dt, supervision)
 
