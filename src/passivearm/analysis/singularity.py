@@ -67,7 +67,8 @@ class SingularityMap:
             near = regular & (mine < threshold)
             out[f"{name}_near_singular_fraction"] = float(near.sum() / max(1, regular.sum()))
             out[f"min_other_where_{name}_singular"] = float(theirs[near].min()) if near.any() else float("nan")
-        out["min_max_measure"] = float(np.max([sx, sy], axis=0)[regular].min())
+        both = np.max([sx, sy], axis=0)[regular]
+        out["min_max_measure"] = float(both.min()) if both.size else float("nan")  # a coarse grid may have no point
         out["threshold"] = threshold
         return out
 

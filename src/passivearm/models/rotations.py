@@ -69,10 +69,11 @@ def rotation_from_quaternion(w, x, y, z, name: str = "quaternion") -> np.ndarray
         raise ConfigurationError(f"{name} must be four numbers (w, x, y, z), got {(w, x, y, z)!r}") from None
     if not np.isfinite(values).all():
         raise ConfigurationError(f"{name} must be finite, got {values.tolist()}")
-    norm = float(np.linalg.norm(values))
-    if norm < 1e-12:
+    largest = float(np.max(np.abs(values)))
+    if largest < 1e-12:
         raise ConfigurationError(f"{name} is zero: it describes no rotation")
-    w, x, y, z = values / norm
+    values = values / largest  # scaled first: components near 1e308 do not overflow the norm
+    w, x, y, z = values / np.linalg.norm(values)
     return np.array(pin.Quaternion(w, x, y, z).toRotationMatrix())
 
 

@@ -1,0 +1,113 @@
+"""Arbitrary input to the public functions and the command line: only the documented errors
+(ValueError subclasses, TypeError, FileNotFoundError), never another exception or a crash."""
+
+
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+import passivearm as pa
+from passivearm.cli import main
+from passivearm.models.limits import JointLimits
+from passivearm.models.rotations import rotation_from_quaternion, rotation_from_rpy, rotation_matrix
+from passivearm.plan import Quintic, RotationQuintic
+from passivearm.sim.faults import parse_fault
+
+DOCUMENTED = (ValueError, TypeError, FileNotFoundError)
+FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+numbers = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**12, 10**12),
+                    st.sampled_from([0.0, -0.0, 1e308, -1e-308]))
+anything = st.one_of(numbers, st.text(max_size=5), st.none(), st.booleans(), st.lists(numbers, max_size=4))
+vectors = st.one_of(st.lists(numbers, min_size=0, max_size=4), anything)
+names = st.one_of(st.sampled_from(["x", "y", "z", "rx", "ry", "rz", "q:phi", "q:psi", "q:nope", "", "X"]),
+                  st.text(max_size=6))
+
+
+def documented(call):
+    try:
+        call()
+    except DOCUMENTED:
+        pass
+
+
+@FUZZ
+@given(q=vectors, qd=vectors, acc=vectors, controlled=st.lists(names, max_size=3))
+def test_coupling_law_takes_anything(q, qd, acc, controlled):
+    arm = pa.TwoLinkArm()
+    documented(lambda: pa.coupling_torque(arm, q, qd, acc, controlled=controlled))
+    documented(lambda: pa.dynamic_singularity(arm, q, controlled=controlled))
+
+
+@FUZZ
+@given(values=st.dictionaries(st.sampled_from(["m1", "m2", "L", "D1", "JM", "payload", "D2", "effort"]), anything))
+def test_the_seed_arm_takes_anything(values):
+    documented(lambda: pa.TwoLinkArm(**values))
+
+
+@FUZZ
+@given(text=st.one_of(st.text(max_size=20), st.from_regex(r"[a-z\-]{1,16}(=[-0-9.e]{0,5})?(:[a-z]{0,4})?@[-0-9.e]{0,6}",
+                                                           fullmatch=True), anything))
+def test_fault_texts_take_anything(text):
+    documented(lambda: parse_fault(text))
+
+
+@FUZZ
+@given(m=st.one_of(st.lists(st.lists(numbers, max_size=4), max_size=4), anything), quat=st.lists(numbers, min_size=4,
+       max_size=4), rpy=st.lists(numbers, min_size=3, max_size=3))
+def test_rotations_take_anything(m, quat, rpy):
+    documented(lambda: rotation_matrix(m))
+    documented(lambda: rotation_from_quaternion(*quat))
+    documented(lambda: rotation_from_rpy(*rpy))
+    documented(lambda: RotationQuintic(np.eye(3), m, 1.0))
+
+
+@FUZZ
+@given(start=vectors, goal=vectors, duration=anything)
+def test_references_and_limits_take_anything(start, goal, duration):
+    documented(lambda: Quintic(start, goal, duration))
+    documented(lambda: JointLimits(start, goal, [1.0], [1.0]))
+    documented(lambda: pa.triple_pole_gains(duration) if hasattr(pa, "triple_pole_gains") else None)
+
+
+@FUZZ
+@given(path=st.one_of(st.text(max_size=12), st.just("/nonexistent/arm.urdf")), passive=st.lists(names, max_size=2),
+       tip=names)
+def test_load_urdf_takes_anything(path, passive, tip):
+    documented(lambda: pa.load_urdf(path, passive=passive, tip=tip))
+
+
+OPTIONS = {
+    "step": ["--controlled", "--target", "--duration", "--lam", "--payload", "--engine", "--elbow", "--seed", "--fault"],
+    "ptp": ["--goal", "--runs", "--seed", "--payload", "--fault", "--drive", "--torque-limit"],
+    "singularity-map": ["--resolution", "--elbow", "--payload"],
+    "coupling": ["--x", "--y", "--acc", "--payload"],
+    "bench": [],
+}
+VALUES = st.one_of(st.sampled_from(["y", "x", "0.05", "0.01", "-1", "nan", "inf", "1e400", "0", "3", "abc", "psi",
+                                    "nan:psi@0.02", "2.0001", "1e9", "mujoco", "up", "-0"]), st.text(max_size=4))
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_the_command_line_takes_anything(data, tmp_path_factory, capsys):
+    command = data.draw(st.sampled_from(sorted(OPTIONS)))
+    argv = [command]
+    for option in data.draw(st.lists(st.sampled_from(OPTIONS[command] or ["--nope"]), max_size=4, unique=True)):
+        argv += [option, data.draw(VALUES)]
+    if command not in ("coupling", "bench"):
+        argv += ["--out", str(tmp_path_factory.mktemp("fuzz"))]
+    if command == "step":
+        argv += ["--duration", "0.02"] if "--duration" not in argv else []
+    if command == "bench":
+        argv = ["bench", data.draw(st.sampled_from(["nope", "--x", "coupling --y"]))]
+    if command == "singularity-map" and "--resolution" not in argv:
+        argv += ["--resolution", "5"]
+    if command == "ptp" and "--runs" in argv:
+        argv[argv.index("--runs") + 1] = data.draw(st.sampled_from(["0", "2", "-3", "x", "100001"]))
+    status = main(argv)
+    err = capsys.readouterr().err
+    assert status in (0, 2, 3), (argv, status)
+    if status:
+        assert "Traceback" not in err and len(err.strip().splitlines()) <= 2, (argv, err)
