@@ -141,3 +141,69 @@ def test_bench_takes_no_section_or_known_ones(capsys):
     assert build_parser().parse_args(["bench"]).sections == []  # all of them (make bench)
     assert main(["bench", "nope"]) == 2
     assert "unknown bench section 'nope'" in capsys.readouterr().err
+
+
+def test_a_refused_run_leaves_no_empty_output_folder(tmp_path, capsys):
+    out = tmp_path / "never"
+    assert main(["step", "--controlled", "y", "--target", "0.9", "--out", str(out)]) == 2
+    assert not out.exists()
+
+
+def test_ctrl_c_exits_130_with_one_line(monkeypatch, tmp_path, capsys):
+    import passivearm.experiments as experiments
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(experiments, "step_scenario", interrupted)
+    assert main(["step", "--controlled", "y", "--target", "0.05", "--out", str(tmp_path / "x")]) == 130
+    err = capsys.readouterr().err
+    assert err.strip() == "passivearm: interrupted; brakes engaged, motors off"
+    assert not (tmp_path / "x").exists()
+
+
+def test_a_killed_repeatability_study_leaves_no_worker(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    parent = subprocess.Popen([sys.executable, "-m", "passivearm", "ptp", "--realistic", "--runs", "2000",
+                               "--out", str(tmp_path)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def children():
+        found = []
+        for entry in os.listdir("/proc"):
+            if entry.isdigit():
+                try:
+                    with open(f"/proc/{entry}/stat") as stat:
+                        if int(stat.read().rsplit(")", 1)[1].split()[1]) == parent.pid:
+                            found.append(int(entry))
+                except (OSError, IndexError, ValueError):
+                    pass
+        return found
+
+    workers = []
+    for _ in range(200):  # wait for the pool (at most 20 s)
+        workers = children()
+        if len(workers) >= 2:
+            break
+        time.sleep(0.1)
+    assert len(workers) >= 2, "the study did not start its workers"
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    deadline = time.time() + 10
+    alive = workers
+    while alive and time.time() < deadline:
+        alive = [pid for pid in workers if os.path.exists(f"/proc/{pid}") and _not_zombie(pid)]
+        time.sleep(0.1)
+    assert not alive, f"workers {alive} outlived their killed parent"
+
+
+def _not_zombie(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False

@@ -52,9 +52,15 @@ def _coupling(args) -> int:
     return 0
 
 
+#: Output folders this process created (removed again if a command fails before writing to them).
+_CREATED: list = []
+
+
 def _out_dir(path: str) -> pathlib.Path:
     """Create the output folder up front, so an unwritable path fails before any work."""
     out = pathlib.Path(path)
+    if not out.exists():
+        _CREATED.append(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-")
@@ -697,25 +703,44 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Run the command line; returns the exit status (2 for bad input, one line on stderr; 3 for a
-    run that stopped early, the reason on stderr)."""
+    """Run the command line; returns the exit status: 0 done, 2 bad input or a refused plan (one
+    line on stderr), 3 a run that stopped early (the reason on stderr), 130 interrupted."""
     import matplotlib
 
     matplotlib.use("Agg")  # the command line writes figures to files; the library leaves the backend alone
     try:
+        return _dispatch(argv)
+    finally:
+        _CREATED.clear()
+
+
+def _dispatch(argv) -> int:
+    try:
         args = build_parser().parse_args(argv)
         return args.run(args)
     except _UsageError as exc:
+        _remove_empty_outputs()
         print(exc, file=sys.stderr)
         return 2
     except (PassiveArmError, OSError) as exc:
+        _remove_empty_outputs()
         print(f"passivearm: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         # Simulated runs hold no real brakes; a run over ArmIO (passivearm.safety.run_loop) has
         # engaged them before this point. Files not renamed into place were never complete.
+        _remove_empty_outputs()
         print("passivearm: interrupted; brakes engaged, motors off", file=sys.stderr)
         return 130
+
+
+def _remove_empty_outputs() -> None:
+    """A command that failed leaves no empty output folder behind."""
+    for folder in reversed(_CREATED):
+        try:
+            folder.rmdir()  # only if empty
+        except OSError:
+            pass
 
 
 if __name__ == "__main__":
