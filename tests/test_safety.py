@@ -90,3 +90,15 @@ def test_armio_is_a_protocol_checked_at_the_boundary():
     assert isinstance(SimulatedArm(make_plant(arm), seed_start(arm)), ArmIO)
     with pytest.raises(ValueError, match="io must provide read, write_torques"):
         run_loop(object(), arm, _step(arm))
+
+
+def test_the_readme_hardware_example_runs_and_stops_on_a_frozen_encoder(examples_dir):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("hardware_loop", examples_dir / "hardware_loop.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main().stopped is None
+    record = module.main(faults=["freeze:psi@0.4"])  # README: ends at 0.440 s, model mismatch of psi
+    assert record.faults[0].kind == "model mismatch" and record.faults[0].joint == "psi"
+    assert record.faults[0].t == pytest.approx(0.44)
