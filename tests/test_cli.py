@@ -48,7 +48,7 @@ def test_step_command_writes_csv_and_plot(tmp_path, capsys):
     header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert header[:7] == ["t", "q_phi", "q_psi", "dq_phi", "dq_psi", "tau_phi", "brake_psi"]
     assert (out / "step.png").stat().st_size > 10_000
-    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+    assert not [p for p in out.iterdir() if p.name.startswith(".") and p.name != ".passivearm-files"]
 
 
 def test_track_command_realistic(tmp_path, capsys):
@@ -132,7 +132,7 @@ def test_outputs_are_complete_and_readable_files(tmp_path, capsys):
         assert mode == 0o666 & ~mask, (name, oct(mode))  # not a temporary file's private 0600
     with Image.open(tmp_path / "motion.gif") as gif:
         assert gif.n_frames == 16  # 1 s at 15 frames a second, both ends included
-    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".") and p.name != ".passivearm-files"]
 
 
 def test_bench_takes_no_section_or_known_ones(capsys):
@@ -207,3 +207,27 @@ def _not_zombie(pid):
             return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
     except OSError:
         return False
+
+
+def test_two_runs_into_one_folder_do_not_mix_their_files(tmp_path, capsys):
+    assert main(["ptp", "--out", str(tmp_path)]) == 0
+    (tmp_path / "notes.txt").write_text("mine")
+    assert main(["step", "--controlled", "y", "--target", "0.05", "--duration", "0.2", "--out", str(tmp_path)]) == 0
+    names = {p.name for p in tmp_path.iterdir()}
+    assert names == {".passivearm-files", "notes.txt", "step.png", "trajectory.csv"}  # no ptp.png, stick.png left
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("", "empty file, no header row"),
+    ("t,q_a\n0,x\n", "line 2, column 'q_a': 'x' is not a number"),
+    ("t,q_a,dq_a\n0,1\n", "line 2 has 2 fields, the header 3"),
+    ("a,b\n1,2\n", "not a passivearm trajectory"),
+])
+def test_a_malformed_csv_names_the_file_and_the_problem(tmp_path, text, fragment):
+    from passivearm.sim import SimulationResult
+
+    path = tmp_path / "run.csv"
+    path.write_text(text)
+    with pytest.raises(ValueError) as info:
+        SimulationResult.from_csv(path)
+    assert str(path) in str(info.value) and fragment in str(info.value)

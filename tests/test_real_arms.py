@@ -232,7 +232,7 @@ def test_cli_ptp_on_the_stock_ur5_with_and_without_a_torque_limit_it_does_not_ha
     assert main(["ptp", *_ur5_args(robots, *start), "--drive", "shoulder_pan_joint", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "driven by shoulder_pan_joint" in out and "brakes on at the end" in out
-    assert {p.name for p in tmp_path.iterdir()} == {"trajectory.csv", "ptp.png", "run.png", "stick.png"}
+    assert {p.name for p in tmp_path.iterdir()} == {"trajectory.csv", "ptp.png", "run.png", "stick.png", ".passivearm-files"}
     # Holding the UR5's shoulder against gravity takes about 31 N m: a 20 N m motor is refused, in numbers.
     assert main(["ptp", *_ur5_args(robots, *start), "--torque-limit", "20", "--out", str(tmp_path / "weak")]) == 2
     err = capsys.readouterr().err

@@ -51,7 +51,7 @@ def test_every_figure_is_written(quick_run):
              "switching", "adaptive_y", "adaptive_x", "robustness"]
     for name in names:
         assert (quick_run / f"{name}.png").stat().st_size > 10_000, name
-    assert not [p for p in quick_run.iterdir() if p.name.startswith(".")]  # no half-written files
+    assert not [p for p in quick_run.iterdir() if p.name.startswith(".") and p.name != ".passivearm-files"]  # no half-written files
 
 
 def test_seed_observation_on_singular_points_holds_in_numbers():

@@ -8,6 +8,10 @@ import pathlib
 import tempfile
 
 
+#: Every path completed by :func:`atomic_path` in this process, in order (the command line's manifest).
+WRITTEN: list = []
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
@@ -29,6 +33,7 @@ def atomic_path(path):
         yield pathlib.Path(temporary)
         os.chmod(temporary, 0o666 & ~_umask())
         os.replace(temporary, path)
+        WRITTEN.append(path.resolve())
     finally:
         if os.path.exists(temporary):
             os.unlink(temporary)

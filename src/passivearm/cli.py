@@ -714,10 +714,41 @@ def main(argv=None) -> int:
         _CREATED.clear()
 
 
+#: The file in an output folder that lists what the latest command wrote there.
+MANIFEST = ".passivearm-files"
+
+
+def _tidy_outputs() -> None:
+    """An output folder holds one run's files: those of an earlier run that this one did not
+    write again are removed (only files an earlier passivearm run listed; nothing else)."""
+    from . import _atomic
+
+    folders = {}
+    for path in _atomic.WRITTEN:
+        folders.setdefault(path.parent, set()).add(path.name)
+    for folder, names in folders.items():
+        manifest = folder / MANIFEST
+        try:
+            earlier = set(manifest.read_text().split("\n")) - {""}
+        except OSError:
+            earlier = set()
+        for name in earlier - names:
+            stale = folder / name
+            if "/" not in name and stale.is_file():
+                stale.unlink()
+        with _atomic.atomic_path(manifest) as temporary:
+            temporary.write_text("\n".join(sorted(names)) + "\n")
+
+
 def _dispatch(argv) -> int:
+    from . import _atomic
+
+    _atomic.WRITTEN.clear()
     try:
         args = build_parser().parse_args(argv)
-        return args.run(args)
+        status = args.run(args)
+        _tidy_outputs()
+        return status
     except _UsageError as exc:
         _remove_empty_outputs()
         print(exc, file=sys.stderr)

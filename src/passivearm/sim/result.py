@@ -168,10 +168,38 @@ class SimulationResult:
 
 
 def read_csv(path) -> dict[str, np.ndarray]:
-    """Read a run's CSV back as columns by name."""
+    """Read a run's CSV back as columns by name.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ConfigurationError
+        An empty file, a ragged row, or a value that is not a number (naming the file, row and column).
+    """
     path = pathlib.Path(path)
     with open(path, newline="") as stream:
         reader = csv.reader(stream)
-        header = next(reader)
-        rows = np.array([[float(v) for v in row] for row in reader])
-    return {name: rows[:, i] for i, name in enumerate(header)}
+        header = next(reader, None)
+        if not header:
+            raise ConfigurationError(f"{path}: empty file, no header row")
+        rows = []
+        for number, row in enumerate(reader, start=2):
+            if len(row) != len(header):
+                raise ConfigurationError(f"{path}: line {number} has {len(row)} fields, the header {len(header)}")
+            try:
+                rows.append([float(v) for v in row])
+            except ValueError:
+                bad = next(i for i, v in enumerate(row) if not _is_number(v))
+                raise ConfigurationError(f"{path}: line {number}, column {header[bad]!r}: {row[bad]!r} is not a "
+                                         f"number") from None
+    table = np.array(rows, dtype=float).reshape(len(rows), len(header))
+    return {name: table[:, i] for i, name in enumerate(header)}
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
