@@ -210,8 +210,8 @@ def _start(args, arm) -> np.ndarray:
 class _Bar:
     """A progress bar on a terminal (tqdm), nothing when stderr is not one; ``bar(done, total)``."""
 
-    def __init__(self, label: str):
-        self.label, self.bar = label, None
+    def __init__(self, label: str, unit: str = "run"):
+        self.label, self.unit, self.bar = label, unit, None
 
     def __call__(self, done: int, total: int) -> None:
         if not sys.stderr.isatty():
@@ -219,7 +219,7 @@ class _Bar:
         if self.bar is None:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, desc=self.label, unit="run", file=sys.stderr, leave=False)
+            self.bar = tqdm(total=total, desc=self.label, unit=self.unit, file=sys.stderr, leave=False)
         self.bar.update(done - self.bar.n)
 
     def close(self) -> None:
@@ -280,9 +280,13 @@ def _step(args) -> int:
     from .experiments import VARIANTS, step_scenario
 
     out = _out_dir(args.out)
-    run = step_scenario(args.controlled, args.target, duration=args.duration, lam=args.lam, payload=args.payload,
-                        variant=VARIANTS["realistic" if args.realistic else "ideal"], engine=args.engine,
-                        elbow=args.elbow, seed=args.seed, faults=args.fault)
+    bar = _Bar("step", unit="sample")
+    try:
+        run = step_scenario(args.controlled, args.target, duration=args.duration, lam=args.lam, payload=args.payload,
+                            variant=VARIANTS["realistic" if args.realistic else "ideal"], engine=args.engine,
+                            elbow=args.elbow, seed=args.seed, faults=args.fault, progress=bar)
+    finally:
+        bar.close()
     _summary(run)
     _write_run(run, out, "step.png", args.gif)
     return _stopped(run.result)
@@ -292,9 +296,14 @@ def _track(args) -> int:
     from .experiments import VARIANTS, track_scenario
 
     out = _out_dir(args.out)
-    run = track_scenario(args.controlled, amplitude=args.amplitude, rise=args.rise, duration=args.duration,
-                         lam=args.lam, payload=args.payload, variant=VARIANTS["realistic" if args.realistic else "ideal"],
-                         engine=args.engine, elbow=args.elbow, seed=args.seed, faults=args.fault)
+    bar = _Bar("track", unit="sample")
+    try:
+        run = track_scenario(args.controlled, amplitude=args.amplitude, rise=args.rise, duration=args.duration,
+                             lam=args.lam, payload=args.payload,
+                             variant=VARIANTS["realistic" if args.realistic else "ideal"],
+                             engine=args.engine, elbow=args.elbow, seed=args.seed, faults=args.fault, progress=bar)
+    finally:
+        bar.close()
     _summary(run)
     _write_run(run, out, "track.png", args.gif)
     return _stopped(run.result)
@@ -369,9 +378,12 @@ def _reproduce(args) -> int:
 
     out = _out_dir(args.out)
     start = time.perf_counter()
-    quiet = args.quiet or not sys.stderr.isatty()  # progress lines on a terminal only
-    metrics = reproduce(out, config=QUICK if args.quick else FULL, progress=None if quiet else sys.stderr,
-                        extra=_extra_tasks())
+    bar = _Bar("reproduce", unit="task")  # a progress bar on a terminal only
+    try:
+        metrics = reproduce(out, config=QUICK if args.quick else FULL, progress=None if args.quiet else bar,
+                            extra=_extra_tasks())
+    finally:
+        bar.close()
     print(markdown_table(metrics))
     print(f"wrote {out / 'report.html'}, {out / 'metrics.json'} and the figures in {time.perf_counter() - start:.1f} s")
     return 0

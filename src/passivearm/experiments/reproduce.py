@@ -59,7 +59,9 @@ class _Progress:
 
     def __call__(self, label: str):
         self.done += 1
-        if self.stream is not None:
+        if callable(self.stream):  # a progress bar: bar(done, total)
+            self.stream(self.done, self.total)
+        elif self.stream is not None:
             elapsed = time.perf_counter() - self.start
             print(f"[{self.done:2d}/{self.total}] {elapsed:6.1f} s  {label}", file=self.stream, flush=True)
 
@@ -78,8 +80,9 @@ def reproduce(out, *, config: Config = FULL, progress=None, extra=()) -> dict:
         Output folder (created).
     config : Config
         ``FULL`` (the default) or ``QUICK``.
-    progress : text stream, optional
-        Where to print one line per finished task (e.g. ``sys.stderr``).
+    progress : text stream or callable, optional
+        Where to report each finished task: a stream gets a line each, a callable
+        ``progress(done, total)`` (a progress bar) a call.
     extra : sequence of callables
         ``task(out, config) -> (metrics key, metrics dict, [figure entries])`` run after the seed's
         experiments (the beyond-the-seed studies).

@@ -112,7 +112,8 @@ def _check_target(arm: TwoLinkArm, controlled: str, target: float) -> float:
     return target
 
 
-def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbow, seed, label, scale=1.0, faults=()):
+def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbow, seed, label, scale=1.0, faults=(),
+         progress=None):
     model = variant.seed_arm()
     plant_arm = variant.seed_arm(payload).scaled(scale) if scale != 1.0 else variant.seed_arm(payload)
     q0 = seed_start(model, elbow)
@@ -121,12 +122,12 @@ def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbo
     plant = make_plant(plant_arm, engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
     phase = Phase(duration, controller, (False,), f"{controlled} controlled")
     return simulate(plant, [phase], q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed,
-                    faults=faults)
+                    faults=faults, progress=progress)
 
 
 def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam: float = DEFAULT_LAMBDA,
                   payload: float = 0.0, scale: float = 1.0, variant: Variant = IDEAL, engine: str = "native",
-                  elbow: str = "down", seed: int = 0, faults=()) -> ScenarioRun:
+                  elbow: str = "down", seed: int = 0, faults=(), progress=None) -> ScenarioRun:
     """The seed's Fig. 5 (and section 5.4 with ``payload``): a step of one Cartesian coordinate from rest at x = 0.4 m, y = 0.
 
     ``payload`` [kg] and ``scale`` (masses, inertia and friction of the plant times this) make the
@@ -139,7 +140,7 @@ def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam:
         raise ConfigurationError(f"scale must be a positive number, got {scale}")
     kwargs = dict(duration=duration, lam=lam, variant=variant, engine=engine, elbow=elbow, seed=seed,
                   label=f"step {controlled}")
-    result = _run(controlled, Step([target]), payload=payload, scale=scale, faults=faults, **kwargs)
+    result = _run(controlled, Step([target]), payload=payload, scale=scale, faults=faults, progress=progress, **kwargs)
     deviation, predicted = None, None
     if payload or scale != 1.0:
         predicted = _run(controlled, Step([target]), payload=0.0, **kwargs)
@@ -151,14 +152,14 @@ def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam:
 
 def track_scenario(controlled: str, *, amplitude: float = 0.05, rise: float = 1.0, duration: float = 3.0,
                    lam: float = DEFAULT_LAMBDA, payload: float = 0.0, variant: Variant = IDEAL, engine: str = "native",
-                   elbow: str = "down", seed: int = 0, faults=()) -> ScenarioRun:
+                   elbow: str = "down", seed: int = 0, faults=(), progress=None) -> ScenarioRun:
     """The seed's Fig. 6: the controlled coordinate rises at constant velocity for ``rise`` seconds, then returns."""
     compensating = other(controlled)
     start = START_XY[0] if controlled == "x" else START_XY[1]
     _check_target(TwoLinkArm(), controlled, start + amplitude)
     reference = Triangle([start], [amplitude / rise], rise, t0=0.2)
     result = _run(controlled, reference, duration=duration, lam=lam, payload=payload, variant=variant,
-                  engine=engine, elbow=elbow, seed=seed, label=f"track {controlled}", faults=faults)
+                  engine=engine, elbow=elbow, seed=seed, label=f"track {controlled}", faults=faults, progress=progress)
     metrics = tracking_metrics(result, controlled) if not result.stopped else None
     return ScenarioRun(f"triangle tracking of {controlled}", controlled, compensating, result, metrics)
 

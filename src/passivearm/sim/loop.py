@@ -20,6 +20,8 @@ from .sensors import IDEAL_ACTUATOR, IDEAL_SENSORS, ActuatorModel, Sensing, Sens
 DEFAULT_DT = 0.002  # the seed's 2 ms sampling (section 5.2)
 #: The longest run one result holds (memory stays bounded: about 1 kB a sample for a 6-joint arm).
 MAX_SAMPLES = 2_000_000
+#: How often a run reports its progress [samples].
+PROGRESS_EVERY = 500
 #: The supervisor's thresholds of every run unless told otherwise.
 DEFAULT_SUPERVISION = Supervision()
 
@@ -99,7 +101,7 @@ def _tip_series(arm: Arm, q: np.ndarray) -> tuple[dict, dict]:
 
 def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: SensorModel = IDEAL_SENSORS,
              actuator: ActuatorModel = IDEAL_ACTUATOR, seed=None, faults=(),
-             supervision: Supervision | None = DEFAULT_SUPERVISION) -> SimulationResult:
+             supervision: Supervision | None = DEFAULT_SUPERVISION, progress=None) -> SimulationResult:
     """Run ``phases`` in order on ``plant`` from ``(q0, qd0)`` with a sampled controller.
 
     Each sample: the sensors read the true state (through any injected ``faults``), the
@@ -131,6 +133,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     supervision : Supervision or None
         Thresholds of the supervisor (default :class:`~passivearm.supervisor.Supervision`);
         ``None`` runs unsupervised (the law's singularity guard and the plant's limits still stop).
+    progress : callable, optional
+        ``progress(done, total)`` every 500 samples (a progress bar), and at the end.
 
     Returns
     -------
@@ -299,6 +303,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
             state = after
             k += 1
             t = k * dt
+            if progress is not None and k % PROGRESS_EVERY == 0:
+                progress(k, total)
             if watch_position or watch_velocity:
                 stopped = _limit_violation(arm, state, t, watch_position, watch_velocity)
                 if stopped:
@@ -323,6 +329,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
             tau, measure = [0.0] * r, getattr(exc, "measure", nan)
     record(state, list(tau), [0.0] * r if stopped else list(tau), final_brakes, actual, measure, ref)
 
+    if progress is not None:
+        progress(total, total)
     REF = {name: [] for name in ref_names}
     for entry in REFS:
         values = dict(zip(phase_names[entry[0]], entry[1])) if entry is not None else {}
