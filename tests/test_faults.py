@@ -123,3 +123,44 @@ def test_cli_fault_runs_exit_3_with_the_reason_and_keep_their_files(tmp_path, ca
     assert "model mismatch" in capsys.readouterr().err
     assert main(["step", "--controlled", "y", "--target", "0.05", "--fault", "melt@1", "--out", str(tmp_path)]) == 2
     assert "unknown fault kind 'melt'" in capsys.readouterr().err
+
+
+class _NaNAfter:
+    """A controller whose torque turns NaN at ``t_bad`` (a bug in a user's controller)."""
+
+    def __init__(self, inner, t_bad):
+        self.inner, self.t_bad = inner, t_bad
+        self.reference_names = inner.reference_names
+        self.arm, self.dt = inner.arm, inner.dt
+
+    def initial_state(self, t, q, qd):
+        return self.inner.initial_state(t, q, qd)
+
+    def desired(self, state, t):
+        return self.inner.desired(state, t)
+
+    def step(self, state, t, q, qd):
+        tau, state = self.inner.step(state, t, q, qd)
+        return ([float("nan")] * len(tau) if t >= self.t_bad - 1e-12 else tau), state
+
+
+@pytest.mark.parametrize("supervised", [True, False])
+def test_a_nan_torque_stops_both_engines_the_same_way_and_never_reaches_the_csv(supervised, tmp_path):
+    import passivearm as pa
+    from passivearm.control import OperationalController, triple_pole_gains
+    from passivearm.experiments import seed_start
+    from passivearm.plan import Step
+    from passivearm.sim import Phase, make_plant, simulate
+
+    arm = pa.TwoLinkArm()
+    outcomes = []
+    for engine in ("native", "mujoco"):
+        controller = _NaNAfter(OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02), 0.3)
+        options = {} if supervised else {"supervision": None}
+        result = simulate(make_plant(arm, engine=engine), [Phase(1.0, controller, (False,))], seed_start(arm), **options)
+        assert result.stopped and result.t[-1] == pytest.approx(0.3)
+        assert result.brakes[-1].all() and np.isfinite(result.tau).all() and np.isfinite(result.tau_applied).all()
+        columns = read_csv(result.to_csv(tmp_path / f"{engine}.csv"))
+        assert all(np.isfinite(v).all() for k, v in columns.items() if not (k.startswith("ref_") or k == "singularity"))
+        outcomes.append(result.stopped.split(":")[0] if supervised else result.stopped.split(" at t")[0])
+    assert outcomes[0] == outcomes[1]
