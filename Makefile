@@ -17,6 +17,7 @@ demo: venv
 	$(BIN)/passivearm reproduce --out results
 
 test: venv
+	$(BIN)/ruff check src tests examples benchmarks
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 bench: venv

@@ -9,7 +9,6 @@ Run: ``.venv/bin/python examples/hardware_loop.py``
 
 from __future__ import annotations
 
-import passivearm as pa
 from passivearm.experiments import make_ptp_plan
 from passivearm.safety import SimulatedArm, Supervision, run_loop
 from passivearm.sim import make_plant

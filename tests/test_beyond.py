@@ -5,8 +5,15 @@ import pytest
 
 import passivearm as pa
 from passivearm.cli import main
-from passivearm.control import (AdaptiveController, OperationalController, PayloadEstimator, SwitchingController,
-                                estimate_history, payload_regressor, triple_pole_gains)
+from passivearm.control import (
+    AdaptiveController,
+    OperationalController,
+    PayloadEstimator,
+    SwitchingController,
+    estimate_history,
+    payload_regressor,
+    triple_pole_gains,
+)
 from passivearm.experiments import seed_start
 from passivearm.experiments.beyond import adaptive_scenario, switching_scenario
 from passivearm.plan import Quintic, plan_switching

@@ -4,13 +4,13 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import HealthCheck, assume, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 import passivearm as pa
-from passivearm.models.mujoco_model import mujoco_model
-
 from passivearm.models.chain import serial_chain_urdf as chain
+from passivearm.models.mujoco_model import mujoco_model
 
 
 def controlled_acceleration(arm, q, qd, qdd, names):
@@ -130,7 +130,8 @@ def test_two_link_dynamic_singular_points(seed_arm, controlled):
     # Along phi at psi = 1.2 rad, find where M2 H1 = 0, so eq. (12b) has no unique solution for
     # the compensating acceleration; there the measure is zero and the law refuses.
     psi = 1.2
-    f = lambda phi: _M2H1(seed_arm, [phi, psi], controlled)
+    def f(phi):
+        return _M2H1(seed_arm, [phi, psi], controlled)
     grid = np.linspace(-np.pi, np.pi, 721)
     values = np.array([f(p) for p in grid])
     crossings = np.nonzero(np.sign(values[:-1]) != np.sign(values[1:]))[0]

@@ -4,8 +4,8 @@
 
 
 import numpy as np
-import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import passivearm as pa
 from passivearm.cli import main

@@ -5,7 +5,8 @@ import math
 import mujoco
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import passivearm as pa
 from passivearm.models.mujoco_model import mujoco_model, mujoco_terms

@@ -11,7 +11,14 @@ import passivearm as pa
 from passivearm.control import OperationalController, triple_pole_gains
 from passivearm.experiments import move_scenario
 from passivearm.models.mujoco_model import mujoco_model
-from passivearm.models.rotations import exp3, log3, relative_angle, rotation_from_quaternion, rotation_from_rpy, rotation_matrix
+from passivearm.models.rotations import (
+    exp3,
+    log3,
+    relative_angle,
+    rotation_from_quaternion,
+    rotation_from_rpy,
+    rotation_matrix,
+)
 from passivearm.plan import Quintic, RotationQuintic, Step, TaskReference
 from passivearm.sim import Phase, SimulationResult, make_plant, simulate
 

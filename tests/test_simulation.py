@@ -9,12 +9,25 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
 import passivearm as pa
-from passivearm.control import (BrakeLockedController, OperationalController, TorqueSequence, pole_placement_gains,
-                                triple_pole_gains)
+from passivearm.control import (
+    BrakeLockedController,
+    OperationalController,
+    TorqueSequence,
+    pole_placement_gains,
+    triple_pole_gains,
+)
 from passivearm.experiments import REALISTIC, seed_start, step_scenario, track_scenario
 from passivearm.plan import Quintic, Step
-from passivearm.sim import (ActuatorModel, NativePlant, Phase, SensorModel, impact_velocities, make_plant, read_csv,
-                            simulate)
+from passivearm.sim import (
+    ActuatorModel,
+    NativePlant,
+    Phase,
+    SensorModel,
+    impact_velocities,
+    make_plant,
+    read_csv,
+    simulate,
+)
 
 DT = 0.002
 

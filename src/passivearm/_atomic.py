@@ -7,7 +7,6 @@ import os
 import pathlib
 import tempfile
 
-
 #: Every path completed by :func:`atomic_path` in this process, in order (the command line's manifest).
 WRITTEN: list = []
 

@@ -14,7 +14,11 @@ control (eqs. 5-6) is the case of joint coordinates, ``controlled=("q:psi",)``.
 
 from __future__ import annotations
 
-from math import cos as _cos, hypot as _hypot, isfinite as _isfinite, prod as _prod, sin as _sin
+from math import cos as _cos
+from math import hypot as _hypot
+from math import isfinite as _isfinite
+from math import prod as _prod
+from math import sin as _sin
 from typing import NamedTuple
 
 import numpy as np

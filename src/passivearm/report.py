@@ -105,9 +105,9 @@ def write_report(path, metrics: dict, figures, folder) -> pathlib.Path:
         stop = switching["y_alone_stop_time"]
         parts.append(
             f"<h2>Beyond the seed: switching controlled coordinates</h2><p>y from 0 to {switching['goal_y']:g} m: "
-            f"y alone {'stops at a dynamic singular point at t = %.3f s' % stop if switching['y_alone_stopped'] else 'reaches it'}"
+            f"y alone {f'stops at a dynamic singular point at t = {stop:.3f} s' if switching['y_alone_stopped'] else 'reaches it'}"
             f" (final error {switching['y_alone_final_error'] * 1e3:.3g} mm); the planned sequence {sequence}, switching "
-            f"at t = {', '.join('%.3f' % t for t in switching['switch_times'])} s, reaches it to "
+            f"at t = {', '.join(f'{t:.3f}' for t in switching['switch_times'])} s, reaches it to "
             f"{switching['switching_final_error'] * 1e3:.3g} mm with |singularity measure| &ge; "
             f"{switching['min_singularity_switching']:.3f} throughout.</p>")
     adaptive = metrics.get("adaptive")

@@ -20,7 +20,7 @@ import numpy as np
 from .errors import ConfigurationError, DynamicSingularityError
 from .models.base import Arm
 from .sim.faults import FaultSchedule
-from .sim.loop import DEFAULT_DT, whole_steps
+from .sim.loop import DEFAULT_DT, DEFAULT_SUPERVISION, whole_steps
 from .sim.sensors import IDEAL_ACTUATOR, IDEAL_SENSORS, Sensing
 from .supervisor import FaultRecord, Supervision, Supervisor
 
@@ -102,7 +102,7 @@ class LoopRecord:
 
 
 def run_loop(io: ArmIO, arm: Arm, phases, *, dt: float = DEFAULT_DT,
-             supervision: Supervision | None = Supervision()) -> LoopRecord:
+             supervision: Supervision | None = DEFAULT_SUPERVISION) -> LoopRecord:
     """Run ``phases`` at a fixed period ``dt`` over ``io`` with a supervisor; always end braked.
 
     Parameters

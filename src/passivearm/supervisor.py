@@ -136,7 +136,8 @@ class Supervisor:
         Thresholds.
     """
 
-    def __init__(self, arm: Arm, dt: float, supervision: Supervision = Supervision()):
+    def __init__(self, arm: Arm, dt: float, supervision: Supervision | None = None):
+        supervision = Supervision() if supervision is None else supervision
         self.arm, self.dt, self.config = arm, float(dt), supervision
         limits = arm.limits
         speed = np.where(np.isfinite(limits.velocity), limits.velocity, supervision.max_speed)

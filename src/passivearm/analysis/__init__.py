@@ -1,12 +1,18 @@
 """Analysis of runs: metrics, singularity maps, sweeps, operation counts."""
 
-from .sweeps import Repeatability, repeatability
 from .metrics import StepMetrics, TrackingMetrics, max_deviation, step_metrics, tracking_metrics
+from .sweeps import Repeatability, repeatability
 
 __all__ = ["Repeatability", "repeatability", "StepMetrics", "TrackingMetrics", "max_deviation", "step_metrics", "tracking_metrics"]
 
 from .singularity import (  # noqa: E402
-    JointSingularityMap, SingularityMap, joint_singularity_map, direct_form_multiplications, eq14_multiplications, literal_eq14_multiplications, singularity_map,
+    JointSingularityMap,
+    SingularityMap,
+    direct_form_multiplications,
+    eq14_multiplications,
+    joint_singularity_map,
+    literal_eq14_multiplications,
+    singularity_map,
     two_link_measure,
 )
 

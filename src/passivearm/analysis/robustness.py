@@ -9,7 +9,6 @@ import pathlib
 from .._atomic import atomic_path
 
 
-
 @dataclasses.dataclass(frozen=True)
 class RobustnessRow:
     """One plant of the sweep and how the step went on it (SI units).

@@ -3,8 +3,18 @@
 from .move import MoveRun, move_scenario
 from .ptp import PTP_GOAL, PTPRun, make_arm_ptp_plan, make_ptp_plan, ptp_repeatability, run_plan
 from .scenarios import (
-    DEFAULT_LAMBDA, IDEAL, REALISTIC, START_XY, VARIANTS, ScenarioRun, Variant, ramp_scenario, seed_start, step_scenario, variant_for,
+    DEFAULT_LAMBDA,
+    IDEAL,
+    REALISTIC,
+    START_XY,
+    VARIANTS,
+    ScenarioRun,
+    Variant,
+    ramp_scenario,
+    seed_start,
+    step_scenario,
     track_scenario,
+    variant_for,
 )
 
 __all__ = [

@@ -13,11 +13,18 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .._atomic import atomic_path
-from ..analysis import (direct_form_multiplications, eq14_multiplications, literal_eq14_multiplications,
-                        singularity_map)
+from ..analysis import direct_form_multiplications, eq14_multiplications, literal_eq14_multiplications, singularity_map
 from ..models.two_link import TwoLinkArm
-from ..viz import (operation_count_figure, plot_response, ptp_figure, repeatability_figure, save, singularity_figure,
-                   step_figure, stick_diagram)
+from ..viz import (
+    operation_count_figure,
+    plot_response,
+    ptp_figure,
+    repeatability_figure,
+    save,
+    singularity_figure,
+    step_figure,
+    stick_diagram,
+)
 from .ptp import make_ptp_plan, ptp_repeatability, run_plan
 from .scenarios import IDEAL, REALISTIC, START_XY, ramp_scenario, step_scenario, track_scenario
 

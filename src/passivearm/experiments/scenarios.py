@@ -11,8 +11,17 @@ from ..errors import ConfigurationError, UnreachableError
 from ..models.two_link import TwoLinkArm
 from ..plan import Step, Triangle, inverse_kinematics
 from ..sim import (
-    IDEAL_ACTUATOR, IDEAL_SENSORS, REALISTIC_ACTUATOR, REALISTIC_PASSIVE_COULOMB, REALISTIC_SENSORS,
-    ActuatorModel, Phase, SensorModel, SimulationResult, make_plant, simulate,
+    IDEAL_ACTUATOR,
+    IDEAL_SENSORS,
+    REALISTIC_ACTUATOR,
+    REALISTIC_PASSIVE_COULOMB,
+    REALISTIC_SENSORS,
+    ActuatorModel,
+    Phase,
+    SensorModel,
+    SimulationResult,
+    make_plant,
+    simulate,
 )
 
 #: The seed's start posture for the Cartesian experiments (section 5.2) [m].

@@ -149,7 +149,7 @@ class Arm(abc.ABC):
         """Gravitational potential energy [J] (zero for a horizontal arm)."""
 
     @abc.abstractmethod
-    def with_payload(self, mass: float) -> "Arm":
+    def with_payload(self, mass: float) -> Arm:
         """A copy of the arm with an extra point mass [kg] at the tip."""
 
     def terms(self, q, qd) -> Terms:

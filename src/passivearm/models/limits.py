@@ -58,11 +58,11 @@ class JointLimits:
                 raise ModelError(f"limits.{name} of joint {bad} must be positive, got {arrays[name][bad]}")
 
     @classmethod
-    def unbounded(cls, n: int) -> "JointLimits":
+    def unbounded(cls, n: int) -> JointLimits:
         """Limits that never bind, for ``n`` joints."""
         return cls(np.full(n, -math.inf), np.full(n, math.inf), np.full(n, math.inf), np.full(n, math.inf))
 
-    def replace(self, joints, overrides) -> "JointLimits":
+    def replace(self, joints, overrides) -> JointLimits:
         """A copy with ``overrides = {joint: {"lower": .., "upper": .., "velocity": .., "effort": ..}}`` applied.
 
         Parameters

@@ -166,7 +166,7 @@ class TwoLinkArm(Arm):
 
     def joint_positions(self, q) -> np.ndarray:
         """Base, elbow (joint psi) and tip [m], shape (3, 3), by eq. (18)."""
-        phi, psi = float(q[0]), float(q[1])
+        phi = float(q[0])
         L = self.L
         elbow = (L * math.cos(phi), L * math.sin(phi), 0.0)
         return np.array([(0.0, 0.0, 0.0), elbow, self.tip_position(q)])
@@ -174,10 +174,10 @@ class TwoLinkArm(Arm):
     def potential_energy(self, q) -> float:
         return 0.0
 
-    def with_payload(self, mass: float) -> "TwoLinkArm":
+    def with_payload(self, mass: float) -> TwoLinkArm:
         return dataclasses.replace(self, payload=self.payload + float(mass))
 
-    def scaled(self, factor: float) -> "TwoLinkArm":
+    def scaled(self, factor: float) -> TwoLinkArm:
         """A copy with masses, inertia and friction multiplied by ``factor`` (a model-error study)."""
         return dataclasses.replace(
             self, m1=self.m1 * factor, m2=self.m2 * factor, JM=self.JM * factor,

@@ -344,7 +344,7 @@ class PinocchioArm(Arm):
         tau = np.asarray(u, dtype=float) - self._friction * qd
         return pin.aba(self._model, self._data, q, qd, tau).copy()
 
-    def with_payload(self, mass: float) -> "PinocchioArm":
+    def with_payload(self, mass: float) -> PinocchioArm:
         mass = float(mass)
         if not math.isfinite(mass) or mass < 0.0:
             raise ModelError(f"payload mass must be finite and non-negative, got {mass}")
@@ -468,7 +468,6 @@ def load_urdf(
         raise ModelError(f"tip must be a frame name, got {tip!r}")
     tip_frame = tree.renamed.get(tip, tip)
     chain = _chain(full, _frame_id(full, tip_frame))
-    chain_names = [full.names[j] for j in chain]
     lock = dict(lock or {})
     for name, value in lock.items():
         if name not in tree.joints or not full.existJointName(name):

@@ -262,7 +262,6 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
     active = list(arm.active)
     periods = []
     q = q0.copy()
-    brakes_on = (True,) * len(arm.passive)
     for group in _groups(arm):
         held = tuple(j for j in arm.passive if j not in group)
         brakes = tuple(j in held for j in arm.passive)
@@ -275,7 +274,7 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
             ranked.append((margin, drivers, psi, names))
         ranked.sort(key=lambda item: -item[0])
         best, reasons, crossings = None, [], []
-        for margin, drivers, psi, names in ranked[:3]:
+        for _margin, drivers, psi, names in ranked[:3]:
             others = list(drivers)
             try:
                 route = _route(arm, q, goal, psi, names, held)

@@ -12,9 +12,9 @@ from .. import _checks
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
 from ..models.two_link import TwoLinkArm
-from .result import SimulationResult
 from ..supervisor import Supervision, Supervisor
 from .faults import FaultSchedule
+from .result import SimulationResult
 from .sensors import IDEAL_ACTUATOR, IDEAL_SENSORS, ActuatorModel, Sensing, SensorModel
 
 DEFAULT_DT = 0.002  # the seed's 2 ms sampling (section 5.2)

@@ -173,7 +173,7 @@ class NativePlant:
             k4a = f(q + h * k3v, k4v)
             q = q + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
             qd = qd + h / 6.0 * (k1a + 2 * k2a + 2 * k3a + k4a)
-            for index, (j, _) in enumerate(slipping):
+            for j, _ in slipping:
                 if before[j] != 0.0 and np.sign(qd[j]) != np.sign(before[j]):  # the slip stopped within the step
                     qd = qd.copy()
                     qd[j] = 0.0

@@ -119,7 +119,7 @@ class SimulationResult:
         return path
 
     @classmethod
-    def from_csv(cls, path) -> "SimulationResult":
+    def from_csv(cls, path) -> SimulationResult:
         """Read a run written by :meth:`to_csv` back (phases and the stop reason are not in the file)."""
         columns = read_csv(path)
         names = list(columns)
