@@ -544,7 +544,8 @@ def _move(args) -> int:
     result = run.result
     for name, error in run.final_errors(arm).items():
         print(f"  {name}: final error {error:.3g} {'m' if name in ('x', 'y', 'z') else 'rad'}")
-    print(f"  min |singularity measure| {np.nanmin(np.abs(result.singularity)):.3g}, "
+    seen = np.abs(result.singularity[np.isfinite(result.singularity)])
+    print(f"  min |singularity measure| {seen.min() if seen.size else float('nan'):.3g}, "
           f"max |tau| {np.max(np.abs(result.tau)):.3g} N m")
     result.to_csv(out / "trajectory.csv")
     title = f"{pathlib.Path(arm.source).name}: {', '.join(run.controlled)} controlled"

@@ -176,8 +176,9 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, d
     predicted = simulate(make_plant(arm, dt=DT), phases, start, dt=DT)
     if predicted.stopped:
         if "singular" in predicted.stopped:
+            seen = np.abs(predicted.singularity[np.isfinite(predicted.singularity)])
             raise DynamicSingularityError(f"refused: on the controller's model the move stops {predicted.stopped}",
-                                          measure=float(np.nanmin(np.abs(predicted.singularity))), q=predicted.q[-1])
+                                          measure=float(seen.min()) if seen.size else 0.0, q=predicted.q[-1])
         raise ConfigurationError(f"refused: on the controller's model the move stops: {predicted.stopped}")
     saturated = _saturation(arm, predicted)
     if saturated:
