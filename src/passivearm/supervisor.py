@@ -33,6 +33,10 @@ from .errors import ConfigurationError
 from .models.base import Arm
 
 
+#: A joint slower than this [rad/s] may stick under Coulomb friction in the supervisor's model.
+STICK_SPEED = 1e-2
+
+
 @dataclasses.dataclass(frozen=True)
 class FaultRecord:
     """A fault the supervisor detected.
@@ -262,14 +266,31 @@ class Supervisor:
         self._since += 1
 
     def _acceleration(self, q, qd, u, held):
-        """The model's joint accelerations (its Coulomb friction included), or None if it fails."""
+        """The model's joint accelerations (its Coulomb friction included), or None if it fails.
+
+        Coulomb friction with stiction: a joint nearly still (below ``STICK_SPEED``) whose
+        friction can hold the force on it is held like a braked one; the others feel the
+        friction against their motion. (A smooth friction law would be too stiff for a 2 ms step.)
+        """
         if held:
             qd = qd.copy()
             qd[list(held)] = 0.0
-        if self._coulomb is not None:
-            u = u - self._coulomb * np.tanh(qd / 1e-3)
         try:
-            return self.arm.forward_dynamics(q, qd, u, held)
+            if self._coulomb is None:
+                return self.arm.forward_dynamics(q, qd, u, held)
+            moving = np.abs(qd) > STICK_SPEED
+            friction = np.where(moving, -self._coulomb * np.sign(qd), 0.0)
+            candidates = [j for j in range(self.arm.n) if self._coulomb[j] > 0 and not moving[j] and j not in held]
+            if candidates:
+                trial = tuple(sorted(set(held) | set(candidates)))
+                qdd = self.arm.forward_dynamics(q, qd, u + friction, trial)
+                reaction = self.arm.mass_matrix(q) @ qdd + self.arm.bias(q, qd) - (u + friction)
+                stuck = [j for j in candidates if abs(reaction[j]) <= self._coulomb[j]]
+                for j in candidates:
+                    if j not in stuck:  # breaks away: friction against the force that moves it
+                        friction[j] = self._coulomb[j] * np.sign(reaction[j])
+                held = tuple(sorted(set(held) | set(stuck)))
+            return self.arm.forward_dynamics(q, qd, u + friction, held)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError):
             return None
 
