@@ -32,7 +32,6 @@ import numpy as np
 from .errors import ConfigurationError
 from .models.base import Arm
 
-
 #: A joint slower than this [rad/s] may stick under Coulomb friction in the supervisor's model.
 STICK_SPEED = 1e-2
 
