@@ -150,6 +150,10 @@ class Supervisor:
         self._effort = limits.effort[list(arm.active)]
         self._watch_position = bool(np.isfinite(self._lower).any() or np.isfinite(self._upper).any())
         self._watch_velocity = bool(np.isfinite(self._velocity).any())
+        self._lower_list, self._upper_list = self._lower.tolist(), self._upper.tolist()
+        self._velocity_list = self._velocity.tolist()
+        self._effort_list = self._effort.tolist()
+        self._limited = bool(np.isfinite(self._effort).any())
         self._coulomb = arm.coulomb if np.any(arm.coulomb) else None
         self._active_list = list(arm.active)
         self._passive = list(arm.passive)
@@ -161,6 +165,8 @@ class Supervisor:
         self._saturated = 0.0
         self._measure = math.nan
         self._step_qdd = np.zeros(arm.n)
+        self._step_qdd_list = [0.0] * arm.n
+        self._previous_lists = None
 
     def _fault(self, t, kind, joint, value, detail) -> FaultRecord:
         return FaultRecord(float(t), kind, None if joint is None else self.arm.joints[joint], float(value), detail)
@@ -179,29 +185,34 @@ class Supervisor:
                 j = int(over[0])
                 return self._fault(t, "jump", j, jump[j], f"the reading of {self.arm.joints[j]} jumped {jump[j]:.4g} rad "
                                    f"in one sample (at most {self._max_step[j]:.3g} possible): dropout or glitch")
+        ql = q.tolist()
         if self.previous is not None and self.config.step_tolerance is not None:
             # One sample on from the previous reading with the model's acceleration under the
-            # torque commanded then: what a sound encoder can read now.
-            expected = self.previous[0] + self.dt * self.previous[1] + 0.5 * self.dt ** 2 * self._step_qdd
-            unexplained = np.abs(q - expected)
-            if unexplained.max() > self.config.step_tolerance:
-                j = int(np.argmax(unexplained > self.config.step_tolerance))
+            # torque commanded then: what a sound encoder can read now. (Floats: a few joints.)
+            pq, pqd = self._previous_lists
+            dt, half, tolerance = self.dt, 0.5 * self.dt * self.dt, self.config.step_tolerance
+            if any(abs(v - (p + dt * w + half * a)) > tolerance
+                   for v, p, w, a in zip(ql, pq, pqd, self._step_qdd_list)):
+                expected = self.previous[0] + self.dt * self.previous[1] + half * self._step_qdd
+                unexplained = np.abs(q - expected)
+                j = int(np.argmax(unexplained > tolerance))
                 return self._fault(t, "jump", j, unexplained[j],
                                    f"the reading of {self.arm.joints[j]} moved {q[j] - self.previous[0][j]:+.4g} rad "
                                    f"in one sample, {unexplained[j]:.4g} rad more than its velocity and the model's "
                                    f"acceleration explain: a step in the reading (bias, dropout, glitch)")
-        outside = ((q < self._lower) | (q > self._upper)) if self._watch_position else None
-        if outside is not None and outside.any():
-            j = int(np.argmax(outside))
+        outside = self._watch_position and any(v < lo or v > hi for v, lo, hi in zip(ql, self._lower_list, self._upper_list))
+        if outside:
+            j = int(np.argmax((q < self._lower) | (q > self._upper)))
             return self._fault(t, "position limit", j, q[j], f"{self.arm.joints[j]} reads {q[j]:.4g}, outside "
                                f"[{self.arm.limits.lower[j]:.4g}, {self.arm.limits.upper[j]:.4g}]")
-        fast = (np.abs(qd) > self._velocity) if self._watch_velocity else None
-        if fast is not None and fast.any():
-            j = int(np.argmax(fast))
+        fast = self._watch_velocity and any(abs(v) > top for v, top in zip(qd.tolist(), self._velocity_list))
+        if fast:
+            j = int(np.argmax(np.abs(qd) > self._velocity))
             return self._fault(t, "velocity limit", j, qd[j], f"{self.arm.joints[j]} moves at {qd[j]:.4g}, beyond "
                                f"its limit {self.arm.limits.velocity[j]:.4g}")
         fault = self._check_brakes(t, q, brakes) or self._check_model(t, q, qd, brakes)
         self.previous = (q.copy(), qd.copy())
+        self._previous_lists = (ql, qd.tolist())
         return fault
 
     def _check_brakes(self, t, q, brakes):
@@ -221,19 +232,18 @@ class Supervisor:
         tolerance = self.config.model_tolerance
         if self._window is None or tolerance is None:
             return None
+        ql = q.tolist()
         if self._prediction is None or self._since >= self._window:
-            self._prediction, self._since, self._synced = (q.copy(), qd.copy()), 0, q.copy()
+            self._prediction, self._since, self._synced = (ql, qd.tolist()), 0, ql
             return None
-        distance = np.abs(q - self._prediction[0])
-        allowed = tolerance + self.config.model_relative * np.abs(self._prediction[0] - self._synced)
-        far = distance > allowed
-        if far.any():
-            j = int(np.argmax(far))
-            return self._fault(t, "model mismatch", j, q[j] - self._prediction[0][j],
-                               f"{self.arm.joints[j]} reads {q[j]:.4g} rad where the model, driven by the applied "
-                               f"torques for {self._since * self.dt:.3f} s, predicts {self._prediction[0][j]:.4g}: "
-                               f"a frozen or biased encoder, a brake that does not release or hold, or a motor "
-                               f"weaker than assumed")
+        relative = self.config.model_relative
+        predicted = self._prediction[0]
+        for j, (v, p, start) in enumerate(zip(ql, predicted, self._synced)):
+            if abs(v - p) > tolerance + relative * abs(p - start):
+                return self._fault(t, "model mismatch", j, v - p,
+                                   f"{self.arm.joints[j]} reads {v:.4g} rad where the model, driven by the applied "
+                                   f"torques for {self._since * self.dt:.3f} s, predicts {p:.4g}: a frozen or biased "
+                                   f"encoder, a brake that does not release or hold, or a motor weaker than assumed")
         return None
 
     def advance_model(self, tau, brakes) -> None:
@@ -252,16 +262,19 @@ class Supervisor:
         qdd = self._acceleration(*self.previous, u, held)
         if qdd is None:
             self._step_qdd = np.zeros(self.arm.n)
+            self._step_qdd_list = [0.0] * self.arm.n
             self._prediction = None
             return
         self._step_qdd = qdd
+        self._step_qdd_list = qdd.tolist()
         if self._prediction is None or self._window is None:
             return
         q, qd = self._prediction
-        qd = qd + self.dt * qdd
-        if held:
-            qd[list(held)] = 0.0
-        self._prediction = (q + self.dt * qd, qd)
+        dt = self.dt
+        qd = [w + dt * a for w, a in zip(qd, self._step_qdd_list)]
+        for j in held:
+            qd[j] = 0.0
+        self._prediction = ([v + dt * w for v, w in zip(q, qd)], qd)
         self._since += 1
 
     def _acceleration(self, q, qd, u, held):
@@ -295,14 +308,16 @@ class Supervisor:
 
     def check_command(self, t: float, tau, measure: float) -> FaultRecord | None:
         """Checks of the controller's output at ``t``: torques and the singularity measure."""
-        tau = np.asarray(tau, dtype=float)
-        bad = np.flatnonzero(~np.isfinite(tau))
-        if bad.size:
+        values = [float(v) for v in tau]
+        if not math.isfinite(sum(values)):
+            tau = np.asarray(values)
+            bad = np.flatnonzero(~np.isfinite(tau))
             j = self.arm.active[int(bad[0])]
             return self._fault(t, "non-finite torque", j, tau[bad[0]], f"the controller asked {tau[bad[0]]} N m of "
                                f"{self.arm.joints[j]}")
-        if self.config.saturation_time is not None and np.isfinite(self._effort).any():
-            if np.any(np.abs(tau) >= self._effort * (1.0 - 1e-9)):
+        if self.config.saturation_time is not None and self._limited:
+            if any(abs(v) >= e * (1.0 - 1e-9) for v, e in zip(values, self._effort_list)):
+                tau = np.asarray(values)
                 self._saturated += self.dt
                 if self._saturated > self.config.saturation_time:
                     k = int(np.argmax(np.abs(tau) / self._effort))
