@@ -249,21 +249,12 @@ def test_bad_requests_on_urdf_arms(spatial6):
         pa.coupling_torque(spatial6, [np.nan] * 6, np.zeros(6), np.zeros(4), controlled=("x", "y", "z", "q:j1"))
 
 
-@pytest.fixture
-def numpy_path():
-    from passivearm import coupling
-
-    coupling.use_compiled = False
-    yield
-    coupling.use_compiled = True
-
-
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(spec=random_chains(), seed=st.integers(0, 2**32 - 1))
 def test_property_compiled_kernel_equals_numpy_path(tmp_path, spec, seed):
     from passivearm import coupling
 
-    if coupling._compiled is None:
+    if not coupling.HAVE_COMPILED:
         pytest.skip("the optional C kernel was not built (no compiler at install time); the NumPy path serves")
     text, passive = spec
     path = tmp_path / "random.urdf"
@@ -273,14 +264,11 @@ def test_property_compiled_kernel_equals_numpy_path(tmp_path, spec, seed):
     q, qd, acc = rng.uniform(-2, 2, arm.n), rng.normal(size=arm.n), rng.normal(size=arm.r)
     names = tuple(f"q:j{i}" for i in arm.active[: arm.r - 1]) + ("z",)
     results = []
-    for compiled in (True, False):
-        coupling.use_compiled = compiled
+    for compiled in (True, False):  # the choice is the law's argument, not a global switch
         try:
-            results.append(pa.coupled_motion(arm, q, qd, acc, names, tol=1e-4))
+            results.append(coupling.CouplingLaw(arm, names, compiled=compiled).motion(q, qd, acc, tol=1e-4))
         except pa.DynamicSingularityError as exc:
             results.append(exc.measure)
-        finally:
-            coupling.use_compiled = True
     if isinstance(results[0], float) or isinstance(results[1], float):
         measures = [r if isinstance(r, float) else r.measure for r in results]
         assert measures[0] == pytest.approx(measures[1], abs=1e-9)
@@ -290,9 +278,24 @@ def test_property_compiled_kernel_equals_numpy_path(tmp_path, spec, seed):
     assert results[0].measure == pytest.approx(results[1].measure, rel=1e-9, abs=1e-15)
 
 
-def test_numpy_path_passes_the_physics_checks(numpy_path, planar3, spatial6, rng):
-    # The fallback used where the C kernel is not built: same physics check as above.
-    test_urdf_torques_give_the_requested_accelerations_through_aba(planar3, spatial6, rng)
+def test_numpy_path_passes_the_physics_checks(planar3, spatial6, rng):
+    # The fallback used where the C kernel is not built: apply its torques, recover the accelerations.
+    from passivearm.coupling import CouplingLaw
+
+    checked = 0
+    for arm, names in ((planar3, ("x", "z")), (spatial6, ("x", "y", "z", "q:j1"))):
+        law = CouplingLaw(arm, names, compiled=False)
+        for _ in range(20):
+            q, qd, acc = rng.uniform(-2, 2, arm.n), rng.normal(size=arm.n), rng.normal(size=arm.r)
+            try:
+                tau = law.torque(q, qd, acc)
+            except pa.DynamicSingularityError:
+                continue
+            qdd = pin.aba(arm.pinocchio_model, arm.pinocchio_model.createData(), q, qd,
+                          full_torque(arm, tau) - arm.friction * qd)
+            np.testing.assert_allclose(controlled_acceleration(arm, q, qd, qdd, names), acc, rtol=1e-8, atol=1e-8)
+            checked += 1
+    assert checked >= 30
 
 
 def test_a_coordinate_that_cannot_move_is_singular_even_through_round_off():
@@ -303,3 +306,19 @@ def test_a_coordinate_that_cannot_move_is_singular_even_through_round_off():
         assert pa.dynamic_singularity(arm, [0.0, psi], ("x",)) == 0.0
         with pytest.raises(pa.DynamicSingularityError):
             pa.coupling_torque(arm, [0.0, psi], [0.0, 0.0], [3.0], controlled=("x",))
+
+
+def test_the_coupling_law_leaves_the_arm_as_it_was(spatial6, seed_arm, rng):
+    from passivearm.coupling import CouplingLaw
+
+    for arm, names in ((seed_arm, ("y",)), (spatial6, ("x", "y", "z", "q:j1"))):
+        before = dict(vars(arm))
+        law = CouplingLaw(arm, names)
+        q, qd, acc = rng.uniform(-1, 1, arm.n), rng.normal(size=arm.n), rng.normal(size=arm.r)
+        try:
+            np.testing.assert_allclose(law.torque(q, qd, acc), pa.coupling_torque(arm, q, qd, acc, controlled=names))
+        except pa.DynamicSingularityError:
+            pass
+        assert set(vars(arm)) == set(before)  # nothing written into the arm
+    with pytest.raises(pa.CoordinateError):
+        CouplingLaw(seed_arm, ("x", "y"))

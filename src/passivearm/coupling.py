@@ -14,6 +14,7 @@ control (eqs. 5-6) is the case of joint coordinates, ``controlled=("q:psi",)``.
 
 from __future__ import annotations
 
+import weakref
 from math import cos as _cos
 from math import hypot as _hypot
 from math import isfinite as _isfinite
@@ -32,6 +33,7 @@ from .models.two_link import TwoLinkArm
 
 __all__ = [
     "SINGULARITY_TOL",
+    "CouplingLaw",
     "CoupledMotion",
     "coupling_torque",
     "coupled_motion",
@@ -48,8 +50,8 @@ try:  # the optional compiled kernel of the direct form (src/passivearm/_direct.
 except ImportError:  # no C compiler at install time: the NumPy path below gives the same results
     _compiled = None
 
-#: Use the compiled kernel for n-joint arms when it was built (tests switch it off to compare).
-use_compiled = True
+#: Whether the optional C kernel of the direct form was built (else the NumPy path serves).
+HAVE_COMPILED = _compiled is not None
 
 #: Default threshold on the singularity measure under which the law refuses to compute.
 SINGULARITY_TOL = 1e-6
@@ -123,19 +125,99 @@ def _make_layout(arm: Arm, names: tuple) -> _Layout:
                    np.empty((n + 6, n)), np.empty(n + 6 + len(coords)), spec)
 
 
+#: Layouts of the one-call functions, per arm (weakly: an arm that goes away takes its layouts).
+#: Controllers hold a :class:`CouplingLaw` instead and look nothing up per step.
+_LAYOUTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def _layout(arm: Arm, controlled) -> _Layout:
-    # Cached on the arm itself (bypassing a frozen dataclass's __setattr__): a dict lookup is
-    # cheaper than hashing the arm's parameters on every control step.
-    try:
-        return arm.__dict__["_coupling_layouts"][controlled]
-    except (KeyError, TypeError):
-        cache = arm.__dict__.setdefault("_coupling_layouts", {})
     names = (controlled,) if isinstance(controlled, str) else tuple(controlled)
-    layout = _make_layout(arm, names)
     try:
-        cache[controlled] = layout
-    except TypeError:  # an unhashable sequence such as a list
-        pass
+        per_arm = _LAYOUTS.setdefault(arm, {})
+    except TypeError:  # an arm that cannot be weakly referenced or hashed: no cache
+        return _make_layout(arm, names)
+    layout = per_arm.get(names)
+    if layout is None:
+        layout = per_arm[names] = _make_layout(arm, names)
+    return layout
+
+
+class CouplingLaw:
+    """The coupling law of one arm for one controlled set: the layout is its model, the scratch its
+    own data (Pinocchio's Model/Data split); the arm is not changed.
+
+    Parameters
+    ----------
+    arm : Arm
+        The model.
+    controlled : sequence of str
+        The controlled coordinates (r of them, or as many as the free joints allow with ``held``).
+    held : sequence of int
+        Passive joints kept braked (sequential release).
+    compiled : bool or None
+        Use the C kernel of the direct form on n-joint arms (default: where it was built).
+
+    Raises
+    ------
+    CoordinateError
+        Unknown names or the wrong number of them.
+    ConfigurationError
+        ``compiled=True`` where the kernel was not built.
+
+    Examples
+    --------
+    >>> import passivearm as pa
+    >>> arm = pa.TwoLinkArm()
+    >>> law = CouplingLaw(arm, ("y",))
+    >>> q = pa.inverse_kinematics(arm, (0.4, 0.0))
+    >>> law.torque(q, [0.0, 0.0], [1.0]).shape
+    (1,)
+    """
+
+    def __init__(self, arm: Arm, controlled, *, held=(), compiled: bool | None = None):
+        names = (controlled,) if isinstance(controlled, str) else tuple(controlled)
+        if compiled and not HAVE_COMPILED:
+            raise ConfigurationError("compiled=True, but the C kernel was not built (no compiler at install time)")
+        self.arm = arm
+        self.held = tuple(sorted(int(j) for j in held))
+        self.compiled = HAVE_COMPILED if compiled is None else bool(compiled)
+        self.layout = _make_layout(arm, names) if not self.held else None
+        if self.held:
+            self._names = names
+            _held_layout(arm, names, self.held)  # checks names and brakes now
+        else:
+            self._names = self.layout.coords.names
+
+    @property
+    def controlled(self) -> tuple:
+        """The controlled coordinates."""
+        return self._names
+
+    def motion(self, q, qd, acc, *, tol: float = SINGULARITY_TOL) -> CoupledMotion:
+        """Torques, joint accelerations and singularity measure at one state (see :func:`coupled_motion`)."""
+        if self.held:
+            return _held_motion(self.arm, q, qd, acc, self._names, self.held, tol)
+        return _motion(self.arm, self.layout, q, qd, acc, tol, self.compiled)
+
+    def torque(self, q, qd, acc, *, tol: float = SINGULARITY_TOL) -> np.ndarray:
+        """Active torques (r,) [N m or N] (see :func:`coupling_torque`)."""
+        if not self.held and self.layout.two_link:
+            return _array((_two_link_scalar(self.arm, q, qd, acc, self.layout, tol)[0],))
+        return self.motion(q, qd, acc, tol=tol).tau
+
+    def torque_and_measure(self, q, qd, acc, tol: float = SINGULARITY_TOL) -> tuple[list, float]:
+        """``(tau as a list of floats, singularity measure)``: the control loop's entry."""
+        if not self.held and self.layout.two_link:
+            result = _two_link_scalar(self.arm, q, qd, acc, self.layout, tol)
+            return [result[0]], result[3]
+        motion = self.motion(q, qd, acc, tol=tol)
+        return motion.tau.tolist(), motion.measure
+
+
+def _held_layout(arm: Arm, controlled, held):
+    layout = _layout(arm, controlled)
+    if any(j not in arm.passive for j in held):
+        raise ConfigurationError(f"held={list(held)}: only passive joints {list(arm.passive)} have brakes")
     return layout
 
 
@@ -242,11 +324,9 @@ def _held_motion(arm: Arm, q, qd, acc, controlled, held, tol: float) -> CoupledM
         [ M[P_free, F] ] qdd_F = [ -b_P_free          ]
         [ J_C[:, F]    ]         [ acc - (Jdot qd)_C  ]
     """
-    layout = _layout(arm, controlled)  # checks the names and r, and gives the zero-row scale
-    coords = layout.coords
     held = sorted(set(int(j) for j in held))
-    if any(j not in arm.passive for j in held):
-        raise ConfigurationError(f"held={held}: only passive joints {list(arm.passive)} have brakes")
+    layout = _held_layout(arm, controlled, held)  # checks the names and r, and gives the zero-row scale
+    coords = layout.coords
     free = [i for i in range(arm.n) if i not in held]
     free_passive = [j for j in arm.passive if j not in held]
     q, qd, acc = _check_state(arm, q, qd, acc, len(coords))
@@ -273,7 +353,11 @@ def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SING
     """
     if held:
         return _held_motion(arm, q, qd, acc, controlled, held, tol)
-    layout = _layout(arm, controlled)
+    return _motion(arm, _layout(arm, controlled), q, qd, acc, tol, HAVE_COMPILED)
+
+
+def _motion(arm: Arm, layout: _Layout, q, qd, acc, tol: float, compiled: bool) -> CoupledMotion:
+    """The direct form with a given layout (its scratch arrays are used)."""
     if layout.two_link:
         tau, qdd0, qdd1, measure = _two_link_scalar(arm, q, qd, acc, layout, tol)
         return CoupledMotion(np.array([tau]), np.array([qdd0, qdd1]), measure)
@@ -281,7 +365,7 @@ def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SING
     n = len(B) - 6
     q, qd, acc = _checks.fast_state(q, qd, acc, n, len(w) - n - 6)
     M, b, J, Jdqd = arm.terms(q, qd)
-    if _compiled is not None and use_compiled:
+    if compiled:
         tau, qdd = np.empty(len(acc)), np.empty(n)
         measure = _compiled(M, b, J, Jdqd, acc, layout.spec, tau, qdd, layout.zero_row, _ZERO_ROW)
         if not abs(measure) >= tol:

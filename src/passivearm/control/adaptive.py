@@ -24,7 +24,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import ConfigurationError
 from ..models.base import Arm
@@ -36,18 +35,7 @@ from .controllers import OperationalController
 def payload_regressor(arm: Arm, q, qd, qdd) -> np.ndarray:
     """Torques per kilogram of tip payload at (q, qd, qdd), shape (n,) [N m / kg]."""
     q, qd, qdd = (np.asarray(v, dtype=float) for v in (q, qd, qdd))
-    if isinstance(arm, TwoLinkArm):
-        unit = dataclasses.replace(arm, payload=arm.payload + 1.0)
-        return (unit.mass_matrix(q) - arm.mass_matrix(q)) @ qdd + unit.bias(q, qd) - arm.bias(q, qd)
-    if isinstance(arm, PinocchioArm):
-        model = arm.pinocchio_model
-        data = arm.__dict__.setdefault("_regressor_data", model.createData())
-        frame = model.frames[model.getFrameId(arm.tip)]
-        joint = frame.parentJoint
-        unit = pin.Inertia(1.0, frame.placement.translation.copy(), np.zeros((3, 3))).toDynamicParameters()
-        Y = pin.computeJointTorqueRegressor(model, data, q, qd, qdd)
-        return Y[:, 10 * (joint - 1): 10 * joint] @ unit
-    raise ConfigurationError(f"no payload regressor for {type(arm).__name__}")
+    return arm.payload_regressor(q, qd, qdd)
 
 
 class EstimatorState(NamedTuple):

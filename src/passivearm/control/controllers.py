@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import _checks
 from ..coordinates import coordinate_state, coordinates
-from ..coupling import SINGULARITY_TOL, torque_and_measure
+from ..coupling import SINGULARITY_TOL, CouplingLaw, torque_and_measure
 from ..errors import ConfigurationError
 from ..models.base import Arm
 from .gains import Gains
@@ -84,7 +84,7 @@ def _rotation_errors(arm: Arm, coords, reference, t: float, q, errors: list) -> 
 
 
 def pid_coupling_step(arm: Arm, coords, reference, integral: tuple, gains: Gains, dt: float, t: float, q, qd, *,
-                      torque_limit=None, tol: float = SINGULARITY_TOL, held=()):
+                      torque_limit=None, tol: float = SINGULARITY_TOL, held=(), law: CouplingLaw | None = None):
     """One sample of eqs. (13)-(15): PID on ``coords`` along ``reference``, then the coupling law.
 
     Rotation rows (``"rx"``, ``"ry"``, ``"rz"``) with an orientation reference (one that has
@@ -103,7 +103,10 @@ def pid_coupling_step(arm: Arm, coords, reference, integral: tuple, gains: Gains
     # Eq. (15): ydd_d' = ydd_d + Kv (yd_d - yd) + Kp (y_d - y) + Ki int(y_d - y).
     acc = [a + gains.Kv * (vr - v) + gains.Kp * e + gains.Ki * i
            for a, vr, v, e, i in zip(ydd_ref, yd_ref, yd, errors, integral)]
-    tau, measure = torque_and_measure(arm, q, qd, acc, coords.names, tol, held)
+    if law is not None:  # the controller's own law: no layout lookup per step
+        tau, measure = law.torque_and_measure(q, qd, acc, tol)
+    else:
+        tau, measure = torque_and_measure(arm, q, qd, acc, coords.names, tol, held)
     tau, saturated = _saturate(tau, torque_limit)
     if not saturated:
         integral = tuple(i + e * dt for i, e in zip(integral, errors))
@@ -149,6 +152,7 @@ class OperationalController:
         self.torque_limit = torque_limits(torque_limit, arm)
         self.tol = tol
         self.reference_names = self.controlled
+        self.law = CouplingLaw(arm, self.controlled, held=self.held)
 
     def initial_state(self, t: float, q, qd) -> PIDState:
         return PIDState((0.0,) * len(self.controlled), math.nan, False)
@@ -160,7 +164,7 @@ class OperationalController:
     def step(self, state: PIDState, t: float, q, qd):
         tau, integral, measure, saturated = pid_coupling_step(
             self.arm, self.coords, self.reference, state.integral, self.gains, self.dt, t, q, qd,
-            torque_limit=self.torque_limit, tol=self.tol, held=self.held)
+            torque_limit=self.torque_limit, tol=self.tol, held=self.held, law=self.law)
         return tau, PIDState(integral, measure, saturated)
 
 

@@ -156,6 +156,15 @@ class Arm(abc.ABC):
         """``M``, ``b``, spatial tip Jacobian and tip ``Jdot qd`` at one state (backends may fuse the passes)."""
         return Terms(self.mass_matrix(q), self.bias(q, qd), self.tip_spatial_jacobian(q), self.tip_spatial_jdot_qd(q, qd))
 
+    def payload_regressor(self, q, qd, qdd) -> np.ndarray:
+        """Torques per kilogram of tip payload at ``(q, qd, qdd)``, shape (n,) [N m / kg].
+
+        A point mass at the tip enters ``M`` and ``b`` linearly, so the regressor is the
+        difference the arm with one more kilogram there makes (backends may do it directly).
+        """
+        unit = self.with_payload(1.0)
+        return (unit.mass_matrix(q) - self.mass_matrix(q)) @ qdd + unit.bias(q, qd) - self.bias(q, qd)
+
     def kinetic_energy(self, q, qd) -> float:
         """Kinetic energy ``qd^T M qd / 2`` [J]."""
         qd = np.asarray(qd, dtype=float)

@@ -334,6 +334,18 @@ class PinocchioArm(Arm):
         joints = [self._data.oMi[j].translation for j in range(1, self._model.njoints)]
         return np.vstack([np.zeros(3), *joints, self._data.oMf[self._tip_id].translation])
 
+    def payload_regressor(self, q, qd, qdd) -> np.ndarray:
+        """Torques per kilogram of tip payload [N m / kg], from Pinocchio's joint-torque regressor."""
+        model = self._model
+        if not hasattr(self, "_regressor_data"):  # the arm's own scratch, made on first use
+            self._regressor_data = model.createData()
+        frame = model.frames[self._tip_id]
+        joint = frame.parentJoint
+        unit = pin.Inertia(1.0, frame.placement.translation.copy(), np.zeros((3, 3))).toDynamicParameters()
+        Y = pin.computeJointTorqueRegressor(model, self._regressor_data, np.asarray(q, dtype=float),
+                                            np.asarray(qd, dtype=float), np.asarray(qdd, dtype=float))
+        return Y[:, 10 * (joint - 1): 10 * joint] @ unit
+
     def potential_energy(self, q) -> float:
         return float(pin.computePotentialEnergy(self._model, self._data, np.asarray(q, dtype=float)))
 
