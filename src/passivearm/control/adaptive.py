@@ -170,6 +170,7 @@ class AdaptiveController:
         if not isinstance(model, (TwoLinkArm, PinocchioArm)):
             raise ConfigurationError(f"AdaptiveController needs a TwoLinkArm or a URDF arm, got {type(model).__name__}")
         self.model = model
+        self.arm = model  # the Controller protocol's name for the controller's model
         self.estimator = estimator or PayloadEstimator(model, dt=dt)
         self.controlled = tuple(controlled)
         self.reference = reference

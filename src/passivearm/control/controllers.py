@@ -252,9 +252,15 @@ class BrakeLockedController:
 class TorqueSequence:
     """Open-loop replay of recorded torques: sample k applies ``tau[k]`` (for replaying a CSV)."""
 
+    arm = None  # a replay has no model of the arm
+    reference_names = ()
+
     def __init__(self, tau, *, dt: float):
         self.tau = np.asarray(tau, dtype=float)
         self.dt = _checks.finite_scalar(dt, "dt", positive=True)
+
+    def desired(self, state: int, t: float) -> list:
+        return []
 
     def initial_state(self, t: float, q, qd):
         return int(round(t / self.dt))

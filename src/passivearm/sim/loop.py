@@ -14,6 +14,7 @@ from ..models.base import Arm
 from ..models.two_link import TwoLinkArm
 from ..supervisor import Supervision, Supervisor
 from .faults import FaultSchedule
+from .protocols import Controller, Plant
 from .result import SimulationResult
 from .sensors import IDEAL_ACTUATOR, IDEAL_SENSORS, ActuatorModel, Sensing, SensorModel
 
@@ -34,8 +35,8 @@ class Phase:
     ----------
     duration : float
         [s], a whole number of samples.
-    controller : object
-        ``initial_state(t, q, qd)`` and ``step(state, t, q, qd) -> (tau, state)``.
+    controller : Controller
+        The phase's controller (:class:`~passivearm.sim.protocols.Controller`).
     brakes : tuple of bool
         Brake engaged per passive joint during the phase.
     label : str
@@ -47,7 +48,7 @@ class Phase:
     """
 
     duration: float
-    controller: object
+    controller: Controller
     brakes: tuple
     label: str = ""
     until: object = None
@@ -118,7 +119,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
 
     Parameters
     ----------
-    plant : NativePlant or MujocoPlant
+    plant : Plant
+        :class:`~passivearm.sim.protocols.Plant` (``make_plant``).
     phases : sequence of Phase
     q0, qd0 : (n,) array_like
         Initial joint positions [rad] and velocities [rad/s] (default at rest).
@@ -145,6 +147,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     ConfigurationError
         Bad input: phases, shapes, a start outside the limits, faults that do not fit the arm.
     """
+    if not isinstance(plant, Plant):
+        raise ConfigurationError(f"plant must be a passivearm plant (make_plant), got {type(plant).__name__}")
     arm = plant.arm
     if not phases:
         raise ConfigurationError("a run needs at least one phase")
@@ -166,7 +170,10 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     for phase in phases:
         if len(phase.brakes) != len(arm.passive):
             raise ConfigurationError(f"phase {phase.label!r}: brakes needs one entry per passive joint ({len(arm.passive)})")
-        controller_dt = getattr(phase.controller, "dt", dt)
+        if not isinstance(phase.controller, Controller):
+            raise ConfigurationError(f"phase {phase.label!r}: the controller must have arm, dt, reference_names, "
+                                     f"initial_state, step and desired (passivearm.sim.protocols.Controller)")
+        controller_dt = phase.controller.dt
         if abs(controller_dt - dt) > 1e-12:
             raise ConfigurationError(f"phase {phase.label!r}: the controller samples at {controller_dt} s, the loop at {dt} s")
         plan.append((whole_steps(phase.duration, dt, f"phase {phase.label!r} duration"), phase))
@@ -175,12 +182,13 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         raise ConfigurationError(f"a run of {total} samples ({total * dt:g} s at dt = {dt:g} s) is longer than the "
                                  f"{MAX_SAMPLES} samples one result holds; split it into shorter runs")
     schedule = FaultSchedule(faults, arm)
-    supervisor = None if supervision is None else Supervisor(getattr(plan[0][1].controller, "arm", arm), dt, supervision)
+    model = plan[0][1].controller.arm or arm  # the supervisor predicts with the controller's model
+    supervisor = None if supervision is None else Supervisor(model, dt, supervision)
 
     sensing = Sensing(sensors, actuator, arm.n, dt, seed)
     ref_names = []
     for _, phase in plan:
-        for name in getattr(phase.controller, "reference_names", ()):
+        for name in phase.controller.reference_names:
             if name not in ref_names:
                 ref_names.append(name)
     Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REFS = [], [], [], [], [], [], [], []
@@ -193,7 +201,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     k = 0
     r = len(arm.active)
     nan = math.nan
-    phase_names = [tuple(getattr(phase.controller, "reference_names", ())) for _, phase in plan]
+    phase_names = [tuple(phase.controller.reference_names) for _, phase in plan]
 
     def record(state, tau, applied, brakes, actual, measure, ref):
         Q.append(state.q)

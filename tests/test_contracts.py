@@ -1,0 +1,85 @@
+"""Contracts: every controller and plant in the registries meets its protocol, on every kind of arm
+(closed form, URDF, with payload); a controller step is pure (the same result twice)."""
+
+import numpy as np
+import pytest
+
+import passivearm as pa
+from passivearm.control import (
+    AdaptiveController,
+    BrakeLockedController,
+    OperationalController,
+    SequenceController,
+    SwitchingController,
+    TorqueSequence,
+    triple_pole_gains,
+)
+from passivearm.control.switching import Segment
+from passivearm.experiments import seed_start
+from passivearm.plan import Quintic, Step
+from passivearm.sim import make_plant
+from passivearm.sim.protocols import Controller, Plant
+
+GAINS = triple_pole_gains(10.0)
+
+
+def arms(examples_dir):
+    planar = pa.load_urdf(examples_dir / "planar3.urdf", passive=["elbow"], tip="tool", gravity=(0, 0, 0))
+    return {
+        "closed form": (pa.TwoLinkArm(), seed_start(pa.TwoLinkArm()), ("y",)),
+        "URDF": (planar, np.array([0.3, 0.9, -0.6]), ("x", "z")),
+        "URDF with payload": (planar.with_payload(0.2), np.array([0.3, 0.9, -0.6]), ("x", "z")),
+    }
+
+
+def controllers(arm, q0, names):
+    y0 = pa.coordinates(arm, names).value(arm, q0)
+    target = y0 + 0.01
+    made = {
+        "operational": OperationalController(arm, names, Quintic(y0, target, 0.5), GAINS),
+        "brake-locked": BrakeLockedController(arm, goal=q0[list(arm.active)] + 0.05, duration=0.5, gains=GAINS),
+        "replay": TorqueSequence(np.zeros((3, arm.r)), dt=0.002),
+        "sequence": SequenceController(arm, [Segment(tuple(names), tuple(target), 0.5)], GAINS),
+        "switching": SwitchingController(arm, tuple(names), Step(list(target)), [tuple(names)], GAINS),
+        "adaptive": AdaptiveController(arm, names, Step(list(target)), GAINS),
+    }
+    return made
+
+
+@pytest.mark.parametrize("kind", ["closed form", "URDF", "URDF with payload"])
+def test_every_controller_meets_the_protocol_and_is_pure(examples_dir, kind):
+    arm, q0, names = arms(examples_dir)[kind]
+    checked = 0
+    for name, controller in controllers(arm, q0, names).items():
+        assert isinstance(controller, Controller), name
+        assert controller.dt == 0.002 and isinstance(controller.reference_names, tuple)
+        qd = np.zeros(arm.n)
+        state = controller.initial_state(0.0, q0, qd)
+        first = controller.step(state, 0.01, q0, qd)
+        second = controller.step(state, 0.01, q0, qd)  # the same state and reading: the same output
+        tau = np.asarray(first[0], dtype=float)
+        assert tau.shape == (arm.r,) and np.isfinite(tau).all(), name
+        np.testing.assert_array_equal(tau, np.asarray(second[0], dtype=float))
+        assert len(controller.desired(state, 0.01)) == len(controller.reference_names)
+        checked += 1
+    assert checked == 6
+
+
+@pytest.mark.parametrize("engine", ["native", "mujoco"])
+def test_every_plant_meets_the_protocol(examples_dir, engine):
+    for kind, (arm, q0, _) in arms(examples_dir).items():
+        plant = make_plant(arm, engine=engine)
+        assert isinstance(plant, Plant) and plant.engine == engine, kind
+        state = plant.reset(q0, np.zeros(arm.n), (True,) * len(arm.passive))
+        after = plant.advance(state, np.zeros(arm.r), 0.002, (True,) * len(arm.passive))
+        assert np.isfinite(after.q).all() and after.q.shape == (arm.n,)
+
+
+def test_the_loop_refuses_objects_that_are_not_controllers_or_plants():
+    from passivearm.sim import Phase, simulate
+
+    arm = pa.TwoLinkArm()
+    with pytest.raises(ValueError, match="the controller must have arm, dt, reference_names"):
+        simulate(make_plant(arm), [Phase(0.01, object(), (False,))], seed_start(arm))
+    with pytest.raises(ValueError, match="plant must be a passivearm plant"):
+        simulate(object(), [Phase(0.01, TorqueSequence([[0.0]], dt=0.002), (False,))], seed_start(arm))
