@@ -15,7 +15,7 @@ from passivearm.control import (
     triple_pole_gains,
 )
 from passivearm.experiments import seed_start
-from passivearm.experiments.beyond import adaptive_scenario, switching_scenario
+from passivearm.experiments.switching_adaptive import adaptive_scenario, switching_scenario
 from passivearm.plan import Quintic, plan_switching
 from passivearm.sim import Phase, make_plant, simulate
 

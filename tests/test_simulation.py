@@ -299,7 +299,7 @@ def test_urdf_example_script_reaches_its_tip_goal_on_both_engines(examples_dir, 
 
 
 def test_robustness_sweep_over_payload_and_mass_scale(tmp_path):
-    from passivearm.analysis import robustness_sweep, write_robustness_csv
+    from passivearm.experiments import robustness_sweep, write_robustness_csv
 
     rows = robustness_sweep("y", payloads=(0.0, 0.5, 1.0), scales=(1.0, 1.2), duration=2.5)
     assert len(rows) == 6 and not any(r.stopped for r in rows)

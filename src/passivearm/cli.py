@@ -391,7 +391,7 @@ def _reproduce(args) -> int:
 
 def _extra_tasks():
     try:
-        from .experiments.beyond import TASKS
+        from .experiments.switching_adaptive import TASKS
     except ImportError:
         return ()
     return TASKS
@@ -414,8 +414,8 @@ def _singularity_map(args) -> int:
 
 
 def _switch(args) -> int:
-    from .experiments.beyond import switching_scenario
     from .experiments.scenarios import SINGULARITY_GUARD
+    from .experiments.switching_adaptive import switching_scenario
     from .viz import save, switching_figure
 
     out = _out_dir(args.out)
@@ -438,7 +438,7 @@ def _switch(args) -> int:
 
 
 def _adapt(args) -> int:
-    from .experiments.beyond import adaptive_scenario
+    from .experiments.switching_adaptive import adaptive_scenario
     from .viz import adaptive_figure, save
 
     out = _out_dir(args.out)
@@ -500,9 +500,8 @@ def _joint_singularity_map(args, out) -> int:
 
 
 def _robustness(args) -> int:
-    from .analysis import robustness_figure, robustness_sweep, write_robustness_csv
-    from .experiments import VARIANTS
-    from .viz import save
+    from .experiments import VARIANTS, robustness_sweep, write_robustness_csv
+    from .viz import robustness_figure, save
 
     out = _out_dir(args.out)
     bar = _Bar("robustness")

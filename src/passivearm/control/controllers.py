@@ -17,6 +17,7 @@ from ..coordinates import coordinate_state, coordinates
 from ..coupling import SINGULARITY_TOL, CouplingLaw, torque_and_measure
 from ..errors import ConfigurationError
 from ..models.base import Arm
+from ..references import Quintic
 from .gains import Gains
 
 
@@ -221,7 +222,6 @@ class BrakeLockedController:
     def initial_state(self, t: float, q, qd) -> BrakeLockedState:
         reference = self.reference
         if reference is None:
-            from ..plan.references import Quintic  # a plan-level helper built on demand
 
             A = self._active
             reference = Quintic(np.asarray(q, float)[A], self.goal, self.duration, t0=t,

@@ -23,6 +23,7 @@ from ..coordinates import coordinate_state, coordinates
 from ..coupling import SINGULARITY_TOL, torque_and_measure
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
+from ..references import Quintic
 from .controllers import pid_coupling_step, torque_limits
 from .gains import Gains
 
@@ -63,7 +64,6 @@ class _Coast:
     """Reference that stops smoothly from (p0, v0): a quintic to p0 + v0 T / 2 at rest."""
 
     def __init__(self, t0: float, p0, v0, duration: float):
-        from ..plan.references import Quintic  # built on demand, as the brake-locked controller does
 
         self.quintic = Quintic(p0, [p + v * duration / 2 for p, v in zip(p0, v0)], duration, t0=t0, start_velocity=v0)
 
@@ -255,7 +255,6 @@ class SequenceController:
         return self._enter(SwitchingState(-1, None, (), t, math.nan, (), False), 0, t, q, qd, t)
 
     def _enter(self, state, index, t, q, qd, origin) -> SwitchingState:
-        from ..plan.references import Quintic  # built on demand
 
         segment = self.segments[index]
         y, yd = coordinate_state(self.arm, self._coords[index], q, qd)

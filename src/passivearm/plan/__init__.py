@@ -3,7 +3,7 @@
 from .ik import ELBOWS, inverse_kinematics
 from .ptp import PTPPeriod, PTPPlan, goal_from_tip, plan_ptp, ptp_errors, wrap_goal
 from .references import Quintic, Ramp, RotationQuintic, Step, TaskReference, Triangle, VelocityRamp
-from .switching import SwitchPlan, plan_switching
+from .switch_planner import SwitchPlan, plan_switching
 
 __all__ = [
     "SwitchPlan", "plan_switching",

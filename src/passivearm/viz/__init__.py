@@ -3,7 +3,6 @@
 Nothing here chooses a matplotlib backend: that is the user's (the command line picks Agg).
 """
 
-from .beyond import adaptive_figure, switching_figure
 from .plots import (
     animate,
     arm_figure,
@@ -12,15 +11,17 @@ from .plots import (
     plot_response,
     ptp_figure,
     repeatability_figure,
+    robustness_figure,
     run_figure,
     save,
     singularity_figure,
     step_figure,
     stick_diagram,
 )
+from .switching_adaptive import adaptive_figure, switching_figure
 
 __all__ = [
     "adaptive_figure", "animate", "arm_figure", "joint_singularity_figure", "operation_count_figure", "plot_response",
-    "ptp_figure", "repeatability_figure", "run_figure", "save", "singularity_figure", "step_figure", "stick_diagram",
+    "ptp_figure", "repeatability_figure", "robustness_figure", "run_figure", "save", "singularity_figure", "step_figure", "stick_diagram",
     "switching_figure",
 ]

@@ -407,3 +407,23 @@ def animate(arm, result, path, *, fps: int = 15, title: str = "") -> None:
             animation.save(temporary, writer=PillowWriter(fps=fps))
     finally:
         plt.close(fig)
+
+
+def robustness_figure(rows, *, controlled: str):
+    """Final error and extra transient against the payload, one line per mass scale."""
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0), constrained_layout=True)
+    for scale in sorted({r.scale for r in rows}):
+        subset = sorted((r for r in rows if r.scale == scale), key=lambda r: r.payload)
+        payload = [r.payload for r in subset]
+        axes[0].semilogy(payload, [max(r.final_error, 1e-12) for r in subset], "o-", label=f"plant masses x{scale:g}")
+        axes[1].plot(payload, [r.extra_transient * 1e3 for r in subset], "o-", label=f"plant masses x{scale:g}")
+    axes[0].set_ylabel(f"final error of {controlled} [m]")
+    axes[1].set_ylabel(f"extra transient of {controlled} [mm]")
+    axes[1].set_title("largest deviation from the exact-model response", fontsize=10)
+    axes[0].set_title("mean error over the last 0.5 s", fontsize=10)
+    for ax in axes:
+        ax.set_xlabel("unmodelled tip payload [kg]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"step of {controlled} on plants that differ from the controller's model (Table 1)")
+    return fig

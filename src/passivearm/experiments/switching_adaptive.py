@@ -12,7 +12,8 @@ from ..control import AdaptiveController, OperationalController, PayloadEstimato
 from ..models.two_link import TwoLinkArm
 from ..plan import Quintic, Step, plan_switching
 from ..sim import Phase, SimulationResult, make_plant, simulate
-from ..viz import adaptive_figure, save, switching_figure
+from ..viz import adaptive_figure, robustness_figure, save, switching_figure
+from .robustness import robustness_sweep, write_robustness_csv
 from .scenarios import DEFAULT_LAMBDA, DT, SINGULARITY_GUARD, _check_target, seed_start
 
 #: The switching scenario: y from 0 to this [m], from the seed's start, torque limit [N m].
@@ -164,8 +165,6 @@ def _adaptive_task(out, config):
 
 
 def _robustness_task(out, config):
-    from ..analysis import robustness_figure, robustness_sweep, write_robustness_csv
-
     rows = robustness_sweep("y", payloads=(0.0, 0.5, 1.0) if config.quick else (0.0, 0.25, 0.5, 1.0),
                             scales=(0.8, 1.0, 1.2), duration=2.5 if config.quick else 3.0)
     write_robustness_csv(rows, out / "robustness.csv")

@@ -1,0 +1,294 @@
+"""References for the controlled coordinates: ``at(t) -> (positions, velocities, accelerations)``.
+
+Each returns three lists of floats with one entry per coordinate [m, m/s, m/s^2 or rad ...].
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from . import _checks
+from .errors import ConfigurationError
+from .models.rotations import exp3, log3, rotation_matrix
+
+
+def _values(value) -> tuple:
+    array = np.atleast_1d(np.asarray(value, dtype=float))
+    if array.ndim != 1 or not np.all(np.isfinite(array)):
+        raise ConfigurationError(f"reference values must be finite numbers, got {value!r}")
+    return tuple(array.tolist())
+
+
+@dataclasses.dataclass(frozen=True)
+class Step:
+    """A constant set-point from t = 0 on (the seed's Fig. 5): zero desired velocity and acceleration."""
+
+    target: tuple
+
+    def __post_init__(self):
+        object.__setattr__(self, "target", _values(self.target))
+
+    def at(self, t: float):
+        zero = [0.0] * len(self.target)
+        return list(self.target), zero, list(zero)
+
+
+@dataclasses.dataclass(frozen=True)
+class Triangle:
+    """Constant velocity ``speed`` from ``start`` for ``rise`` seconds, then back at ``-speed`` (Fig. 6).
+
+    Starts at ``t0``, holds ``start`` before and after. The velocity jumps at the corners, as in
+    the seed ("abrupt change in velocity ... at the beginning and at the moment the direction
+    changes"); the desired acceleration is zero except at those instants.
+    """
+
+    start: tuple
+    speed: tuple
+    rise: float
+    t0: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "start", _values(self.start))
+        object.__setattr__(self, "speed", _values(self.speed))
+        if len(self.speed) != len(self.start):
+            raise ConfigurationError("Triangle: start and speed must have the same length")
+        object.__setattr__(self, "rise", _checks.finite_scalar(self.rise, "rise", positive=True))
+        object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
+
+    def at(self, t: float):
+        s = t - self.t0
+        if s <= 0.0 or s >= 2.0 * self.rise:
+            return list(self.start), [0.0] * len(self.start), [0.0] * len(self.start)
+        if s < self.rise:
+            return [a + v * s for a, v in zip(self.start, self.speed)], list(self.speed), [0.0] * len(self.start)
+        back = 2.0 * self.rise - s
+        return [a + v * back for a, v in zip(self.start, self.speed)], [-v for v in self.speed], [0.0] * len(self.start)
+
+
+@dataclasses.dataclass(frozen=True)
+class Ramp:
+    """Constant velocity ``speed`` from ``start`` beginning at ``t0`` and going on (the seed's Fig. 7)."""
+
+    start: tuple
+    speed: tuple
+    t0: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "start", _values(self.start))
+        object.__setattr__(self, "speed", _values(self.speed))
+        object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
+
+    def at(self, t: float):
+        s = max(0.0, t - self.t0)
+        speed = list(self.speed) if t > self.t0 else [0.0] * len(self.speed)
+        return [a + v * s for a, v in zip(self.start, self.speed)], speed, [0.0] * len(self.start)
+
+
+@dataclasses.dataclass(frozen=True)
+class Quintic:
+    """Quintic from ``start`` to ``goal`` over ``duration`` beginning at ``t0``, holding after.
+
+    Zero acceleration at both ends, zero velocity at the goal and ``start_velocity`` at the
+    start (default rest to rest: s(u) = 10u^3 - 15u^4 + 6u^5, u = (t - t0)/T).
+    """
+
+    start: tuple
+    goal: tuple
+    duration: float
+    t0: float = 0.0
+    start_velocity: tuple | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "start", _values(self.start))
+        object.__setattr__(self, "goal", _values(self.goal))
+        if len(self.goal) != len(self.start):
+            raise ConfigurationError("Quintic: start and goal must have the same length")
+        object.__setattr__(self, "duration", _checks.finite_scalar(self.duration, "duration", positive=True))
+        object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
+        v0 = (0.0,) * len(self.start) if self.start_velocity is None else _values(self.start_velocity)
+        if len(v0) != len(self.start):
+            raise ConfigurationError("Quintic: start_velocity must have one entry per coordinate")
+        object.__setattr__(self, "start_velocity", v0)
+        T = self.duration
+        # p(u) = a0 + a1 u + a3 u^3 + a4 u^4 + a5 u^5 with p(0) = start, p'(0) = v0 T, p''(0) = 0,
+        # p(1) = goal, p'(1) = p''(1) = 0.
+        coefficients = []
+        for a0, g, v in zip(self.start, self.goal, v0):
+            d, w = g - a0, v * T
+            coefficients.append((a0, w, 10 * d - 6 * w, -15 * d + 8 * w, 6 * d - 3 * w))
+        object.__setattr__(self, "_coefficients", tuple(coefficients))
+
+    def at(self, t: float):
+        T = self.duration
+        u = (t - self.t0) / T
+        if u >= 1.0:
+            zero = [0.0] * len(self.goal)
+            return list(self.goal), zero, list(zero)
+        if u <= 0.0:
+            return list(self.start), list(self.start_velocity), [0.0] * len(self.start)
+        positions, velocities, accelerations = [], [], []
+        for a0, a1, a3, a4, a5 in self._coefficients:
+            positions.append(a0 + u * (a1 + u * u * (a3 + u * (a4 + u * a5))))
+            velocities.append((a1 + u * u * (3 * a3 + u * (4 * a4 + 5 * u * a5))) / T)
+            accelerations.append(u * (6 * a3 + u * (12 * a4 + 20 * u * a5)) / (T * T))
+        return positions, velocities, accelerations
+
+
+@dataclasses.dataclass(frozen=True)
+class VelocityRamp:
+    """From rest at ``start``, reach ``velocity`` smoothly over ``duration`` (then cruise).
+
+    v(t) = velocity * s(u), s the quintic smoothstep; used for the seed's "initial acceleration
+    with the passive joints braked" (period (i) of section 2.2, Fig. 7).
+    """
+
+    start: tuple
+    velocity: tuple
+    duration: float
+    t0: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "start", _values(self.start))
+        object.__setattr__(self, "velocity", _values(self.velocity))
+        object.__setattr__(self, "duration", _checks.finite_scalar(self.duration, "duration", positive=True))
+        object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
+
+    def at(self, t: float):
+        T = self.duration
+        s = t - self.t0
+        u = min(1.0, max(0.0, s / T))
+        blend = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+        integral = T * u**4 * (2.5 + u * (-3.0 + u))  # of the blend over [t0, t0 + u T]
+        extra = max(0.0, s - T)
+        slope = 30.0 * u * u * (1.0 - u) ** 2 / T
+        positions = [a + v * (integral + extra) for a, v in zip(self.start, self.velocity)]
+        return positions, [v * blend for v in self.velocity], [v * slope for v in self.velocity]
+
+
+def _smoothstep(u: float) -> tuple[float, float, float]:
+    """s(u) = 10u^3 - 15u^4 + 6u^5 and its first two derivatives in u, with u clipped to [0, 1]."""
+    if u <= 0.0:
+        return 0.0, 0.0, 0.0
+    if u >= 1.0:
+        return 1.0, 0.0, 0.0
+    return (u * u * u * (10.0 + u * (-15.0 + 6.0 * u)), 30.0 * u * u * (1.0 - u) ** 2,
+            60.0 * u * (1.0 - u) * (1.0 - 2.0 * u))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class RotationQuintic:
+    """An orientation from ``start`` to ``goal``: SLERP with the quintic's smooth timing.
+
+    ``R(t) = exp3(s(u) w) R0`` with ``w = log3(R1 R0^T)`` (the relative rotation, base frame),
+    ``s(u) = 10u^3 - 15u^4 + 6u^5``, ``u = (t - t0) / duration``: a rotation about one fixed base
+    axis by the shorter way (at most pi), at rest at both ends. Its angular velocity and
+    acceleration are ``s' w / T`` and ``s'' w / T^2`` in the base frame.
+
+    Parameters
+    ----------
+    start, goal : (3, 3) array_like
+        Rotation matrices (checked: orthonormal, determinant +1).
+    duration : float
+        [s].
+    t0 : float
+        Start time [s].
+    """
+
+    start: np.ndarray
+    goal: np.ndarray
+    duration: float
+    t0: float = 0.0
+
+    def __post_init__(self):
+
+        object.__setattr__(self, "start", rotation_matrix(self.start, "start orientation"))
+        object.__setattr__(self, "goal", rotation_matrix(self.goal, "goal orientation"))
+        object.__setattr__(self, "duration", _checks.finite_scalar(self.duration, "duration", positive=True))
+        object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
+        object.__setattr__(self, "_w", log3(self.goal @ self.start.T))
+
+    def rotation_at(self, t: float):
+        """``(R_ref (3, 3), omega_ref (3,) [rad/s], omegadot_ref (3,) [rad/s^2])`` in the base frame."""
+
+        T = self.duration
+        s, ds, dds = _smoothstep((t - self.t0) / T)
+        return exp3(s * self._w) @ self.start, self._w * (ds / T), self._w * (dds / (T * T))
+
+
+class TaskReference:
+    """The reference of a mixed controlled set: tip position or joint rows and rotation rows.
+
+    Rows named ``"rx"``, ``"ry"``, ``"rz"`` follow ``rotation`` (an orientation reference with
+    ``rotation_at(t) -> (R, omega, omegadot)``, e.g. :class:`RotationQuintic`, or a fixed
+    rotation matrix); the other rows follow ``scalar`` (any reference over them, in their order).
+    ``at(t)`` gives every row in the order of ``names``: for a rotation row its value is the
+    component of ``log3(R_ref)`` (for logging), its rate and acceleration those of omega. The
+    controllers act on ``log3(R_ref R^T)`` for the rotation rows (:meth:`rotation_at`).
+
+    Parameters
+    ----------
+    names : sequence of str
+        The controlled coordinates.
+    scalar : object with ``at(t)``, optional
+        Reference of the non-rotation rows (required when there are any).
+    rotation : RotationQuintic or (3, 3) array_like, optional
+        Reference of the orientation (required when a rotation row is controlled).
+
+    Raises
+    ------
+    ConfigurationError
+        A reference missing for rows that need one, or given for none.
+    """
+
+    _AXES = {"rx": 0, "ry": 1, "rz": 2}
+
+    def __init__(self, names, *, scalar=None, rotation=None):
+
+        self.names = tuple(names)
+        self._rotation_rows = [(i, self._AXES[n]) for i, n in enumerate(self.names) if n in self._AXES]
+        self._scalar_rows = [i for i, n in enumerate(self.names) if n not in self._AXES]
+        if self._scalar_rows and scalar is None:
+            raise ConfigurationError(f"coordinates {[self.names[i] for i in self._scalar_rows]} need a scalar reference")
+        if self._rotation_rows and rotation is None:
+            raise ConfigurationError(f"coordinates {[self.names[i] for i, _ in self._rotation_rows]} need an "
+                                     f"orientation reference (a rotation matrix, quaternion or roll-pitch-yaw)")
+        if not self._rotation_rows and rotation is not None:
+            raise ConfigurationError(f"an orientation reference was given, but none of {list(self.names)} is rx, ry or rz")
+        if rotation is not None and not hasattr(rotation, "rotation_at"):
+            fixed = rotation_matrix(rotation, "orientation")
+            zero = np.zeros(3)
+            rotation = _FixedRotation(fixed, zero)
+        self.scalar, self.rotation = scalar, rotation
+
+    def rotation_at(self, t: float):
+        """``(R_ref, omega_ref, omegadot_ref)`` of the orientation reference at ``t``."""
+        return self.rotation.rotation_at(t)
+
+    def at(self, t: float):
+
+        count = len(self.names)
+        positions, velocities, accelerations = [0.0] * count, [0.0] * count, [0.0] * count
+        if self._scalar_rows:
+            values = self.scalar.at(t)
+            if len(values[0]) != len(self._scalar_rows):
+                raise ConfigurationError(f"the scalar reference gives {len(values[0])} values for "
+                                         f"{len(self._scalar_rows)} coordinates")
+            for k, i in enumerate(self._scalar_rows):
+                positions[i], velocities[i], accelerations[i] = values[0][k], values[1][k], values[2][k]
+        if self._rotation_rows:
+            R, w, dw = self.rotation.rotation_at(t)
+            vector = log3(R)
+            for i, axis in self._rotation_rows:
+                positions[i], velocities[i], accelerations[i] = float(vector[axis]), float(w[axis]), float(dw[axis])
+        return positions, velocities, accelerations
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _FixedRotation:
+    matrix: np.ndarray
+    zero: np.ndarray
+
+    def rotation_at(self, t: float):
+        return self.matrix, self.zero, self.zero

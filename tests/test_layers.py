@@ -1,0 +1,76 @@
+"""The rooms import downward only (DESIGN.md section 2), checked on the source: every module-level
+import of the package is compared against the rank of its room."""
+
+import ast
+import pathlib
+
+SRC = pathlib.Path(__file__).resolve().parents[1] / "src" / "passivearm"
+
+#: Rank of each room: a module may import rooms of a lower or equal rank only.
+RANKS = {
+    "errors": 0, "_checks": 0, "_atomic": 0, "_direct": 0,
+    "models": 1, "coordinates": 2, "coupling": 3, "references": 3, "supervisor": 4,
+    "sim": 5, "control": 6, "safety": 6, "plan": 7,
+    "analysis": 8, "viz": 8, "report": 8,
+    "experiments": 9, "bench": 10, "cli": 11, "__main__": 12, "__init__": 12,
+}
+
+
+def room(module: str) -> str:
+    return module.split(".")[0]
+
+
+def imports(path: pathlib.Path, package: str):
+    """(line, imported room) of every module-level ``from .x import`` / ``import passivearm.x``."""
+    tree = ast.parse(path.read_text())
+    for node in tree.body:  # module level only: function-level imports are named in FUNCTION_LEVEL
+        if isinstance(node, ast.ImportFrom) and node.level:
+            base = package.split(".")[: len(package.split(".")) - node.level + 1]
+            target = ".".join(base[1:] + ([node.module] if node.module else []))
+            if target:
+                yield node.lineno, room(target)
+            else:
+                for alias in node.names:
+                    yield node.lineno, room(alias.name)
+
+
+#: Function-level imports of the package that remain, each for a stated reason.
+FUNCTION_LEVEL = {
+    ("sim", "viz"): "SimulationResult.plot hands over to viz (matplotlib only when a plot is asked for)",
+}
+
+
+def test_no_room_imports_a_room_above_it():
+    checked, upward = 0, []
+    for path in sorted(SRC.rglob("*.py")):
+        relative = path.relative_to(SRC).with_suffix("")
+        parts = list(relative.parts)
+        package = ".".join(["passivearm"] + parts[:-1]) if parts[-1] != "__init__" else ".".join(["passivearm"] + parts[:-1])
+        source = room(".".join(parts))
+        if parts[-1] == "__init__" and len(parts) > 1:
+            source = parts[0]
+        for line, target in imports(path, package + ("" if parts[-1] == "__init__" else "")):
+            if target not in RANKS or source not in RANKS:
+                continue
+            checked += 1
+            if RANKS[target] > RANKS[source]:
+                upward.append(f"{relative}:{line} imports {target}")
+    assert not upward, "upward imports:\n" + "\n".join(upward)
+    assert checked >= 100
+
+
+def test_function_level_imports_of_the_package_are_only_the_named_ones():
+    found = set()
+    for path in sorted(SRC.rglob("*.py")):
+        parts = list(path.relative_to(SRC).with_suffix("").parts)
+        source = parts[0] if len(parts) > 1 else parts[0]
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                for inner in ast.walk(node):
+                    if isinstance(inner, ast.ImportFrom) and inner.level and inner.module:
+                        depth = len(parts) - 1
+                        target = inner.module.split(".")[0] if inner.level > depth else parts[0]
+                        if target in RANKS and source in RANKS and RANKS[target] > RANKS[source]:
+                            found.add((source, target))
+    assert found <= set(FUNCTION_LEVEL), f"upward function-level imports: {sorted(found - set(FUNCTION_LEVEL))}"
