@@ -27,8 +27,6 @@ import numpy as np
 
 from ..errors import ConfigurationError
 from ..models.base import Arm
-from ..models.two_link import TwoLinkArm
-from ..models.urdf import PinocchioArm
 from .controllers import OperationalController
 
 
@@ -167,8 +165,8 @@ class AdaptiveController:
     def __init__(self, model: Arm, controlled, reference, gains, *, estimator: PayloadEstimator | None = None,
                  dt: float = 0.002, torque_limit=None, tol: float = 1e-6, resolution: float = 1e-3,
                  min_updates: int = 10):
-        if not isinstance(model, (TwoLinkArm, PinocchioArm)):
-            raise ConfigurationError(f"AdaptiveController needs a TwoLinkArm or a URDF arm, got {type(model).__name__}")
+        if not isinstance(model, Arm):
+            raise ConfigurationError(f"AdaptiveController needs an Arm (a TwoLinkArm or a URDF arm), got {type(model).__name__}")
         self.model = model
         self.arm = model  # the Controller protocol's name for the controller's model
         self.estimator = estimator or PayloadEstimator(model, dt=dt)

@@ -137,6 +137,19 @@ class Arm(abc.ABC):
 
         return log3(self.tip_rotation(q))
 
+    def closed_form_ik(self, names, target, elbow: str = "down"):
+        """Joint positions putting ``names`` at ``target`` in closed form, or None where the arm has
+        none (then :func:`passivearm.inverse_kinematics` solves numerically)."""
+        return None
+
+    def tip_series(self, q) -> tuple[dict, dict]:
+        """Tip position ``{"x", "y", "z"}`` and orientation ``{"rx", "ry", "rz"}`` (rotation vector)
+        over a run, each (N,), from joint positions (N, n)."""
+        tip = np.array([self.tip_position(row) for row in q])
+        rotation = np.array([self.tip_rotation_vector(row) for row in q])
+        return ({"x": tip[:, 0], "y": tip[:, 1], "z": tip[:, 2]},
+                {"rx": rotation[:, 0], "ry": rotation[:, 1], "rz": rotation[:, 2]})
+
     def joint_positions(self, q) -> np.ndarray:
         """Base, joint origins and tip in the base frame [m], shape (k, 3), base first (for drawings).
 

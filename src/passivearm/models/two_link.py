@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import ModelError, UnreachableError
 from .base import Arm
 from .limits import JointLimits
 
@@ -163,6 +163,37 @@ class TwoLinkArm(Arm):
             np.array([[t[5], t[6]], [t[7], t[8]], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [1.0, 1.0]]),
             np.array([t[9], t[10], 0.0, 0.0, 0.0, 0.0]),
         )
+
+    def closed_form_ik(self, names, target, elbow: str = "down"):
+        """The tip at ``target = (x, y)`` [m] by eq. (18) and the cosine rule, for ``names == ("x", "y")``;
+        None for other sets. ``elbow="down"`` gives psi > 0, ``"up"`` psi < 0.
+
+        Raises
+        ------
+        UnreachableError
+            A target farther from the base than 2 L.
+        """
+        if tuple(names) != ("x", "y"):
+            return None
+        x, y = float(target[0]), float(target[1])
+        L = self.L
+        c = (x * x + y * y - 2.0 * L * L) / (2.0 * L * L)
+        if not -1.0 <= c <= 1.0:
+            raise UnreachableError(
+                f"target (x={x:g}, y={y:g}) m is outside the workspace: the distance from the base "
+                f"must lie in [0, {2 * L:g}] m, got {math.hypot(x, y):.4g} m"
+            )
+        psi = math.acos(c) * (1.0 if elbow == "down" else -1.0)
+        phi = math.atan2(y, x) - math.atan2(L * math.sin(psi), L + L * math.cos(psi))
+        return np.array([phi, psi])
+
+    def tip_series(self, q) -> tuple[dict, dict]:
+        """Tip x, y and rz over a run, vectorised by eq. (18): ``({"x", "y"}, {"rz"})``, each (N,)."""
+        q = np.asarray(q, dtype=float)
+        L = self.L
+        phi, psi = q[:, 0], q[:, 1]
+        return ({"x": L * (np.cos(phi) + np.cos(phi + psi)), "y": L * (np.sin(phi) + np.sin(phi + psi))},
+                {"rz": phi + psi})
 
     def joint_positions(self, q) -> np.ndarray:
         """Base, elbow (joint psi) and tip [m], shape (3, 3), by eq. (18)."""

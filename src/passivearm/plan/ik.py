@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from scipy.optimize import least_squares
 
@@ -11,7 +9,6 @@ from .. import _checks
 from ..coordinates import coordinates
 from ..errors import ConfigurationError, UnreachableError
 from ..models.base import Arm
-from ..models.two_link import TwoLinkArm
 
 ELBOWS = ("down", "up")
 
@@ -34,18 +31,9 @@ def inverse_kinematics(arm: Arm, target, *, elbow: str = "down", names=("x", "y"
         raise ConfigurationError(f"elbow must be one of {list(ELBOWS)}, got {elbow!r}")
     names = (names,) if isinstance(names, str) else tuple(names)
     target = _checks.vector(target, len(names), "target")
-    if isinstance(arm, TwoLinkArm) and names == ("x", "y"):
-        x, y = target
-        L = arm.L
-        c = (x * x + y * y - 2.0 * L * L) / (2.0 * L * L)
-        if not -1.0 <= c <= 1.0:
-            raise UnreachableError(
-                f"target (x={x:g}, y={y:g}) m is outside the workspace: the distance from the base "
-                f"must lie in [0, {2 * L:g}] m, got {math.hypot(x, y):.4g} m"
-            )
-        psi = math.acos(c) * (1.0 if elbow == "down" else -1.0)
-        phi = math.atan2(y, x) - math.atan2(L * math.sin(psi), L + L * math.cos(psi))
-        return np.array([phi, psi])
+    closed = arm.closed_form_ik(names, target, elbow)  # the seed's arm: eq. (18) by the cosine rule
+    if closed is not None:
+        return closed
     coords = coordinates(arm, names)
     start = np.zeros(arm.n) if q0 is None else _checks.vector(q0, arm.n, "q0")
     result = least_squares(

@@ -11,7 +11,6 @@ import numpy as np
 from .. import _checks
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
-from ..models.two_link import TwoLinkArm
 from ..supervisor import Supervision, Supervisor
 from .faults import FaultSchedule
 from .protocols import Controller, Plant
@@ -85,19 +84,6 @@ def _limit_violation(arm: Arm, state, t: float, position: bool, velocity: bool):
             return (f"joint {arm.joints[j]} exceeded its velocity limit {limits.velocity[j]:.4g} at t = {t:.3f} s "
                     f"(qd = {state.qd[j]:.4g}); brakes engaged, motors off")
     return None
-
-
-def _tip_series(arm: Arm, q: np.ndarray) -> tuple[dict, dict]:
-    """Tip position coordinates and orientation (rotation-vector components) over the run."""
-    if isinstance(arm, TwoLinkArm):
-        L = arm.L
-        phi, psi = q[:, 0], q[:, 1]
-        return ({"x": L * (np.cos(phi) + np.cos(phi + psi)), "y": L * (np.sin(phi) + np.sin(phi + psi))},
-                {"rz": phi + psi})
-    tip = np.array([arm.tip_position(row) for row in q])
-    rotation = np.array([arm.tip_rotation_vector(row) for row in q])
-    return ({"x": tip[:, 0], "y": tip[:, 1], "z": tip[:, 2]},
-            {"rx": rotation[:, 0], "ry": rotation[:, 1], "rz": rotation[:, 2]})
 
 
 def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: SensorModel = IDEAL_SENSORS,
@@ -345,7 +331,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         for name in ref_names:
             REF[name].append(values.get(name, nan))
     q = np.array(Q)
-    tip, orientation = _tip_series(arm, q)
+    tip, orientation = arm.tip_series(q)
     rows = len(Q)
     return SimulationResult(
         joints=arm.joints, active=arm.active, passive=arm.passive,
