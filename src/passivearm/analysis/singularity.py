@@ -11,27 +11,8 @@ from ..models.two_link import TwoLinkArm
 
 
 def two_link_measure(arm: TwoLinkArm, phi, psi, controlled: str) -> np.ndarray:
-    """Singularity measure (Hadamard ratio of [M_P; J_C], as :func:`passivearm.dynamic_singularity`)
-    of the 2-DOF arm for ``controlled`` in ``("x", "y", "q:phi", "q:psi")``, on arrays of angles."""
-    phi, psi = np.broadcast_arrays(np.asarray(phi, dtype=float), np.asarray(psi, dtype=float))
-    L = arm.L
-    M12 = arm._B + arm._k * np.cos(psi)
-    M22 = np.full_like(M12, arm._B)
-    if controlled == "x":
-        j0, j1 = -L * (np.sin(phi) + np.sin(phi + psi)), -L * np.sin(phi + psi)
-    elif controlled == "y":
-        j0, j1 = L * (np.cos(phi) + np.cos(phi + psi)), L * np.cos(phi + psi)
-    elif controlled == "q:phi":
-        j0, j1 = np.ones_like(phi), np.zeros_like(phi)
-    elif controlled == "q:psi":
-        j0, j1 = np.zeros_like(phi), np.ones_like(phi)
-    else:
-        raise ConfigurationError(f"controlled must be one of 'x', 'y', 'q:phi', 'q:psi', got {controlled!r}")
-    det = M12 * j1 - M22 * j0
-    row = np.hypot(j0, j1)
-    scale = np.hypot(M12, M22) * row
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(row > 1e-12 * L, det / scale, 0.0)  # as passivearm.coupling's zero-row test
+    """Singularity measure of the 2-DOF arm on arrays of angles (:meth:`TwoLinkArm.singularity_measures`)."""
+    return arm.singularity_measures(phi, psi, controlled)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,8 +64,9 @@ MAX_MAP_RESOLUTION = 2001
 
 def singularity_map(arm: TwoLinkArm, *, resolution: int = 401, elbow: str = "down") -> SingularityMap:
     """Measures of x and y control over the 2-DOF arm's workspace, vectorised (no loop per point)."""
-    if not isinstance(arm, TwoLinkArm):
-        raise ConfigurationError("singularity_map covers the closed-form 2-DOF arm; use dynamic_singularity per state otherwise")
+    if not hasattr(arm, "singularity_measures"):  # a vectorised measure over the workspace: the seed's arm has one
+        raise ConfigurationError("singularity_map covers the closed-form 2-DOF arm; use joint_singularity_map "
+                                 "or dynamic_singularity per state otherwise")
     if elbow not in ("down", "up"):
         raise ConfigurationError(f"elbow must be 'down' or 'up', got {elbow!r}")
     reach = 2.0 * arm.L

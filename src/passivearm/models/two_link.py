@@ -195,6 +195,35 @@ class TwoLinkArm(Arm):
         return ({"x": L * (np.cos(phi) + np.cos(phi + psi)), "y": L * (np.sin(phi) + np.sin(phi + psi))},
                 {"rz": phi + psi})
 
+    def singularity_measures(self, phi, psi, controlled: str) -> np.ndarray:
+        """Singularity measure (Hadamard ratio of [M_P; J_C], as :func:`passivearm.dynamic_singularity`)
+        for ``controlled`` in ``("x", "y", "q:phi", "q:psi")``, on arrays of angles [rad] (eqs. 17, 19).
+
+        Raises
+        ------
+        ModelError
+            Another coordinate name.
+        """
+        phi, psi = np.broadcast_arrays(np.asarray(phi, dtype=float), np.asarray(psi, dtype=float))
+        L = self.L
+        M12 = self._B + self._k * np.cos(psi)
+        M22 = np.full_like(M12, self._B)
+        if controlled == "x":
+            j0, j1 = -L * (np.sin(phi) + np.sin(phi + psi)), -L * np.sin(phi + psi)
+        elif controlled == "y":
+            j0, j1 = L * (np.cos(phi) + np.cos(phi + psi)), L * np.cos(phi + psi)
+        elif controlled == "q:phi":
+            j0, j1 = np.ones_like(phi), np.zeros_like(phi)
+        elif controlled == "q:psi":
+            j0, j1 = np.zeros_like(phi), np.ones_like(phi)
+        else:
+            raise ModelError(f"controlled must be one of 'x', 'y', 'q:phi', 'q:psi', got {controlled!r}")
+        det = M12 * j1 - M22 * j0
+        row = np.hypot(j0, j1)
+        scale = np.hypot(M12, M22) * row
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(row > 1e-12 * L, det / scale, 0.0)  # as passivearm.coupling's zero-row test
+
     def joint_positions(self, q) -> np.ndarray:
         """Base, elbow (joint psi) and tip [m], shape (3, 3), by eq. (18)."""
         phi = float(q[0])
