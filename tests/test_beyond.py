@@ -35,6 +35,7 @@ def test_supervisor_switches_before_the_singular_point_and_back(seed):
     alone = OperationalController(arm, ("y",), reference, gains, torque_limit=20.0, tol=GUARD)
     alone_run = simulate(make_plant(arm), [Phase(4.0, alone, (False,))], q0)
     assert alone_run.stopped and "singular" in alone_run.stopped  # y alone fails
+    assert alone_run.stop_kind == "singular"
 
     supervisor = SwitchingController(arm, ("y",), reference, [("q:phi",)], gains, torque_limit=20.0, tol=GUARD,
                                      switch_below=0.08, return_above=0.15)

@@ -46,6 +46,7 @@ def test_each_fault_stops_the_run_with_the_brakes_engaged(kind, engine, tmp_path
     assert result.stopped and result.faults, f"{kind} on {engine} was not detected"
     fault = result.faults[0]
     assert fault.kind == detection
+    assert result.stop_kind == ("singular" if detection == "singular point crossed" else "fault")
     assert earliest - 1e-9 <= fault.t <= latest + 1e-9
     # Stopped on that sample: the last row is the fault's instant, brakes commanded on, motors off.
     assert result.t[-1] == pytest.approx(fault.t)
@@ -70,6 +71,7 @@ def test_a_singular_point_crossed_between_samples_stops_at_the_crossing():
     for engine in ("native", "mujoco"):
         result = step_scenario("x", 0.5999, duration=1.0, engine=engine).result
         assert result.faults and result.faults[0].kind == "singular point crossed"
+        assert result.stop_kind == "singular"  # what the planners read: a crossing is a singular stop
         measure = result.singularity[np.isfinite(result.singularity)]
         assert measure[-1] < 0 and abs(result.faults[0].value) > 0.1  # a clear change of sign, not a zero
         assert result.brakes[-1].all()

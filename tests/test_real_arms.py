@@ -216,7 +216,7 @@ def test_a_run_that_leaves_the_position_limits_stops_with_the_brakes_engaged(rob
                                        Quintic(start[list(arm.active)], goal[list(arm.active)], 4.0),
                                        triple_pole_gains(10.0))
     result = simulate(make_plant(arm), [Phase(4.0, controller, (True,))], start)
-    assert "panda_joint4 left its position limits" in result.stopped
+    assert "panda_joint4 left its position limits" in result.stopped and result.stop_kind == "limit"
     assert result.brakes[-1].all() and not np.any(result.tau[-1])
     assert result.q[-2, 3] <= arm.limits.upper[3] < result.q[-1, 3]
 

@@ -175,7 +175,7 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, d
     phases = [Phase(length, controller, (False,) * len(arm.passive), f"{', '.join(coords.names)} controlled")]
     predicted = simulate(make_plant(arm, dt=DT), phases, start, dt=DT)
     if predicted.stopped:
-        if "singular" in predicted.stopped:
+        if predicted.stop_kind == "singular":
             seen = np.abs(predicted.singularity[np.isfinite(predicted.singularity)])
             raise DynamicSingularityError(f"refused: on the controller's model the move stops {predicted.stopped}",
                                           measure=float(seen.min()) if seen.size else 0.0, q=predicted.q[-1])

@@ -446,7 +446,7 @@ def _candidate(arm, q, goal, psi, others, names, held, brakes, gains, duration, 
     except DynamicSingularityError as exc:
         return f"singular: {exc} {timing}"
     if result.stopped:
-        kind = "singular" if "singular" in result.stopped else "limit"
+        kind = "singular" if result.stop_kind == "singular" else "limit"
         return f"{kind}: {result.stopped} {timing}"
     reason = _check_torque(arm, result.tau, torque_limit, f"the move {timing}")
     if reason is not None:

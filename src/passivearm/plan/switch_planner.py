@@ -111,7 +111,7 @@ def plan_switching(arm: Arm, q0, primary, goal, *, candidates=(("q:psi",), ("q:p
         duration = sum(s.duration for s in segments)
         result = simulate(make_plant(arm, dt=dt), [Phase(duration, controller, (False,) * len(arm.passive))], q0, dt=dt)
         if result.stopped:
-            if "limit" in result.stopped:
+            if result.stop_kind == "limit":
                 limit_stops.append(result.stopped)
             return None
         values = np.array([coordinate_state(arm, coordinates(arm, primary), result.q[-1], result.qd[-1])[0]])

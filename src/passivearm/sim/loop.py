@@ -179,7 +179,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 ref_names.append(name)
     Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REFS = [], [], [], [], [], [], [], []
     phase_marks = []
-    stopped, detected = None, []
+    stopped, stop_kind, detected = None, None, []
     actual = schedule.brakes(0.0, plan[0][1].brakes)
     last_holding = schedule.holding(0.0)
     plant.set_holding_torques(last_holding)
@@ -204,7 +204,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
 
     def stop_on(fault):
         detected.append(fault)
-        return f"{fault}; brakes engaged, motors off"
+        kind = "singular" if fault.kind == "singular point crossed" else "fault"
+        return kind, f"{fault}; brakes engaged, motors off"
 
     phase_index = -1
     last_controller, last_cstate = None, None
@@ -223,12 +224,12 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
             supervisor.reset_phase()
             fault = supervisor.check_reading(t, q_m, qd_m, phase.brakes)
             if fault:
-                stopped = stop_on(fault)
+                stop_kind, stopped = stop_on(fault)
                 break
         try:
             cstate = controller.initial_state(t, q_m, qd_m)
         except (ValueError, ArithmeticError) as exc:
-            stopped = f"the controller could not start at t = {t:.3f} s ({exc}); brakes engaged, motors off"
+            stop_kind, stopped = "controller", f"the controller could not start at t = {t:.3f} s ({exc}); brakes engaged, motors off"
             break
         until, phase_start = phase.until, t
         set_key = getattr(cstate, "active", None)
@@ -238,7 +239,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 if supervisor is not None:
                     fault = supervisor.check_reading(t, q_m, qd_m, phase.brakes)
                     if fault:
-                        stopped = stop_on(fault)
+                        stop_kind, stopped = stop_on(fault)
                         break
                 if until is not None and until(t - phase_start, q_m, qd_m):
                     break
@@ -246,11 +247,12 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
             try:
                 tau, cstate = controller.step(cstate, t, q_m, qd_m)
             except DynamicSingularityError as exc:
+                stop_kind = "singular"
                 stopped = (f"at a dynamic singular point at t = {t:.3f} s, q = {np.round(state.q, 4).tolist()} rad "
                            f"(singularity measure {exc.measure:.2g}); brakes engaged, motors off")
                 break
             except (ValueError, ArithmeticError) as exc:  # a reading the controller cannot use (unsupervised)
-                stopped = f"the controller failed at t = {t:.3f} s ({exc}); brakes engaged, motors off"
+                stop_kind, stopped = "controller", f"the controller failed at t = {t:.3f} s ({exc}); brakes engaged, motors off"
                 break
             measure = getattr(cstate, "measure", nan)
             if supervisor is not None:
@@ -260,9 +262,10 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                     set_key = key
                 fault = supervisor.check_command(t, tau, measure)
                 if fault:
-                    stopped = stop_on(fault)
+                    stop_kind, stopped = stop_on(fault)
                     break
             if not _isfinite(sum(float(v) for v in tau)):
+                stop_kind = "controller"
                 stopped = (f"the controller asked a non-finite torque at t = {t:.3f} s ({list(tau)}); "
                            f"brakes engaged, motors off")
                 break
@@ -271,15 +274,16 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 intended = [min(max(float(v), -e), e) for v, e in zip(intended, effort_list)]
             # What the motors give (a motor fault changes it); the supervisor knows only `intended`.
             applied = schedule.torques(t, intended) if schedule else list(intended)
-            now = schedule.brakes(t, phase.brakes)
-            holding = schedule.holding(t)
-            if holding != last_holding:  # a brake starts to slip: the plant learns its holding torque once
-                plant.set_holding_torques(holding)
-                last_holding = holding
-                state = plant.switch_brakes(state, now)
-            elif now != actual:
-                state = plant.switch_brakes(state, now)
-            actual = now
+            if schedule:  # a brake fault changes what the brakes do (no work on a run without faults)
+                now = schedule.brakes(t, phase.brakes)
+                holding = schedule.holding(t)
+                if holding != last_holding:  # a brake starts to slip: the plant learns its holding torque once
+                    plant.set_holding_torques(holding)
+                    last_holding = holding
+                    state = plant.switch_brakes(state, now)
+                elif now != actual:
+                    state = plant.switch_brakes(state, now)
+                actual = now
             record(state, list(tau), list(applied), phase.brakes, actual, measure, ref)
             if supervisor is not None:
                 supervisor.advance_model(intended, phase.brakes)
@@ -289,6 +293,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
             except (ValueError, OverflowError, ArithmeticError):  # math.cos(inf) and kin: the state blew up
                 finite = False
             if not finite:
+                stop_kind = "diverged"
                 stopped = (f"the motion diverged after t = {t:.3f} s from q = {np.round(state.q, 4).tolist()} rad "
                            f"(no torque limit?); brakes engaged, motors off")
                 for series in (Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REFS):
@@ -302,6 +307,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
             if watch_position or watch_velocity:
                 stopped = _limit_violation(arm, state, t, watch_position, watch_velocity)
                 if stopped:
+                    stop_kind = "limit"
                     break
         last_controller, last_cstate = controller, cstate
         if stopped:
@@ -339,6 +345,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         brakes=np.array(BRAKES, dtype=bool).reshape(rows, len(arm.passive)),
         coordinates=tip, reference={name: np.array(v) for name, v in REF.items()},
         singularity=np.array(MEASURE, dtype=float), phases=tuple(phase_marks), stopped=stopped, dt=dt,
+        stop_kind=stop_kind,
         orientation=orientation, tau_applied=np.array(APPLIED, dtype=float).reshape(rows, r),
         brakes_actual=np.array(ACTUAL, dtype=bool).reshape(rows, len(arm.passive)), faults=tuple(detected),
     )

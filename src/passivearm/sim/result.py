@@ -11,6 +11,9 @@ import numpy as np
 from .._atomic import atomic_path
 from ..errors import ConfigurationError
 
+#: What can stop a run early (:attr:`SimulationResult.stop_kind`).
+STOP_KINDS = ("singular", "fault", "limit", "diverged", "controller")
+
 
 @dataclasses.dataclass(frozen=True)
 class SimulationResult:
@@ -41,7 +44,7 @@ class SimulationResult:
     phases : tuple of (float, str)
         Start time [s] and label of each phase (mode) of the run.
     stopped : str or None
-        Why the run stopped early (a dynamic singular point), or None if it ran to the end.
+        Why the run stopped early, for people, or None if it ran to the end.
     dt : float
         Sample period [s].
     orientation : dict of str to (N,) ndarray
@@ -56,6 +59,12 @@ class SimulationResult:
         ``brake_actual_<joint>``.
     faults : tuple of FaultRecord
         The faults the supervisor detected (the run stops at the first).
+    stop_kind : str or None
+        What stopped the run, for programs (one of :data:`STOP_KINDS`; None if it ran to the end):
+        ``"singular"`` a dynamic singular point (the law's guard, or the supervisor saw the
+        measure change sign), ``"fault"`` another fault the supervisor detected, ``"limit"`` the
+        true state left a position or velocity limit, ``"diverged"`` the motion stopped being
+        finite, ``"controller"`` the controller could not give a finite torque.
     """
 
     joints: tuple
@@ -76,8 +85,11 @@ class SimulationResult:
     tau_applied: np.ndarray | None = None
     brakes_actual: np.ndarray | None = None
     faults: tuple = ()
+    stop_kind: str | None = None
 
     def __post_init__(self):
+        if self.stop_kind not in STOP_KINDS + (None,):
+            raise ConfigurationError(f"stop_kind must be one of {list(STOP_KINDS)} or None, got {self.stop_kind!r}")
         if self.tau_applied is None:
             object.__setattr__(self, "tau_applied", np.array(self.tau, dtype=float))
         if self.brakes_actual is None:
