@@ -105,6 +105,22 @@ def test_move_command_on_a_urdf_arm(examples_dir, tmp_path, capsys):
     assert (tmp_path / "move.png").exists() and (tmp_path / "trajectory.csv").exists()
 
 
+def test_torque_limit_one_value_binds_every_motor_and_a_pair_overrides_it(examples_dir, tmp_path, capsys):
+    # Without gravity in the arm's plane, the move asks far more than 0.05 N m of the shoulder
+    # and less than that of the wrist: one value for all motors makes the model saturate the
+    # shoulder (refused, exit 2); the same value with a pair that frees the shoulder runs.
+    argv = ["move", "--urdf", str(examples_dir / "planar3.urdf"), "--passive", "elbow", "--tip", "tool",
+            "--controlled", "x", "z", "--to", "0.55", "-0.4", "--start", "0.3", "0.9", "-0.6",
+            "--gravity", "0", "-9.81", "0", "--out", str(tmp_path)]
+    assert main(argv + ["--torque-limit", "0.05"]) == 2
+    err = capsys.readouterr().err
+    assert "torque saturated (shoulder)" in err and "torque limit 0.05 N m" in err
+    assert main(argv + ["--torque-limit", "0.05", "shoulder=100"]) == 0
+    capsys.readouterr()
+    assert main(argv + ["--torque-limit", "0.05", "0.06"]) == 2
+    assert "one value for all motors" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("extra, fragment", [
     (["--controlled", "x", "--to", "0.5"], "r = 2"),
     (["--controlled", "x", "z", "--to", "0.5"], "one value per controlled coordinate"),

@@ -177,21 +177,15 @@ def _load_arm(args, *, allow_underactuated: bool = False):
 
     if not args.passive or not args.tip:
         raise ConfigurationError("--urdf needs --passive JOINT [JOINT ...] and --tip FRAME")
-    limits = {}
-    for item in args.torque_limit or ():
-        if isinstance(item, tuple):
-            limits[item[0]] = {"effort": item[1]}
-    arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity, lock=dict(args.lock),
-                    friction=dict(args.friction), coulomb=dict(args.coulomb), armature=dict(args.armature),
-                    limits=limits, allow_underactuated=allow_underactuated)
+    limits = {item[0]: {"effort": item[1]} for item in args.torque_limit or () if isinstance(item, tuple)}
     overall = [item for item in args.torque_limit or () if not isinstance(item, tuple)]
     if len(overall) > 1:
         raise ConfigurationError(f"--torque-limit takes one value for all motors or J=V pairs, got {overall}")
-    if overall:
-        arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity, lock=dict(args.lock),
-                        friction=dict(args.friction), coulomb=dict(args.coulomb), armature=dict(args.armature),
-                        limits={**{arm.joints[j]: {"effort": overall[0]} for j in arm.active}, **limits},
-                        allow_underactuated=allow_underactuated)
+    arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity, lock=dict(args.lock),
+                    friction=dict(args.friction), coulomb=dict(args.coulomb), armature=dict(args.armature),
+                    limits=limits, allow_underactuated=allow_underactuated)
+    if overall:  # one value for every motor a J=V pair does not name
+        arm = arm.with_limits({arm.joints[j]: {"effort": overall[0]} for j in arm.active if arm.joints[j] not in limits})
     return arm
 
 

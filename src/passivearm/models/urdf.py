@@ -368,6 +368,13 @@ class PinocchioArm(Arm):
                             payload=self.payload + mass, limits=self._limits, coulomb=self._coulomb,
                             locked=self._locked)
 
+    def with_limits(self, overrides) -> PinocchioArm:
+        """The same arm with ``overrides = {joint: {"lower" | "upper" | "velocity" | "effort": value}}``
+        applied to its limits (:meth:`JointLimits.replace`; the model itself is shared, not copied)."""
+        return PinocchioArm(self._model, passive=self.passive, tip=self.tip, friction=self._friction, source=self.source,
+                            payload=self.payload, limits=self._limits.replace(self.joints, overrides),
+                            coulomb=self._coulomb, locked=self._locked)
+
     def __repr__(self) -> str:
         return f"PinocchioArm({self.source!r}, joints={self.joints}, passive={self.passive}, tip={self.tip!r})"
 
