@@ -10,6 +10,7 @@ import dataclasses
 import numpy as np
 
 from . import _checks
+from .coordinates import ROTATION_NAMES
 from .errors import ConfigurationError
 from .models.rotations import exp3, log3, rotation_matrix
 
@@ -202,7 +203,6 @@ class RotationQuintic:
     t0: float = 0.0
 
     def __post_init__(self):
-
         object.__setattr__(self, "start", rotation_matrix(self.start, "start orientation"))
         object.__setattr__(self, "goal", rotation_matrix(self.goal, "goal orientation"))
         object.__setattr__(self, "duration", _checks.finite_scalar(self.duration, "duration", positive=True))
@@ -242,13 +242,10 @@ class TaskReference:
         A reference missing for rows that need one, or given for none.
     """
 
-    _AXES = {"rx": 0, "ry": 1, "rz": 2}
-
     def __init__(self, names, *, scalar=None, rotation=None):
-
         self.names = tuple(names)
-        self._rotation_rows = [(i, self._AXES[n]) for i, n in enumerate(self.names) if n in self._AXES]
-        self._scalar_rows = [i for i, n in enumerate(self.names) if n not in self._AXES]
+        self._rotation_rows = [(i, ROTATION_NAMES.index(n)) for i, n in enumerate(self.names) if n in ROTATION_NAMES]
+        self._scalar_rows = [i for i, n in enumerate(self.names) if n not in ROTATION_NAMES]
         if self._scalar_rows and scalar is None:
             raise ConfigurationError(f"coordinates {[self.names[i] for i in self._scalar_rows]} need a scalar reference")
         if self._rotation_rows and rotation is None:
@@ -267,7 +264,6 @@ class TaskReference:
         return self.rotation.rotation_at(t)
 
     def at(self, t: float):
-
         count = len(self.names)
         positions, velocities, accelerations = [0.0] * count, [0.0] * count, [0.0] * count
         if self._scalar_rows:

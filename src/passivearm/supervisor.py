@@ -161,6 +161,7 @@ class Supervisor:
         self.previous = None
         self._anchor = {}          # passive position -> reading where its brake engaged
         self._prediction = None    # (q, qd) of the model, and samples since it was synchronised
+        self._synced = None        # the reading the prediction started from
         self._since = 0
         self._saturated = 0.0
         self._measure = math.nan

@@ -17,6 +17,7 @@ from ..coordinates import coordinate_state, coordinates
 from ..coupling import SINGULARITY_TOL, CouplingLaw, torque_and_measure
 from ..errors import ConfigurationError
 from ..models.base import Arm
+from ..models.rotations import log3
 from ..references import Quintic
 from .gains import Gains
 
@@ -74,8 +75,6 @@ def _rotation_errors(arm: Arm, coords, reference, t: float, q, errors: list) -> 
     The rotation from the tip's orientation to the reference, as a rotation vector: no Euler
     angles, no singularity short of half a turn, and the short way round (at most pi).
     """
-    from ..models.rotations import log3
-
     R_ref = reference.rotation_at(t)[0]
     e = log3(np.asarray(R_ref) @ arm.tip_rotation(np.asarray(q, dtype=float)).T)
     errors = list(errors)

@@ -64,7 +64,6 @@ class _Coast:
     """Reference that stops smoothly from (p0, v0): a quintic to p0 + v0 T / 2 at rest."""
 
     def __init__(self, t0: float, p0, v0, duration: float):
-
         self.quintic = Quintic(p0, [p + v * duration / 2 for p, v in zip(p0, v0)], duration, t0=t0, start_velocity=v0)
 
     def at(self, t: float):
@@ -255,7 +254,6 @@ class SequenceController:
         return self._enter(SwitchingState(-1, None, (), t, math.nan, (), False), 0, t, q, qd, t)
 
     def _enter(self, state, index, t, q, qd, origin) -> SwitchingState:
-
         segment = self.segments[index]
         y, yd = coordinate_state(self.arm, self._coords[index], q, qd)
         reference = Quintic(y, segment.target, self.arrive * segment.duration, t0=t, start_velocity=yd)

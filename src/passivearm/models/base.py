@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import ModelError
 from .limits import JointLimits
+from .rotations import log3
 
 
 class Terms(NamedTuple):
@@ -133,8 +134,6 @@ class Arm(abc.ABC):
         These are the values of the coordinates ``"rx"``, ``"ry"``, ``"rz"``. (Feedback acts on
         ``log3(R_ref R^T)``, not on differences of these values.)
         """
-        from .rotations import log3
-
         return log3(self.tip_rotation(q))
 
     def closed_form_ik(self, names, target, elbow: str = "down"):

@@ -216,6 +216,7 @@ class PinocchioArm(Arm):
         self.payload = float(payload)
         self._model = model
         self._data = model.createData()
+        self._regressor_data = None
         self.source = source
         self.joints = tuple(model.names[1:])
         self._revolute = tuple("P" not in joint.shortname().replace("JointModel", "")[:1] for joint in model.joints[1:])
@@ -337,7 +338,7 @@ class PinocchioArm(Arm):
     def payload_regressor(self, q, qd, qdd) -> np.ndarray:
         """Torques per kilogram of tip payload [N m / kg], from Pinocchio's joint-torque regressor."""
         model = self._model
-        if not hasattr(self, "_regressor_data"):  # the arm's own scratch, made on first use
+        if self._regressor_data is None:  # its own scratch (made on first use): self._data keeps its kinematics
             self._regressor_data = model.createData()
         frame = model.frames[self._tip_id]
         joint = frame.parentJoint

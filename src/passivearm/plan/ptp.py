@@ -25,8 +25,13 @@ import numpy as np
 
 from .. import _checks
 from ..control import BrakeLockedController, OperationalController, triple_pole_gains
+from ..control.controllers import torque_limits
+from ..coupling import coupled_motion
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
+from ..sim.loop import Phase, simulate
+from ..sim.plant import make_plant
+from .ik import inverse_kinematics
 from .references import Quintic, VelocityRamp
 
 #: Candidate lengths of the coupled move of period (ii) [s], tried shortest first.
@@ -85,8 +90,6 @@ class PTPPlan:
 
     def phases(self):
         """The plan as simulator phases (:class:`passivearm.sim.Phase`)."""
-        from ..sim.loop import Phase
-
         return [Phase(p.duration, p._controller, p.brakes, p.label, p._until) for p in self.periods]
 
 
@@ -140,9 +143,6 @@ def _groups(arm: Arm):
 
 
 def _presimulate(arm: Arm, phases, q0, dt):
-    from ..sim.loop import simulate
-    from ..sim.plant import make_plant
-
     return simulate(make_plant(arm, dt=dt), phases, q0, dt=dt)
 
 
@@ -160,7 +160,6 @@ def _check_torque(arm: Arm, tau: np.ndarray, limit, what: str):
 
 def _path_measures(arm, q, goal, psi, names, held, samples: int = 61) -> np.ndarray:
     """The singularity measure along the straight joint path of ``psi`` from ``q`` to ``goal`` (others at ``q``)."""
-    from ..coupling import coupled_motion
 
     measures = []
     for u in np.linspace(0.0, 1.0, samples):
@@ -243,7 +242,6 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
         Bad input, a goal outside the position limits, or every candidate leaves a torque,
         velocity or position limit (the message names the joint and the numbers).
     """
-    from ..control.controllers import torque_limits
 
     q0 = _checks.vector(q0, arm.n, "q0")
     outside = arm.limits.outside(q0)
@@ -355,8 +353,6 @@ def _main_reason(reasons) -> str:
 
 def _final_period(arm, q, goal, gains, dt, limit, final_time, settle_time, position_tol, velocity_tol):
     """Period (iii): brakes on, the active joints from ``q`` to their goals, pre-simulated within the limits."""
-    from ..sim.loop import Phase
-
     active = list(arm.active)
     brakes_on = (True,) * len(arm.passive)
     distance = float(np.max(np.abs(goal[active] - q[active]))) if active else 0.0
@@ -440,8 +436,6 @@ def _candidate(arm, q, goal, psi, others, names, held, brakes, gains, duration, 
     periods.append(PTPPeriod(label, duration + settle_time, brakes, names, _controller=move, _until=until))
     timing = f"(duration {duration} s, cruise {cruise:+g} rad/s, drive {drivers or 'none'})"
     try:
-        from ..sim.loop import Phase
-
         result = _presimulate(arm, [Phase(p.duration, p._controller, p.brakes, p.label, p._until) for p in periods], q, dt)
     except DynamicSingularityError as exc:
         return f"singular: {exc} {timing}"
@@ -475,6 +469,5 @@ def ptp_errors(plan: PTPPlan, result) -> dict:
 
 def goal_from_tip(arm: Arm, xy, *, elbow: str = "down") -> np.ndarray:
     """Joint goal for a Cartesian tip goal (x, y) [m] by inverse kinematics with the chosen elbow."""
-    from .ik import inverse_kinematics
 
     return inverse_kinematics(arm, xy, elbow=elbow)

@@ -20,6 +20,8 @@ from ..control.switching import Segment
 from ..coordinates import coordinate_state, coordinates
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
+from ..sim.loop import Phase, simulate
+from ..sim.plant import make_plant
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,9 +96,6 @@ def plan_switching(arm: Arm, q0, primary, goal, *, candidates=(("q:psi",), ("q:p
     DynamicSingularityError
         If no sequence tried reaches the goal clear of singular points.
     """
-    from ..sim.loop import Phase, simulate
-    from ..sim.plant import make_plant
-
     q0 = _checks.vector(q0, arm.n, "q0")
     primary = tuple(primary)
     goal = tuple(float(v) for v in _checks.vector(goal, arm.r, "goal"))
