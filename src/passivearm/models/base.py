@@ -108,13 +108,15 @@ class Arm(abc.ABC):
     def tip_position(self, q) -> np.ndarray:
         """Tip position in the base frame [m], shape (3,)."""
 
-    @abc.abstractmethod
     def tip_jacobian(self, q) -> np.ndarray:
-        """Translational tip Jacobian in the base frame, shape (3, n)."""
+        """Translational tip Jacobian in the base frame, shape (3, n): the linear rows of
+        :meth:`tip_spatial_jacobian`."""
+        return self.tip_spatial_jacobian(q)[:3]
 
-    @abc.abstractmethod
     def tip_jdot_qd(self, q, qd) -> np.ndarray:
-        """``Jdot qd`` of the tip in the base frame [m/s^2], shape (3,)."""
+        """``Jdot qd`` of the tip in the base frame [m/s^2], shape (3,): the linear part of
+        :meth:`tip_spatial_jdot_qd`."""
+        return self.tip_spatial_jdot_qd(q, qd)[:3]
 
     @abc.abstractmethod
     def tip_rotation(self, q) -> np.ndarray:

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from ..errors import ModelError, UnreachableError
-from .base import Arm
+from .base import Arm, Terms
 from .limits import JointLimits
 
 
@@ -128,14 +128,6 @@ class TwoLinkArm(Arm):
         L = self.L
         return np.array([L * math.cos(phi) + L * math.cos(phi + psi), L * math.sin(phi) + L * math.sin(phi + psi), 0.0])
 
-    def tip_jacobian(self, q) -> np.ndarray:
-        t = self.scalar_terms(float(q[0]), float(q[1]), 0.0, 0.0)
-        return np.array([[t[5], t[6]], [t[7], t[8]], [0.0, 0.0]])
-
-    def tip_jdot_qd(self, q, qd) -> np.ndarray:
-        t = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))
-        return np.array([t[9], t[10], 0.0])
-
     def tip_rotation(self, q) -> np.ndarray:
         """Rotation about z by the link 2 angle ``phi + psi`` (the arm is planar)."""
         angle = float(q[0]) + float(q[1])
@@ -155,8 +147,6 @@ class TwoLinkArm(Arm):
         return np.array([t[9], t[10], 0.0, 0.0, 0.0, 0.0])
 
     def terms(self, q, qd):
-        from .base import Terms
-
         t = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))
         return Terms(
             np.array([[t[0], t[1]], [t[1], t[2]]]), np.array([t[3], t[4]]),

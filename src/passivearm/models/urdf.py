@@ -287,17 +287,6 @@ class PinocchioArm(Arm):
         pin.framesForwardKinematics(self._model, self._data, np.asarray(q, dtype=float))
         return self._data.oMf[self._tip_id].translation.copy()
 
-    def tip_jacobian(self, q) -> np.ndarray:
-        J = pin.computeFrameJacobian(
-            self._model, self._data, np.asarray(q, dtype=float), self._tip_id, pin.LOCAL_WORLD_ALIGNED
-        )
-        return J[:3].copy()
-
-    def tip_jdot_qd(self, q, qd) -> np.ndarray:
-        pin.forwardKinematics(self._model, self._data, np.asarray(q, dtype=float), np.asarray(qd, dtype=float), self._zero)
-        acc = pin.getFrameClassicalAcceleration(self._model, self._data, self._tip_id, pin.LOCAL_WORLD_ALIGNED)
-        return acc.linear.copy()
-
     def tip_rotation(self, q) -> np.ndarray:
         pin.framesForwardKinematics(self._model, self._data, np.asarray(q, dtype=float))
         return self._data.oMf[self._tip_id].rotation.copy()
