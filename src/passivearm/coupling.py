@@ -201,17 +201,29 @@ class CouplingLaw:
 
     def torque(self, q, qd, acc, *, tol: float = SINGULARITY_TOL) -> np.ndarray:
         """Active torques (r,) [N m or N] (see :func:`coupling_torque`)."""
-        if not self.held and self.layout.two_link:
-            return _array((_two_link_scalar(self.arm, q, qd, acc, self.layout, tol)[0],))
-        return self.motion(q, qd, acc, tol=tol).tau
+        return _torque(self.arm, self.layout, self._names, self.held, q, qd, acc, tol, self.compiled)
 
     def torque_and_measure(self, q, qd, acc, tol: float = SINGULARITY_TOL) -> tuple[list, float]:
         """``(tau as a list of floats, singularity measure)``: the control loop's entry."""
-        if not self.held and self.layout.two_link:
-            result = _two_link_scalar(self.arm, q, qd, acc, self.layout, tol)
-            return [result[0]], result[3]
-        motion = self.motion(q, qd, acc, tol=tol)
-        return motion.tau.tolist(), motion.measure
+        return _torque_and_measure(self.arm, self.layout, self._names, self.held, q, qd, acc, tol, self.compiled)
+
+
+def _torque(arm, layout, names, held, q, qd, acc, tol, compiled) -> np.ndarray:
+    """The torques by the cheapest form: the seed's arm in scalars, else the direct form."""
+    if not held and layout.two_link:
+        return _array((_two_link_scalar(arm, q, qd, acc, layout, tol)[0],))
+    if held:
+        return _held_motion(arm, q, qd, acc, names, held, tol).tau
+    return _motion(arm, layout, q, qd, acc, tol, compiled).tau
+
+
+def _torque_and_measure(arm, layout, names, held, q, qd, acc, tol, compiled) -> tuple[list, float]:
+    """:func:`_torque` as a list of floats, with the singularity measure."""
+    if not held and layout.two_link:
+        result = _two_link_scalar(arm, q, qd, acc, layout, tol)
+        return [result[0]], result[3]
+    motion = _held_motion(arm, q, qd, acc, names, held, tol) if held else _motion(arm, layout, q, qd, acc, tol, compiled)
+    return motion.tau.tolist(), motion.measure
 
 
 def _held_layout(arm: Arm, controlled, held):
@@ -389,15 +401,8 @@ def _motion(arm: Arm, layout: _Layout, q, qd, acc, tol: float, compiled: bool) -
 
 def torque_and_measure(arm: Arm, q, qd, acc, controlled, tol: float = SINGULARITY_TOL, held=()) -> tuple[list, float]:
     """``(tau as a list of floats, singularity measure)``: the control loop's entry to the law."""
-    if held:
-        motion = _held_motion(arm, q, qd, acc, controlled, held, tol)
-        return motion.tau.tolist(), motion.measure
-    layout = _layout(arm, controlled)
-    if layout.two_link:
-        result = _two_link_scalar(arm, q, qd, acc, layout, tol)
-        return [result[0]], result[3]
-    motion = coupled_motion(arm, q, qd, acc, controlled, tol=tol)
-    return motion.tau.tolist(), motion.measure
+    layout = None if held else _layout(arm, controlled)
+    return _torque_and_measure(arm, layout, controlled, held, q, qd, acc, tol, HAVE_COMPILED)
 
 
 def coupling_torque(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SINGULARITY_TOL, held=()) -> np.ndarray:
@@ -442,12 +447,8 @@ def coupling_torque(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SIN
     >>> pa.coupling_torque(arm, q, [0.0, 0.0], [1.0], controlled=("y",)).shape
     (1,)
     """
-    layout = _layout(arm, controlled)
-    if held:
-        return _held_motion(arm, q, qd, acc, controlled, held, tol).tau
-    if layout.two_link:
-        return _array((_two_link_scalar(arm, q, qd, acc, layout, tol)[0],))
-    return coupled_motion(arm, q, qd, acc, controlled, tol=tol).tau
+    layout = _layout(arm, controlled)  # checks the names also when joints are held
+    return _torque(arm, None if held else layout, controlled, held, q, qd, acc, tol, HAVE_COMPILED)
 
 
 def dynamic_singularity(arm: Arm, q, controlled=("y",)) -> float:
