@@ -16,8 +16,6 @@ from .errors import ConfigurationError, PassiveArmError
 from .models.two_link import TwoLinkArm
 from .plan.ik import ELBOWS, inverse_kinematics
 
-#: What ``passivearm bench`` measures.
-BENCH_SECTIONS = ("coupling", "loop", "ptp")
 #: The seed's start posture for all Cartesian experiments (section 5.2) [m].
 START_XY = (0.4, 0.0)
 
@@ -88,27 +86,21 @@ def _positive(text: str) -> float:
 MAX_RUNS = 100_000
 
 
-def _count(highest: int):
+def _whole(lowest: int, highest: int, shown: str | None = None):
+    """An argparse type: a whole number from ``lowest`` to ``highest`` (written ``shown`` in the message)."""
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-        if not 1 <= value <= highest:
-            raise argparse.ArgumentTypeError(f"must be from 1 to {highest}, got {value}")
+        if not lowest <= value <= highest:
+            raise argparse.ArgumentTypeError(f"must be from {lowest} to {shown or highest}, got {value}")
         return value
 
     return parse
 
 
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if not 0 <= value < 2**32:
-        raise argparse.ArgumentTypeError(f"must be from 0 to 2**32 - 1, got {value}")
-    return value
+_seed = _whole(0, 2**32 - 1, "2**32 - 1")
 
 
 def _finite(text: str) -> float:
@@ -151,7 +143,7 @@ def _limit_value(text: str):
 
 def _urdf_options(*, required: bool) -> argparse.ArgumentParser:
     """The options that describe one's own arm, shared by every command that takes ``--urdf``."""
-    p = _Parser(add_help=False, allow_abbrev=False)
+    p = _Parser(add_help=False)
     group = p.add_argument_group("your own arm (URDF as its maker ships it)")
     group.add_argument("--urdf", required=required, help="the arm's URDF file")
     group.add_argument("--passive", nargs="+", metavar="JOINT", help="its passive joints")
@@ -446,12 +438,12 @@ def _adapt(args) -> int:
 
 
 def _bench(args) -> int:
-    from .bench import report
+    from .bench import SECTIONS, report
 
-    unknown = [name for name in args.sections if name not in BENCH_SECTIONS]
+    unknown = [name for name in args.sections if name not in SECTIONS]
     if unknown:
-        raise ConfigurationError(f"unknown bench section {unknown[0]!r}; valid sections are {list(BENCH_SECTIONS)}")
-    for line in report(args.sections or list(BENCH_SECTIONS)):
+        raise ConfigurationError(f"unknown bench section {unknown[0]!r}; valid sections are {list(SECTIONS)}")
+    for line in report(args.sections or list(SECTIONS)):
         print(line, flush=True)
     return 0
 
@@ -585,8 +577,7 @@ def build_parser() -> argparse.ArgumentParser:
         __version__ = version("passivearm")
     except PackageNotFoundError:  # run from a source tree that was not installed
         __version__ = "unknown"
-    parser = _Parser(prog="passivearm", description="Control of manipulators with passive joints (Arai & Tachi).",
-                     allow_abbrev=False)
+    parser = _Parser(prog="passivearm", description="Control of manipulators with passive joints (Arai & Tachi).")
     parser.add_argument("--version", action="version", version=f"passivearm {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     optional_arm, required_arm = _urdf_options(required=False), _urdf_options(required=True)
@@ -611,13 +602,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_track)
 
     p = commands.add_parser("ptp", help="the seed's point-to-point positioning with brakes (section 2.2, Fig. 2)",
-                            parents=[optional_arm], allow_abbrev=False)
+                            parents=[optional_arm])
     goal = p.add_mutually_exclusive_group()
     goal.add_argument("--goal", nargs="+", type=_finite, metavar="Q", help="joint goal [rad]: PHI PSI, or one per URDF joint")
     goal.add_argument("--goal-xy", nargs=2, type=_finite, metavar=("X", "Y"), help="tip goal [m] (by inverse kinematics)")
     p.add_argument("--elbow", choices=ELBOWS, default="down", help="elbow posture for --goal-xy (default down: psi > 0)")
     p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
-    p.add_argument("--runs", type=_count(MAX_RUNS), default=1,
+    p.add_argument("--runs", type=_whole(1, MAX_RUNS), default=1,
                    help=f"repeat N times with different noise seeds (repeatability), 1 to {MAX_RUNS}")
     p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
@@ -638,7 +629,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_reproduce)
 
     p = commands.add_parser("move", help="move r coordinates of your URDF arm along a quintic, passive joints free",
-                            parents=[required_arm], allow_abbrev=False)
+                            parents=[required_arm])
     p.add_argument("--controlled", nargs="+", required=True,
                    help="r coordinates: x, y, z (tip position), rx, ry, rz (tip orientation) or q:<joint>")
     p.add_argument("--to", nargs="+", type=_finite, default=None,
@@ -692,8 +683,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_adapt)
 
     p = commands.add_parser("singularity-map", help="the seed's Fig. 8: dynamic singular points over the workspace",
-                            parents=[optional_arm], allow_abbrev=False)
-    p.add_argument("--resolution", type=_count(10**6), default=None,
+                            parents=[optional_arm])
+    p.add_argument("--resolution", type=_whole(1, 10**6), default=None,
                    help="grid points per axis: 3 to 2001 for the seed's map (default 501), 3 to 401 over two joints "
                         "of a URDF arm (default 121)")
     p.add_argument("--elbow", choices=ELBOWS, default="down", help="posture of the map (default down)")
