@@ -29,6 +29,7 @@ def full_torque(arm, tau):
 def test_two_link_torques_give_the_requested_acceleration_in_mujoco(seed_arm, names, rng):
     model = mujoco_model(seed_arm)
     data = mujoco.MjData(model)
+    checked = 0
     for _ in range(20):
         q, qd = rng.uniform(-np.pi, np.pi, 2), rng.normal(size=2)
         acc = rng.normal(size=1)
@@ -41,6 +42,8 @@ def test_two_link_torques_give_the_requested_acceleration_in_mujoco(seed_arm, na
         mujoco.mj_forward(model, data)
         got = controlled_acceleration(seed_arm, q, qd, data.qacc.copy(), names)
         np.testing.assert_allclose(got, acc, rtol=1e-7, atol=1e-7)
+        checked += 1
+    assert checked >= 15
 
 
 def test_urdf_torques_give_the_requested_accelerations_through_aba(planar3, spatial6, rng):
@@ -67,6 +70,7 @@ def test_direct_form_equals_literal_eq14(seed_arm, planar3, rng):
         (planar3, ("x", "z"), ("q:wrist",)), (planar3, ("x", "q:shoulder"), ("z",)),
     ]
     for arm, controlled, compensating in cases:
+        checked = 0
         for _ in range(20):
             q, qd, acc = rng.uniform(-np.pi, np.pi, arm.n), rng.normal(size=arm.n), rng.normal(size=arm.r)
             J = pa.coordinates(arm, compensating + controlled).jacobian(arm.tip_spatial_jacobian(q))
@@ -75,6 +79,8 @@ def test_direct_form_equals_literal_eq14(seed_arm, planar3, rng):
             np.testing.assert_allclose(
                 pa.coupling_torque(arm, q, qd, acc, controlled=controlled),
                 pa.eq14_torque(arm, q, qd, acc, controlled, compensating), rtol=1e-8, atol=1e-9)
+            checked += 1
+        assert checked >= 10, (controlled, compensating)
 
 
 def test_joint_space_law_is_eq6(seed_arm, rng):
@@ -90,6 +96,7 @@ def test_two_link_fast_path_equals_the_generic_path(seed_urdf, rng):
     # TwoLinkArm runs an inlined scalar kernel; the Pinocchio arm of the same URDF runs the general one.
     closed = pa.TwoLinkArm()
     for names in (("x",), ("y",), ("q:psi",)):
+        checked = 0
         for _ in range(20):
             q, qd, acc = rng.uniform(-3, 3, 2), rng.normal(size=2), rng.normal(size=1)
             try:
@@ -100,10 +107,13 @@ def test_two_link_fast_path_equals_the_generic_path(seed_urdf, rng):
             np.testing.assert_allclose(fast.tau, slow.tau, rtol=1e-9, atol=1e-10)
             np.testing.assert_allclose(fast.qdd, slow.qdd, rtol=1e-9, atol=1e-10)
             assert fast.measure == pytest.approx(slow.measure, abs=1e-10)
+            checked += 1
+        assert checked >= 15, names
 
 
 def test_compensating_accelerations_are_eq13(seed_arm, rng):
     # Eq. (13): xdd = (M2 H1)^-1 (-M2 H2 ydd + M2 H Jdot qd - b2) with p = (x, y), H = J^-1.
+    checked = 0
     for _ in range(20):
         q, qd, ydd = rng.uniform(-3, 3, 2), rng.normal(size=2), rng.normal()
         J = seed_arm.tip_jacobian(q)[:2]
@@ -115,6 +125,8 @@ def test_compensating_accelerations_are_eq13(seed_arm, rng):
         xdd = (-M2 @ H[:, 1] * ydd + M2 @ H @ Jdqd - b2) / (M2 @ H[:, 0])
         got = pa.compensating_accelerations(seed_arm, q, qd, [ydd], ("y",), ("x",))
         assert got[0] == pytest.approx(xdd, rel=1e-8)
+        checked += 1
+    assert checked >= 10
 
 
 def _M2H1(arm, q, controlled):

@@ -76,6 +76,7 @@ def test_requested_angular_accelerations_under_pinocchio_forward_dynamics_and_mu
 def test_rz_of_the_seed_arm_is_its_absolute_angle_and_matches_the_closed_form(seed_arm, rng):
     # rz = phi + psi (eq. 18's second link angle), omega_z = dphi + dpsi, no Jdot term.
     assert pa.coordinates(seed_arm, ("rz",)).value(seed_arm, [2.0, 2.0])[0] == 4.0  # not wrapped
+    checked = 0
     for _ in range(20):
         q, qd, a = rng.uniform(-3, 3, 2), rng.normal(size=2), float(rng.normal())
         psi = q[1]
@@ -89,6 +90,8 @@ def test_rz_of_the_seed_arm_is_its_absolute_angle_and_matches_the_closed_form(se
         expected = M[0, 0] * qdd1 + M[0, 1] * qdd2 + b[0]
         got = pa.coupling_torque(seed_arm, q, qd, [a], controlled=("rz",))[0]
         assert got == pytest.approx(expected, rel=1e-10, abs=1e-10)
+        checked += 1
+    assert checked >= 15
     # The same on the seed arm's URDF, through Pinocchio's angular rows.
     urdf_arm = pa.load_urdf(_seed_urdf(), passive=["psi"], tip="tool",
                             friction={"phi": 2.2}, armature={"phi": 0.24}, gravity=(0, 0, -9.81))
