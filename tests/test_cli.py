@@ -233,6 +233,13 @@ def test_two_runs_into_one_folder_do_not_mix_their_files(tmp_path, capsys):
     assert names == {".passivearm-files", "notes.txt", "step.png", "trajectory.csv"}  # no ptp.png, stick.png left
 
 
+def test_a_pole_so_fast_its_gains_overflow_is_refused_in_one_line(tmp_path, capsys):
+    # lam = 1e104 1/s: Kp = 3 lam^2 is finite, Ki = lam^3 is not (it once raised OverflowError).
+    assert main(["step", "--controlled", "y", "--target", "0.05", "--lam", "1e104", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == "passivearm: error: gain Ki must be finite and non-negative, got inf"
+
+
 @pytest.mark.parametrize("text, fragment", [
     ("", "empty file, no header row"),
     ("t,q_a\n0,x\n", "line 2, column 'q_a': 'x' is not a number"),

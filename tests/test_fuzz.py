@@ -1,14 +1,13 @@
 """Arbitrary input to the public functions and the command line: only the documented errors
 (ValueError subclasses, TypeError, FileNotFoundError), never another exception or a crash."""
 
-
-
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import passivearm as pa
 from passivearm.cli import main
+from passivearm.control import triple_pole_gains
 from passivearm.models.limits import JointLimits
 from passivearm.models.rotations import rotation_from_quaternion, rotation_from_rpy, rotation_matrix
 from passivearm.plan import Quintic, RotationQuintic
@@ -68,7 +67,7 @@ def test_rotations_take_anything(m, quat, rpy):
 def test_references_and_limits_take_anything(start, goal, duration):
     documented(lambda: Quintic(start, goal, duration))
     documented(lambda: JointLimits(start, goal, [1.0], [1.0]))
-    documented(lambda: pa.triple_pole_gains(duration) if hasattr(pa, "triple_pole_gains") else None)
+    documented(lambda: triple_pole_gains(duration))
 
 
 @FUZZ

@@ -52,7 +52,7 @@ def triple_pole_gains(lam: float) -> Gains:
     lam = float(lam)
     if not math.isfinite(lam) or lam <= 0.0:
         raise ConfigurationError(f"the pole magnitude lam must be positive and finite [1/s], got {lam}")
-    return Gains(3.0 * lam, 3.0 * lam * lam, lam**3)
+    return Gains(3.0 * lam, 3.0 * lam * lam, lam * lam * lam)  # a product overflows to inf, which Gains refuses
 
 
 def pole_placement_gains(poles) -> Gains:
