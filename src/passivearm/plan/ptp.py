@@ -146,8 +146,20 @@ def _presimulate(arm: Arm, phases, q0, dt):
     return simulate(make_plant(arm, dt=dt), phases, q0, dt=dt)
 
 
+@dataclasses.dataclass(frozen=True)
+class _Refusal:
+    """Why a candidate fails: ``kind`` ("torque", "limit" or "singular") for the planner to rank,
+    ``text`` in numbers for people."""
+
+    kind: str
+    text: str
+
+    def __str__(self) -> str:
+        return self.text
+
+
 def _check_torque(arm: Arm, tau: np.ndarray, limit, what: str):
-    """None if every active joint's |tau| stays within ``limit``; else the reason, in numbers."""
+    """None if every active joint's |tau| stays within ``limit``; else the :class:`_Refusal`, in numbers."""
     if limit is None or not len(tau):
         return None
     peak = np.max(np.abs(tau), axis=0)
@@ -155,7 +167,8 @@ def _check_torque(arm: Arm, tau: np.ndarray, limit, what: str):
     if not over.size:
         return None
     k = int(over[0])
-    return (f"torque: {what} needs {peak[k]:.4g} N m on {arm.joints[arm.active[k]]}, beyond its limit {limit[k]:.4g} N m")
+    return _Refusal("torque", f"{what} needs {peak[k]:.4g} N m on {arm.joints[arm.active[k]]}, "
+                              f"beyond its limit {limit[k]:.4g} N m")
 
 
 def _path_measures(arm, q, goal, psi, names, held, samples: int = 61) -> np.ndarray:
@@ -277,7 +290,7 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
             try:
                 route = _route(arm, q, goal, psi, names, held)
             except DynamicSingularityError as exc:
-                reasons.append(f"singular: {exc}")
+                reasons.append(_Refusal("singular", str(exc)))
                 crossings.append(exc)
                 continue
             for duration in durations:
@@ -286,7 +299,7 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
                         continue
                     candidate = _candidate(arm, q, route, psi, others, names, held, brakes, gains, duration, cruise,
                                            accel_time, settle_time, dt, limit, guard, (position_tol, velocity_tol))
-                    if isinstance(candidate, str):
+                    if isinstance(candidate, _Refusal):
                         reasons.append(candidate)
                         continue
                     if best is None or candidate[2] < best[2]:
@@ -302,7 +315,7 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
             message = (f"no feasible timing for period (ii) of group {[arm.joints[j] for j in group]} "
                        f"(drive tried: {', '.join(arm.joints[j] for j in ranked[0][1]) if ranked else 'none'}): "
                        f"{demand}{_main_reason(reasons)}")
-            if all(r.startswith("singular") for r in reasons):
+            if all(r.kind == "singular" for r in reasons):
                 raise DynamicSingularityError(message, measure=0.0, q=q)
             raise ConfigurationError(message)
         new_periods, q, _, goal = best
@@ -346,9 +359,9 @@ def _main_reason(reasons) -> str:
     """The reason to report: a limit if any candidate hit one (the physical obstacle), else the first."""
     for kind in ("torque", "limit", "singular"):
         for reason in reasons:
-            if reason.startswith(kind):
-                return reason
-    return reasons[0] if reasons else "no candidate"
+            if reason.kind == kind:
+                return reason.text
+    return reasons[0].text if reasons else "no candidate"
 
 
 def _final_period(arm, q, goal, gains, dt, limit, final_time, settle_time, position_tol, velocity_tol):
@@ -365,7 +378,7 @@ def _final_period(arm, q, goal, gains, dt, limit, final_time, settle_time, posit
         period = PTPPeriod("(iii) brakes on: active joints to goal", final + settle_time, brakes_on,
                            tuple(f"q:{arm.joints[j]}" for j in active), _controller=controller, _until=until)
         result = _presimulate(arm, [Phase(final, controller, brakes_on, period.label)], q, dt)
-        reason = (f"limit: {result.stopped}" if result.stopped
+        reason = (_Refusal("limit", result.stopped) if result.stopped
                   else _check_torque(arm, result.tau, limit, f"period (iii) in {final:.2f} s"))
         if reason is None:
             peak = float(np.max(np.abs(result.tau))) if result.tau.size else 0.0
@@ -438,10 +451,9 @@ def _candidate(arm, q, goal, psi, others, names, held, brakes, gains, duration, 
     try:
         result = _presimulate(arm, [Phase(p.duration, p._controller, p.brakes, p.label, p._until) for p in periods], q, dt)
     except DynamicSingularityError as exc:
-        return f"singular: {exc} {timing}"
+        return _Refusal("singular", f"{exc} {timing}")
     if result.stopped:
-        kind = "singular" if result.stop_kind == "singular" else "limit"
-        return f"{kind}: {result.stopped} {timing}"
+        return _Refusal("singular" if result.stop_kind == "singular" else "limit", f"{result.stopped} {timing}")
     reason = _check_torque(arm, result.tau, torque_limit, f"the move {timing}")
     if reason is not None:
         return reason
