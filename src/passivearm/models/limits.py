@@ -102,13 +102,9 @@ class JointLimits:
         one_sided = np.where(np.isfinite(self.lower), self.lower, self.upper)  # a half-bounded joint: at its bound
         return np.where(inside, 0.0, np.where(bounded, middle, one_sided))
 
-    def outside(self, q, *, tol: float = 0.0):
-        """Index of the first joint of ``q`` outside ``[lower - tol, upper + tol]``, or None."""
+    def outside(self, q, *, tol=0.0):
+        """Index of the first joint of ``q`` outside ``[lower - tol, upper + tol]``, or None
+        (``tol``: one value or one per joint)."""
         q = np.asarray(q, dtype=float)
         bad = np.flatnonzero((q < self.lower - tol) | (q > self.upper + tol))
         return int(bad[0]) if bad.size else None
-
-    def describe(self, index: int, joint: str) -> str:
-        """``"joint j: [lower, upper] rad, velocity v, effort e"`` for messages."""
-        return (f"{joint}: [{self.lower[index]:.4g}, {self.upper[index]:.4g}], velocity {self.velocity[index]:.4g}, "
-                f"effort {self.effort[index]:.4g}")

@@ -71,10 +71,8 @@ def _limit_violation(arm: Arm, state, t: float, position: bool, velocity: bool):
     """The stop reason if the true state is outside the arm's position or velocity limits, else None."""
     limits = arm.limits
     if position:
-        slack = LIMIT_SLACK * np.maximum(1.0, np.abs(state.q))
-        bad = np.flatnonzero((state.q < limits.lower - slack) | (state.q > limits.upper + slack))
-        if bad.size:
-            j = int(bad[0])
+        j = limits.outside(state.q, tol=LIMIT_SLACK * np.maximum(1.0, np.abs(state.q)))
+        if j is not None:
             return (f"joint {arm.joints[j]} left its position limits [{limits.lower[j]:.4g}, {limits.upper[j]:.4g}] "
                     f"at t = {t:.3f} s (q = {state.q[j]:.4g}); brakes engaged, motors off")
     if velocity:

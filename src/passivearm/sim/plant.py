@@ -103,9 +103,9 @@ class NativePlant:
         self._has_coulomb = bool(np.any(self._coulomb))
         self.effort = arm.limits.effort[self._active]
         self._clamped = bool(np.isfinite(self.effort).any())
-        self._fast = (isinstance(arm, TwoLinkArm) and self.holding_torque == math.inf
-                      and not np.any(self._coulomb[self._active]))
-        self._two_link = self._fast
+        # The inlined scalar integrator serves the seed's arm while its brakes never slip.
+        self._scalar_arm = isinstance(arm, TwoLinkArm) and not np.any(self._coulomb[self._active])
+        self._fast = self._scalar_arm and self.holding_torque == math.inf
 
     def set_holding_torques(self, holding: dict) -> None:
         """Brakes that hold at most ``holding[position]`` [N m] from now on (a brake-slip fault)."""
@@ -113,7 +113,7 @@ class NativePlant:
             return
         for index, value in holding.items():
             self.holding[index] = float(value)
-        self._fast = self._two_link and all(h == math.inf for h in self.holding)
+        self._fast = self._scalar_arm and all(h == math.inf for h in self.holding)
 
     def reset(self, q, qd, brakes) -> PlantState:
         q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
