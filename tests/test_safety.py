@@ -102,3 +102,16 @@ def test_the_readme_hardware_example_runs_and_stops_on_a_frozen_encoder(examples
     record = module.main(faults=["freeze:psi@0.4"])  # README: ends at 0.440 s, model mismatch of psi
     assert record.faults[0].kind == "model mismatch" and record.faults[0].joint == "psi"
     assert record.faults[0].t == pytest.approx(0.44)
+
+
+def test_an_unsupervised_hardware_loop_never_writes_a_non_finite_torque():
+    from test_faults import _NaNAfter
+
+    arm = pa.TwoLinkArm()
+    io = Recording(make_plant(arm), seed_start(arm))
+    controller = _NaNAfter(OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02), 0.3)
+    record = run_loop(io, arm, [Phase(1.0, controller, (False,))], supervision=None)
+    assert record.stopped and "non-finite torque at t = 0.300 s" in record.stopped
+    written = [value for kind, value in io.commands if kind == "tau"]
+    assert len(written) == 151 and all(np.isfinite(tau).all() for tau in written)  # 150 samples, then the stop's zero
+    assert io.commands[-2:] == [("tau", [0.0]), ("brakes", (True,))]

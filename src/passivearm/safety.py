@@ -169,10 +169,18 @@ def run_loop(io: ArmIO, arm: Arm, phases, *, dt: float = DEFAULT_DT,
                     faults.append(fault)
                     stopped = f"{fault}; brakes engaged, motors off"
                     break
+                if not math.isfinite(sum(float(v) for v in tau)):  # never to the drives, supervised or not
+                    stopped = (f"the controller asked a non-finite torque at t = {t:.3f} s ({list(tau)}); "
+                               f"brakes engaged, motors off")
+                    break
                 io.write_torques(list(tau))
                 if supervisor is not None:
                     supervisor.advance_model(tau, phase.brakes)
-                T.append(t), Q.append(q), QD.append(qd), TAU.append(list(tau)), BRAKES.append(tuple(phase.brakes))
+                T.append(t)
+                Q.append(q)
+                QD.append(qd)
+                TAU.append(list(tau))
+                BRAKES.append(tuple(phase.brakes))
                 LATE.append(lateness)
                 k += 1
             if stopped:
