@@ -125,17 +125,23 @@ def _make_layout(arm: Arm, names: tuple) -> _Layout:
                    np.empty((n + 6, n)), np.empty(n + 6 + len(coords)), spec)
 
 
-#: Layouts of the one-call functions, per arm (weakly: an arm that goes away takes its layouts).
-#: Controllers hold a :class:`CouplingLaw` instead and look nothing up per step.
-_LAYOUTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: Layouts of the one-call functions, per arm by ``id`` (a finalizer drops an arm's entry when the
+#: arm goes away, before its id can be reused). Not a WeakKeyDictionary: that hashes the arm (a
+#: frozen dataclass hashes all its fields) and makes a weak reference on every call, which doubled
+#: the cost of ``coupling_torque`` on the seed's arm. Controllers hold a :class:`CouplingLaw` and
+#: look nothing up per step.
+_LAYOUTS: dict[int, dict] = {}
 
 
 def _layout(arm: Arm, controlled) -> _Layout:
     names = (controlled,) if isinstance(controlled, str) else tuple(controlled)
-    try:
-        per_arm = _LAYOUTS.setdefault(arm, {})
-    except TypeError:  # an arm that cannot be weakly referenced or hashed: no cache
-        return _make_layout(arm, names)
+    per_arm = _LAYOUTS.get(id(arm))
+    if per_arm is None:
+        try:
+            weakref.finalize(arm, _LAYOUTS.pop, id(arm), None)
+        except TypeError:  # an arm that cannot be weakly referenced: no cache
+            return _make_layout(arm, names)
+        per_arm = _LAYOUTS[id(arm)] = {}
     layout = per_arm.get(names)
     if layout is None:
         layout = per_arm[names] = _make_layout(arm, names)
@@ -292,7 +298,7 @@ def _two_link_scalar(arm: TwoLinkArm, q, qd, acc, layout: _Layout, tol: float, m
         _check_state(arm, q, qd, acc, 1)
         raise ConfigurationError(f"acc must have 1 finite entry, got {acc!r}")
     sx, sy, sr, e0, e1 = layout.coords.scalar
-    A, B, k, L, D1, D2 = arm._consts
+    A, B, k, L, D1, D2 = arm.constants
     c, s = _cos(psi), _sin(psi)
     c1, s1 = _cos(phi), _sin(phi)
     c12, s12 = _cos(phi + psi), _sin(phi + psi)
