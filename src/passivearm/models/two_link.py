@@ -79,8 +79,14 @@ class TwoLinkArm(Arm):
         object.__setattr__(self, "_A", L2 * (self.m1 / 3 + 4 * self.m2 / 3 + 2 * self.payload) + self.JM)
         object.__setattr__(self, "_B", L2 * (self.m2 / 3 + self.payload))
         object.__setattr__(self, "_k", L2 * (self.m2 / 2 + self.payload))
-        # The constants of the coupling law's inlined 2-DOF kernel (passivearm.coupling).
         object.__setattr__(self, "_consts", (self._A, self._B, self._k, self.L, self.D1, self.D2))
+
+    @property
+    def constants(self) -> tuple[float, float, float, float, float, float]:
+        """``(A, B, k, L, D1, D2)`` of eq. (17) with the tip payload: ``M11 = A + 2 k cos(psi)``,
+        ``M12 = B + k cos(psi)``, ``M22 = B``, ``h`` with the same ``k``. The inlined scalar kernels
+        (the coupling law's, the native plant's) read them here."""
+        return self._consts
 
     @property
     def limits(self) -> JointLimits:

@@ -203,7 +203,7 @@ class NativePlant:
     def _advance_two_link(self, state: PlantState, tau, dt: float) -> PlantState:
         """RK4 on floats for the seed's arm (the fast path of the native engine, eq. 17 inlined)."""
         arm = self.arm
-        A, B, k, D1, D2 = arm._A, arm._B, arm._k, arm.D1, arm.D2
+        A, B, k, _, D1, D2 = arm.constants
         hold = state.locked[0]
         phi, psi = state.q.tolist()
         dphi, dpsi = state.qd.tolist()
