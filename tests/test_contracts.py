@@ -83,3 +83,48 @@ def test_the_loop_refuses_objects_that_are_not_controllers_or_plants():
         simulate(make_plant(arm), [Phase(0.01, object(), (False,))], seed_start(arm))
     with pytest.raises(ValueError, match="plant must be a passivearm plant"):
         simulate(object(), [Phase(0.01, TorqueSequence([[0.0]], dt=0.002), (False,))], seed_start(arm))
+
+
+#: Closed-form kernels and Pinocchio's recursive algorithms agree to round-off on the seed's arm.
+KERNEL_TOL = 1e-10
+
+
+def test_closed_form_kernels_equal_the_generic_path_on_pinocchio(seed_urdf, rng):
+    """The ScalarKernels contract: every kernel of the seed's arm gives what the generic NumPy path
+    gives on the same arm loaded from URDF (coordinates, law, integrator, singularity measure)."""
+    from passivearm.sim.plant import NativePlant
+
+    closed = pa.TwoLinkArm(effort=np.inf)
+    kernels = closed.kernels
+    assert seed_urdf.kernels is None  # the URDF arm takes the generic path throughout
+    checked = 0
+    for _ in range(20):
+        q, qd = rng.uniform(-np.pi, np.pi, 2), rng.uniform(-2, 2, 2)
+        for names in (("x",), ("y",), ("rz",), ("q:psi",)):
+            coords = pa.coordinates(closed, names)
+            values, rates = kernels.coordinate_state(coords.rows, *q, *qd)
+            generic = pa.coordinates(seed_urdf, names)
+            difference = np.subtract(values, generic.value(seed_urdf, q))
+            if names == ("rz",):  # the closed form's rz = phi + psi is unwrapped, log3's is in [-pi, pi]
+                difference = np.angle(np.exp(1j * difference))
+            np.testing.assert_allclose(difference, 0.0, atol=KERNEL_TOL)
+            np.testing.assert_allclose(rates, generic.velocity(seed_urdf, q, qd), atol=KERNEL_TOL)
+            a = rng.uniform(-1, 1)
+            tau, qdd0, qdd1, measure = kernels.direct_form(coords.rows[0], *q, *qd, a, 1e-12 * 0.6)
+            reference = pa.coupled_motion(seed_urdf, q, qd, [a], names, tol=0.0)
+            np.testing.assert_allclose([tau, qdd0, qdd1], [*reference.tau, *reference.qdd], rtol=1e-8, atol=KERNEL_TOL)
+            assert measure == pytest.approx(reference.measure, abs=KERNEL_TOL)
+            if names[0] in ("x", "y"):
+                grid = kernels.singularity_measures(np.array([q[0]]), np.array([q[1]]), names[0])[0]
+                assert grid == pytest.approx(pa.dynamic_singularity(seed_urdf, q, names), abs=KERNEL_TOL)
+            checked += 1
+        for held in (False, True):
+            u1 = rng.uniform(-3, 3)
+            start = qd * [1.0, 0.0 if held else 1.0]
+            fast = kernels.advance(*q, *start, u1, 0.001, 2, held)
+            plant = NativePlant(seed_urdf)
+            state = plant.reset(q, start, (held,))
+            slow = plant.advance(state, [u1], 0.002, (held,))
+            np.testing.assert_allclose(fast, [*slow.q, *slow.qd], atol=KERNEL_TOL)
+            checked += 1
+    assert checked == 20 * 6

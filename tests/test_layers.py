@@ -74,3 +74,21 @@ def test_function_level_imports_of_the_package_are_only_the_named_ones():
                         if target in RANKS and source in RANKS and RANKS[target] > RANKS[source]:
                             found.add((source, target))
     assert found <= set(FUNCTION_LEVEL), f"upward function-level imports: {sorted(found - set(FUNCTION_LEVEL))}"
+
+
+def test_no_module_outside_models_branches_on_the_arm_type_or_reads_its_private_fields():
+    """Issue 13: the closed-form arm's fast paths are behind ``Arm.kernels``; nothing outside
+    ``models/`` asks ``isinstance(..., TwoLinkArm)``, reads an arm's ``_field`` or writes its ``__dict__``."""
+    checked = 0
+    for path in sorted(SRC.rglob("*.py")):
+        if path.relative_to(SRC).parts[0] == "models":
+            continue
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Call) and getattr(node.func, "id", None) in ("isinstance", "hasattr") and len(node.args) == 2:
+                assert "TwoLinkArm" not in ast.unparse(node.args[1]), f"{path.name}:{node.lineno}: {ast.unparse(node)}"
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and "arm" in node.value.id.lower():
+                private = node.attr.startswith("_") and not node.attr.startswith("__")
+                assert not private and node.attr != "__dict__", f"{path.name}:{node.lineno}: {ast.unparse(node)}"
+        checked += 1
+    assert checked >= 40

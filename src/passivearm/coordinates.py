@@ -16,13 +16,11 @@ selections: ``J_C = S J_tip + E`` and ``(Jdot qd)_C = S (Jdot qd)_tip``, ``J_tip
 from __future__ import annotations
 
 import functools
-import math
 
 import numpy as np
 
 from .errors import CoordinateError
 from .models.base import Arm
-from .models.two_link import TwoLinkArm
 
 _TIP_AXES = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
 #: The coordinate names of the tip's orientation.
@@ -66,8 +64,7 @@ class CoordinateSet:
         self.rotation_rows = tuple((row, _TIP_AXES[name] - 3) for row, name in enumerate(names) if name in ROTATION_NAMES)
         self._position = self.S[:, :3]
         self._rotation = self.S[:, 3:]
-        # Scalar weights for the 2-DOF fast path: J_C = sx J[0] + sy J[1] + srz [1, 1] + E.
-        self.scalar = tuple(self.S[:, [0, 1, 5]].ravel().tolist() + self.E.ravel().tolist())
+        # Weights of each row for a two-joint arm's scalar kernels: J_C = sx J_x + sy J_y + sr J_rz + E.
         if arm.n == 2:
             self.rows = tuple(tuple(self.S[i, [0, 1, 5]].tolist() + self.E[i].tolist()) for i in range(len(names)))
 
@@ -101,22 +98,14 @@ class CoordinateSet:
 def coordinate_state(arm: Arm, coords: CoordinateSet, q, qd) -> tuple[list, list]:
     """Values and velocities of ``coords`` at ``(q, qd)`` as lists of floats (for control loops).
 
-    The 2-DOF closed-form arm uses eq. (18)-(19) on floats (``"rz"`` = phi + psi); other arms go
-    through NumPy.
+    An arm with closed-form :attr:`~passivearm.models.Arm.kernels` (the seed's) is read on floats
+    by them; other arms go through NumPy.
     """
-    if isinstance(arm, TwoLinkArm):
+    kernels = arm.kernels
+    if kernels is not None:
         phi, psi = (q.tolist() if type(q) is np.ndarray else [float(v) for v in q])
         dphi, dpsi = (qd.tolist() if type(qd) is np.ndarray else [float(v) for v in qd])
-        L = arm.L
-        c1, s1, c12, s12 = math.cos(phi), math.sin(phi), math.cos(phi + psi), math.sin(phi + psi)
-        x, y = L * (c1 + c12), L * (s1 + s12)
-        w = dphi + dpsi
-        xd, yd = -L * (s1 * dphi + s12 * w), L * (c1 * dphi + c12 * w)
-        values, rates = [], []
-        for sx, sy, sr, e0, e1 in coords.rows:
-            values.append(sx * x + sy * y + sr * (phi + psi) + e0 * phi + e1 * psi)
-            rates.append(sx * xd + sy * yd + sr * w + e0 * dphi + e1 * dpsi)
-        return values, rates
+        return kernels.coordinate_state(coords.rows, phi, psi, dphi, dpsi)
     q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)
     return coords.value(arm, q).tolist(), coords.velocity(arm, q, qd).tolist()

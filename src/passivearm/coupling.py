@@ -15,11 +15,9 @@ control (eqs. 5-6) is the case of joint coordinates, ``controlled=("q:psi",)``.
 from __future__ import annotations
 
 import weakref
-from math import cos as _cos
 from math import hypot as _hypot
 from math import isfinite as _isfinite
 from math import prod as _prod
-from math import sin as _sin
 from typing import NamedTuple
 
 import numpy as np
@@ -29,7 +27,6 @@ from . import _checks
 from .coordinates import CoordinateSet, coordinates
 from .errors import ConfigurationError, CoordinateError, DynamicSingularityError
 from .models.base import Arm
-from .models.two_link import TwoLinkArm
 
 __all__ = [
     "SINGULARITY_TOL",
@@ -79,7 +76,7 @@ class _Layout(NamedTuple):
     coords: CoordinateSet
     passive: np.ndarray
     active: np.ndarray
-    two_link: bool
+    kernels: object  # the arm's closed-form ScalarKernels when they serve this set (r = 1), else None
     G: np.ndarray  # (n, n + 6) selection: A = G [M; J_tip] + E, passive rows then controlled rows
     E: np.ndarray | None  # (n, n) the constant joint-coordinate rows of A (None if there are none)
     R: np.ndarray  # (n, n + 6 + r): right side = R [b; Jdot qd; acc]
@@ -97,7 +94,7 @@ def _make_layout(arm: Arm, names: tuple) -> _Layout:
             f"controlled={list(coords.names)} has {len(coords)} coordinates, but the arm has "
             f"r = {arm.r} actuators; exactly r coordinates can be controlled"
         )
-    two_link = isinstance(arm, TwoLinkArm)
+    kernels = arm.kernels if len(coords) == 1 and arm.n == 2 else None
     n, k = arm.n, len(arm.passive)
     G = np.zeros((n, n + 6))
     G[np.arange(k), list(arm.passive)] = 1.0
@@ -120,7 +117,7 @@ def _make_layout(arm: Arm, names: tuple) -> _Layout:
     rows = [int(np.nonzero(coords.S[i])[0][0]) if coords.S[i].any() else 6 + int(np.nonzero(coords.E[i])[0][0])
             for i in range(len(coords))]
     spec = np.array([n, k, len(coords), *arm.passive, *rows, *arm.active], dtype=np.int32).tobytes()
-    return _Layout(coords, np.array(arm.passive, dtype=int), np.array(arm.active, dtype=int), two_link,
+    return _Layout(coords, np.array(arm.passive, dtype=int), np.array(arm.active, dtype=int), kernels,
                    G, E if E.any() else None, R, tip_rows, zero_row,
                    np.empty((n + 6, n)), np.empty(n + 6 + len(coords)), spec)
 
@@ -216,8 +213,8 @@ class CouplingLaw:
 
 def _torque(arm, layout, names, held, q, qd, acc, tol, compiled) -> np.ndarray:
     """The torques by the cheapest form: the seed's arm in scalars, else the direct form."""
-    if not held and layout.two_link:
-        return _array((_two_link_scalar(arm, q, qd, acc, layout, tol)[0],))
+    if not held and layout.kernels is not None:
+        return _array((_scalar(arm, q, qd, acc, layout, tol)[0],))
     if held:
         return _held_motion(arm, q, qd, acc, names, held, tol).tau
     return _motion(arm, layout, q, qd, acc, tol, compiled).tau
@@ -225,8 +222,8 @@ def _torque(arm, layout, names, held, q, qd, acc, tol, compiled) -> np.ndarray:
 
 def _torque_and_measure(arm, layout, names, held, q, qd, acc, tol, compiled) -> tuple[list, float]:
     """:func:`_torque` as a list of floats, with the singularity measure."""
-    if not held and layout.two_link:
-        result = _two_link_scalar(arm, q, qd, acc, layout, tol)
+    if not held and layout.kernels is not None:
+        result = _scalar(arm, q, qd, acc, layout, tol)
         return [result[0]], result[3]
     motion = _held_motion(arm, q, qd, acc, names, held, tol) if held else _motion(arm, layout, q, qd, acc, tol, compiled)
     return motion.tau.tolist(), motion.measure
@@ -279,11 +276,11 @@ def _singular(measure: float, q, names) -> DynamicSingularityError:
     )
 
 
-def _two_link_scalar(arm: TwoLinkArm, q, qd, acc, layout: _Layout, tol: float, measure_only: bool = False):
-    """The direct form for the 2-DOF closed-form arm on floats (n = 2, r = 1, psi passive).
+def _scalar(arm: Arm, q, qd, acc, layout: _Layout, tol: float):
+    """The direct form by the arm's closed-form kernels (the seed's arm: eqs. 17-19 on floats).
 
-    Eqs. (17)-(19) are inlined: this is the inner loop of every 2-DOF simulation. Returns
-    ``(tau, qdd_phi, qdd_psi, measure)`` as floats.
+    This is the inner loop of every 2-DOF simulation: the inputs are read as they come (lists,
+    tuples or arrays) and checked by one finite test. Returns ``(tau, qdd_0, qdd_1, measure)``.
     """
     try:
         if type(q) is _ndarray and type(qd) is _ndarray and type(acc) is _ndarray:
@@ -297,32 +294,10 @@ def _two_link_scalar(arm: TwoLinkArm, q, qd, acc, layout: _Layout, tol: float, m
     if not ok:
         _check_state(arm, q, qd, acc, 1)
         raise ConfigurationError(f"acc must have 1 finite entry, got {acc!r}")
-    sx, sy, sr, e0, e1 = layout.coords.scalar
-    A, B, k, L, D1, D2 = arm.constants
-    c, s = _cos(psi), _sin(psi)
-    c1, s1 = _cos(phi), _sin(phi)
-    c12, s12 = _cos(phi + psi), _sin(phi + psi)
-    M12 = B + k * c
-    # Controlled row J_C = sx J[0] + sy J[1] + sr [1, 1] + E (eq. 19; rz = phi + psi) and
-    # passive row [M12, M22 = B].
-    j0 = L * (sy * (c1 + c12) - sx * (s1 + s12)) + sr + e0
-    j1 = L * (sy * c12 - sx * s12) + sr + e1
-    det = M12 * j1 - B * j0
-    row = _hypot(j0, j1)
-    scale = _hypot(M12, B) * row
-    # A controlled row that is zero to round-off (x at the stretched arm) cannot be served.
-    measure = det / scale if row > layout.zero_row else 0.0
-    if measure_only:
-        return 0.0, 0.0, 0.0, measure
-    if not abs(measure) >= tol:
-        raise _singular(measure, (phi, psi), layout.coords.names)
-    w = dphi + dpsi
-    b2 = k * s * dphi * dphi + D2 * dpsi
-    r2 = a + L * (sx * (c1 * dphi * dphi + c12 * w * w) + sy * (s1 * dphi * dphi + s12 * w * w))
-    qdd0 = -(b2 * j1 + B * r2) / det
-    qdd1 = (M12 * r2 + j0 * b2) / det
-    tau = (A + 2.0 * k * c) * qdd0 + M12 * qdd1 - k * s * dpsi * (2.0 * dphi + dpsi) + D1 * dphi
-    return tau, qdd0, qdd1, measure
+    result = layout.kernels.direct_form(layout.coords.rows[0], phi, psi, dphi, dpsi, a, layout.zero_row)
+    if not abs(result[3]) >= tol:
+        raise _singular(result[3], (phi, psi), layout.coords.names)
+    return result
 
 
 def _check_state(arm: Arm, q, qd, acc, r: int):
@@ -376,8 +351,8 @@ def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SING
 
 def _motion(arm: Arm, layout: _Layout, q, qd, acc, tol: float, compiled: bool) -> CoupledMotion:
     """The direct form with a given layout (its scratch arrays are used)."""
-    if layout.two_link:
-        tau, qdd0, qdd1, measure = _two_link_scalar(arm, q, qd, acc, layout, tol)
+    if layout.kernels is not None:
+        tau, qdd0, qdd1, measure = _scalar(arm, q, qd, acc, layout, tol)
         return CoupledMotion(np.array([tau]), np.array([qdd0, qdd1]), measure)
     B, w = layout.B, layout.w
     n = len(B) - 6
@@ -474,8 +449,9 @@ def dynamic_singularity(arm: Arm, q, controlled=("y",)) -> float:
     """
     layout = _layout(arm, controlled)
     q = _checks.vector(q, arm.n, "q")
-    if layout.two_link:
-        return _two_link_scalar(arm, q, (0.0, 0.0), (0.0,), layout, 0.0, measure_only=True)[3]
+    if layout.kernels is not None:
+        return layout.kernels.direct_form(layout.coords.rows[0], float(q[0]), float(q[1]), 0.0, 0.0, 0.0,
+                                          layout.zero_row)[3]
     A = layout.G @ np.concatenate((arm.mass_matrix(q), arm.tip_spatial_jacobian(q)))
     if layout.E is not None:
         A += layout.E

@@ -7,12 +7,20 @@ import dataclasses
 import numpy as np
 
 from ..errors import ConfigurationError
-from ..models.two_link import TwoLinkArm
+from ..models.base import Arm
 
 
-def two_link_measure(arm: TwoLinkArm, phi, psi, controlled: str) -> np.ndarray:
-    """Singularity measure of the 2-DOF arm on arrays of angles (:meth:`TwoLinkArm.singularity_measures`)."""
-    return arm.singularity_measures(phi, psi, controlled)
+def two_link_measure(arm: Arm, phi, psi, controlled: str) -> np.ndarray:
+    """Singularity measure of a closed-form 2-DOF arm on arrays of angles [rad] (its kernels').
+
+    Raises
+    ------
+    ConfigurationError
+        An arm without closed-form :attr:`~passivearm.models.Arm.kernels`.
+    """
+    if arm.kernels is None:
+        raise ConfigurationError(f"{type(arm).__name__} has no closed-form kernels; use dynamic_singularity per state")
+    return arm.kernels.singularity_measures(phi, psi, controlled)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,21 +70,41 @@ class SingularityMap:
 MAX_MAP_RESOLUTION = 2001
 
 
-def singularity_map(arm: TwoLinkArm, *, resolution: int = 401, elbow: str = "down") -> SingularityMap:
-    """Measures of x and y control over the 2-DOF arm's workspace, vectorised (no loop per point)."""
-    if not hasattr(arm, "singularity_measures"):  # a vectorised measure over the workspace: the seed's arm has one
+def singularity_map(arm: Arm, *, resolution: int = 401, elbow: str = "down") -> SingularityMap:
+    """Measures of x and y control over a closed-form 2-DOF arm's workspace, vectorised (no loop per point).
+
+    Parameters
+    ----------
+    arm : Arm
+        An arm with closed-form :attr:`~passivearm.models.Arm.kernels` (the seed's two-link arm).
+    resolution : int
+        Grid points per axis, 3 to :data:`MAX_MAP_RESOLUTION`.
+    elbow : {"down", "up"}
+        The inverse-kinematics branch (psi > 0 or psi < 0).
+
+    Returns
+    -------
+    SingularityMap
+
+    Raises
+    ------
+    ConfigurationError
+        Another arm, a bad resolution or elbow.
+    """
+    kernels = arm.kernels
+    if kernels is None:
         raise ConfigurationError("singularity_map covers the closed-form 2-DOF arm; use joint_singularity_map "
                                  "or dynamic_singularity per state otherwise")
     if elbow not in ("down", "up"):
         raise ConfigurationError(f"elbow must be 'down' or 'up', got {elbow!r}")
-    reach = 2.0 * arm.L
+    reach = 2.0 * kernels.L
     if isinstance(resolution, bool) or int(resolution) != resolution or not 3 <= resolution <= MAX_MAP_RESOLUTION:
         raise ConfigurationError(f"resolution must be a whole number from 3 to {MAX_MAP_RESOLUTION}, got {resolution}")
     resolution = int(resolution)
     x = np.linspace(-reach, reach, resolution)
     y = np.linspace(-reach, reach, resolution)
     X, Y = np.meshgrid(x, y)
-    L = arm.L
+    L = kernels.L
     c = (X**2 + Y**2 - 2 * L * L) / (2 * L * L)
     inside = np.abs(c) <= 1.0
     psi = np.arccos(np.clip(c, -1.0, 1.0)) * (1.0 if elbow == "down" else -1.0)

@@ -13,7 +13,7 @@ which is all the operational coordinates ``"x"``, ``"y"``, ``"z"``, ``"rx"``, ``
 from __future__ import annotations
 
 import abc
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -43,6 +43,34 @@ class Terms(NamedTuple):
     b: np.ndarray
     J: np.ndarray
     Jdqd: np.ndarray
+
+
+class ScalarKernels(Protocol):
+    """Closed-form kernels on floats of a two-joint arm with joint 0 active and joint 1 passive.
+
+    An arm that has them returns them from :attr:`Arm.kernels`; the coupling law, the control
+    loop's coordinate readout, the native plant and the workspace map then call them instead of
+    the NumPy path (same results to round-off; ``tests/test_contracts.py`` checks it). A
+    coordinate row is given by its weights ``(sx, sy, sr, e0, e1)``: Jacobian row
+    ``sx J_x + sy J_y + sr J_rz + [e0, e1]``. :class:`~passivearm.models.two_link.TwoLinkKernels`
+    is the implementation of the seed's arm.
+    """
+
+    L: float  # link length [m]: the workspace is the disc of radius 2 L
+
+    def coordinate_state(self, rows, phi: float, psi: float, dphi: float, dpsi: float) -> tuple[list, list]:
+        """Values and velocities of the coordinates with weights ``rows``."""
+
+    def direct_form(self, row, phi: float, psi: float, dphi: float, dpsi: float, a: float,
+                    zero_row: float) -> tuple[float, float, float, float]:
+        """The coupling law for one controlled coordinate: ``(tau, qdd0, qdd1, measure)``."""
+
+    def advance(self, phi: float, psi: float, dphi: float, dpsi: float, u1: float, h: float, substeps: int,
+                held: bool, coulomb: float = 0.0, smoothing: float = 1e-3) -> tuple[float, float, float, float]:
+        """RK4 sub-steps of the free or braked arm under the motor torque ``u1``."""
+
+    def singularity_measures(self, phi, psi, controlled: str) -> np.ndarray:
+        """The singularity measure of one coordinate on arrays of joint angles (vectorised)."""
 
 
 class Arm(abc.ABC):
@@ -83,6 +111,12 @@ class Arm(abc.ABC):
         :meth:`bias`, leaves it out: it is the part of friction a controller cannot rely on.
         """
         return np.zeros(self.n)
+
+    @property
+    def kernels(self) -> ScalarKernels | None:
+        """Closed-form scalar kernels (:class:`ScalarKernels`) the hot paths may use, or None (the
+        default: they go through :meth:`terms` and NumPy)."""
+        return None
 
     @property
     def r(self) -> int:

@@ -12,6 +12,145 @@ from .base import Arm, Terms
 from .limits import JointLimits
 
 
+class TwoLinkKernels:
+    """The seed's arm on floats: eqs. (17)-(19) with the tip payload, written once for every hot path.
+
+    The closed-form arm hands this object out as :attr:`TwoLinkArm.kernels` (the
+    :class:`~passivearm.models.base.ScalarKernels` interface); the coupling law, the coordinate
+    readout of the control loop, the native plant's integrator and the workspace map call it
+    instead of going through NumPy on two-element arrays. Constants (eq. 17 with a tip mass):
+    ``M11 = A + 2 k cos(psi)``, ``M12 = B + k cos(psi)``, ``M22 = B``; ``h`` uses the same ``k``.
+
+    A coordinate row is given by its weights ``(sx, sy, sr, e0, e1)``: the coordinate's Jacobian
+    row is ``sx J[0] + sy J[1] + sr [1, 1] + [e0, e1]`` (x, y, rz = phi + psi, and the joints).
+    """
+
+    __slots__ = ("A", "B", "k", "L", "D1", "D2")
+
+    def __init__(self, A: float, B: float, k: float, L: float, D1: float, D2: float):
+        self.A, self.B, self.k, self.L, self.D1, self.D2 = A, B, k, L, D1, D2
+
+    def terms(self, phi: float, psi: float, dphi: float, dpsi: float) -> tuple:
+        """All terms as floats: ``(M11, M12, M22, b1, b2, J00, J01, J10, J11, jx, jy)``;
+        ``J`` is eq. (19) and ``(jx, jy)`` is ``Jdot qd`` of the tip [m/s^2]."""
+        k, L = self.k, self.L
+        c, s = math.cos(psi), math.sin(psi)
+        c1, s1 = math.cos(phi), math.sin(phi)
+        c12, s12 = math.cos(phi + psi), math.sin(phi + psi)
+        w = dphi + dpsi
+        return (
+            self.A + 2.0 * k * c, self.B + k * c, self.B,
+            -k * s * dpsi * (2.0 * dphi + dpsi) + self.D1 * dphi, k * s * dphi * dphi + self.D2 * dpsi,
+            -L * (s1 + s12), -L * s12, L * (c1 + c12), L * c12,
+            -L * (c1 * dphi * dphi + c12 * w * w), -L * (s1 * dphi * dphi + s12 * w * w),
+        )
+
+    def accelerations(self, psi: float, dphi: float, dpsi: float, u1: float, u2: float, held: bool) -> tuple[float, float]:
+        """Joint accelerations of eq. (1) under torques ``(u1, u2)`` [N m]; ``held``: psi braked
+        (then its acceleration is zero). phi itself does not enter ``M`` or ``b``."""
+        k, B = self.k, self.B
+        c, s = math.cos(psi), math.sin(psi)
+        r1 = u1 + k * s * dpsi * (2.0 * dphi + dpsi) - self.D1 * dphi
+        M11 = self.A + 2.0 * k * c
+        if held:
+            return r1 / M11, 0.0
+        r2 = u2 - k * s * dphi * dphi - self.D2 * dpsi
+        M12 = B + k * c
+        det = M11 * B - M12 * M12
+        return (B * r1 - M12 * r2) / det, (M11 * r2 - M12 * r1) / det
+
+    def coordinate_state(self, rows, phi: float, psi: float, dphi: float, dpsi: float) -> tuple[list, list]:
+        """Values [m or rad] and velocities of the coordinates with weight ``rows`` (eqs. 18-19)."""
+        L = self.L
+        c1, s1, c12, s12 = math.cos(phi), math.sin(phi), math.cos(phi + psi), math.sin(phi + psi)
+        x, y = L * (c1 + c12), L * (s1 + s12)
+        w = dphi + dpsi
+        xd, yd = -L * (s1 * dphi + s12 * w), L * (c1 * dphi + c12 * w)
+        values, rates = [], []
+        for sx, sy, sr, e0, e1 in rows:
+            values.append(sx * x + sy * y + sr * (phi + psi) + e0 * phi + e1 * psi)
+            rates.append(sx * xd + sy * yd + sr * w + e0 * dphi + e1 * dpsi)
+        return values, rates
+
+    def direct_form(self, row, phi: float, psi: float, dphi: float, dpsi: float, a: float,
+                    zero_row: float) -> tuple[float, float, float, float]:
+        """The coupling law for one controlled coordinate (weights ``row``) with psi passive:
+        ``(tau, qdd_phi, qdd_psi, measure)``. ``measure`` is the Hadamard ratio of
+        ``[M_P; J_C]`` (0 where the controlled row is shorter than ``zero_row``: the coordinate does
+        not move); where it is 0 the accelerations are not finite and the caller refuses."""
+        sx, sy, sr, e0, e1 = row
+        k, B, L = self.k, self.B, self.L
+        c, s = math.cos(psi), math.sin(psi)
+        c1, s1 = math.cos(phi), math.sin(phi)
+        c12, s12 = math.cos(phi + psi), math.sin(phi + psi)
+        M12 = B + k * c
+        # Controlled row J_C (eq. 19, rz = phi + psi) and passive row [M12, M22 = B].
+        j0 = L * (sy * (c1 + c12) - sx * (s1 + s12)) + sr + e0
+        j1 = L * (sy * c12 - sx * s12) + sr + e1
+        det = M12 * j1 - B * j0
+        norm = math.hypot(j0, j1)
+        measure = det / (math.hypot(M12, B) * norm) if norm > zero_row else 0.0
+        if measure == 0.0:
+            return math.nan, math.nan, math.nan, 0.0
+        w = dphi + dpsi
+        b2 = k * s * dphi * dphi + self.D2 * dpsi
+        r2 = a + L * (sx * (c1 * dphi * dphi + c12 * w * w) + sy * (s1 * dphi * dphi + s12 * w * w))
+        qdd0 = -(b2 * j1 + B * r2) / det
+        qdd1 = (M12 * r2 + j0 * b2) / det
+        tau = (self.A + 2.0 * k * c) * qdd0 + M12 * qdd1 - k * s * dpsi * (2.0 * dphi + dpsi) + self.D1 * dphi
+        return tau, qdd0, qdd1, measure
+
+    def advance(self, phi: float, psi: float, dphi: float, dpsi: float, u1: float, h: float, substeps: int,
+                held: bool, coulomb: float = 0.0, smoothing: float = 1e-3) -> tuple[float, float, float, float]:
+        """``substeps`` classical RK4 steps of length ``h`` [s] with the motor torque ``u1`` [N m]
+        held; psi braked if ``held``; Coulomb friction ``coulomb`` [N m] on psi as
+        ``-coulomb tanh(dpsi / smoothing)``. Returns ``(phi, psi, dphi, dpsi)``."""
+        f = self.accelerations
+        tanh = math.tanh
+        for _ in range(substeps):
+            a1p, a1s = f(psi, dphi, dpsi, u1, -coulomb * tanh(dpsi / smoothing) if coulomb else 0.0, held)
+            v2p, v2s = dphi + 0.5 * h * a1p, dpsi + 0.5 * h * a1s
+            a2p, a2s = f(psi + 0.5 * h * dpsi, v2p, v2s, u1, -coulomb * tanh(v2s / smoothing) if coulomb else 0.0, held)
+            v3p, v3s = dphi + 0.5 * h * a2p, dpsi + 0.5 * h * a2s
+            a3p, a3s = f(psi + 0.5 * h * v2s, v3p, v3s, u1, -coulomb * tanh(v3s / smoothing) if coulomb else 0.0, held)
+            v4p, v4s = dphi + h * a3p, dpsi + h * a3s
+            a4p, a4s = f(psi + h * v3s, v4p, v4s, u1, -coulomb * tanh(v4s / smoothing) if coulomb else 0.0, held)
+            phi += h / 6.0 * (dphi + 2.0 * v2p + 2.0 * v3p + v4p)
+            psi += h / 6.0 * (dpsi + 2.0 * v2s + 2.0 * v3s + v4s)
+            dphi += h / 6.0 * (a1p + 2.0 * a2p + 2.0 * a3p + a4p)
+            dpsi = 0.0 if held else dpsi + h / 6.0 * (a1s + 2.0 * a2s + 2.0 * a3s + a4s)
+        return phi, psi, dphi, dpsi
+
+    def singularity_measures(self, phi, psi, controlled: str) -> np.ndarray:
+        """Singularity measure (as :meth:`direct_form`'s) for ``controlled`` in ``("x", "y", "q:phi",
+        "q:psi")``, on arrays of angles [rad], vectorised (eqs. 17, 19).
+
+        Raises
+        ------
+        ModelError
+            Another coordinate name.
+        """
+        phi, psi = np.broadcast_arrays(np.asarray(phi, dtype=float), np.asarray(psi, dtype=float))
+        L = self.L
+        M12 = self.B + self.k * np.cos(psi)
+        M22 = np.full_like(M12, self.B)
+        if controlled == "x":
+            j0, j1 = -L * (np.sin(phi) + np.sin(phi + psi)), -L * np.sin(phi + psi)
+        elif controlled == "y":
+            j0, j1 = L * (np.cos(phi) + np.cos(phi + psi)), L * np.cos(phi + psi)
+        elif controlled == "q:phi":
+            j0, j1 = np.ones_like(phi), np.zeros_like(phi)
+        elif controlled == "q:psi":
+            j0, j1 = np.zeros_like(phi), np.ones_like(phi)
+        else:
+            raise ModelError(f"controlled must be one of 'x', 'y', 'q:phi', 'q:psi', got {controlled!r}")
+        det = M12 * j1 - M22 * j0
+        row = np.hypot(j0, j1)
+        scale = np.hypot(M12, M22) * row
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(row > 1e-12 * L, det / scale, 0.0)  # as passivearm.coupling's zero-row test
+
+
 @dataclasses.dataclass(frozen=True)
 class TwoLinkArm(Arm):
     """Two-link horizontal arm: joint 1 ``phi`` active, joint 2 ``psi`` passive.
@@ -75,18 +214,22 @@ class TwoLinkArm(Arm):
                 raise ModelError(f"TwoLinkArm: {name} must be non-negative, got {value}")
             object.__setattr__(self, name, value)
         L2 = self.L * self.L
-        # M11 = A + 2 k cos(psi), M12 = B + k cos(psi), M22 = B; h uses the same k (eq. 17 + tip mass).
-        object.__setattr__(self, "_A", L2 * (self.m1 / 3 + 4 * self.m2 / 3 + 2 * self.payload) + self.JM)
-        object.__setattr__(self, "_B", L2 * (self.m2 / 3 + self.payload))
-        object.__setattr__(self, "_k", L2 * (self.m2 / 2 + self.payload))
-        object.__setattr__(self, "_consts", (self._A, self._B, self._k, self.L, self.D1, self.D2))
+        # Eq. (17) with the tip mass: M11 = A + 2 k cos(psi), M12 = B + k cos(psi), M22 = B.
+        object.__setattr__(self, "_kernels", TwoLinkKernels(
+            L2 * (self.m1 / 3 + 4 * self.m2 / 3 + 2 * self.payload) + self.JM,
+            L2 * (self.m2 / 3 + self.payload), L2 * (self.m2 / 2 + self.payload), self.L, self.D1, self.D2))
+
+    @property
+    def kernels(self) -> TwoLinkKernels:
+        """The closed-form kernels on floats (eqs. 17-19) that the hot paths call."""
+        return self._kernels
 
     @property
     def constants(self) -> tuple[float, float, float, float, float, float]:
         """``(A, B, k, L, D1, D2)`` of eq. (17) with the tip payload: ``M11 = A + 2 k cos(psi)``,
-        ``M12 = B + k cos(psi)``, ``M22 = B``, ``h`` with the same ``k``. The inlined scalar kernels
-        (the coupling law's, the native plant's) read them here."""
-        return self._consts
+        ``M12 = B + k cos(psi)``, ``M22 = B``, ``h`` with the same ``k``."""
+        kern = self._kernels
+        return kern.A, kern.B, kern.k, kern.L, kern.D1, kern.D2
 
     @property
     def limits(self) -> JointLimits:
@@ -94,40 +237,17 @@ class TwoLinkArm(Arm):
         inf = math.inf
         return JointLimits((-inf, -inf), (inf, inf), (inf, inf), (self.effort, inf))
 
-    # -- scalar kernel: the fast path used by the coupling law and the native simulator ---------
     def scalar_terms(self, phi: float, psi: float, dphi: float, dpsi: float):
-        """All terms as floats: ``(M11, M12, M22, b1, b2, J00, J01, J10, J11, jx, jy)``.
-
-        ``J`` is eq. (19) and ``(jx, jy)`` is ``Jdot qd`` of the tip.
-        """
-        k = self._k
-        c, s = math.cos(psi), math.sin(psi)
-        M12 = self._B + k * c
-        b1 = -k * s * dpsi * (2.0 * dphi + dpsi) + self.D1 * dphi
-        b2 = k * s * dphi * dphi + self.D2 * dpsi
-        L = self.L
-        c1, s1 = math.cos(phi), math.sin(phi)
-        c12, s12 = math.cos(phi + psi), math.sin(phi + psi)
-        w = dphi + dpsi
-        return (
-            self._A + 2.0 * k * c, M12, self._B, b1, b2,
-            -L * (s1 + s12), -L * s12, L * (c1 + c12), L * c12,
-            -L * (c1 * dphi * dphi + c12 * w * w), -L * (s1 * dphi * dphi + s12 * w * w),
-        )
+        """All terms as floats: ``(M11, M12, M22, b1, b2, J00, J01, J10, J11, jx, jy)`` (:meth:`TwoLinkKernels.terms`)."""
+        return self._kernels.terms(phi, psi, dphi, dpsi)
 
     # -- the Arm interface -------------------------------------------------------------------
     def mass_matrix(self, q) -> np.ndarray:
-        c = math.cos(float(q[1]))
-        M12 = self._B + self._k * c
-        return np.array([[self._A + 2.0 * self._k * c, M12], [M12, self._B]])
+        M11, M12, M22 = self._kernels.terms(0.0, float(q[1]), 0.0, 0.0)[:3]
+        return np.array([[M11, M12], [M12, M22]])
 
     def bias(self, q, qd) -> np.ndarray:
-        s = math.sin(float(q[1]))
-        dphi, dpsi = float(qd[0]), float(qd[1])
-        return np.array([
-            -self._k * s * dpsi * (2.0 * dphi + dpsi) + self.D1 * dphi,
-            self._k * s * dphi * dphi + self.D2 * dpsi,
-        ])
+        return np.array(self._kernels.terms(0.0, float(q[1]), float(qd[0]), float(qd[1]))[3:5])
 
     def tip_position(self, q) -> np.ndarray:
         phi, psi = float(q[0]), float(q[1])
@@ -200,25 +320,7 @@ class TwoLinkArm(Arm):
         ModelError
             Another coordinate name.
         """
-        phi, psi = np.broadcast_arrays(np.asarray(phi, dtype=float), np.asarray(psi, dtype=float))
-        L = self.L
-        M12 = self._B + self._k * np.cos(psi)
-        M22 = np.full_like(M12, self._B)
-        if controlled == "x":
-            j0, j1 = -L * (np.sin(phi) + np.sin(phi + psi)), -L * np.sin(phi + psi)
-        elif controlled == "y":
-            j0, j1 = L * (np.cos(phi) + np.cos(phi + psi)), L * np.cos(phi + psi)
-        elif controlled == "q:phi":
-            j0, j1 = np.ones_like(phi), np.zeros_like(phi)
-        elif controlled == "q:psi":
-            j0, j1 = np.zeros_like(phi), np.ones_like(phi)
-        else:
-            raise ModelError(f"controlled must be one of 'x', 'y', 'q:phi', 'q:psi', got {controlled!r}")
-        det = M12 * j1 - M22 * j0
-        row = np.hypot(j0, j1)
-        scale = np.hypot(M12, M22) * row
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(row > 1e-12 * L, det / scale, 0.0)  # as passivearm.coupling's zero-row test
+        return self._kernels.singularity_measures(phi, psi, controlled)
 
     def joint_positions(self, q) -> np.ndarray:
         """Base, elbow (joint psi) and tip [m], shape (3, 3), by eq. (18)."""
@@ -241,13 +343,10 @@ class TwoLinkArm(Arm):
         )
 
     def forward_dynamics(self, q, qd, u, held=()) -> np.ndarray:
-        M11, M12, M22, b1, b2 = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))[:5]
-        r1, r2 = float(u[0]) - b1, float(u[1]) - b2
-        if not held:
-            det = M11 * M22 - M12 * M12
-            return np.array([(M22 * r1 - M12 * r2) / det, (M11 * r2 - M12 * r1) / det])
+        if not held or tuple(held) == (1,):
+            return np.array(self._kernels.accelerations(float(q[1]), float(qd[0]), float(qd[1]), float(u[0]),
+                                                        float(u[1]), bool(held)))
         if len(held) == 2:
             return np.zeros(2)
-        if held[0] == 1:
-            return np.array([r1 / M11, 0.0])
-        return np.array([0.0, r2 / M22])
+        M11, M12, M22, b1, b2 = self._kernels.terms(0.0, float(q[1]), float(qd[0]), float(qd[1]))[:5]
+        return np.array([0.0, (float(u[1]) - b2) / M22])

@@ -28,7 +28,6 @@ import numpy as np
 from ..errors import ConfigurationError
 from ..models.base import Arm
 from ..models.mujoco_model import mujoco_model
-from ..models.two_link import TwoLinkArm
 
 _COULOMB_SMOOTHING = 1e-3  # rad/s: Coulomb friction is -Fc tanh(qd / this)
 
@@ -103,8 +102,9 @@ class NativePlant:
         self._has_coulomb = bool(np.any(self._coulomb))
         self.effort = arm.limits.effort[self._active]
         self._clamped = bool(np.isfinite(self.effort).any())
-        # The inlined scalar integrator serves the seed's arm while its brakes never slip.
-        self._scalar_arm = isinstance(arm, TwoLinkArm) and not np.any(self._coulomb[self._active])
+        # An arm's closed-form kernels integrate it on floats while its brakes never slip.
+        self._kernels = arm.kernels if not np.any(self._coulomb[self._active]) else None
+        self._scalar_arm = self._kernels is not None
         self._fast = self._scalar_arm and self.holding_torque == math.inf
 
     def set_holding_torques(self, holding: dict) -> None:
@@ -201,43 +201,11 @@ class NativePlant:
         return result
 
     def _advance_two_link(self, state: PlantState, tau, dt: float) -> PlantState:
-        """RK4 on floats for the seed's arm (the fast path of the native engine, eq. 17 inlined)."""
-        arm = self.arm
-        A, B, k, _, D1, D2 = arm.constants
-        hold = state.locked[0]
-        phi, psi = state.q.tolist()
-        dphi, dpsi = state.qd.tolist()
-        u1 = float(tau[0])
-        fc = float(self._coulomb[1])
-        cos, sin, tanh = math.cos, math.sin, math.tanh
-        h = dt / self.substeps
-
-        def f(s, dp, ds):
-            # Joint accelerations of eq. (1) with eq. (17); phi itself does not enter M or b.
-            c, sn = cos(s), sin(s)
-            r1 = u1 + k * sn * ds * (2.0 * dp + ds) - D1 * dp
-            M11 = A + 2.0 * k * c
-            if hold:
-                return r1 / M11, 0.0
-            r2 = -k * sn * dp * dp - D2 * ds
-            if fc:
-                r2 -= fc * tanh(ds / _COULOMB_SMOOTHING)
-            M12 = B + k * c
-            det = M11 * B - M12 * M12
-            return (B * r1 - M12 * r2) / det, (M11 * r2 - M12 * r1) / det
-
-        for _ in range(self.substeps):
-            a1p, a1s = f(psi, dphi, dpsi)
-            v2p, v2s = dphi + 0.5 * h * a1p, dpsi + 0.5 * h * a1s
-            a2p, a2s = f(psi + 0.5 * h * dpsi, v2p, v2s)
-            v3p, v3s = dphi + 0.5 * h * a2p, dpsi + 0.5 * h * a2s
-            a3p, a3s = f(psi + 0.5 * h * v2s, v3p, v3s)
-            v4p, v4s = dphi + h * a3p, dpsi + h * a3s
-            a4p, a4s = f(psi + h * v3s, v4p, v4s)
-            phi += h / 6.0 * (dphi + 2.0 * v2p + 2.0 * v3p + v4p)
-            psi += h / 6.0 * (dpsi + 2.0 * v2s + 2.0 * v3s + v4s)
-            dphi += h / 6.0 * (a1p + 2.0 * a2p + 2.0 * a3p + a4p)
-            dpsi = 0.0 if hold else dpsi + h / 6.0 * (a1s + 2.0 * a2s + 2.0 * a3s + a4s)
+        """RK4 on floats by the arm's closed-form kernels (the fast path of the native engine)."""
+        (phi, psi), (dphi, dpsi) = state.q.tolist(), state.qd.tolist()
+        phi, psi, dphi, dpsi = self._kernels.advance(phi, psi, dphi, dpsi, float(tau[0]), dt / self.substeps,
+                                                     self.substeps, state.locked[0], float(self._coulomb[1]),
+                                                     _COULOMB_SMOOTHING)
         return PlantState(np.array([phi, psi]), np.array([dphi, dpsi]), state.locked)
 
 
