@@ -450,19 +450,11 @@ def _bench(args) -> int:
 
 def _urdf_ptp_plan(args, variant):
     from .experiments import make_arm_ptp_plan
-    from .plan import inverse_kinematics
 
     arm = _load_arm(args, allow_underactuated=True)
-    q0 = _start(args, arm)
-    if args.goal_xy is not None:
-        goal = inverse_kinematics(arm, args.goal_xy, names=("x", "y"), q0=q0)
-    elif args.goal is not None:
-        goal = np.array(args.goal)
-        if len(goal) != arm.n:
-            raise ConfigurationError(f"--goal needs {arm.n} joint values for {list(arm.joints)}, got {len(goal)}")
-    else:
+    if args.goal is None and args.goal_xy is None:
         raise ConfigurationError("--urdf needs --goal Q [Q ...] or --goal-xy X Y")
-    return make_arm_ptp_plan(arm, q0, goal, variant=variant, drive=args.drive)
+    return make_arm_ptp_plan(arm, _start(args, arm), args.goal, goal_xy=args.goal_xy, variant=variant, drive=args.drive)
 
 
 def _joint_singularity_map(args, out) -> int:

@@ -24,7 +24,13 @@ def _values(value) -> tuple:
 
 @dataclasses.dataclass(frozen=True)
 class Step:
-    """A constant set-point from t = 0 on (the seed's Fig. 5): zero desired velocity and acceleration."""
+    """A constant set-point from t = 0 on (the seed's Fig. 5): zero desired velocity and acceleration.
+
+    Parameters
+    ----------
+    target : sequence of float
+        The set-point [m or rad].
+    """
 
     target: tuple
 
@@ -32,6 +38,19 @@ class Step:
         object.__setattr__(self, "target", _values(self.target))
 
     def at(self, t: float):
+        """The reference at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        values, velocities, accelerations : list of float
+            Desired coordinates [m or rad] and their first and second derivatives, one entry per
+            coordinate.
+        """
         zero = [0.0] * len(self.target)
         return list(self.target), zero, list(zero)
 
@@ -43,6 +62,17 @@ class Triangle:
     Starts at ``t0``, holds ``start`` before and after. The velocity jumps at the corners, as in
     the seed ("abrupt change in velocity ... at the beginning and at the moment the direction
     changes"); the desired acceleration is zero except at those instants.
+
+    Parameters
+    ----------
+    start : sequence of float
+        Values held before and after [m or rad].
+    speed : sequence of float
+        Velocity of the way out [m/s or rad/s].
+    rise : float
+        Length of the way out [s].
+    t0 : float
+        Start time [s].
     """
 
     start: tuple
@@ -59,6 +89,19 @@ class Triangle:
         object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
 
     def at(self, t: float):
+        """The reference at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        values, velocities, accelerations : list of float
+            Desired coordinates [m or rad] and their first and second derivatives, one entry per
+            coordinate.
+        """
         s = t - self.t0
         if s <= 0.0 or s >= 2.0 * self.rise:
             return list(self.start), [0.0] * len(self.start), [0.0] * len(self.start)
@@ -70,7 +113,17 @@ class Triangle:
 
 @dataclasses.dataclass(frozen=True)
 class Ramp:
-    """Constant velocity ``speed`` from ``start`` beginning at ``t0`` and going on (the seed's Fig. 7)."""
+    """Constant velocity ``speed`` from ``start`` beginning at ``t0`` and going on (the seed's Fig. 7).
+
+    Parameters
+    ----------
+    start : sequence of float
+        Values at ``t0`` [m or rad].
+    speed : sequence of float
+        Velocity [m/s or rad/s].
+    t0 : float
+        Start time [s].
+    """
 
     start: tuple
     speed: tuple
@@ -82,6 +135,19 @@ class Ramp:
         object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
 
     def at(self, t: float):
+        """The reference at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        values, velocities, accelerations : list of float
+            Desired coordinates [m or rad] and their first and second derivatives, one entry per
+            coordinate.
+        """
         s = max(0.0, t - self.t0)
         speed = list(self.speed) if t > self.t0 else [0.0] * len(self.speed)
         return [a + v * s for a, v in zip(self.start, self.speed)], speed, [0.0] * len(self.start)
@@ -93,6 +159,17 @@ class Quintic:
 
     Zero acceleration at both ends, zero velocity at the goal and ``start_velocity`` at the
     start (default rest to rest: s(u) = 10u^3 - 15u^4 + 6u^5, u = (t - t0)/T).
+
+    Parameters
+    ----------
+    start, goal : sequence of float
+        End values [m or rad].
+    duration : float
+        Length of the move [s].
+    t0 : float
+        Start time [s].
+    start_velocity : sequence of float, optional
+        Velocity at the start [m/s or rad/s] (default rest).
     """
 
     start: tuple
@@ -122,6 +199,19 @@ class Quintic:
         object.__setattr__(self, "_coefficients", tuple(coefficients))
 
     def at(self, t: float):
+        """The reference at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        values, velocities, accelerations : list of float
+            Desired coordinates [m or rad] and their first and second derivatives, one entry per
+            coordinate.
+        """
         T = self.duration
         u = (t - self.t0) / T
         if u >= 1.0:
@@ -143,6 +233,17 @@ class VelocityRamp:
 
     v(t) = velocity * s(u), s the quintic smoothstep; used for the seed's "initial acceleration
     with the passive joints braked" (period (i) of section 2.2, Fig. 7).
+
+    Parameters
+    ----------
+    start : sequence of float
+        Values at ``t0`` [m or rad].
+    velocity : sequence of float
+        Cruise velocity [m/s or rad/s].
+    duration : float
+        Length of the smooth rise to it [s].
+    t0 : float
+        Start time [s].
     """
 
     start: tuple
@@ -157,6 +258,19 @@ class VelocityRamp:
         object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
 
     def at(self, t: float):
+        """The reference at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        values, velocities, accelerations : list of float
+            Desired coordinates [m or rad] and their first and second derivatives, one entry per
+            coordinate.
+        """
         T = self.duration
         s = t - self.t0
         u = min(1.0, max(0.0, s / T))
@@ -210,7 +324,22 @@ class RotationQuintic:
         object.__setattr__(self, "_w", log3(self.goal @ self.start.T))
 
     def rotation_at(self, t: float):
-        """``(R_ref (3, 3), omega_ref (3,) [rad/s], omegadot_ref (3,) [rad/s^2])`` in the base frame."""
+        """The orientation reference at time ``t``, in the base frame.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        R_ref : (3, 3) ndarray
+            Rotation matrix.
+        omega_ref : (3,) ndarray
+            Angular velocity [rad/s].
+        omegadot_ref : (3,) ndarray
+            Angular acceleration [rad/s^2].
+        """
 
         T = self.duration
         s, ds, dds = _smoothstep((t - self.t0) / T)
@@ -260,10 +389,37 @@ class TaskReference:
         self.scalar, self.rotation = scalar, rotation
 
     def rotation_at(self, t: float):
-        """``(R_ref, omega_ref, omegadot_ref)`` of the orientation reference at ``t``."""
+        """The orientation reference at time ``t`` (its ``rotation`` reference's).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        R_ref : (3, 3) ndarray
+        omega_ref : (3,) ndarray
+            [rad/s].
+        omegadot_ref : (3,) ndarray
+            [rad/s^2].
+        """
         return self.rotation.rotation_at(t)
 
     def at(self, t: float):
+        """The reference at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        values, velocities, accelerations : list of float
+            Desired coordinates [m or rad] and their first and second derivatives, one entry per
+            coordinate.
+        """
         count = len(self.names)
         positions, velocities, accelerations = [0.0] * count, [0.0] * count, [0.0] * count
         if self._scalar_rows:

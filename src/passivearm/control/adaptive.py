@@ -27,6 +27,7 @@ import numpy as np
 
 from ..errors import ConfigurationError
 from ..models.base import Arm
+from ..sim.protocols import Controller
 from .controllers import OperationalController
 
 
@@ -153,7 +154,7 @@ class AdaptiveState(NamedTuple):
     measure: float
 
 
-class AdaptiveController:
+class AdaptiveController(Controller):
     """:class:`OperationalController` whose model carries the identified tip payload.
 
     Each sample the estimator is updated from the measured motion and the torque held over the

@@ -19,6 +19,7 @@ from ..errors import ConfigurationError
 from ..models.base import Arm
 from ..models.rotations import log3
 from ..references import Quintic
+from ..sim.protocols import Controller
 from .gains import Gains
 
 
@@ -113,7 +114,7 @@ def pid_coupling_step(arm: Arm, coords, reference, integral: tuple, gains: Gains
     return tau, integral, measure, saturated
 
 
-class OperationalController:
+class OperationalController(Controller):
     """The seed's controller, eqs. (13)-(15): PID on r controlled coordinates through the coupling law.
 
     With joint coordinates (``controlled=("q:psi",)``) it is the joint-space law of eqs. (5)-(7).
@@ -177,7 +178,7 @@ class BrakeLockedState(NamedTuple):
     reference: object
 
 
-class BrakeLockedController:
+class BrakeLockedController(Controller):
     """Computed torque on the active joints while the passive joints are held by their brakes.
 
     With the passive joints locked (their velocity and acceleration zero) the active joints form a
@@ -248,7 +249,7 @@ class BrakeLockedController:
         return tau, BrakeLockedState(tuple(integral.tolist()), math.nan, saturated, state.reference)
 
 
-class TorqueSequence:
+class TorqueSequence(Controller):
     """Open-loop replay of recorded torques: sample k applies ``tau[k]`` (for replaying a CSV)."""
 
     arm = None  # a replay has no model of the arm

@@ -24,6 +24,7 @@ from ..coupling import SINGULARITY_TOL, torque_and_measure
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
 from ..references import Quintic
+from ..sim.protocols import Controller
 from .controllers import pid_coupling_step, torque_limits
 from .gains import Gains
 
@@ -99,7 +100,7 @@ class SwitchingState(NamedTuple):
     saturated: bool
 
 
-class SwitchingController:
+class SwitchingController(Controller):
     """Operational-space control (eqs. 13-15) that switches its controlled set around singular points.
 
     Parameters
@@ -219,7 +220,7 @@ class Segment(NamedTuple):
     duration: float
 
 
-class SequenceController:
+class SequenceController(Controller):
     """A planned sequence of controlled sets (see :func:`passivearm.plan.plan_switching`).
 
     At the start of each segment the controller switches to its set, bumplessly: the reference is

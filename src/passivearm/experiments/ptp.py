@@ -9,8 +9,9 @@ import math
 import numpy as np
 
 from ..analysis.sweeps import Repeatability, repeatability
+from ..errors import ConfigurationError
 from ..models.two_link import TwoLinkArm
-from ..plan import PTPPlan, goal_from_tip, plan_ptp, ptp_errors
+from ..plan import PTPPlan, goal_from_tip, inverse_kinematics, plan_ptp, ptp_errors
 from ..sim import SimulationResult, make_plant, simulate
 from .scenarios import DT, IDEAL, REALISTIC, Variant, seed_start, variant_for
 
@@ -51,13 +52,47 @@ def make_ptp_plan(goal=None, *, goal_xy=None, elbow: str = "down", variant: Vari
                     position_tol=position_tol, velocity_tol=velocity_tol)
 
 
-def make_arm_ptp_plan(arm, q0, goal, *, variant: Variant = IDEAL, lam: float = 12.0, torque_limit=None,
-                      drive=None) -> PTPPlan:
+def make_arm_ptp_plan(arm, q0, goal=None, *, goal_xy=None, variant: Variant = IDEAL, lam: float = 12.0,
+                      torque_limit=None, drive=None) -> PTPPlan:
     """Plan a point-to-point move of any arm (a URDF arm, say) from rest at ``q0`` to ``goal``.
 
-    ``torque_limit`` defaults to the active joints' ``arm.limits.effort``; ``drive`` names the
-    active joints that drive the passive ones (default: chosen by the planner, see :func:`plan_ptp`).
+    Parameters
+    ----------
+    arm : Arm
+    q0 : (n,) array_like
+        Start at rest [rad or m].
+    goal : (n,) array_like, optional
+        Goal joint positions; or
+    goal_xy : (2,) array_like, optional
+        The tip's goal ``(x, y)`` [m], solved by :func:`passivearm.inverse_kinematics` from ``q0``.
+    variant : Variant
+        Sensing and tolerances (ideal or realistic).
+    lam : float
+        Triple pole of the joint PD loops [rad/s].
+    torque_limit : float, optional
+        Defaults to the active joints' ``arm.limits.effort``.
+    drive : sequence of str, optional
+        The active joints that drive the passive ones (default: chosen by the planner, see
+        :func:`plan_ptp`).
+
+    Returns
+    -------
+    PTPPlan
+
+    Raises
+    ------
+    ConfigurationError
+        Neither or both of ``goal`` and ``goal_xy``, or a goal of the wrong length.
+    PlanningError
+        A move the arm cannot make (the reason in numbers).
     """
+    if (goal is None) == (goal_xy is None):
+        raise ConfigurationError("give the goal as joint positions (goal) or as the tip's x, y (goal_xy), one of them")
+    if goal_xy is not None:
+        goal = inverse_kinematics(arm, goal_xy, names=("x", "y"), q0=q0)
+    goal = np.asarray(goal, dtype=float)
+    if goal.shape != (arm.n,):
+        raise ConfigurationError(f"the goal needs {arm.n} joint values for {list(arm.joints)}, got {goal.size}")
     position_tol, velocity_tol = _tolerances(variant_for(arm, variant))
     return plan_ptp(arm, q0, goal, lam=lam, dt=DT, torque_limit=torque_limit, drive=drive,
                     position_tol=position_tol, velocity_tol=velocity_tol)

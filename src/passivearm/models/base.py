@@ -124,7 +124,22 @@ class Arm(abc.ABC):
         return self.n - len(self.passive)
 
     def joint_index(self, name: str) -> int:
-        """Index of joint ``name`` in ``q``; raises ModelError listing the valid names."""
+        """Index of joint ``name`` in ``q``.
+
+        Parameters
+        ----------
+        name : str
+            A joint name of ``joints``.
+
+        Returns
+        -------
+        int
+
+        Raises
+        ------
+        ModelError
+            An unknown name (the message lists the valid ones).
+        """
         try:
             return self.joints.index(name)
         except ValueError:
@@ -132,89 +147,289 @@ class Arm(abc.ABC):
 
     @abc.abstractmethod
     def mass_matrix(self, q) -> np.ndarray:
-        """Symmetric positive definite inertia matrix ``M(q)``, shape (n, n)."""
+        """Symmetric positive definite inertia matrix ``M(q)`` of eq. (1).
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        M : (n, n) ndarray
+            [kg m^2 for rotations, kg for translations].
+        """
 
     @abc.abstractmethod
     def bias(self, q, qd) -> np.ndarray:
-        """Bias torques ``b = h + Gamma qd + g``, shape (n,)."""
+        """Bias torques ``b = h + Gamma qd + g`` of eq. (1) (Coriolis and centrifugal, viscous friction, gravity).
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+        qd : (n,) array_like
+            Joint velocities [rad/s or m/s].
+
+        Returns
+        -------
+        b : (n,) ndarray
+            [N m or N].
+        """
 
     @abc.abstractmethod
     def tip_position(self, q) -> np.ndarray:
-        """Tip position in the base frame [m], shape (3,)."""
+        """Tip position in the base frame.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        (3,) ndarray
+            [m].
+        """
 
     def tip_jacobian(self, q) -> np.ndarray:
-        """Translational tip Jacobian in the base frame, shape (3, n): the linear rows of
-        :meth:`tip_spatial_jacobian`."""
+        """Translational tip Jacobian in the base frame: the linear rows of :meth:`tip_spatial_jacobian`.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        (3, n) ndarray
+            [m/rad or 1].
+        """
         return self.tip_spatial_jacobian(q)[:3]
 
     def tip_jdot_qd(self, q, qd) -> np.ndarray:
-        """``Jdot qd`` of the tip in the base frame [m/s^2], shape (3,): the linear part of
-        :meth:`tip_spatial_jdot_qd`."""
+        """``Jdot qd`` of the tip position in the base frame: the linear part of :meth:`tip_spatial_jdot_qd`.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+        qd : (n,) array_like
+            Joint velocities [rad/s or m/s].
+
+        Returns
+        -------
+        (3,) ndarray
+            [m/s^2].
+        """
         return self.tip_spatial_jdot_qd(q, qd)[:3]
 
     @abc.abstractmethod
     def tip_rotation(self, q) -> np.ndarray:
-        """Orientation of the tip frame in the base frame, a rotation matrix, shape (3, 3)."""
+        """Orientation of the tip frame in the base frame.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        R : (3, 3) ndarray
+            A rotation matrix.
+        """
 
     @abc.abstractmethod
     def tip_spatial_jacobian(self, q) -> np.ndarray:
-        """Spatial tip Jacobian in the base frame, shape (6, n): linear rows, then angular rows."""
+        """Spatial tip Jacobian in the base frame (Pinocchio's ``LOCAL_WORLD_ALIGNED``).
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        J : (6, n) ndarray
+            Linear rows [m/rad or 1], then angular rows [1 or rad/m].
+        """
 
     @abc.abstractmethod
     def tip_spatial_jdot_qd(self, q, qd) -> np.ndarray:
-        """``Jdot qd`` of the tip in the base frame, shape (6,): linear [m/s^2], then angular [rad/s^2]."""
+        """``Jdot qd`` of the tip in the base frame: its acceleration at zero ``qdd``.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+        qd : (n,) array_like
+            Joint velocities [rad/s or m/s].
+
+        Returns
+        -------
+        (6,) ndarray
+            Classical linear acceleration [m/s^2], then angular acceleration [rad/s^2].
+        """
 
     def tip_rotation_vector(self, q) -> np.ndarray:
-        """The tip's orientation as a rotation vector ``log3(R)`` [rad], shape (3,), angle in [0, pi].
+        """The tip's orientation as a rotation vector ``log3(R)``, angle in [0, pi].
 
         These are the values of the coordinates ``"rx"``, ``"ry"``, ``"rz"``. (Feedback acts on
         ``log3(R_ref R^T)``, not on differences of these values.)
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        (3,) ndarray
+            [rad].
         """
         return log3(self.tip_rotation(q))
 
     def closed_form_ik(self, names, target, elbow: str = "down"):
-        """Joint positions putting ``names`` at ``target`` in closed form, or None where the arm has
-        none (then :func:`passivearm.inverse_kinematics` solves numerically)."""
+        """Joint positions putting the coordinates ``names`` at ``target`` in closed form, where the arm has one.
+
+        :func:`passivearm.inverse_kinematics` asks this first and solves numerically when it gets None.
+
+        Parameters
+        ----------
+        names : tuple of str
+            Coordinate names, e.g. ``("x", "y")``.
+        target : sequence of float
+            Their values [m or rad].
+        elbow : {"down", "up"}
+            The branch, for arms that have two.
+
+        Returns
+        -------
+        (n,) ndarray or None
+            None where the arm has no closed form for ``names`` (the default).
+        """
         return None
 
     def tip_series(self, q) -> tuple[dict, dict]:
-        """Tip position ``{"x", "y", "z"}`` and orientation ``{"rx", "ry", "rz"}`` (rotation vector)
-        over a run, each (N,), from joint positions (N, n)."""
+        """Tip position and orientation over a run.
+
+        Parameters
+        ----------
+        q : (N, n) array_like
+            Joint positions per sample [rad or m].
+
+        Returns
+        -------
+        position : dict of str to (N,) ndarray
+            ``"x"``, ``"y"``, ``"z"`` [m].
+        orientation : dict of str to (N,) ndarray
+            ``"rx"``, ``"ry"``, ``"rz"``: rotation vector components [rad] (an arm may give only those it has).
+        """
         tip = np.array([self.tip_position(row) for row in q])
         rotation = np.array([self.tip_rotation_vector(row) for row in q])
         return ({"x": tip[:, 0], "y": tip[:, 1], "z": tip[:, 2]},
                 {"rx": rotation[:, 0], "ry": rotation[:, 1], "rz": rotation[:, 2]})
 
     def joint_positions(self, q) -> np.ndarray:
-        """Base, joint origins and tip in the base frame [m], shape (k, 3), base first (for drawings).
+        """Base, joint origins and tip in the base frame, base first (for drawings).
 
         The default knows only the base and the tip; backends give every joint.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        (k, 3) ndarray
+            [m].
         """
         return np.vstack([np.zeros(3), self.tip_position(q)])
 
     @abc.abstractmethod
     def potential_energy(self, q) -> float:
-        """Gravitational potential energy [J] (zero for a horizontal arm)."""
+        """Gravitational potential energy (zero for a horizontal arm).
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        float
+            [J].
+        """
 
     @abc.abstractmethod
     def with_payload(self, mass: float) -> Arm:
-        """A copy of the arm with an extra point mass [kg] at the tip."""
+        """A copy of the arm with an extra point mass at the tip (the arm itself is immutable).
+
+        Parameters
+        ----------
+        mass : float
+            [kg]; added to any payload the arm already carries.
+
+        Returns
+        -------
+        Arm
+        """
 
     def terms(self, q, qd) -> Terms:
-        """``M``, ``b``, spatial tip Jacobian and tip ``Jdot qd`` at one state (backends may fuse the passes)."""
+        """``M``, ``b``, spatial tip Jacobian and tip ``Jdot qd`` at one state (backends may fuse the passes).
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+        qd : (n,) array_like
+            Joint velocities [rad/s or m/s].
+
+        Returns
+        -------
+        Terms
+        """
         return Terms(self.mass_matrix(q), self.bias(q, qd), self.tip_spatial_jacobian(q), self.tip_spatial_jdot_qd(q, qd))
 
     def payload_regressor(self, q, qd, qdd) -> np.ndarray:
-        """Torques per kilogram of tip payload at ``(q, qd, qdd)``, shape (n,) [N m / kg].
+        """Torques per kilogram of tip payload.
 
         A point mass at the tip enters ``M`` and ``b`` linearly, so the regressor is the
         difference the arm with one more kilogram there makes (backends may do it directly).
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+        qd : (n,) array_like
+            Joint velocities [rad/s or m/s].
+        qdd : (n,) array_like
+            Joint accelerations [rad/s^2 or m/s^2].
+
+        Returns
+        -------
+        (n,) ndarray
+            [N m / kg or N / kg].
         """
         unit = self.with_payload(1.0)
         return (unit.mass_matrix(q) - self.mass_matrix(q)) @ qdd + unit.bias(q, qd) - self.bias(q, qd)
 
     def kinetic_energy(self, q, qd) -> float:
-        """Kinetic energy ``qd^T M qd / 2`` [J]."""
+        """Kinetic energy ``qd^T M qd / 2``.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+        qd : (n,) array_like
+            Joint velocities [rad/s or m/s].
+
+        Returns
+        -------
+        float
+            [J].
+        """
         qd = np.asarray(qd, dtype=float)
         return 0.5 * float(qd @ self.mass_matrix(q) @ qd)
 
@@ -230,6 +445,11 @@ class Arm(abc.ABC):
             Joint positions [rad or m], velocities and applied torques [N m or N].
         held : sequence of int
             Indices of braked joints.
+
+        Returns
+        -------
+        qdd : (n,) ndarray
+            [rad/s^2 or m/s^2].
         """
         M = self.mass_matrix(q)
         rhs = np.asarray(u, dtype=float) - self.bias(q, qd)

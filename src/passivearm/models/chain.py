@@ -32,6 +32,11 @@ def serial_chain_urdf(name: str, links, *, radius: float = 0.02, joint_type: str
         Cylinder radius [m]; 0 gives thin rods (with a tiny axial inertia MuJoCo accepts).
     joint_type : str
         ``"revolute"`` (with +-pi limits) or ``"continuous"``.
+
+    Returns
+    -------
+    str
+        The URDF document.
     """
     parts = [f'<?xml version="1.0"?>\n<robot name="{name}">\n  <link name="base"/>\n']
     parent, offset = "base", 0.0

@@ -238,7 +238,21 @@ class TwoLinkArm(Arm):
         return JointLimits((-inf, -inf), (inf, inf), (inf, inf), (self.effort, inf))
 
     def scalar_terms(self, phi: float, psi: float, dphi: float, dpsi: float):
-        """All terms as floats: ``(M11, M12, M22, b1, b2, J00, J01, J10, J11, jx, jy)`` (:meth:`TwoLinkKernels.terms`)."""
+        """All terms of eqs. (17)-(19) as floats (:meth:`TwoLinkKernels.terms`).
+
+        Parameters
+        ----------
+        phi, psi : float
+            Joint angles [rad].
+        dphi, dpsi : float
+            Joint velocities [rad/s].
+
+        Returns
+        -------
+        tuple of 11 float
+            ``(M11, M12, M22, b1, b2, J00, J01, J10, J11, jx, jy)``: inertia [kg m^2], bias [N m],
+            tip Jacobian eq. (19) [m/rad] and tip ``Jdot qd`` [m/s^2].
+        """
         return self._kernels.terms(phi, psi, dphi, dpsi)
 
     # -- the Arm interface -------------------------------------------------------------------
@@ -255,13 +269,34 @@ class TwoLinkArm(Arm):
         return np.array([L * math.cos(phi) + L * math.cos(phi + psi), L * math.sin(phi) + L * math.sin(phi + psi), 0.0])
 
     def tip_rotation(self, q) -> np.ndarray:
-        """Rotation about z by the link 2 angle ``phi + psi`` (the arm is planar)."""
+        """Rotation about z by the link 2 angle ``phi + psi`` (the arm is planar).
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        R : (3, 3) ndarray
+        """
         angle = float(q[0]) + float(q[1])
         c, s = math.cos(angle), math.sin(angle)
         return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
     def tip_rotation_vector(self, q) -> np.ndarray:
-        """``(0, 0, phi + psi)``: ``"rz"`` is the tip's absolute angle exactly, not wrapped."""
+        """``(0, 0, phi + psi)``: ``"rz"`` is the tip's absolute angle exactly, not wrapped.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        (3,) ndarray
+            [rad].
+        """
         return np.array([0.0, 0.0, float(q[0]) + float(q[1])])
 
     def tip_spatial_jacobian(self, q) -> np.ndarray:
@@ -281,8 +316,21 @@ class TwoLinkArm(Arm):
         )
 
     def closed_form_ik(self, names, target, elbow: str = "down"):
-        """The tip at ``target = (x, y)`` [m] by eq. (18) and the cosine rule, for ``names == ("x", "y")``;
-        None for other sets. ``elbow="down"`` gives psi > 0, ``"up"`` psi < 0.
+        """The tip at ``target = (x, y)`` by eq. (18) and the cosine rule.
+
+        Parameters
+        ----------
+        names : tuple of str
+            Only ``("x", "y")`` has a closed form.
+        target : (2,) sequence of float
+            Tip position [m].
+        elbow : {"down", "up"}
+            ``"down"`` gives psi > 0, ``"up"`` psi < 0.
+
+        Returns
+        -------
+        (2,) ndarray or None
+            ``(phi, psi)`` [rad]; None for other coordinate sets.
 
         Raises
         ------
@@ -304,7 +352,20 @@ class TwoLinkArm(Arm):
         return np.array([phi, psi])
 
     def tip_series(self, q) -> tuple[dict, dict]:
-        """Tip x, y and rz over a run, vectorised by eq. (18): ``({"x", "y"}, {"rz"})``, each (N,)."""
+        """Tip x, y and rz over a run, vectorised by eq. (18).
+
+        Parameters
+        ----------
+        q : (N, 2) array_like
+            Joint angles per sample [rad].
+
+        Returns
+        -------
+        position : dict of str to (N,) ndarray
+            ``"x"``, ``"y"`` [m].
+        orientation : dict of str to (N,) ndarray
+            ``"rz"`` = phi + psi [rad].
+        """
         q = np.asarray(q, dtype=float)
         L = self.L
         phi, psi = q[:, 0], q[:, 1]
@@ -312,8 +373,21 @@ class TwoLinkArm(Arm):
                 {"rz": phi + psi})
 
     def singularity_measures(self, phi, psi, controlled: str) -> np.ndarray:
-        """Singularity measure (Hadamard ratio of [M_P; J_C], as :func:`passivearm.dynamic_singularity`)
-        for ``controlled`` in ``("x", "y", "q:phi", "q:psi")``, on arrays of angles [rad] (eqs. 17, 19).
+        """Singularity measure on arrays of angles, vectorised (eqs. 17, 19).
+
+        The Hadamard ratio of ``[M_P; J_C]``, as :func:`passivearm.dynamic_singularity` gives it per state.
+
+        Parameters
+        ----------
+        phi, psi : array_like
+            Joint angles [rad] (broadcast together).
+        controlled : {"x", "y", "q:phi", "q:psi"}
+            The one controlled coordinate.
+
+        Returns
+        -------
+        ndarray
+            Signed measure in [-1, 1], shape of the broadcast angles.
 
         Raises
         ------
@@ -323,7 +397,18 @@ class TwoLinkArm(Arm):
         return self._kernels.singularity_measures(phi, psi, controlled)
 
     def joint_positions(self, q) -> np.ndarray:
-        """Base, elbow (joint psi) and tip [m], shape (3, 3), by eq. (18)."""
+        """Base, elbow (joint psi) and tip by eq. (18).
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        (3, 3) ndarray
+            [m].
+        """
         phi = float(q[0])
         L = self.L
         elbow = (L * math.cos(phi), L * math.sin(phi), 0.0)
@@ -336,7 +421,17 @@ class TwoLinkArm(Arm):
         return dataclasses.replace(self, payload=self.payload + float(mass))
 
     def scaled(self, factor: float) -> TwoLinkArm:
-        """A copy with masses, inertia and friction multiplied by ``factor`` (a model-error study)."""
+        """A copy with masses, inertia and friction multiplied by ``factor`` (a model-error study).
+
+        Parameters
+        ----------
+        factor : float
+            Scale of m1, m2, JM, D1, D2 and the payload.
+
+        Returns
+        -------
+        TwoLinkArm
+        """
         return dataclasses.replace(
             self, m1=self.m1 * factor, m2=self.m2 * factor, JM=self.JM * factor,
             D1=self.D1 * factor, D2=self.D2 * factor, payload=self.payload * factor,

@@ -203,12 +203,33 @@ def _nonnegative_map(values, joints, what: str, default=None) -> np.ndarray:
 
 
 class PinocchioArm(Arm):
-    """An arm whose rigid-body dynamics come from Pinocchio (see :func:`load_urdf`).
+    """An arm whose rigid-body dynamics come from Pinocchio (build it with :func:`load_urdf`).
 
     ``Gamma`` is the diagonal viscous ``friction``; ``armature`` is added to the diagonal of ``M``
     by Pinocchio itself; ``coulomb`` is Coulomb friction that plants apply and the law's model
     leaves out (see :attr:`Arm.coulomb`). The Pinocchio ``Data`` is private scratch space: one
     arm serves one thread.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        The reduced model (one single-DOF joint per ``q`` entry), gravity and armature set.
+    passive : sequence of int
+        Indices of the passive joints.
+    tip : str
+        Name of the tip frame in ``model``.
+    friction : (n,) array_like
+        Viscous friction per joint [N m s/rad or N s/m].
+    source : str
+        Where the model came from (a file name), for messages.
+    payload : float
+        Point mass at the tip [kg] already added to ``model``.
+    limits : JointLimits, optional
+        Position, velocity and effort limits (default: none).
+    coulomb : (n,) array_like, optional
+        Coulomb friction per joint [N m or N] (default: none).
+    locked : dict, optional
+        Joints locked out of the URDF's tree and their positions, for the record.
     """
 
     def __init__(self, model: pin.Model, *, passive, tip: str, friction, source: str = "<model>", payload: float = 0.0,
@@ -319,13 +340,39 @@ class PinocchioArm(Arm):
         return Terms(M, b, J, Jdqd)
 
     def joint_positions(self, q) -> np.ndarray:
-        """Base, every joint origin (base to tip) and the tip [m], shape (n + 2, 3)."""
+        """Base, every joint origin (base to tip) and the tip.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        (n + 2, 3) ndarray
+            [m].
+        """
         pin.framesForwardKinematics(self._model, self._data, np.asarray(q, dtype=float))
         joints = [self._data.oMi[j].translation for j in range(1, self._model.njoints)]
         return np.vstack([np.zeros(3), *joints, self._data.oMf[self._tip_id].translation])
 
     def payload_regressor(self, q, qd, qdd) -> np.ndarray:
-        """Torques per kilogram of tip payload [N m / kg], from Pinocchio's joint-torque regressor."""
+        """Torques per kilogram of tip payload, from Pinocchio's joint-torque regressor.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+        qd : (n,) array_like
+            Joint velocities [rad/s or m/s].
+        qdd : (n,) array_like
+            Joint accelerations [rad/s^2 or m/s^2].
+
+        Returns
+        -------
+        (n,) ndarray
+            [N m / kg or N / kg].
+        """
         model = self._model
         if self._regressor_data is None:  # its own scratch (made on first use): self._data keeps its kinematics
             self._regressor_data = model.createData()
@@ -359,8 +406,23 @@ class PinocchioArm(Arm):
                             locked=self._locked)
 
     def with_limits(self, overrides) -> PinocchioArm:
-        """The same arm with ``overrides = {joint: {"lower" | "upper" | "velocity" | "effort": value}}``
-        applied to its limits (:meth:`JointLimits.replace`; the model itself is shared, not copied)."""
+        """The same arm with some limits replaced (the model itself is shared, not copied).
+
+        Parameters
+        ----------
+        overrides : dict
+            ``{joint name: {"lower" | "upper" | "velocity" | "effort": value}}`` in SI units
+            (:meth:`JointLimits.replace`).
+
+        Returns
+        -------
+        PinocchioArm
+
+        Raises
+        ------
+        ModelError
+            An unknown joint or key, or a value out of range.
+        """
         return PinocchioArm(self._model, passive=self.passive, tip=self.tip, friction=self._friction, source=self.source,
                             payload=self.payload, limits=self._limits.replace(self.joints, overrides),
                             coulomb=self._coulomb, locked=self._locked)

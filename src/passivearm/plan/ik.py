@@ -22,6 +22,26 @@ def inverse_kinematics(arm: Arm, target, *, elbow: str = "down", names=("x", "y"
     solve from ``q0`` (default: zeros) on the named coordinates; redundant joints stay close to
     ``q0``.
 
+    Parameters
+    ----------
+    arm : Arm
+        The model.
+    target : sequence of float
+        Values of ``names`` [m or rad].
+    elbow : {"down", "up"}
+        The branch of the closed form (ignored by the numerical solve).
+    names : sequence of str
+        The coordinates to place (default the tip's x and y).
+    q0 : (n,) array_like, optional
+        Start of the numerical solve and the posture redundant joints stay near (default zeros).
+    tol : float
+        Residual the numerical solve must reach [m or rad].
+
+    Returns
+    -------
+    q : (n,) ndarray
+        Joint positions [rad or m].
+
     Raises
     ------
     UnreachableError

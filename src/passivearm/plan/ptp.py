@@ -76,7 +76,19 @@ class PTPPeriod:
 
 @dataclasses.dataclass(frozen=True)
 class PTPPlan:
-    """A checked point-to-point plan: its periods and the goal (see :func:`plan_ptp`)."""
+    """A checked point-to-point plan: its periods and the goal (see :func:`plan_ptp`).
+
+    Attributes
+    ----------
+    arm : Arm
+        The model the plan was checked on.
+    q0, goal : (n,) ndarray
+        Start and goal joint positions [rad or m].
+    periods : tuple of PTPPeriod
+        The periods in order.
+    dt : float
+        Control period [s].
+    """
 
     arm: Arm
     q0: np.ndarray
@@ -86,10 +98,16 @@ class PTPPlan:
 
     @property
     def duration(self) -> float:
+        """Total length of the periods [s] (each may end earlier once its joints settle)."""
         return sum(p.duration for p in self.periods)
 
     def phases(self):
-        """The plan as simulator phases (:class:`passivearm.sim.Phase`)."""
+        """The plan as simulator phases (:class:`passivearm.sim.Phase`).
+
+        Returns
+        -------
+        list of Phase
+        """
         return [Phase(p.duration, p._controller, p.brakes, p.label, p._until) for p in self.periods]
 
 
@@ -114,6 +132,18 @@ class Settled:
 def wrap_goal(arm: Arm, q, goal) -> np.ndarray:
     """The goal with each revolute joint moved by whole turns to the nearest equivalent of ``q``
     that lies within the joint's position limits.
+
+    Parameters
+    ----------
+    arm : Arm
+    q : (n,) array_like
+        The start [rad or m].
+    goal : (n,) array_like
+        The goal as given.
+
+    Returns
+    -------
+    (n,) ndarray
 
     Raises
     ------
@@ -242,6 +272,17 @@ def plan_ptp(arm: Arm, q0, goal, *, lam: float = 12.0, dt: float = 0.002, torque
     drive : sequence of str, optional
         Names of the active joints that drive the passive ones (one per passive joint of a
         group); default chosen by the singularity margin.
+    dt : float
+        Control period [s].
+    position_tol : float or (n,) array_like
+        See ``settle_time`` [rad or m].
+    velocity_tol : float
+        See ``settle_time`` [rad/s or m/s].
+    durations : sequence of float
+        Candidate lengths of each period (ii) [s], tried shortest first.
+    cruise_velocities : sequence of float
+        Candidate velocities [rad/s] of the drive joints at the start of period (ii), in units of the
+        velocity period (i) would give them (0: start from rest).
 
     Returns
     -------
@@ -467,7 +508,20 @@ def _candidate(arm, q, goal, psi, others, names, held, brakes, gains, duration, 
 
 
 def ptp_errors(plan: PTPPlan, result) -> dict:
-    """Final joint errors of a run of ``plan`` [rad]: passive, active, and whether all brakes are on."""
+    """Final joint errors of a run of ``plan``.
+
+    Parameters
+    ----------
+    plan : PTPPlan
+    result : SimulationResult
+        A run of ``plan.phases()``.
+
+    Returns
+    -------
+    dict
+        ``passive_error`` and ``active_error``: largest |q - goal| over those joints at the end [rad
+        or m, revolute ones wrapped]; ``brakes_on``: whether every brake is engaged at the end.
+    """
     arm = plan.arm
     error = np.array([math.remainder(result.q[-1, i] - plan.goal[i], 2 * math.pi) if arm.revolute[i]
                       else result.q[-1, i] - plan.goal[i] for i in range(arm.n)])
@@ -480,6 +534,20 @@ def ptp_errors(plan: PTPPlan, result) -> dict:
 
 
 def goal_from_tip(arm: Arm, xy, *, elbow: str = "down") -> np.ndarray:
-    """Joint goal for a Cartesian tip goal (x, y) [m] by inverse kinematics with the chosen elbow."""
+    """Joint goal for a Cartesian tip goal by inverse kinematics with the chosen elbow.
+
+    Parameters
+    ----------
+    arm : Arm
+    xy : (2,) sequence of float
+        Tip goal (x, y) [m].
+    elbow : {"down", "up"}
+        The branch (closed-form arms).
+
+    Returns
+    -------
+    (n,) ndarray
+        [rad].
+    """
 
     return inverse_kinematics(arm, xy, elbow=elbow)

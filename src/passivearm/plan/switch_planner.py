@@ -45,10 +45,30 @@ class SwitchPlan:
     tried: int
 
     def controller(self, arm: Arm, *, lam: float = 10.0, dt: float = 0.002, torque_limit=None, tol: float = 0.02):
+        """The plan as a :class:`~passivearm.control.SequenceController`.
+
+        Parameters
+        ----------
+        arm : Arm
+            The controller's model.
+        lam : float
+            Triple pole of the PID loops [1/s].
+        dt : float
+            Control period [s].
+        torque_limit : float or (r,) array_like, optional
+            Actuator limits [N m] (default ``arm.limits.effort``).
+        tol : float
+            The singularity measure under which the law refuses to compute.
+
+        Returns
+        -------
+        SequenceController
+        """
         return SequenceController(arm, self.segments, triple_pole_gains(lam), dt=dt, torque_limit=torque_limit, tol=tol)
 
     @property
     def duration(self) -> float:
+        """Total length of the segments [s]."""
         return sum(s.duration for s in self.segments)
 
 
@@ -90,6 +110,18 @@ def plan_switching(arm: Arm, q0, primary, goal, *, candidates=(("q:psi",), ("q:p
         The runs stop (infeasible) when |singularity measure| falls below this.
     tolerance : float
         How close to the goal the pre-simulation must end [m or rad].
+    lam : float
+        Triple pole of the PID loops [1/s].
+    dt : float
+        Control period [s].
+    torque_limit : float or (r,) array_like, optional
+        Actuator limits [N m] (default ``arm.limits.effort``).
+    points : int
+        Intermediate targets tried per candidate set.
+
+    Returns
+    -------
+    SwitchPlan
 
     Raises
     ------

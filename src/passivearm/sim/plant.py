@@ -28,6 +28,7 @@ import numpy as np
 from ..errors import ConfigurationError
 from ..models.base import Arm
 from ..models.mujoco_model import mujoco_model
+from .protocols import Plant
 
 _COULOMB_SMOOTHING = 1e-3  # rad/s: Coulomb friction is -Fc tanh(qd / this)
 
@@ -65,7 +66,7 @@ def impact_velocities(arm: Arm, q, qd, held) -> np.ndarray:
     return after
 
 
-class NativePlant:
+class NativePlant(Plant):
     """The arm integrated by RK4 with hybrid brakes (see the module docstring).
 
     Parameters
@@ -209,7 +210,7 @@ class NativePlant:
         return PlantState(np.array([phi, psi]), np.array([dphi, dpsi]), state.locked)
 
 
-class MujocoPlant:
+class MujocoPlant(Plant):
     """The same arm simulated by MuJoCo (RK4), brakes as joint equality constraints switched at run time.
 
     The model carries the arm's limits (joint ranges, the motors' force ranges at

@@ -36,13 +36,56 @@ class Controller(Protocol):
     reference_names: tuple
 
     def initial_state(self, t: float, q, qd) -> Any:
-        """The state at the start of a phase, from the measured ``(q, qd)`` at time ``t``."""
+        """The state at the start of a phase, from the measured ``(q, qd)`` at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        q, qd : (n,) array_like
+            Measured joint positions [rad or m] and velocities.
+
+        Returns
+        -------
+        state
+            The controller's own (immutable) state.
+        """
 
     def step(self, state: Any, t: float, q, qd) -> tuple:
-        """``(tau, next state)`` for the measured ``(q, qd)`` at time ``t``."""
+        """The torques for one sample; pure (no side effects).
+
+        Parameters
+        ----------
+        state
+            The state :meth:`initial_state` or the previous step returned.
+        t : float
+            Time [s].
+        q, qd : (n,) array_like
+            Measured joint positions [rad or m] and velocities.
+
+        Returns
+        -------
+        tau : (r,) sequence of float
+            Active torques in the order of ``arm.active`` [N m or N].
+        state
+            The next state.
+        """
 
     def desired(self, state: Any, t: float) -> list:
-        """Desired values of ``reference_names`` at ``t`` (for the record)."""
+        """Desired values of ``reference_names`` at ``t`` (for the record).
+
+        Parameters
+        ----------
+        state
+            The controller's state.
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        list of float
+            One per name of ``reference_names`` [m or rad]; NaN where none is defined.
+        """
 
 
 @runtime_checkable
@@ -65,13 +108,60 @@ class Plant(Protocol):
     engine: str
 
     def reset(self, q, qd, brakes) -> Any:
-        """The state at rest or moving at ``(q, qd)`` with the brakes given (one bool per passive joint)."""
+        """The state at ``(q, qd)`` with the brakes given.
+
+        Parameters
+        ----------
+        q, qd : (n,) array_like
+            Joint positions [rad or m] and velocities.
+        brakes : sequence of bool
+            One per passive joint (True: engaged).
+
+        Returns
+        -------
+        state
+            The plant's state (a :class:`~passivearm.sim.plant.PlantState`).
+        """
 
     def switch_brakes(self, state: Any, brakes) -> Any:
-        """The state after a brake command at a sample instant (engaging a moving joint is an impact)."""
+        """The state after a brake command at a sample instant (engaging a moving joint is an impact).
+
+        Parameters
+        ----------
+        state
+            The current state.
+        brakes : sequence of bool
+            One per passive joint.
+
+        Returns
+        -------
+        state
+        """
 
     def advance(self, state: Any, tau, dt: float, brakes) -> Any:
-        """The state ``dt`` later with the active torques ``tau`` held."""
+        """The state ``dt`` later with the active torques ``tau`` held.
+
+        Parameters
+        ----------
+        state
+            The current state.
+        tau : (r,) array_like
+            Active torques [N m or N] (clamped at ``arm.limits.effort``).
+        dt : float
+            Sample length [s].
+        brakes : sequence of bool
+            One per passive joint.
+
+        Returns
+        -------
+        state
+        """
 
     def set_holding_torques(self, holding: dict) -> None:
-        """Brakes that hold at most ``holding[position]`` [N m] from now on."""
+        """Brakes that hold at most ``holding[position]`` from now on (a brake-slip fault).
+
+        Parameters
+        ----------
+        holding : dict of int to float
+            Position of the brake among the passive joints -> holding torque [N m].
+        """
