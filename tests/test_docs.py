@@ -7,7 +7,6 @@ its own docstring inherits the documented one of the interface it implements.
 """
 
 import ast
-import dataclasses
 import importlib
 import inspect
 import textwrap

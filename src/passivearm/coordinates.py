@@ -28,12 +28,26 @@ ROTATION_NAMES = ("rx", "ry", "rz")
 
 
 def coordinate_names(arm: Arm) -> tuple[str, ...]:
-    """All coordinate names this arm understands."""
+    """All coordinate names this arm understands.
+
+    Parameters
+    ----------
+    arm : Arm
+
+    Returns
+    -------
+    tuple of str
+    """
     return tuple(_TIP_AXES) + tuple(f"q:{joint}" for joint in arm.joints)
 
 
 class CoordinateSet:
     """An ordered set of operational coordinates of one arm (immutable; build with :func:`coordinates`).
+
+    Parameters
+    ----------
+    arm : Arm
+    names : tuple of str
 
     Attributes
     ----------
@@ -75,15 +89,44 @@ class CoordinateSet:
         return f"CoordinateSet({self.names})"
 
     def jacobian(self, J_tip: np.ndarray) -> np.ndarray:
-        """Rows of the coordinates' Jacobian, shape (k, n), from the spatial tip Jacobian (6, n)."""
+        """Rows of the coordinates' Jacobian from the spatial tip Jacobian.
+
+        Parameters
+        ----------
+        J_tip : (6, n) ndarray
+
+        Returns
+        -------
+        (k, n) ndarray
+        """
         return self.S @ J_tip + self.E
 
     def jdot_qd(self, Jdqd_tip: np.ndarray) -> np.ndarray:
-        """``Jdot qd`` of the coordinates, shape (k,), from that of the tip (6,)."""
+        """``Jdot qd`` of the coordinates from that of the tip.
+
+        Parameters
+        ----------
+        Jdqd_tip : (6,) ndarray
+
+        Returns
+        -------
+        (k,) ndarray
+        """
         return self.S @ Jdqd_tip
 
     def value(self, arm: Arm, q) -> np.ndarray:
-        """Coordinate values at ``q`` [m or rad], shape (k,); rotation rows are components of ``log3(R)``."""
+        """Coordinate values at ``q``; rotation rows are components of ``log3(R)``.
+
+        Parameters
+        ----------
+        arm : Arm
+        q : (n,) array_like
+
+        Returns
+        -------
+        (k,) ndarray
+            [m or rad].
+        """
         q = np.asarray(q, dtype=float)
         value = self._position @ arm.tip_position(q) + self.E @ q
         if self.rotation_rows:
@@ -91,7 +134,21 @@ class CoordinateSet:
         return value
 
     def velocity(self, arm: Arm, q, qd) -> np.ndarray:
-        """Coordinate velocities ``J_C qd``, shape (k,) (omega components for rotation rows)."""
+        """Coordinate velocities ``J_C qd`` (omega components for rotation rows).
+
+        Parameters
+        ----------
+        arm : Arm
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+        qd : (n,) array_like
+            Joint velocities [rad/s or m/s].
+
+        Returns
+        -------
+        (k,) ndarray
+            [m/s or rad/s].
+        """
         return self.jacobian(arm.tip_spatial_jacobian(q)) @ np.asarray(qd, dtype=float)
 
 
@@ -100,6 +157,19 @@ def coordinate_state(arm: Arm, coords: CoordinateSet, q, qd) -> tuple[list, list
 
     An arm with closed-form :attr:`~passivearm.models.Arm.kernels` (the seed's) is read on floats
     by them; other arms go through NumPy.
+
+    Parameters
+    ----------
+    arm : Arm
+    coords : CoordinateSet
+    q : (n,) array_like
+        Joint positions [rad or m], in the order of ``joints``.
+    qd : (n,) array_like
+        Joint velocities [rad/s or m/s].
+
+    Returns
+    -------
+    values, rates : list of float
     """
     kernels = arm.kernels
     if kernels is not None:
@@ -118,6 +188,15 @@ def _cached(arm: Arm, names: tuple) -> CoordinateSet:
 
 def coordinates(arm: Arm, names) -> CoordinateSet:
     """The :class:`CoordinateSet` for ``names`` on ``arm`` (cached).
+
+    Parameters
+    ----------
+    arm : Arm
+    names : str or sequence of str
+
+    Returns
+    -------
+    CoordinateSet
 
     Raises
     ------

@@ -197,17 +197,83 @@ class CouplingLaw:
         return self._names
 
     def motion(self, q, qd, acc, *, tol: float = SINGULARITY_TOL) -> CoupledMotion:
-        """Torques, joint accelerations and singularity measure at one state (see :func:`coupled_motion`)."""
+        """Torques, joint accelerations and singularity measure at one state (see :func:`coupled_motion`).
+
+        Parameters
+        ----------
+        q, qd : (n,) array_like
+            Joint positions [rad or m] and velocities, order of ``arm.joints``.
+        acc : (r,) array_like
+            Desired accelerations of the controlled coordinates [m/s^2 or rad/s^2].
+        tol : float
+            The law refuses states whose |singularity measure| is below ``tol``.
+
+        Returns
+        -------
+        CoupledMotion
+
+        Raises
+        ------
+        DynamicSingularityError
+            At or near a dynamic singular point.
+        CoordinateError, ConfigurationError
+            Bad names, shapes or non-finite input.
+        """
         if self.held:
             return _held_motion(self.arm, q, qd, acc, self._names, self.held, tol)
         return _motion(self.arm, self.layout, q, qd, acc, tol, self.compiled)
 
     def torque(self, q, qd, acc, *, tol: float = SINGULARITY_TOL) -> np.ndarray:
-        """Active torques (r,) [N m or N] (see :func:`coupling_torque`)."""
+        """Active torques (see :func:`coupling_torque`).
+
+        Parameters
+        ----------
+        q, qd : (n,) array_like
+            Joint positions [rad or m] and velocities, order of ``arm.joints``.
+        acc : (r,) array_like
+            Desired accelerations of the controlled coordinates [m/s^2 or rad/s^2].
+        tol : float
+            The law refuses states whose |singularity measure| is below ``tol``.
+
+        Returns
+        -------
+        tau : (r,) ndarray
+            In the order of ``arm.active`` [N m or N].
+
+        Raises
+        ------
+        DynamicSingularityError
+            At or near a dynamic singular point.
+        CoordinateError, ConfigurationError
+            Bad names, shapes or non-finite input.
+        """
         return _torque(self.arm, self.layout, self._names, self.held, q, qd, acc, tol, self.compiled)
 
     def torque_and_measure(self, q, qd, acc, tol: float = SINGULARITY_TOL) -> tuple[list, float]:
-        """``(tau as a list of floats, singularity measure)``: the control loop's entry."""
+        """Torques as floats and the singularity measure: the control loop's entry.
+
+        Parameters
+        ----------
+        q, qd : (n,) array_like
+            Joint positions [rad or m] and velocities, order of ``arm.joints``.
+        acc : (r,) array_like
+            Desired accelerations of the controlled coordinates [m/s^2 or rad/s^2].
+        tol : float
+            The law refuses states whose |singularity measure| is below ``tol``.
+
+        Returns
+        -------
+        tau : list of float
+            [N m or N].
+        measure : float
+
+        Raises
+        ------
+        DynamicSingularityError
+            At or near a dynamic singular point.
+        CoordinateError, ConfigurationError
+            Bad names, shapes or non-finite input.
+        """
         return _torque_and_measure(self.arm, self.layout, self._names, self.held, q, qd, acc, tol, self.compiled)
 
 
@@ -341,8 +407,27 @@ def _held_motion(arm: Arm, q, qd, acc, controlled, held, tol: float) -> CoupledM
 def coupled_motion(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SINGULARITY_TOL, held=()) -> CoupledMotion:
     """Torques, joint accelerations and singularity measure of the coupling law.
 
-    See :func:`coupling_torque` for the parameters. ``held`` lists passive joints whose brakes
+    ``held`` lists passive joints whose brakes
     are engaged (their rows drop out; sequential release of the seed's section 2.2).
+
+    Parameters
+    ----------
+    arm : Arm
+        The model.
+    q, qd : (n,) array_like
+        Joint positions [rad or m] and velocities, order of ``arm.joints``.
+    acc : (r,) array_like
+        Desired accelerations of the controlled coordinates [m/s^2 or rad/s^2].
+    tol : float
+        The law refuses states whose |singularity measure| is below ``tol``.
+    controlled : sequence of str
+        The controlled coordinates (see :func:`coupling_torque`).
+    held : sequence of int
+        Passive joints held by their brakes.
+
+    Returns
+    -------
+    CoupledMotion
     """
     if held:
         return _held_motion(arm, q, qd, acc, controlled, held, tol)
@@ -446,6 +531,19 @@ def dynamic_singularity(arm: Arm, q, controlled=("y",)) -> float:
     Each row is normalized on its own, so the value (not its zeros) changes when the base frame is
     rotated about an axis that mixes two controlled tip coordinates; it also falls to zero where
     the controlled rows of J lose rank (the law cannot serve there either).
+
+    Parameters
+    ----------
+    arm : Arm
+    q : (n,) array_like
+        Joint positions [rad or m].
+    controlled : sequence of str
+        The controlled coordinates.
+
+    Returns
+    -------
+    float
+        In [-1, 1].
     """
     layout = _layout(arm, controlled)
     q = _checks.vector(q, arm.n, "q")
@@ -463,6 +561,26 @@ def compensating_accelerations(arm: Arm, q, qd, acc, controlled, compensating, *
 
     ``xdd = J_X qdd + (Jdot qd)_X`` with ``qdd`` from the direct form; ``compensating`` are
     any coordinate names (n - r of them for the seed's square case, but any number works).
+
+    Parameters
+    ----------
+    arm : Arm
+        The model.
+    q, qd : (n,) array_like
+        Joint positions [rad or m] and velocities, order of ``arm.joints``.
+    acc : (r,) array_like
+        Desired accelerations of the controlled coordinates [m/s^2 or rad/s^2].
+    tol : float
+        The law refuses states whose |singularity measure| is below ``tol``.
+    controlled : sequence of str
+        The controlled coordinates (see :func:`coupling_torque`).
+    compensating : sequence of str
+        The coordinates whose accelerations are asked for.
+
+    Returns
+    -------
+    (k,) ndarray
+        [m/s^2 or rad/s^2].
     """
     motion = coupled_motion(arm, q, qd, acc, controlled, tol=tol)
     X = coordinates(arm, compensating)
@@ -476,6 +594,22 @@ def eq14_torque(arm: Arm, q, qd, acc, controlled, compensating) -> np.ndarray:
     For reference and tests only: it needs a square operational space, ``p = [x; y]`` with
     ``compensating`` (x, n - r names) and ``controlled`` (y, r names), and fails where ``J``
     is singular. Use :func:`coupling_torque` instead.
+
+    Parameters
+    ----------
+    arm : Arm
+    q, qd : (n,) array_like
+    acc : (r,) array_like
+        Desired accelerations of ``controlled``.
+    controlled : sequence of str
+        The r controlled coordinates (y).
+    compensating : sequence of str
+        The n - r compensating coordinates (x).
+
+    Returns
+    -------
+    tau : (r,) ndarray
+        [N m or N].
     """
     q, qd, acc = (np.asarray(v, dtype=float) for v in (q, qd, acc))
     X, Y = coordinates(arm, compensating), coordinates(arm, controlled)

@@ -29,31 +29,52 @@ __all__ = ["ArmIO", "LoopRecord", "SimulatedArm", "Supervision", "Supervisor", "
 
 @runtime_checkable
 class ArmIO(Protocol):
-    """The arm as the loop sees it (your drivers, or :class:`SimulatedArm`).
+    """The arm as the loop sees it (your drivers, or :class:`SimulatedArm`): implement these five methods."""
 
-    Methods
-    -------
-    read() -> (q, qd)
-        Encoder positions [rad or m] and velocities, shape (n,) each, order of ``arm.joints``.
-    write_torques(tau)
-        Command the motors, shape (r,), order of ``arm.active`` [N m or N].
-    set_brakes(engaged)
-        Command the brakes, one bool per passive joint (True = engaged), order of ``arm.passive``.
-    now() -> float
-        A monotonic clock [s].
-    wait_until(t)
-        Return at (or as soon as possible after) clock time ``t`` [s].
-    """
+    def read(self) -> tuple[np.ndarray, np.ndarray]:
+        """The encoders now.
 
-    def read(self) -> tuple[np.ndarray, np.ndarray]: ...
+        Returns
+        -------
+        q, qd : (n,) ndarray
+            Positions [rad or m] and velocities, order of ``arm.joints``.
+        """
 
-    def write_torques(self, tau) -> None: ...
+    def write_torques(self, tau) -> None:
+        """Command the motors.
 
-    def set_brakes(self, engaged) -> None: ...
+        Parameters
+        ----------
+        tau : (r,) array_like
+            Torques in the order of ``arm.active`` [N m or N]; always finite (the loop checks).
+        """
 
-    def now(self) -> float: ...
+    def set_brakes(self, engaged) -> None:
+        """Command the brakes.
 
-    def wait_until(self, t: float) -> None: ...
+        Parameters
+        ----------
+        engaged : sequence of bool
+            One per passive joint, order of ``arm.passive`` (True: engaged).
+        """
+
+    def now(self) -> float:
+        """A monotonic clock.
+
+        Returns
+        -------
+        float
+            [s].
+        """
+
+    def wait_until(self, t: float) -> None:
+        """Return at (or as soon as possible after) clock time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            [s].
+        """
 
 
 @dataclasses.dataclass(frozen=True)
@@ -209,7 +230,7 @@ def _safe_stop(io: ArmIO, arm: Arm, zero) -> None:
         io.set_brakes((True,) * len(arm.passive))
 
 
-class SimulatedArm:
+class SimulatedArm(ArmIO):
     """The simulator behind :class:`ArmIO`: a plant, sensors and faults on a simulated clock.
 
     ``wait_until(t)`` integrates the plant up to ``t`` with the torques last written (zero-order

@@ -173,7 +173,21 @@ class Supervisor:
         return FaultRecord(float(t), kind, None if joint is None else self.arm.joints[joint], float(value), detail)
 
     def check_reading(self, t: float, q, qd, brakes) -> FaultRecord | None:
-        """Checks of the readings at ``t`` (before the controller runs); the fault, or None."""
+        """Checks of the readings at ``t`` (before the controller runs).
+
+        Parameters
+        ----------
+        t : float
+            [s].
+        q, qd : (n,) array_like
+            Readings [rad or m] and velocities.
+        brakes : sequence of bool
+            The brakes commanded.
+
+        Returns
+        -------
+        FaultRecord or None
+        """
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
         if not math.isfinite(sum(q.tolist()) + sum(qd.tolist())):  # cheap for a few joints
             j = int(np.flatnonzero(~(np.isfinite(q) & np.isfinite(qd)))[0])
@@ -254,6 +268,13 @@ class Supervisor:
         it as is, the window's prediction integrates it (semi-implicit Euler; a check, good to a
         fraction of a window). A reading that stays where the commanded torques would move the
         model, or that moves where they would not, separates from the prediction.
+
+        Parameters
+        ----------
+        tau : (r,) array_like
+            The torques commanded [N m or N].
+        brakes : sequence of bool
+            The brake command.
         """
         if self.previous is None:
             return
@@ -308,7 +329,21 @@ class Supervisor:
             return None
 
     def check_command(self, t: float, tau, measure: float) -> FaultRecord | None:
-        """Checks of the controller's output at ``t``: torques and the singularity measure."""
+        """Checks of the controller's output at ``t``: torques and the singularity measure.
+
+        Parameters
+        ----------
+        t : float
+            [s].
+        tau : (r,) array_like
+            [N m or N].
+        measure : float
+            The law's singularity measure.
+
+        Returns
+        -------
+        FaultRecord or None
+        """
         values = [float(v) for v in tau]
         if not math.isfinite(sum(values)):
             tau = np.asarray(values)

@@ -41,17 +41,39 @@ class StepMetrics:
     min_singularity: float
 
     def as_dict(self) -> dict:
+        """The figures as a plain dict (for JSON).
+
+        Returns
+        -------
+        dict of str to float or None
+            SI units; None where a figure does not exist (never settled).
+        """
         return {k: (None if not math.isfinite(v) else float(v)) for k, v in dataclasses.asdict(self).items()}
 
 
 @dataclasses.dataclass(frozen=True)
 class TrackingMetrics:
-    """Tracking error of one controlled coordinate against its reference [m]."""
+    """Tracking error of one controlled coordinate against its reference [m].
+
+    Attributes
+    ----------
+    rms_error : float
+        Root mean square of y - y_d [m].
+    max_error : float
+        Largest |y - y_d| [m].
+    """
 
     rms_error: float
     max_error: float
 
     def as_dict(self) -> dict:
+        """The figures as a plain dict (for JSON).
+
+        Returns
+        -------
+        dict of str to float or None
+            SI units; None where a figure does not exist (never settled).
+        """
         return {k: float(v) for k, v in dataclasses.asdict(self).items()}
 
 
@@ -61,7 +83,23 @@ def _min_singularity(result) -> float:
 
 
 def step_metrics(result, name: str, target: float, start: float | None = None) -> StepMetrics:
-    """Step figures of coordinate ``name`` towards ``target`` (``start``: its value at t = 0)."""
+    """Step figures of coordinate ``name`` towards ``target``.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    name : str
+        The coordinate (``"x"``, ``"y"``, ...).
+    target : float
+        The set-point [m or rad].
+    start : float, optional
+        The coordinate's value at t = 0 (default the run's first sample).
+
+    Returns
+    -------
+    StepMetrics
+    """
     y = result.coordinate(name)
     start = float(y[0]) if start is None else float(start)
     step = target - start
@@ -88,7 +126,21 @@ def step_metrics(result, name: str, target: float, start: float | None = None) -
 
 
 def tracking_metrics(result, name: str, *, start_time: float = 0.0) -> TrackingMetrics:
-    """RMS and largest |y - y_d| of coordinate ``name`` from ``start_time`` on, where a reference exists."""
+    """RMS and largest |y - y_d| of coordinate ``name`` from ``start_time`` on, where a reference exists.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    name : str
+        The coordinate (``"x"``, ``"y"``, ...).
+    start_time : float
+        Start of the window [s].
+
+    Returns
+    -------
+    TrackingMetrics
+    """
     if name not in result.reference:
         raise ConfigurationError(f"{name!r} has no reference in this run; it has {list(result.reference)}")
     error = result.coordinate(name) - result.reference[name]
@@ -98,7 +150,21 @@ def tracking_metrics(result, name: str, *, start_time: float = 0.0) -> TrackingM
 
 
 def max_deviation(a, b) -> float:
-    """Largest |a - b| of two equally sampled series (e.g. a coordinate against its pre-simulation)."""
+    """Largest |a - b| of two equally sampled series (e.g. a coordinate against its pre-simulation).
+
+    Parameters
+    ----------
+    a, b : (N,) array_like
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ConfigurationError
+        Series of different lengths.
+    """
     a, b = np.asarray(a), np.asarray(b)
     n = min(len(a), len(b))
     return float(np.max(np.abs(a[:n] - b[:n])))

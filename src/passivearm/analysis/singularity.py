@@ -13,6 +13,19 @@ from ..models.base import Arm
 def two_link_measure(arm: Arm, phi, psi, controlled: str) -> np.ndarray:
     """Singularity measure of a closed-form 2-DOF arm on arrays of angles [rad] (its kernels').
 
+    Parameters
+    ----------
+    arm : Arm
+    phi, psi : array_like
+        Joint angles [rad].
+    controlled : str
+        One coordinate: ``"x"``, ``"y"``, ``"q:phi"`` or ``"q:psi"``.
+
+    Returns
+    -------
+    ndarray
+        Signed measure in [-1, 1].
+
     Raises
     ------
     ConfigurationError
@@ -44,9 +57,17 @@ class SingularityMap:
     def complementarity(self, threshold: float = 0.02) -> dict:
         """The seed's observation in numbers: where one coordinate is (nearly) not controllable, the other is.
 
-        Returns, for each coordinate c, the fraction of workspace points with |s_c| < threshold and
-        the smallest |s_other| among them; and the smallest max(|s_x|, |s_y|) over points away
-        from the kinematic singularities (|sin psi| > 0.05).
+        Parameters
+        ----------
+        threshold : float
+            |measure| below which a coordinate counts as nearly singular.
+
+        Returns
+        -------
+        dict of str to float
+            For each coordinate c, the fraction of workspace points with |s_c| < threshold and the
+            smallest |s_other| among them; and the smallest max(|s_x|, |s_y|) over points away from the
+            kinematic singularities (|sin psi| > 0.05); and the threshold.
         """
         sx, sy = np.abs(self.measure["x"]), np.abs(self.measure["y"])
         inside = np.isfinite(sx) & np.isfinite(sy)
@@ -63,6 +84,7 @@ class SingularityMap:
 
     @property
     def psi(self) -> np.ndarray:
+        """The elbow angle psi [rad] at every grid point, (ny, nx); NaN outside the workspace."""
         return self._psi
 
 

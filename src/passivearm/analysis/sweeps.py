@@ -33,6 +33,12 @@ class Repeatability:
     runs: int
 
     def as_dict(self) -> dict:
+        """The study as a plain dict (for JSON).
+
+        Returns
+        -------
+        dict
+        """
         return {"passive_error": self.passive_error, "repeatability_std": self.repeatability_std, "runs": self.runs}
 
 
@@ -60,6 +66,22 @@ def repeatability(run_function, runs: int, *, workers: int | None = None, first_
     ``run_function`` must be picklable (a module-level function or a ``functools.partial`` of one).
     ``progress(done, total)`` is called after each run. Workers end with their parent: on Ctrl-C
     or an error they are terminated, and on Linux they die if the parent is killed.
+
+    Parameters
+    ----------
+    run_function : callable
+        ``run_function(seed) -> (k,) array`` of passive joint errors [rad].
+    runs : int
+        Number of runs (seeds ``first_seed`` ... ``first_seed + runs - 1``).
+    workers : int, optional
+        Processes (default: the CPUs, at most ``runs``; 1 runs in this process).
+    first_seed : int
+    progress : callable, optional
+        ``progress(done, total)``.
+
+    Returns
+    -------
+    Repeatability
     """
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise ConfigurationError(f"runs must be a whole number of at least 1, got {runs!r}")

@@ -32,7 +32,23 @@ from .controllers import OperationalController
 
 
 def payload_regressor(arm: Arm, q, qd, qdd) -> np.ndarray:
-    """Torques per kilogram of tip payload at (q, qd, qdd), shape (n,) [N m / kg]."""
+    """Torques per kilogram of tip payload (:meth:`Arm.payload_regressor`).
+
+    Parameters
+    ----------
+    arm : Arm
+    q : (n,) array_like
+        Joint positions [rad or m], in the order of ``joints``.
+    qd : (n,) array_like
+        Joint velocities [rad/s or m/s].
+    qdd : (n,) array_like
+        Joint accelerations [rad/s^2 or m/s^2].
+
+    Returns
+    -------
+    (n,) ndarray
+        [N m / kg or N / kg].
+    """
     q, qd, qdd = (np.asarray(v, dtype=float) for v in (q, qd, qdd))
     return arm.payload_regressor(q, qd, qdd)
 
@@ -86,6 +102,8 @@ class PayloadEstimator:
         Upper bound of a physical payload [kg].
     rows : str
         ``"passive"`` (zero-torque rows only: no torque measurement needed) or ``"all"``.
+    initial_covariance : float
+        Initial variance of the estimate [kg^2] (large: no prior).
     """
 
     model: Arm
@@ -106,15 +124,52 @@ class PayloadEstimator:
             raise ConfigurationError(f"rows must be 'passive' or 'all', got {self.rows!r}")
 
     def initial_state(self, estimate: float = 0.0) -> EstimatorState:
+        """The estimator's state before any sample.
+
+        Parameters
+        ----------
+        estimate : float
+            Prior estimate [kg].
+
+        Returns
+        -------
+        EstimatorState
+        """
         zeros = (0.0,) * self.model.n
         return EstimatorState(float(estimate), self.initial_covariance, None, None, None, zeros, zeros, 0)
 
     def bounded(self, state: EstimatorState) -> float:
-        """The estimate clipped to the physical range [0, max_payload] (what a controller may use)."""
+        """The estimate clipped to the physical range [0, max_payload] (what a controller may use).
+
+        Parameters
+        ----------
+        state : EstimatorState
+
+        Returns
+        -------
+        float
+            [kg].
+        """
         return min(self.max_payload, max(0.0, state.estimate))
 
     def update(self, state: EstimatorState, q, qd, u_applied_next) -> EstimatorState:
-        """One sample: the measured (q, qd) now, and the torque (all joints) about to be held."""
+        """One sample: the measured ``(q, qd)`` now, and the torque (all joints) about to be held.
+
+        Parameters
+        ----------
+        state : EstimatorState
+            The previous state.
+        q : (n,) array_like
+            Measured joint positions [rad or m], in the order of ``joints``.
+        qd : (n,) array_like
+            Joint velocities [rad/s or m/s].
+        u_applied_next : (n,) array_like
+            Torques of all joints held over the next sample [N m or N] (zero at passive joints).
+
+        Returns
+        -------
+        EstimatorState
+        """
         q = np.asarray(q, dtype=float)
         qd = np.asarray(qd, dtype=float)
         u_next = tuple(float(v) for v in u_applied_next)
@@ -161,6 +216,29 @@ class AdaptiveController(Controller):
     previous sample; the controller's model is replaced when the bounded estimate moves by more
     than ``resolution`` kg (and only after ``min_updates`` excited samples). Works with the
     closed-form arm and with URDF arms (``with_payload`` adds the point mass to the Pinocchio model).
+
+    Parameters
+    ----------
+    model : Arm
+        The nominal model (without the unknown payload).
+    controlled : sequence of str
+        The r controlled coordinates.
+    reference : object with ``at(t) -> (y_d, yd_d, ydd_d)``
+        Desired positions, velocities, accelerations of the controlled coordinates.
+    gains : Gains
+        PID gains (e.g. :func:`triple_pole_gains`).
+    dt : float
+        Sample period [s].
+    torque_limit : float or (r,) array_like, optional
+        Actuator limit [N m] (default ``arm.limits.effort``); the integral freezes while it saturates.
+    tol : float
+        Singularity threshold of the coupling law.
+    estimator : PayloadEstimator, optional
+        Default ``PayloadEstimator(model, dt)``.
+    resolution : float
+        Smallest change of the bounded estimate that replaces the model [kg].
+    min_updates : int
+        Excited samples the estimator must have seen before the model is replaced.
     """
 
     def __init__(self, model: Arm, controlled, reference, gains, *, estimator: PayloadEstimator | None = None,
@@ -211,6 +289,17 @@ def estimate_history(estimator: PayloadEstimator, result) -> np.ndarray:
     """Replay ``estimator`` over a run's recorded state and torques: the estimate at every sample [kg].
 
     With exact sensing this is exactly what an :class:`AdaptiveController` saw during the run.
+
+    Parameters
+    ----------
+    estimator : PayloadEstimator
+    result : SimulationResult
+        The run.
+
+    Returns
+    -------
+    (N,) ndarray
+        The estimate at every sample [kg].
     """
     state = estimator.initial_state()
     out = np.empty(len(result.t))

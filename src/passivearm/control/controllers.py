@@ -159,7 +159,20 @@ class OperationalController(Controller):
         return PIDState((0.0,) * len(self.controlled), math.nan, False)
 
     def desired(self, state: PIDState, t: float) -> list:
-        """Desired positions of the controlled coordinates at ``t`` (for logging)."""
+        """Desired values of ``reference_names`` at ``t`` (for the record).
+
+        Parameters
+        ----------
+        state
+            The controller's state.
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        list of float
+            [m or rad].
+        """
         return self.reference.at(t)[0]
 
     def step(self, state: PIDState, t: float, q, qd):
@@ -250,7 +263,15 @@ class BrakeLockedController(Controller):
 
 
 class TorqueSequence(Controller):
-    """Open-loop replay of recorded torques: sample k applies ``tau[k]`` (for replaying a CSV)."""
+    """Open-loop replay of recorded torques: sample k applies ``tau[k]`` (for replaying a CSV).
+
+    Parameters
+    ----------
+    tau : (N, r) array_like
+        Torques per sample [N m or N]; after the last sample the last row is held.
+    dt : float
+        Sample period [s].
+    """
 
     arm = None  # a replay has no model of the arm
     reference_names = ()

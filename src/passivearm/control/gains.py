@@ -48,6 +48,10 @@ def triple_pole_gains(lam: float) -> Gains:
     ----------
     lam : float
         Pole magnitude [1/s], positive.
+
+    Returns
+    -------
+    Gains
     """
     lam = float(lam)
     if not math.isfinite(lam) or lam <= 0.0:
@@ -57,6 +61,15 @@ def triple_pole_gains(lam: float) -> Gains:
 
 def pole_placement_gains(poles) -> Gains:
     """Gains that place the three poles of eq. (16) at ``poles`` (a real or conjugate set).
+
+    Parameters
+    ----------
+    poles : sequence of 3 complex
+        Closed-loop poles [1/s].
+
+    Returns
+    -------
+    Gains
 
     Raises
     ------

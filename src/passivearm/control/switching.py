@@ -151,7 +151,18 @@ class SwitchingController(Controller):
         self._names_index = {name: i for i, name in enumerate(self.reference_names)}
 
     def measures(self, q) -> list:
-        """|singularity measure| of every set at ``q``."""
+        """|singularity measure| of every set at ``q``.
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad].
+
+        Returns
+        -------
+        list of float
+            One per candidate set, in order.
+        """
         out = []
         for names in self.sets:
             try:
@@ -166,7 +177,19 @@ class SwitchingController(Controller):
         return SwitchingState(0, reference, (0.0,) * self.arm.r, t, math.nan, (), False)
 
     def desired(self, state: SwitchingState, t: float) -> list:
-        """Desired values of every coordinate of every set (NaN for the sets not in use)."""
+        """Desired values of every coordinate of every set (NaN for the sets not in use).
+
+        Parameters
+        ----------
+        state : SwitchingState
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        list of float
+            [m or rad], in the order of ``reference_names``.
+        """
         values = [math.nan] * len(self.reference_names)
         for name, value in zip(self.sets[state.active], state.reference.at(t)[0]):
             values[self._names_index[name]] = value
@@ -226,6 +249,23 @@ class SequenceController(Controller):
     At the start of each segment the controller switches to its set, bumplessly: the reference is
     a quintic from the measured position and velocity of the new coordinates to the segment's
     target at rest, reached after ``arrive`` (a fraction) of the segment; the PID integral is reset.
+
+    Parameters
+    ----------
+    arm : Arm
+        The controller's model.
+    segments : sequence of Segment
+        The planned sets, targets and durations, in order.
+    gains : Gains
+        PID gains (e.g. :func:`triple_pole_gains`).
+    dt : float
+        Sample period [s].
+    torque_limit : float or (r,) array_like, optional
+        Actuator limit [N m] (default ``arm.limits.effort``); the integral freezes while it saturates.
+    tol : float
+        Singularity threshold of the coupling law.
+    arrive : float
+        Fraction of each segment after which its quintic reaches the target.
     """
 
     def __init__(self, arm: Arm, segments, gains: Gains, *, dt: float = 0.002, arrive: float = 0.8,
@@ -249,6 +289,7 @@ class SequenceController(Controller):
 
     @property
     def duration(self) -> float:
+        """Total length of the segments [s]."""
         return sum(s.duration for s in self.segments)
 
     def initial_state(self, t: float, q, qd) -> SwitchingState:

@@ -48,6 +48,15 @@ class MoveRun:
         """|value - goal| of each controlled coordinate at the end of the run [m or rad].
 
         With ``arm`` given, a rotation row's error is that component of ``log3(R_goal R^T)``.
+
+        Parameters
+        ----------
+        arm : Arm, optional
+            The arm (needed for rotation rows).
+
+        Returns
+        -------
+        dict of str to float
         """
         errors = {}
         for name, g in zip(self.controlled, self.goal):

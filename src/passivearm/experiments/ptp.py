@@ -23,7 +23,17 @@ PTP_TORQUE_LIMIT = REALISTIC.actuator.torque_limit
 
 @dataclasses.dataclass(frozen=True)
 class PTPRun:
-    """A planned and simulated point-to-point move."""
+    """A planned and simulated point-to-point move.
+
+    Attributes
+    ----------
+    plan : PTPPlan
+    result : SimulationResult
+    passive_error, active_error : float
+        Largest final |q - goal| over the passive and the active joints [rad].
+    brakes_on : bool
+        Whether every brake is engaged at the end.
+    """
 
     plan: PTPPlan
     result: SimulationResult
@@ -41,7 +51,25 @@ def _tolerances(variant: Variant):
 
 
 def make_ptp_plan(goal=None, *, goal_xy=None, elbow: str = "down", variant: Variant = IDEAL, lam: float = 12.0) -> PTPPlan:
-    """Plan the seed arm's move from x = 0.4 m, y = 0 to a joint goal or (by IK) a tip goal."""
+    """Plan the seed arm's move from x = 0.4 m, y = 0 to a joint goal or (by IK) a tip goal.
+
+    Parameters
+    ----------
+    goal : (2,) array_like, optional
+        Joint goal (phi, psi) [rad]; or
+    goal_xy : (2,) array_like, optional
+        Tip goal (x, y) [m].
+    elbow : {"down", "up"}
+        Branch of the tip goal's inverse kinematics.
+    variant : Variant
+        Sensing (sets the settling tolerances).
+    lam : float
+        Triple pole of the joint loops [1/s].
+
+    Returns
+    -------
+    PTPPlan
+    """
     model = TwoLinkArm()
     q0 = seed_start(model)
     if goal_xy is not None:
@@ -101,7 +129,23 @@ def make_arm_ptp_plan(arm, q0, goal=None, *, goal_xy=None, variant: Variant = ID
 def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, engine: str = "native",
              seed: int = 0, faults=()) -> PTPRun:
     """Simulate ``plan`` on its arm (with an unmodelled ``payload`` [kg] at the tip) under ``variant``,
-    with ``faults`` injected."""
+    with ``faults`` injected.
+
+    Parameters
+    ----------
+    plan : PTPPlan
+    variant : Variant
+    payload : float
+        Unmodelled tip mass [kg].
+    engine : {"native", "mujoco"}
+    seed : int
+        Noise seed.
+    faults : sequence of Fault
+
+    Returns
+    -------
+    PTPRun
+    """
     variant = variant_for(plan.arm, variant)
     arm = plan.arm.with_payload(payload) if payload else plan.arm
     plant = make_plant(arm, engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
@@ -119,5 +163,19 @@ def _passive_errors(plan: PTPPlan, variant: Variant, seed: int) -> np.ndarray:
 def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REALISTIC, workers: int | None = None,
                       progress=None) -> Repeatability:
     """Run ``plan`` ``runs`` times with different noise seeds (the seed: 100 runs, std 1.7e-4 rad);
-    ``progress(done, total)`` after each."""
+    ``progress(done, total)`` after each.
+
+    Parameters
+    ----------
+    plan : PTPPlan
+    runs : int
+    variant : Variant
+    workers : int, optional
+        Processes (default the CPUs).
+    progress : callable, optional
+
+    Returns
+    -------
+    Repeatability
+    """
     return repeatability(functools.partial(_passive_errors, plan, variant), runs, workers=workers, progress=progress)

@@ -16,6 +16,19 @@ class RobustnessRow:
 
     ``extra_transient`` is the largest deviation of the controlled coordinate from the exact-model
     response; ``compensating_deviation`` that of the compensating coordinate from its pre-simulation.
+
+    Attributes
+    ----------
+    payload : float
+        Unmodelled tip mass [kg].
+    scale : float
+        Plant masses, inertia and friction times this.
+    stopped : bool
+        Whether the run stopped early.
+    final_error, settling_time, overshoot, max_abs_torque : float
+        Step figures [m, s, m, N m].
+    extra_transient, compensating_deviation : float
+        [m].
     """
 
     payload: float
@@ -35,6 +48,26 @@ def robustness_sweep(controlled: str = "y", target: float | None = None, *, payl
     """Run the step of ``controlled`` for every (payload, scale) plant; the controller keeps Table 1.
 
     ``progress(done, total)`` is called after each run.
+
+    Parameters
+    ----------
+    controlled : {"x", "y"}
+    target : float, optional
+        Set-point [m] (default the seed's step).
+    payloads : sequence of float
+        [kg].
+    scales : sequence of float
+    duration : float
+        [s].
+    variant : Variant, optional
+        Default ideal.
+    lam : float
+        [1/s].
+    progress : callable, optional
+
+    Returns
+    -------
+    list of RobustnessRow
     """
 
     target = (0.05 if controlled == "y" else 0.45) if target is None else target
@@ -58,7 +91,17 @@ def robustness_sweep(controlled: str = "y", target: float | None = None, *, payl
 
 
 def write_robustness_csv(rows, path) -> pathlib.Path:
-    """The sweep as CSV (atomically)."""
+    """The sweep as CSV (atomically).
+
+    Parameters
+    ----------
+    rows : sequence of RobustnessRow
+    path : str or pathlib.Path
+
+    Returns
+    -------
+    pathlib.Path
+    """
     path = pathlib.Path(path)
     fields = [f.name for f in dataclasses.fields(RobustnessRow)]
     with atomic_path(path) as temporary:

@@ -36,7 +36,18 @@ SINGULARITY_GUARD = 0.02
 
 @dataclasses.dataclass(frozen=True)
 class Variant:
-    """A named set of sensing/actuation assumptions with the plant's unmodelled friction."""
+    """A named set of sensing/actuation assumptions with the plant's unmodelled friction.
+
+    Attributes
+    ----------
+    name : str
+    sensors : SensorModel
+    actuator : ActuatorModel
+    passive_coulomb : float
+        Unmodelled Coulomb friction of the plant's passive joint [N m].
+    effort : float
+        The motor's torque limit in the plant [N m].
+    """
 
     name: str
     sensors: SensorModel
@@ -46,7 +57,17 @@ class Variant:
     effort: float = math.inf
 
     def seed_arm(self, payload: float = 0.0) -> TwoLinkArm:
-        """The seed's arm (Table 1) with this variant's motor and a tip ``payload`` [kg]."""
+        """The seed's arm (Table 1) with this variant's motor and a tip payload.
+
+        Parameters
+        ----------
+        payload : float
+            [kg].
+
+        Returns
+        -------
+        TwoLinkArm
+        """
         return TwoLinkArm(payload=payload, effort=self.effort)
 
 
@@ -58,7 +79,17 @@ VARIANTS = {"ideal": IDEAL, "realistic": REALISTIC}
 
 def variant_for(arm, variant: Variant) -> Variant:
     """``variant`` sized for ``arm``: the realistic encoders per joint (active joints as the seed's
-    phi, passive joints as its psi); ideal stays ideal."""
+    phi, passive joints as its psi); ideal stays ideal.
+
+    Parameters
+    ----------
+    arm : Arm
+    variant : Variant
+
+    Returns
+    -------
+    Variant
+    """
     counts = variant.sensors.counts_per_rev
     if counts is None or len(counts) == arm.n:
         return variant
@@ -108,7 +139,18 @@ def other(name: str) -> str:
 
 
 def seed_start(arm: TwoLinkArm, elbow: str = "down"):
-    """Joint positions of the seed's start posture x = 0.4 m, y = 0."""
+    """Joint positions of the seed's start posture x = 0.4 m, y = 0.
+
+    Parameters
+    ----------
+    arm : TwoLinkArm
+    elbow : {"down", "up"}
+
+    Returns
+    -------
+    (2,) ndarray
+        [rad].
+    """
     return inverse_kinematics(arm, START_XY, elbow=elbow)
 
 
@@ -142,6 +184,37 @@ def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam:
     ``payload`` [kg] and ``scale`` (masses, inertia and friction of the plant times this) make the
     simulated arm differ from the controller's model, Table 1. ``faults`` are injected into the
     run (:mod:`passivearm.sim.faults`).
+
+    Parameters
+    ----------
+    controlled : {"x", "y"}
+        The controlled coordinate (the other compensates).
+    target : float
+        Its set-point [m].
+    duration : float
+        Length of the run [s].
+    lam : float
+        Triple pole of the PID loop [1/s].
+    variant : Variant
+        Sensing and actuation assumptions (``IDEAL`` or ``REALISTIC``).
+    engine : {"native", "mujoco"}
+        The simulator.
+    elbow : {"down", "up"}
+        The start posture's branch.
+    seed : int
+        Seed of the sensor and actuator noise.
+    payload : float
+        Unmodelled tip mass of the plant [kg].
+    scale : float
+        Plant masses, inertia and friction times this.
+    faults : sequence of Fault
+        Injected into the run (:mod:`passivearm.sim.faults`).
+    progress : callable, optional
+        ``progress(done, total)`` in samples.
+
+    Returns
+    -------
+    ScenarioRun
     """
     compensating = other(controlled)
     target = _check_target(TwoLinkArm(), controlled, target)
@@ -162,7 +235,39 @@ def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam:
 def track_scenario(controlled: str, *, amplitude: float = 0.05, rise: float = 1.0, duration: float = 3.0,
                    lam: float = DEFAULT_LAMBDA, payload: float = 0.0, variant: Variant = IDEAL, engine: str = "native",
                    elbow: str = "down", seed: int = 0, faults=(), progress=None) -> ScenarioRun:
-    """The seed's Fig. 6: the controlled coordinate rises at constant velocity for ``rise`` seconds, then returns."""
+    """The seed's Fig. 6: the controlled coordinate rises at constant velocity for ``rise`` seconds, then returns.
+
+    Parameters
+    ----------
+    controlled : {"x", "y"}
+        The controlled coordinate.
+    amplitude : float
+        Height of the triangle [m].
+    rise : float
+        Time to its top [s].
+    duration : float
+        Length of the run [s].
+    lam : float
+        Triple pole of the PID loop [1/s].
+    variant : Variant
+        Sensing and actuation assumptions (``IDEAL`` or ``REALISTIC``).
+    engine : {"native", "mujoco"}
+        The simulator.
+    elbow : {"down", "up"}
+        The start posture's branch.
+    seed : int
+        Seed of the sensor and actuator noise.
+    payload : float
+        Unmodelled tip mass of the plant [kg].
+    faults : sequence of Fault
+        Injected into the run (:mod:`passivearm.sim.faults`).
+    progress : callable, optional
+        ``progress(done, total)`` in samples.
+
+    Returns
+    -------
+    ScenarioRun
+    """
     compensating = other(controlled)
     start = START_XY[0] if controlled == "x" else START_XY[1]
     _check_target(TwoLinkArm(), controlled, start + amplitude)
@@ -177,7 +282,31 @@ def ramp_scenario(*, speed: float = 0.1, accel_time: float = 0.3, track_time: fl
                   variant: Variant = IDEAL, engine: str = "native", elbow: str = "down", seed: int = 0) -> ScenarioRun:
     """The seed's Fig. 7: y rises at constant velocity; the initial acceleration is done with the
     passive joint braked (phi is ramped to the speed that gives the tip ``speed`` in y), then the
-    brake is released and y tracks the ramp through dynamic coupling."""
+    brake is released and y tracks the ramp through dynamic coupling.
+
+    Parameters
+    ----------
+    speed : float
+        Tip velocity in y [m/s].
+    accel_time : float
+        Length of the braked acceleration [s].
+    track_time : float
+        Length of the tracking after the release [s].
+    lam : float
+        Triple pole of the PID loop [1/s].
+    variant : Variant
+        Sensing and actuation assumptions (``IDEAL`` or ``REALISTIC``).
+    engine : {"native", "mujoco"}
+        The simulator.
+    elbow : {"down", "up"}
+        The start posture's branch.
+    seed : int
+        Seed of the sensor and actuator noise.
+
+    Returns
+    -------
+    ScenarioRun
+    """
     from ..control import BrakeLockedController
     from ..plan import Ramp, VelocityRamp
 

@@ -54,7 +54,24 @@ class Phase:
 
 
 def whole_steps(duration: float, dt: float, what: str = "duration") -> int:
-    """Number of samples in ``duration``, which must be a whole multiple of ``dt`` (to 1e-9 relative)."""
+    """Number of samples in ``duration``, which must be a whole multiple of ``dt`` (to 1e-9 relative).
+
+    Parameters
+    ----------
+    duration, dt : float
+        [s].
+    what : str
+        The quantity's name, for the message.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ConfigurationError
+        A negative or non-finite duration, or one that is not a whole multiple of dt.
+    """
     if not math.isfinite(duration) or duration < 0:
         raise ConfigurationError(f"{what} must be finite and non-negative [s], got {duration}")
     steps = round(duration / dt)

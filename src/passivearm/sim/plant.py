@@ -53,6 +53,21 @@ def impact_velocities(arm: Arm, q, qd, held) -> np.ndarray:
     """Velocities just after the joints ``held`` are stopped by their brakes (plastic impact).
 
     Conserves the generalized momentum ``(M qd)_F`` of the joints that stay free.
+
+    Parameters
+    ----------
+    arm : Arm
+    q : (n,) array_like
+        Joint positions [rad or m], in the order of ``joints``.
+    qd : (n,) array_like
+        Joint velocities [rad/s or m/s].
+    held : sequence of int
+        Indices of the joints stopped (and of those already held).
+
+    Returns
+    -------
+    (n,) ndarray
+        [rad/s or m/s]; zero at ``held``.
     """
     qd = np.array(qd, dtype=float)
     held = list(held)
@@ -109,7 +124,13 @@ class NativePlant(Plant):
         self._fast = self._scalar_arm and self.holding_torque == math.inf
 
     def set_holding_torques(self, holding: dict) -> None:
-        """Brakes that hold at most ``holding[position]`` [N m] from now on (a brake-slip fault)."""
+        """Brakes that hold at most ``holding[position]`` [N m] from now on (a brake-slip fault).
+
+        Parameters
+        ----------
+        holding : dict of int to float
+            Position of the brake among the passive joints -> holding torque [N m].
+        """
         if not holding:
             return
         for index, value in holding.items():
@@ -121,7 +142,18 @@ class NativePlant(Plant):
         return self.switch_brakes(PlantState(q, qd, (False,) * len(self._passive)), brakes)
 
     def switch_brakes(self, state: PlantState, brakes) -> PlantState:
-        """Apply a brake command (tuple of bool per passive joint) at a sample instant."""
+        """Apply a brake command at a sample instant (engaging a moving joint is a plastic impact).
+
+        Parameters
+        ----------
+        state : PlantState
+        brakes : sequence of bool
+            One per passive joint (True: engaged).
+
+        Returns
+        -------
+        PlantState
+        """
         brakes = tuple(bool(b) for b in brakes)
         newly = [j for j, on, was in zip(self._passive, brakes, state.locked) if on and not was]
         # The impulse acts on every engaged joint (the ones already held stay at zero velocity);
@@ -140,6 +172,21 @@ class NativePlant(Plant):
 
         The torques are clamped at the active joints' ``arm.limits.effort`` first (the motors
         cannot give more).
+
+        Parameters
+        ----------
+        state : PlantState
+            The state at the sample instant.
+        tau : (r,) array_like
+            Active torques [N m or N].
+        dt : float
+            Sample length [s].
+        brakes : sequence of bool
+            One per passive joint (True: engaged).
+
+        Returns
+        -------
+        PlantState
         """
         if self._clamped:
             tau = np.clip(np.asarray(tau, dtype=float), -self.effort, self.effort)
@@ -221,6 +268,17 @@ class MujocoPlant(Plant):
     An engaged brake activates the equality ``q_j = q_j(engage)`` (stiff solref), so the held
     joint is still up to MuJoCo's constraint softness; the impact of engaging a moving joint is
     resolved by MuJoCo's constraint solver rather than by the momentum formula.
+
+    Parameters
+    ----------
+    arm : Arm
+        The true arm (its MuJoCo model is built from it, one copy per plant).
+    substeps : int
+        MuJoCo steps per sample.
+    dt : float
+        Sample period [s].
+    passive_coulomb : float
+        Extra dry friction on every passive joint [N m].
     """
 
     engine = "mujoco"
@@ -252,6 +310,11 @@ class MujocoPlant(Plant):
 
         A slipping brake is MuJoCo's dry friction (``frictionloss``) at its holding torque in
         place of the joint equality.
+
+        Parameters
+        ----------
+        holding : dict of int to float
+            Position of the brake among the passive joints -> holding torque [N m].
         """
         for index, value in (holding or {}).items():
             self.holding[index] = float(value)
@@ -299,6 +362,26 @@ def make_plant(arm: Arm, *, engine: str = "native", dt: float = 0.002, substeps:
 
     The integration step is ``dt / substeps``; ``integration_step`` [s] may be given instead and
     must divide the sample period ``dt`` into a whole number of steps (to 1e-9 relative).
+
+    Parameters
+    ----------
+    arm : Arm
+        The true arm.
+    engine : {"native", "mujoco"}
+    dt : float
+        Sample period [s].
+    substeps : int, optional
+        Integration steps per sample (default 2 native, 4 MuJoCo).
+    integration_step : float, optional
+        The step [s] instead of ``substeps``.
+    passive_coulomb : float
+        Extra Coulomb friction on every passive joint [N m].
+    holding_torque : float
+        Brake holding torque [N m] (native engine; ``inf``: never slips).
+
+    Returns
+    -------
+    NativePlant or MujocoPlant
     """
     if integration_step is not None:
         if substeps is not None:

@@ -111,7 +111,12 @@ class SimulationResult:
         return names
 
     def table(self) -> np.ndarray:
-        """All columns as one (N, len(columns)) float array."""
+        """All columns as one float array.
+
+        Returns
+        -------
+        (N, len(columns)) ndarray
+        """
         parts = [self.t[:, None], self.q, self.qd, self.tau, self.brakes.astype(float)]
         parts += [v[:, None] for v in self.coordinates.values()] + [v[:, None] for v in self.reference.values()]
         parts.append(self.singularity[:, None])
@@ -120,7 +125,17 @@ class SimulationResult:
         return np.hstack(parts)
 
     def to_csv(self, path) -> pathlib.Path:
-        """Write the run as CSV (schema of DESIGN.md section 3) atomically: a temporary file, then a rename."""
+        """Write the run as CSV (schema of DESIGN.md section 3) atomically: a temporary file, then a rename.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+        """
         path = pathlib.Path(path)
         with atomic_path(path) as temporary:
             with open(temporary, "w", newline="") as stream:
@@ -162,7 +177,22 @@ class SimulationResult:
 
     # -- convenience -------------------------------------------------------------------------
     def coordinate(self, name: str) -> np.ndarray:
-        """Time series of an operational coordinate by name (``x``, ``y``, ``q:<joint>``)."""
+        """Time series of an operational coordinate by name (``x``, ``y``, ``q:<joint>``, ...).
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        (N,) ndarray
+            [m or rad].
+
+        Raises
+        ------
+        ConfigurationError
+            A name the run did not record.
+        """
         if name in self.coordinates:
             return self.coordinates[name]
         if name in self.orientation:
@@ -173,7 +203,19 @@ class SimulationResult:
                                  f"{list(self.coordinates) + list(self.orientation)} and q:<joint>")
 
     def plot(self, names=None, *, ax=None):
-        """Controlled coordinates (solid) against their references (dotted); see :func:`passivearm.viz.plot_response`."""
+        """Controlled coordinates (solid) against their references (dotted); see :func:`passivearm.viz.plot_response`.
+
+        Parameters
+        ----------
+        names : sequence of str, optional
+            Coordinates to draw (default the run's references).
+        ax : matplotlib.axes.Axes, optional
+            Where to draw (default a new figure).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
         from ..viz.plots import plot_response
 
         return plot_response(self, names, ax=ax)
@@ -181,6 +223,15 @@ class SimulationResult:
 
 def read_csv(path) -> dict[str, np.ndarray]:
     """Read a run's CSV back as columns by name.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+
+    Returns
+    -------
+    dict of str to (N,) ndarray
+        Columns by name.
 
     Raises
     ------

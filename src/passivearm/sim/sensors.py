@@ -49,6 +49,7 @@ class SensorModel:
 
     @property
     def ideal(self) -> bool:
+        """Whether the readings are the true state (no quantization, noise or filtering)."""
         return self.counts_per_rev is None and self.position_noise is None and self.velocity == "exact"
 
 
@@ -75,6 +76,7 @@ class ActuatorModel:
 
     @property
     def ideal(self) -> bool:
+        """Whether the model changes nothing (the command is the torque)."""
         return self.torque_limit is None and self.torque_noise == 0.0
 
 

@@ -38,7 +38,18 @@ def _finish(axes, result):
 def plot_response(result, names=None, *, ax=None):
     """The controlled coordinates (solid) and their references (dotted) against time.
 
-    Returns the matplotlib ``Axes``.
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    names : sequence of str, optional
+        Coordinates to draw (default the run's references).
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default a new figure).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(6.4, 3.6), constrained_layout=True)
@@ -58,7 +69,26 @@ def plot_response(result, names=None, *, ax=None):
 
 def step_figure(result, controlled: str, compensating: str, *, title: str, target: float | None = None,
                 overlay=None, overlay_label: str = ""):
-    """Three panels: controlled coordinate vs reference, compensating coordinate, torque."""
+    """Three panels: controlled coordinate vs reference, compensating coordinate, torque.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    controlled, compensating : str
+        The coordinates.
+    title : str
+        Figure title.
+    target : float, optional
+        The set-point, drawn [m].
+    overlay : SimulationResult, optional
+        A second run drawn thin (e.g. the exact-model response).
+    overlay_label : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.2), sharex=True, constrained_layout=True)
     ax = axes[0]
     ax.plot(result.t, result.coordinate(controlled), lw=1.6, label=f"{controlled} (response)")
@@ -87,7 +117,23 @@ def step_figure(result, controlled: str, compensating: str, *, title: str, targe
 
 
 def stick_diagram(arm, result, *, every: float = 0.1, ax=None, title: str = ""):
-    """The arm's links drawn every ``every`` seconds (the seed's Figs. 2 and 7), coloured by time."""
+    """The arm's links drawn every ``every`` seconds (the seed's Figs. 2 and 7), coloured by time.
+
+    Parameters
+    ----------
+    arm : Arm
+    result : SimulationResult
+        The run.
+    every : float
+        Time between drawings [s].
+    ax : matplotlib.axes.Axes, optional
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
     if ax is None:
         _, ax = plt.subplots(figsize=(5.5, 5.5), constrained_layout=True)
     step = max(1, int(round(every / result.dt)))
@@ -128,7 +174,20 @@ def arm_figure(arm, result, *, every: float = 0.1, title: str = ""):
 
     A planar motion (all joints and the tip within ``PLANAR_SPREAD`` of a plane x = c, y = c or
     z = c) is drawn in that plane; any other in 3D, with equal scales on the three axes.
-    Returns the figure.
+
+    Parameters
+    ----------
+    arm : Arm
+    result : SimulationResult
+        The run.
+    every : float
+        Time between drawings [s].
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     step = max(1, int(round(every / result.dt)))
     indices = list(range(0, len(result.t), step))
@@ -186,7 +245,19 @@ def run_figure(result, arm, *, title: str = "", guard: float | None = None):
     """Four panels of an n-joint run: joint angles [rad] (passive dashed), tip coordinates [m]
     with their references, torques against the effort limits [N m], and the singularity measure.
 
-    Returns the figure.
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    arm : Arm
+    title : str
+        Figure title.
+    guard : float, optional
+        The singularity guard, drawn on the measure panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     rotations = [name for name in ("rx", "ry", "rz") if name in result.reference]
     panels = 5 if rotations else 4
@@ -245,7 +316,14 @@ def run_figure(result, arm, *, title: str = "", guard: float | None = None):
 
 
 def save(fig, path) -> None:
-    """Write a figure atomically (temporary name, then rename) and close it."""
+    """Write a figure atomically (temporary name, then rename) and close it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or pathlib.Path
+        PNG (or any format matplotlib writes, by suffix).
+    """
     try:
         with atomic_path(path) as temporary:
             fig.savefig(temporary, dpi=110)
@@ -254,7 +332,20 @@ def save(fig, path) -> None:
 
 
 def ptp_figure(result, plan, *, title: str = "point-to-point positioning"):
-    """Joint angles against their goals with the three periods marked, and the brake state."""
+    """Joint angles against their goals with the three periods marked, and the brake state.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    plan : PTPPlan
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     many = len(result.joints) > 2
     fig, axes = plt.subplots(2, 1, figsize=(8.4 if many else 7.0, 5.6), sharex=True, constrained_layout=True,
                              gridspec_kw={"height_ratios": [3, 1]})
@@ -285,7 +376,21 @@ def ptp_figure(result, plan, *, title: str = "point-to-point positioning"):
 
 def repeatability_figure(errors, *, paper_std: float | None = None, paper_error: float | None = None,
                          title: str = "repeatability of the passive joint"):
-    """Histogram of the final passive joint errors of many runs [rad], with the seed's figures."""
+    """Histogram of the final passive joint errors of many runs [rad], with the seed's figures.
+
+    Parameters
+    ----------
+    errors : (N,) or (N, k) array_like
+        Final passive errors [rad].
+    paper_std, paper_error : float, optional
+        The seed's figures [rad], drawn for comparison.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     errors = np.asarray(errors, dtype=float).ravel()
     fig, ax = plt.subplots(figsize=(6.4, 3.8), constrained_layout=True)
     ax.hist(errors * 1e3, bins=min(30, max(5, errors.size // 4)), color="tab:blue", alpha=0.8,
@@ -309,7 +414,20 @@ def repeatability_figure(errors, *, paper_std: float | None = None, paper_error:
 
 def singularity_figure(smap, *, start=None, title: str = "dynamic singular points (seed Fig. 8)"):
     """|singularity measure| of y and x control over the workspace, singular curves in black;
-    the other coordinate's singular curves dashed, to show that they alternate."""
+    the other coordinate's singular curves dashed, to show that they alternate.
+
+    Parameters
+    ----------
+    smap : SingularityMap
+    start : (2,) sequence of float, optional
+        A start posture to mark [m].
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, axes = plt.subplots(1, 2, figsize=(11.0, 5.0), constrained_layout=True)
     X, Y = np.meshgrid(smap.x, smap.y)
     for ax, name in zip(axes, ("y", "x")):
@@ -336,7 +454,19 @@ def singularity_figure(smap, *, start=None, title: str = "dynamic singular point
 
 
 def operation_count_figure(table, *, title: str = "multiplications of the coupling law"):
-    """Multiplication counts against n: the seed's formula, the literal eq. (14), the direct form."""
+    """Multiplication counts against n: the seed's formula, the literal eq. (14), the direct form.
+
+    Parameters
+    ----------
+    table : sequence of dict
+        Rows with ``n``, ``seed_formula``, ``literal_eq14`` and ``direct_form`` (as ``metrics.json`` holds them).
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
     n = [row["n"] for row in table]
     ax.plot(n, [row["seed_formula"] for row in table], "o-", label="seed's formula for eq. (14)")
@@ -351,7 +481,18 @@ def operation_count_figure(table, *, title: str = "multiplications of the coupli
 
 
 def joint_singularity_figure(jmap, *, title: str = ""):
-    """|singularity measure| over two joints, singular curves (measure 0) in cyan."""
+    """|singularity measure| over two joints, singular curves (measure 0) in cyan.
+
+    Parameters
+    ----------
+    jmap : JointSingularityMap
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = plt.subplots(figsize=(6.4, 5.2), constrained_layout=True)
     A, B = np.meshgrid(*jmap.values)
     image = ax.pcolormesh(A, B, np.abs(jmap.measure), cmap="magma", shading="auto",
@@ -370,6 +511,18 @@ def animate(arm, result, path, *, fps: int = 15, title: str = "") -> None:
     """An animated GIF of the arm's motion (x-y plane), the passive joints red while braked.
 
     Written atomically; frames every 1/fps s of the run.
+
+    Parameters
+    ----------
+    arm : Arm
+    result : SimulationResult
+        The run.
+    path : str or pathlib.Path
+        The GIF to write.
+    fps : int
+        Frames per second.
+    title : str
+        Figure title.
     """
     from matplotlib.animation import FuncAnimation, PillowWriter
 
@@ -410,7 +563,18 @@ def animate(arm, result, path, *, fps: int = 15, title: str = "") -> None:
 
 
 def robustness_figure(rows, *, controlled: str):
-    """Final error and extra transient against the payload, one line per mass scale."""
+    """Final error and extra transient against the payload, one line per mass scale.
+
+    Parameters
+    ----------
+    rows : sequence of RobustnessRow
+    controlled : str
+        The step's coordinate (for the labels).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0), constrained_layout=True)
     for scale in sorted({r.scale for r in rows}):
         subset = sorted((r for r in rows if r.scale == scale), key=lambda r: r.payload)

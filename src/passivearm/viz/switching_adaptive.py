@@ -8,7 +8,19 @@ from .plots import plt
 
 
 def switching_figure(run, *, guard: float):
-    """y alone against the switching sequence: y, the singularity measure, the joints; switches dashed."""
+    """y alone against the switching sequence: y, the singularity measure, the joints; switches dashed.
+
+    Parameters
+    ----------
+    run : SwitchingRun
+        From :func:`passivearm.experiments.switching_scenario`.
+    guard : float
+        The switching threshold, drawn.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, axes = plt.subplots(3, 1, figsize=(7.4, 8.0), sharex=True, constrained_layout=True)
     t_a, t_s = run.alone.t, run.switching.t
     ax = axes[0]
@@ -45,7 +57,17 @@ def switching_figure(run, *, guard: float):
 
 
 def adaptive_figure(run):
-    """Payload estimate, controlled transient and compensating deviation, fixed against identified model."""
+    """Payload estimate, controlled transient and compensating deviation, fixed against identified model.
+
+    Parameters
+    ----------
+    run : AdaptiveRun
+        From :func:`passivearm.experiments.adaptive_scenario`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     c = run.controlled
     comp = "x" if c == "y" else "y"
     fig, axes = plt.subplots(3, 1, figsize=(7.4, 8.0), sharex=True, constrained_layout=True)
