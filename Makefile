@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test bench clean
+.PHONY: venv demo test docs bench clean
 
 venv: $(STAMP)
 
@@ -19,6 +19,10 @@ demo: venv
 test: venv
 	$(BIN)/ruff check src tests examples benchmarks
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+
+docs: venv
+	MPLBACKEND=Agg $(BIN)/sphinx-build -q -W --keep-going -b html docs/sphinx build/docs
+	@echo "wrote build/docs/index.html"
 
 bench: venv
 	$(BIN)/passivearm bench

@@ -8,6 +8,7 @@ from .coordinates import CoordinateSet, coordinate_names, coordinates
 from .coupling import (
     SINGULARITY_TOL,
     CoupledMotion,
+    CouplingLaw,
     compensating_accelerations,
     coupled_motion,
     coupling_torque,
@@ -33,6 +34,7 @@ __all__ = [
     "CoordinateError",
     "CoordinateSet",
     "CoupledMotion",
+    "CouplingLaw",
     "DynamicSingularityError",
     "ModelError",
     "PassiveArmError",
