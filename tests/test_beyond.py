@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from tolerances import END_OF_RUN, ROUND_OFF, SOLVE
 
 import passivearm as pa
 from passivearm.cli import main
@@ -53,7 +54,7 @@ def test_supervisor_switches_before_the_singular_point_and_back(seed):
             coords = pa.coordinates(arm, names)
             y, yd = pa.coordinates(arm, names).value(arm, plant_state.q), coords.velocity(arm, plant_state.q, plant_state.qd)
             p, v, _ = state.reference.at(t)
-            assert p[0] == pytest.approx(y[0], abs=1e-12) and v[0] == pytest.approx(yd[0], abs=1e-9)
+            assert p[0] == pytest.approx(y[0], abs=ROUND_OFF) and v[0] == pytest.approx(yd[0], abs=SOLVE)
             assert abs(before.measure) >= GUARD  # it switched well before the law would refuse
             states.append((t, state.active))
         plant_state = plant.advance(plant_state, tau, 0.002, (False,))
@@ -61,7 +62,7 @@ def test_supervisor_switches_before_the_singular_point_and_back(seed):
     assert switched_to[:2] == [1, 0]  # away from y, then back to y
     assert state.active == 0
     y_final = pa.coordinates(arm, ("y",)).value(arm, plant_state.q)[0]
-    assert y_final == pytest.approx(0.15, abs=1e-4)
+    assert y_final == pytest.approx(0.15, abs=END_OF_RUN)
 
 
 def test_integral_is_reset_at_each_switch(seed):
@@ -104,11 +105,11 @@ def test_payload_regressor_closed_form_equals_pinocchio(seed_urdf, rng):
     arm = pa.TwoLinkArm()
     for _ in range(10):
         q, qd, qdd = rng.normal(size=2), rng.normal(size=2), rng.normal(size=2)
-        np.testing.assert_allclose(payload_regressor(arm, q, qd, qdd), payload_regressor(seed_urdf, q, qd, qdd), atol=1e-12)
+        np.testing.assert_allclose(payload_regressor(arm, q, qd, qdd), payload_regressor(seed_urdf, q, qd, qdd), atol=ROUND_OFF)
         # And it is what a 0.7 kg payload adds to the torques of eq. (1).
         heavy = arm.with_payload(0.7)
         added = heavy.mass_matrix(q) @ qdd + heavy.bias(q, qd) - arm.mass_matrix(q) @ qdd - arm.bias(q, qd)
-        np.testing.assert_allclose(0.7 * payload_regressor(arm, q, qd, qdd), added, atol=1e-12)
+        np.testing.assert_allclose(0.7 * payload_regressor(arm, q, qd, qdd), added, atol=ROUND_OFF)
 
 
 def test_payload_regressor_on_a_urdf_arm_matches_with_payload(planar3, rng):
@@ -116,7 +117,7 @@ def test_payload_regressor_on_a_urdf_arm_matches_with_payload(planar3, rng):
         q, qd, qdd = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
         heavy = planar3.with_payload(0.4)
         added = heavy.mass_matrix(q) @ qdd + heavy.bias(q, qd) - planar3.mass_matrix(q) @ qdd - planar3.bias(q, qd)
-        np.testing.assert_allclose(0.4 * payload_regressor(planar3, q, qd, qdd), added, atol=1e-10)
+        np.testing.assert_allclose(0.4 * payload_regressor(planar3, q, qd, qdd), added, atol=SOLVE)
 
 
 @pytest.mark.parametrize("rows", ["passive", "all"])

@@ -3,6 +3,7 @@
 
 import numpy as np
 import pytest
+from tolerances import ROUND_TRIP
 
 import passivearm as pa
 from passivearm.control import (
@@ -112,7 +113,7 @@ def test_closed_form_kernels_equal_the_generic_path_on_pinocchio(seed_urdf, rng)
             a = rng.uniform(-1, 1)
             tau, qdd0, qdd1, measure = kernels.direct_form(coords.rows[0], *q, *qd, a, 1e-12 * 0.6)
             reference = pa.coupled_motion(seed_urdf, q, qd, [a], names, tol=0.0)
-            np.testing.assert_allclose([tau, qdd0, qdd1], [*reference.tau, *reference.qdd], rtol=1e-8, atol=KERNEL_TOL)
+            np.testing.assert_allclose([tau, qdd0, qdd1], [*reference.tau, *reference.qdd], rtol=ROUND_TRIP, atol=KERNEL_TOL)
             assert measure == pytest.approx(reference.measure, abs=KERNEL_TOL)
             if names[0] in ("x", "y"):
                 grid = kernels.singularity_measures(np.array([q[0]]), np.array([q[1]]), names[0])[0]

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
+from tolerances import EXACT, NEAR_SINGULAR, NEAR_SINGULAR_REL, ROUND_OFF, ROUND_TRIP, SOLVE
 
 import passivearm as pa
 from passivearm.models.chain import serial_chain_urdf as chain
@@ -41,7 +42,7 @@ def test_two_link_torques_give_the_requested_acceleration_in_mujoco(seed_arm, na
         data.ctrl[:] = full_torque(seed_arm, tau)  # the passive joint's motor gets exactly zero
         mujoco.mj_forward(model, data)
         got = controlled_acceleration(seed_arm, q, qd, data.qacc.copy(), names)
-        np.testing.assert_allclose(got, acc, rtol=1e-7, atol=1e-7)
+        np.testing.assert_allclose(got, acc, rtol=ROUND_TRIP, atol=ROUND_TRIP)
         checked += 1
     assert checked >= 15
 
@@ -58,7 +59,7 @@ def test_urdf_torques_give_the_requested_accelerations_through_aba(planar3, spat
             except pa.DynamicSingularityError:
                 continue
             qdd = pin.aba(model, data, q, qd, full_torque(arm, tau) - arm.friction * qd)
-            np.testing.assert_allclose(controlled_acceleration(arm, q, qd, qdd, names), acc, rtol=1e-6, atol=1e-6)
+            np.testing.assert_allclose(controlled_acceleration(arm, q, qd, qdd, names), acc, rtol=NEAR_SINGULAR, atol=NEAR_SINGULAR)
             checked += 1
         assert checked >= 20
 
@@ -78,7 +79,7 @@ def test_direct_form_equals_literal_eq14(seed_arm, planar3, rng):
                 continue
             np.testing.assert_allclose(
                 pa.coupling_torque(arm, q, qd, acc, controlled=controlled),
-                pa.eq14_torque(arm, q, qd, acc, controlled, compensating), rtol=1e-8, atol=1e-9)
+                pa.eq14_torque(arm, q, qd, acc, controlled, compensating), rtol=ROUND_TRIP, atol=SOLVE)
             checked += 1
         assert checked >= 10, (controlled, compensating)
 
@@ -89,7 +90,7 @@ def test_joint_space_law_is_eq6(seed_arm, rng):
         q, qd, psidd = rng.uniform(-3, 3, 2), rng.normal(size=2), rng.normal()
         M, b = seed_arm.mass_matrix(q), seed_arm.bias(q, qd)
         expected = (M[0, 1] - M[0, 0] / M[1, 0] * M[1, 1]) * psidd + b[0] - M[0, 0] / M[1, 0] * b[1]
-        assert pa.coupling_torque(seed_arm, q, qd, [psidd], controlled=("q:psi",))[0] == pytest.approx(expected, rel=1e-10)
+        assert pa.coupling_torque(seed_arm, q, qd, [psidd], controlled=("q:psi",))[0] == pytest.approx(expected, rel=SOLVE)
 
 
 def test_two_link_fast_path_equals_the_generic_path(seed_urdf, rng):
@@ -104,9 +105,9 @@ def test_two_link_fast_path_equals_the_generic_path(seed_urdf, rng):
             except pa.DynamicSingularityError:
                 continue
             slow = pa.coupled_motion(seed_urdf, q, qd, acc, names)
-            np.testing.assert_allclose(fast.tau, slow.tau, rtol=1e-9, atol=1e-10)
-            np.testing.assert_allclose(fast.qdd, slow.qdd, rtol=1e-9, atol=1e-10)
-            assert fast.measure == pytest.approx(slow.measure, abs=1e-10)
+            np.testing.assert_allclose(fast.tau, slow.tau, rtol=SOLVE, atol=SOLVE)
+            np.testing.assert_allclose(fast.qdd, slow.qdd, rtol=SOLVE, atol=SOLVE)
+            assert fast.measure == pytest.approx(slow.measure, abs=SOLVE)
             checked += 1
         assert checked >= 15, names
 
@@ -124,7 +125,7 @@ def test_compensating_accelerations_are_eq13(seed_arm, rng):
         Jdqd = seed_arm.tip_jdot_qd(q, qd)[:2]
         xdd = (-M2 @ H[:, 1] * ydd + M2 @ H @ Jdqd - b2) / (M2 @ H[:, 0])
         got = pa.compensating_accelerations(seed_arm, q, qd, [ydd], ("y",), ("x",))
-        assert got[0] == pytest.approx(xdd, rel=1e-8)
+        assert got[0] == pytest.approx(xdd, rel=ROUND_TRIP)
         checked += 1
     assert checked >= 10
 
@@ -170,7 +171,7 @@ def test_singularity_measure_is_scale_free(rng):
     for _ in range(10):
         q = rng.uniform(-3, 3, 2)
         for names in (("x",), ("y",)):
-            assert pa.dynamic_singularity(big, q, names) == pytest.approx(pa.dynamic_singularity(base, q, names), abs=1e-12)
+            assert pa.dynamic_singularity(big, q, names) == pytest.approx(pa.dynamic_singularity(base, q, names), abs=ROUND_OFF)
             assert -1.0 <= pa.dynamic_singularity(base, q, names) <= 1.0
 
 
@@ -190,7 +191,7 @@ def test_property_two_link_passive_row_is_zero_and_acceleration_is_met(arm, phi,
     assume(abs(pa.dynamic_singularity(arm, q, (name,))) > 1e-3)
     tau = pa.coupling_torque(arm, q, qd, [acc], controlled=(name,))
     qdd = arm.forward_dynamics(q, qd, [tau[0], 0.0])
-    assert controlled_acceleration(arm, q, qd, qdd, (name,))[0] == pytest.approx(acc, rel=1e-6, abs=1e-6)
+    assert controlled_acceleration(arm, q, qd, qdd, (name,))[0] == pytest.approx(acc, rel=NEAR_SINGULAR, abs=NEAR_SINGULAR)
 
 
 @st.composite
@@ -220,8 +221,8 @@ def test_property_random_urdf_arms(tmp_path, spec, seed):
         assert abs(exc.measure) < 1e-4
         return
     qdd = arm.forward_dynamics(q, qd, full_torque(arm, motion.tau))  # Pinocchio ABA
-    np.testing.assert_allclose(qdd, motion.qdd, rtol=1e-5, atol=1e-6)
-    np.testing.assert_allclose(controlled_acceleration(arm, q, qd, qdd, names), acc, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(qdd, motion.qdd, rtol=NEAR_SINGULAR_REL, atol=NEAR_SINGULAR)
+    np.testing.assert_allclose(controlled_acceleration(arm, q, qd, qdd, names), acc, rtol=NEAR_SINGULAR_REL, atol=NEAR_SINGULAR)
 
 
 def test_urdf_example_controlled_in_cartesian_coordinates(planar3):
@@ -230,7 +231,7 @@ def test_urdf_example_controlled_in_cartesian_coordinates(planar3):
     tau = pa.coupling_torque(planar3, q, qd, [0.5, -1.0], controlled=("x", "z"))
     assert tau.shape == (2,)
     qdd = planar3.forward_dynamics(q, qd, full_torque(planar3, tau))
-    np.testing.assert_allclose(controlled_acceleration(planar3, q, qd, qdd, ("x", "z")), [0.5, -1.0], atol=1e-9)
+    np.testing.assert_allclose(controlled_acceleration(planar3, q, qd, qdd, ("x", "z")), [0.5, -1.0], atol=SOLVE)
 
 
 @pytest.mark.parametrize("args, error, match", [
@@ -283,11 +284,11 @@ def test_property_compiled_kernel_equals_numpy_path(tmp_path, spec, seed):
             results.append(exc.measure)
     if isinstance(results[0], float) or isinstance(results[1], float):
         measures = [r if isinstance(r, float) else r.measure for r in results]
-        assert measures[0] == pytest.approx(measures[1], abs=1e-9)
+        assert measures[0] == pytest.approx(measures[1], abs=SOLVE)
         return
-    np.testing.assert_allclose(results[0].tau, results[1].tau, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(results[0].qdd, results[1].qdd, rtol=1e-9, atol=1e-9)
-    assert results[0].measure == pytest.approx(results[1].measure, rel=1e-9, abs=1e-15)
+    np.testing.assert_allclose(results[0].tau, results[1].tau, rtol=SOLVE, atol=SOLVE)
+    np.testing.assert_allclose(results[0].qdd, results[1].qdd, rtol=SOLVE, atol=SOLVE)
+    assert results[0].measure == pytest.approx(results[1].measure, rel=SOLVE, abs=EXACT)
 
 
 def test_numpy_path_passes_the_physics_checks(planar3, spatial6, rng):
@@ -305,7 +306,7 @@ def test_numpy_path_passes_the_physics_checks(planar3, spatial6, rng):
                 continue
             qdd = pin.aba(arm.pinocchio_model, arm.pinocchio_model.createData(), q, qd,
                           full_torque(arm, tau) - arm.friction * qd)
-            np.testing.assert_allclose(controlled_acceleration(arm, q, qd, qdd, names), acc, rtol=1e-8, atol=1e-8)
+            np.testing.assert_allclose(controlled_acceleration(arm, q, qd, qdd, names), acc, rtol=ROUND_TRIP, atol=ROUND_TRIP)
             checked += 1
     assert checked >= 30
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from tolerances import ENERGY_DIFFERENCE, EXACT, FINITE_DIFFERENCE, ROUND_OFF, ROUND_TRIP, SOLVE
 
 import passivearm as pa
 from passivearm.models.mujoco_model import mujoco_model, mujoco_terms
@@ -18,10 +19,10 @@ def test_eq17_reference_values(seed_arm):
     # Seed eq. (17) with Table 1 at psi = 0: M11 = m1L^2/3 + 4m2L^2/3 + m2L^2 + JM = 0.51,
     # M12 = m2L^2/3 + m2L^2/2 = 0.075, M22 = m2L^2/3 = 0.03 [kg m^2].
     M = seed_arm.mass_matrix([0.7, 0.0])
-    np.testing.assert_allclose(M, [[0.51, 0.075], [0.075, 0.03]], atol=1e-15)
+    np.testing.assert_allclose(M, [[0.51, 0.075], [0.075, 0.03]], atol=EXACT)
     # At psi = pi/2 the cos terms vanish and b = (-m2L^2 dphi dpsi - m2L^2 dpsi^2/2 + D1 dphi, m2L^2 dphi^2/2).
     b = seed_arm.bias([0.0, math.pi / 2], [2.0, 3.0])
-    np.testing.assert_allclose(b, [-0.09 * 6 - 0.045 * 9 + 2.2 * 2, 0.045 * 4], atol=1e-14)
+    np.testing.assert_allclose(b, [-0.09 * 6 - 0.045 * 9 + 2.2 * 2, 0.045 * 4], atol=EXACT)
 
 
 def test_eq18_eq19_tip_and_jacobian(seed_arm, rng):
@@ -42,7 +43,7 @@ def test_jdot_qd_is_the_derivative_of_the_tip_velocity(seed_arm, spatial6, rng):
         h = 1e-6
         # Along q(t) = q + qd t (zero qdd), d/dt (J qd) = Jdot qd.
         numeric = (arm.tip_jacobian(q + h * qd) @ qd - arm.tip_jacobian(q - h * qd) @ qd) / (2 * h)
-        np.testing.assert_allclose(arm.tip_jdot_qd(q, qd), numeric, rtol=1e-6, atol=1e-7)
+        np.testing.assert_allclose(arm.tip_jdot_qd(q, qd), numeric, rtol=FINITE_DIFFERENCE, atol=ROUND_TRIP)
 
 
 @pytest.mark.parametrize("payload", [0.0, 0.5])
@@ -54,15 +55,15 @@ def test_closed_form_equals_pinocchio_equals_mujoco(seed_urdf, payload, rng):
     for _ in range(25):
         q, qd = rng.uniform(-np.pi, np.pi, 2), rng.normal(scale=2.0, size=2)
         M, b = closed.mass_matrix(q), closed.bias(q, qd)
-        np.testing.assert_allclose(pin_arm.mass_matrix(q), M, atol=1e-12)
-        np.testing.assert_allclose(pin_arm.bias(q, qd), b, atol=1e-12)
-        np.testing.assert_allclose(pin_arm.tip_position(q), closed.tip_position(q), atol=1e-12)
-        np.testing.assert_allclose(pin_arm.tip_jacobian(q), closed.tip_jacobian(q), atol=1e-12)
-        np.testing.assert_allclose(pin_arm.tip_jdot_qd(q, qd), closed.tip_jdot_qd(q, qd), atol=1e-12)
+        np.testing.assert_allclose(pin_arm.mass_matrix(q), M, atol=ROUND_OFF)
+        np.testing.assert_allclose(pin_arm.bias(q, qd), b, atol=ROUND_OFF)
+        np.testing.assert_allclose(pin_arm.tip_position(q), closed.tip_position(q), atol=ROUND_OFF)
+        np.testing.assert_allclose(pin_arm.tip_jacobian(q), closed.tip_jacobian(q), atol=ROUND_OFF)
+        np.testing.assert_allclose(pin_arm.tip_jdot_qd(q, qd), closed.tip_jdot_qd(q, qd), atol=ROUND_OFF)
         M_mj, b_mj = mujoco_terms(mj, data, q, qd)
         # MuJoCo's model carries 1e-12 kg m^2 of axial/payload inertia to stay positive definite.
-        np.testing.assert_allclose(M_mj, M, atol=1e-9)
-        np.testing.assert_allclose(b_mj, b, atol=1e-12)
+        np.testing.assert_allclose(M_mj, M, atol=SOLVE)
+        np.testing.assert_allclose(b_mj, b, atol=ROUND_OFF)
 
 
 @pytest.mark.parametrize("payload", [0.0, 0.4])
@@ -76,8 +77,8 @@ def test_urdf_arm_equals_mujoco_loading_the_same_file(fixture, payload, request,
     for _ in range(10):
         q, qd = rng.uniform(-2, 2, arm.n), rng.normal(size=arm.n)
         M_mj, b_mj = mujoco_terms(mj, data, q, qd)
-        np.testing.assert_allclose(arm.mass_matrix(q), M_mj, atol=1e-10)
-        np.testing.assert_allclose(arm.bias(q, qd), b_mj, atol=1e-10)
+        np.testing.assert_allclose(arm.mass_matrix(q), M_mj, atol=SOLVE)
+        np.testing.assert_allclose(arm.bias(q, qd), b_mj, atol=SOLVE)
 
 
 def test_payload_is_a_point_mass_at_the_tip(seed_arm, rng):
@@ -86,7 +87,7 @@ def test_payload_is_a_point_mass_at_the_tip(seed_arm, rng):
     for _ in range(10):
         q = rng.uniform(-np.pi, np.pi, 2)
         J = seed_arm.tip_jacobian(q)
-        np.testing.assert_allclose(heavy.mass_matrix(q) - seed_arm.mass_matrix(q), 0.5 * J.T @ J, atol=1e-14)
+        np.testing.assert_allclose(heavy.mass_matrix(q) - seed_arm.mass_matrix(q), 0.5 * J.T @ J, atol=EXACT)
 
 
 def test_power_balance_of_forward_dynamics(planar3, seed_arm, rng):
@@ -101,7 +102,7 @@ def test_power_balance_of_forward_dynamics(planar3, seed_arm, rng):
             return arm.kinetic_energy(qt, qdt) + arm.potential_energy(qt)
 
         dE = (energy(h) - energy(-h)) / (2 * h)
-        assert dE == pytest.approx(qd @ u - qd @ (gamma * qd), rel=1e-5, abs=1e-7)
+        assert dE == pytest.approx(qd @ u - qd @ (gamma * qd), rel=ENERGY_DIFFERENCE, abs=ROUND_TRIP)
 
 
 def test_held_joints_do_not_accelerate(seed_arm, spatial6, rng):
@@ -115,7 +116,7 @@ def test_held_joints_do_not_accelerate(seed_arm, spatial6, rng):
         free = [i for i in range(arm.n) if i not in held]
         # The free rows of eq. (1) hold with the held accelerations zero.
         residual = (arm.mass_matrix(q) @ qdd + arm.bias(q, qd) - u)[free]
-        np.testing.assert_allclose(residual, 0.0, atol=1e-10)
+        np.testing.assert_allclose(residual, 0.0, atol=SOLVE)
 
 
 @settings(max_examples=60, deadline=None)
@@ -171,8 +172,8 @@ def test_continuous_joints_become_single_angle_joints(examples_dir):
     arm = pa.load_urdf(examples_dir / "underactuated3.urdf", passive=["p2", "p3"], tip="tool", allow_underactuated=True)
     assert arm.n == 3 and arm.passive == (1, 2) and arm.active == (0,)
     # The tip of a 0.3/0.25/0.2 m chain stretched along x.
-    np.testing.assert_allclose(arm.tip_position([0.0, 0.0, 0.0]), [0.75, 0.0, 0.0], atol=1e-12)
-    np.testing.assert_allclose(arm.tip_position([0.0, 0.0, 4 * np.pi]), [0.75, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(arm.tip_position([0.0, 0.0, 0.0]), [0.75, 0.0, 0.0], atol=ROUND_OFF)
+    np.testing.assert_allclose(arm.tip_position([0.0, 0.0, 4 * np.pi]), [0.75, 0.0, 0.0], atol=ROUND_OFF)
 
 
 def test_prismatic_joints_are_supported(tmp_path):
@@ -186,4 +187,4 @@ def test_prismatic_joints_are_supported(tmp_path):
     arm = pa.load_urdf(path, passive=["slide"], tip="l2", gravity=(0, 0, 0))
     # Rotating at w with the slider at d: the slider feels the centrifugal force m2 d w^2 (b = -m2 d w^2).
     b = arm.bias([0.0, 0.4], [3.0, 0.0])
-    assert b[1] == pytest.approx(-1.0 * 0.4 * 9.0, rel=1e-12)
+    assert b[1] == pytest.approx(-1.0 * 0.4 * 9.0, rel=ROUND_OFF)

@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from tolerances import EXACT, FINITE_DIFFERENCE, ROUND_OFF, ROUND_TRIP, SETTLED, SOLVE
 
 import passivearm as pa
 from passivearm.control import OperationalController, triple_pole_gains
@@ -67,8 +68,8 @@ def test_requested_angular_accelerations_under_pinocchio_forward_dynamics_and_mu
         mujoco.mj_rnePostConstraint(model, data)
         res = np.zeros(6)
         mujoco.mj_objectAcceleration(model, data, mujoco.mjtObj.mjOBJ_SITE, site, res, 0)
-        np.testing.assert_allclose(res[:2], acc[3:], rtol=1e-7, atol=1e-7)  # angular x, y
-        np.testing.assert_allclose(res[3:] - [0.0, 0.0, 9.81], acc[:3], rtol=1e-7, atol=1e-7)
+        np.testing.assert_allclose(res[:2], acc[3:], rtol=ROUND_TRIP, atol=ROUND_TRIP)  # angular x, y
+        np.testing.assert_allclose(res[3:] - [0.0, 0.0, 9.81], acc[:3], rtol=ROUND_TRIP, atol=ROUND_TRIP)
         checked += 1
     assert checked >= 40
 
@@ -89,7 +90,7 @@ def test_rz_of_the_seed_arm_is_its_absolute_angle_and_matches_the_closed_form(se
         qdd2 = a - qdd1
         expected = M[0, 0] * qdd1 + M[0, 1] * qdd2 + b[0]
         got = pa.coupling_torque(seed_arm, q, qd, [a], controlled=("rz",))[0]
-        assert got == pytest.approx(expected, rel=1e-10, abs=1e-10)
+        assert got == pytest.approx(expected, rel=SOLVE, abs=SOLVE)
         checked += 1
     assert checked >= 15
     # The same on the seed arm's URDF, through Pinocchio's angular rows.
@@ -97,7 +98,7 @@ def test_rz_of_the_seed_arm_is_its_absolute_angle_and_matches_the_closed_form(se
                             friction={"phi": 2.2}, armature={"phi": 0.24}, gravity=(0, 0, -9.81))
     q, qd = np.array([0.4, 1.1]), np.array([0.3, -0.7])
     np.testing.assert_allclose(pa.coupling_torque(urdf_arm, q, qd, [0.8], controlled=("rz",)),
-                               pa.coupling_torque(seed_arm, q, qd, [0.8], controlled=("rz",)), rtol=1e-9)
+                               pa.coupling_torque(seed_arm, q, qd, [0.8], controlled=("rz",)), rtol=SOLVE)
 
 
 def _seed_urdf():
@@ -190,10 +191,10 @@ def test_the_tool_axis_stays_vertical_while_the_tip_moves_on_both_engines(robots
         axis = np.array([arm.tip_rotation(q)[:, 2] for q in result.q])
         tilt = np.arctan2(np.hypot(axis[:, 0], axis[:, 1]), -axis[:, 2])
         assert tilt[result.t >= 1.5].max() < TOOL_AXIS_TOL
-        np.testing.assert_allclose(result.coordinates["y"][-1], goal[1], atol=1e-5)
+        np.testing.assert_allclose(result.coordinates["y"][-1], goal[1], atol=SETTLED)
         assert np.ptp(result.q[:, 5]) > 0.1  # the passive wrist turned, free
         runs[engine] = result
-    np.testing.assert_allclose(runs["mujoco"].q, runs["native"].q, atol=1e-6)
+    np.testing.assert_allclose(runs["mujoco"].q, runs["native"].q, atol=FINITE_DIFFERENCE)
 
 
 def test_planar_arm_controls_x_y_and_its_absolute_angle(examples_dir):
@@ -203,8 +204,8 @@ def test_planar_arm_controls_x_y_and_its_absolute_angle(examples_dir):
     move = move_scenario(arm, ("x", "y", "rz"), (0.55, 0.45, 0.6), start=q0, duration=2.0, hold=0.5)
     assert move.result.stopped is None
     final = move.result.q[-1]
-    assert final.sum() == pytest.approx(0.6, abs=1e-5)
-    np.testing.assert_allclose(arm.tip_position(final)[:2], [0.55, 0.45], atol=1e-5)
+    assert final.sum() == pytest.approx(0.6, abs=SETTLED)
+    np.testing.assert_allclose(arm.tip_position(final)[:2], [0.55, 0.45], atol=SETTLED)
 
 
 def test_results_with_orientation_round_trip_through_csv(tmp_path, examples_dir):
@@ -223,14 +224,14 @@ def test_results_with_orientation_round_trip_through_csv(tmp_path, examples_dir)
 def test_rotation_references_interpolate_on_so3_with_consistent_rates():
     R0, R1 = rotation_from_rpy(0.1, -0.4, 0.3), rotation_from_rpy(1.2, 0.5, -0.9)
     ref = RotationQuintic(R0, R1, 2.0, t0=0.5)
-    np.testing.assert_allclose(ref.rotation_at(0.0)[0], R0, atol=1e-14)
-    np.testing.assert_allclose(ref.rotation_at(3.0)[0], R1, atol=1e-12)
+    np.testing.assert_allclose(ref.rotation_at(0.0)[0], R0, atol=EXACT)
+    np.testing.assert_allclose(ref.rotation_at(3.0)[0], R1, atol=ROUND_OFF)
     h = 1e-6
     for t in (0.8, 1.5, 2.2):
         R, w, dw = ref.rotation_at(t)
         numeric = log3(ref.rotation_at(t + h)[0] @ ref.rotation_at(t - h)[0].T) / (2 * h)  # omega, base frame
-        np.testing.assert_allclose(w, numeric, atol=1e-7)
-        np.testing.assert_allclose(dw, (ref.rotation_at(t + h)[1] - ref.rotation_at(t - h)[1]) / (2 * h), atol=1e-6)
+        np.testing.assert_allclose(w, numeric, atol=ROUND_TRIP)
+        np.testing.assert_allclose(dw, (ref.rotation_at(t + h)[1] - ref.rotation_at(t - h)[1]) / (2 * h), atol=FINITE_DIFFERENCE)
     mixed = TaskReference(("x", "ry", "q:j"), scalar=Quintic([0.0, 1.0], [1.0, 2.0], 1.0), rotation=ref)
     values, rates, _ = mixed.at(1.5)
     assert values[0] == Quintic([0.0, 1.0], [1.0, 2.0], 1.0).at(1.5)[0][0]

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from tolerances import PTP_TIP
 
 import passivearm as pa
 from passivearm.cli import main
@@ -55,7 +56,7 @@ def test_tip_goal_through_inverse_kinematics():
     plan = make_ptp_plan(goal_xy=(0.3, 0.3))
     run = run_plan(plan)
     tip = pa.TwoLinkArm().tip_position(run.result.q[-1])
-    np.testing.assert_allclose(tip[:2], [0.3, 0.3], atol=1e-6)
+    np.testing.assert_allclose(tip[:2], [0.3, 0.3], atol=PTP_TIP)
 
 
 def test_a_goal_behind_a_dynamic_singular_point_is_refused():

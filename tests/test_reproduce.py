@@ -5,6 +5,7 @@ import shutil
 import subprocess
 
 import pytest
+from tolerances import ROUND_OFF
 
 from passivearm.analysis import eq14_multiplications, literal_eq14_multiplications, singularity_map
 from passivearm.cli import main
@@ -142,7 +143,7 @@ def test_joint_singularity_map_of_a_urdf_arm(planar3, tmp_path, capsys):
     jmap = joint_singularity_map(planar3, ("x", "z"), ("shoulder", "elbow"), base=[0.0, 0.0, 0.0], resolution=21)
     assert jmap.measure.shape == (21, 21)
     q = np.array([jmap.values[0][4], jmap.values[1][7], 0.0])
-    assert jmap.measure[7, 4] == pytest.approx(pa.dynamic_singularity(planar3, q, ("x", "z")), abs=1e-12)
+    assert jmap.measure[7, 4] == pytest.approx(pa.dynamic_singularity(planar3, q, ("x", "z")), abs=ROUND_OFF)
     # Elbow and wrist straight: the x and z rows of J are dependent, the law cannot serve, the measure is 0.
     straight = np.argmin(np.abs(jmap.values[1]))
     assert np.max(np.abs(jmap.measure[straight])) < 1e-9

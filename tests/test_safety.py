@@ -3,6 +3,7 @@ out of a run ends with the brakes engaged and the motors off."""
 
 import numpy as np
 import pytest
+from tolerances import ROUND_OFF
 
 import passivearm as pa
 from passivearm.control import OperationalController, triple_pole_gains
@@ -18,8 +19,8 @@ def test_the_loop_over_the_simulated_arm_is_the_simulation():
     record = run_loop(io, plan.arm, plan.phases())
     reference = run_plan(plan).result
     assert record.stopped is None and record.timing["overruns"] == 0
-    np.testing.assert_allclose(record.q, reference.q[: len(record.q)], atol=1e-12)
-    np.testing.assert_allclose(record.tau, reference.tau[: len(record.tau)], atol=1e-12)
+    np.testing.assert_allclose(record.q, reference.q[: len(record.q)], atol=ROUND_OFF)
+    np.testing.assert_allclose(record.tau, reference.tau[: len(record.tau)], atol=ROUND_OFF)
     assert io.brakes == (True,) and io.tau == [0.0]  # ended braked, motors off, as every run does
 
 

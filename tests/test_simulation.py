@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
+from tolerances import END_OF_RUN, INTEGRATOR, ROUND_OFF, ROUND_TRIP, SOLVE, TRIPLE_ROOT
 
 import passivearm as pa
 from passivearm.control import (
@@ -36,12 +37,12 @@ def test_triple_pole_gains_place_a_triple_root():
     # Seed section 5.2: Kv = 3 lam, Kp = 3 lam^2, Ki = lam^3 <=> (s + lam)^3.
     g = triple_pole_gains(10.0)
     assert (g.Kv, g.Kp, g.Ki) == (30.0, 300.0, 1000.0)
-    np.testing.assert_allclose(np.sort_complex(g.poles), [-10, -10, -10], atol=1e-3)
+    np.testing.assert_allclose(np.sort_complex(g.poles), [-10, -10, -10], atol=TRIPLE_ROOT)
 
 
 def test_pole_placement_recovers_its_poles():
     poles = [-4.0, -6.0 + 3.0j, -6.0 - 3.0j]
-    np.testing.assert_allclose(np.sort_complex(pole_placement_gains(poles).poles), np.sort_complex(poles), atol=1e-9)
+    np.testing.assert_allclose(np.sort_complex(pole_placement_gains(poles).poles), np.sort_complex(poles), atol=SOLVE)
     with pytest.raises(ValueError, match="left half-plane"):
         pole_placement_gains([-1.0, -2.0, 0.5])
     with pytest.raises(ValueError, match="conjugate"):
@@ -104,7 +105,7 @@ def test_brake_locking_keeps_the_passive_joint_exactly_still(seed_arm):
         result = simulate(plant, [Phase(1.5, controller, (True,), "braked")], q0)
         assert np.all(result.q[:, 1] == q0[1])  # bit for bit
         assert np.all(result.qd[:, 1] == 0.0)
-        assert result.q[-1, 0] == pytest.approx(q0[0] + 0.8, abs=1e-4)
+        assert result.q[-1, 0] == pytest.approx(q0[0] + 0.8, abs=END_OF_RUN)
 
 
 def test_brake_locking_on_a_urdf_arm(spatial6):
@@ -126,7 +127,7 @@ def test_engaging_a_moving_joint_conserves_the_free_joints_momentum(seed_arm, sp
             free = list(arm.active)
             M = arm.mass_matrix(q)
             assert np.all(after[held] == 0.0)
-            np.testing.assert_allclose((M @ after)[free], (M @ qd)[free], rtol=1e-10, atol=1e-12)
+            np.testing.assert_allclose((M @ after)[free], (M @ qd)[free], rtol=SOLVE, atol=ROUND_OFF)
             # A plastic impact loses kinetic energy.
             assert after @ M @ after <= qd @ M @ qd + 1e-12
     plant = make_plant(seed_arm)
@@ -164,7 +165,7 @@ def test_zero_order_hold_is_exact(seed_arm, rng):
             return np.concatenate([x[2:], seed_arm.forward_dynamics(x[:2], x[2:], [tau[0], 0.0])])
 
         exact = solve_ivp(f, (0, DT), np.concatenate([q, qd]), rtol=1e-12, atol=1e-14).y[:, -1]
-        np.testing.assert_allclose(np.concatenate([state.q, state.qd]), exact, atol=1e-11)
+        np.testing.assert_allclose(np.concatenate([state.q, state.qd]), exact, atol=INTEGRATOR)
     # In a run the torque changes only at sample instants: the CSV row holds it over [t, t + dt).
     run = step_scenario("y", 0.05, duration=0.2)
     assert run.result.tau.shape == (101, 1) and np.all(np.diff(run.result.t) == pytest.approx(DT))
@@ -199,7 +200,7 @@ def test_native_and_mujoco_agree_on_the_same_torque_sequence(arm_name, planar3):
 def test_mujoco_engine_runs_the_seed_step():
     native = step_scenario("y", 0.05, duration=1.0)
     mj = step_scenario("y", 0.05, duration=1.0, engine="mujoco")
-    np.testing.assert_allclose(mj.result.coordinate("y"), native.result.coordinate("y"), atol=1e-7)
+    np.testing.assert_allclose(mj.result.coordinate("y"), native.result.coordinate("y"), atol=ROUND_TRIP)
 
 
 def test_recorded_csv_reproduces_the_run_when_its_torques_are_replayed(tmp_path):
@@ -213,8 +214,8 @@ def test_recorded_csv_reproduces_the_run_when_its_torques_are_replayed(tmp_path)
     plant = make_plant(pa.TwoLinkArm(payload=0.5, effort=math.inf))  # the ideal run's unlimited motor
     replay = simulate(plant, [Phase(1.0, TorqueSequence(columns["tau_phi"][:, None], dt=DT), (False,))],
                       [columns["q_phi"][0], columns["q_psi"][0]])
-    np.testing.assert_allclose(replay.q[:, 0], columns["q_phi"], atol=1e-12)
-    np.testing.assert_allclose(replay.q[:, 1], columns["q_psi"], atol=1e-12)
+    np.testing.assert_allclose(replay.q[:, 0], columns["q_phi"], atol=ROUND_OFF)
+    np.testing.assert_allclose(replay.q[:, 1], columns["q_psi"], atol=ROUND_OFF)
 
 
 def test_csv_is_written_atomically(tmp_path):
@@ -245,7 +246,7 @@ def test_realistic_sensing_is_quantized_and_seeded():
     sensing = Sensing(sensors, ActuatorModel(), 2, DT, seed=0)
     q_m, _ = sensing.measure(np.array([0.1234567, -0.7654321]), np.zeros(2))
     np.testing.assert_allclose(np.round(q_m / (2 * np.pi / np.array([1000.0, 500.0]))),
-                               q_m / (2 * np.pi / np.array([1000.0, 500.0])), atol=1e-9)
+                               q_m / (2 * np.pi / np.array([1000.0, 500.0])), atol=SOLVE)
     # Realistic runs still converge, to encoder-limited accuracy (~0.2 mm per passive count).
     run = step_scenario("y", 0.05, duration=3.0, variant=REALISTIC)
     assert run.metrics.final_error < 2e-4

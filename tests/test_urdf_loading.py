@@ -7,6 +7,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from tolerances import EXACT
 
 import passivearm as pa
 from passivearm.models.chain import serial_chain_urdf
@@ -67,7 +68,7 @@ def test_a_name_shared_by_a_link_and_a_joint_means_the_link(tmp_path):
     arm = pa.load_urdf(write(tmp_path, text), passive=["j2"], tip="j3")
     reference = pa.load_urdf(write(tmp_path, serial_chain_urdf("arm", THREE), "ref.urdf"), passive=["j2"], tip="tool")
     q = np.array([0.1, 0.5, -0.4])
-    np.testing.assert_allclose(arm.tip_position(q), reference.tip_position(q), atol=1e-15)  # the link, not joint j3
+    np.testing.assert_allclose(arm.tip_position(q), reference.tip_position(q), atol=EXACT)  # the link, not joint j3
 
 
 def test_continuous_joints_and_unstated_limits_are_unbounded(tmp_path):
