@@ -21,7 +21,7 @@ test: venv
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
 
 docs: venv
-	MPLBACKEND=Agg $(BIN)/sphinx-build -q -W --keep-going -b html docs/sphinx build/docs
+	MPLBACKEND=Agg $(BIN)/sphinx-build -E -q -W --keep-going -b html docs/sphinx build/docs
 	@echo "wrote build/docs/index.html"
 
 bench: venv

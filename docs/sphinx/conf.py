@@ -20,8 +20,9 @@ def _absolute_values(app, what, name, obj, options, lines):
     """Docstrings write magnitudes as ``|x|`` (plain text, as ``help()`` shows them); to
     reStructuredText a pair of bars is a substitution, so they are escaped here."""
     for i, line in enumerate(lines):
-        if "|" in line and "``" not in line:
-            lines[i] = line.replace("|", r"\|")
+        if "|" in line:
+            parts = line.split("``")  # literal spans (odd parts) keep their bars
+            lines[i] = "``".join(part if k % 2 else part.replace("|", r"\|") for k, part in enumerate(parts))
 
 
 def setup(app):

@@ -532,6 +532,68 @@ def _move(args) -> int:
     return _stopped(result)
 
 
+def _vary(text: str):
+    from .experiments.sweep import parse_vary
+
+    try:
+        return parse_vary(text, grid=True)
+    except PassiveArmError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _sweep(args) -> int:
+    from .experiments.sweep import PRIMARY, SweepSpec, sweep, write_figure
+
+    vary = dict(args.vary)
+    if len(vary) != len(args.vary):
+        raise ConfigurationError("--vary names a parameter twice")
+    if args.scenario != "ptp" and args.goal is not None:
+        raise ConfigurationError("--goal goes with the ptp scenario")
+    settings = {"controlled": args.controlled, "realistic": args.realistic, "duration": args.duration,
+                "engine": args.engine, "lam": args.lam, "payload": args.payload}
+    if args.target is not None:
+        settings["target"] = args.target
+    if args.amplitude is not None:
+        settings["amplitude"] = args.amplitude
+    if args.goal is not None:
+        settings["goal"] = list(args.goal)
+    if args.scenario == "ptp" and args.lam is None:
+        settings["lam"] = 12.0
+    settings = {k: v for k, v in settings.items() if v is not None}
+    spec = SweepSpec(args.scenario, vary, runs=args.runs, seed=args.seed, grid=args.grid, settings=settings)
+    out = _out_dir(args.out)
+    executor = "serial" if args.serial else ("dask" if args.workers or args.scheduler else "processes")
+    print(f"{args.scenario} sweep: {spec.total} runs over {', '.join(spec.vary) or 'noise seeds only'} "
+          f"({'grid' if spec.grid else 'random'}, seed {spec.seed}); "
+          f"{'Dask at ' + args.scheduler if args.scheduler else executor}")
+    bar = _Bar("sweep")
+    start = time.perf_counter()
+    try:
+        table = sweep(spec, out, engine=executor, workers=args.workers, scheduler=args.scheduler,
+                      chunk_size=args.chunk_size, resume=args.resume, progress=bar, table_format=args.format)
+    except KeyboardInterrupt:
+        bar.close()
+        kept = len(list((out / "chunks").glob("chunk-*.parquet")))
+        print(f"passivearm: interrupted; {kept} finished chunks kept in {out / 'chunks'}; "
+              f"the same command with --resume continues", file=sys.stderr)
+        return 130
+    finally:
+        bar.close()
+    elapsed = time.perf_counter() - start
+    metric, scale, unit = PRIMARY[args.scenario]
+    finished = table[(table["stopped"] == "") & np.isfinite(table[metric])]
+    print(f"  {len(table)} runs in {elapsed:.1f} s ({elapsed / max(1, len(table)) * 1e3:.1f} ms a run), "
+          f"{len(table) - len(finished)} stopped early")
+    if len(finished):
+        p10, median, p90 = np.percentile(finished[metric].to_numpy() * scale, [10, 50, 90])
+        print(f"  {metric}: median {median:.4g} {unit}, 10 % {p10:.4g}, 90 % {p90:.4g} {unit}")
+    for reason, count in table.loc[table["stopped"] != "", "stop_kind"].value_counts().items():
+        print(f"  stopped ({reason}): {count} runs")
+    write_figure(table, spec, out / "sweep.png")
+    print(f"wrote {out / f'sweep.{args.format}'} and {out / 'sweep.png'}")
+    return 0
+
+
 def _fault(text: str):
     from .sim.faults import parse_fault
 
@@ -654,6 +716,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--realistic", action="store_true", help="the realistic sensors and actuators")
     p.add_argument("--out", default="results/robustness", help="output folder")
     p.set_defaults(run=_robustness)
+
+    p = commands.add_parser("sweep", help="a scenario over many runs: random or grid parameters, one row of metrics each")
+    p.add_argument("scenario", choices=("step", "track", "ptp"), help="the seed arm's scenario")
+    p.add_argument("--vary", action="append", type=_vary, default=[], metavar="NAME=LOW:HIGH",
+                   help="a parameter drawn uniformly from LOW to HIGH (with --grid: V1,V2,... or LOW:HIGH:STEPS); "
+                        "payload [kg], mass-scale, passive-friction [N m], lam [1/s], target [m], amplitude [m]")
+    p.add_argument("--runs", type=_whole(1, 10**7), default=100, help="random runs (default 100)")
+    p.add_argument("--grid", action="store_true", help="every combination of the --vary values, once")
+    p.add_argument("--seed", type=_seed, default=0, help="the sweep's seed: run i is seeded by (seed, i)")
+    p.add_argument("--controlled", choices=("x", "y"), default="y", help="step/track: the controlled coordinate")
+    p.add_argument("--target", type=_finite, default=None, help="step target [m] (default 0.05 for y, 0.45 for x)")
+    p.add_argument("--amplitude", type=_finite, default=None, help="track: triangle height [m] (default 0.05)")
+    p.add_argument("--goal", nargs=2, type=_finite, metavar=("PHI", "PSI"), help="ptp: joint goal [rad]")
+    p.add_argument("--duration", type=_positive, default=None, help="step/track: run length [s] (default 3)")
+    p.add_argument("--lam", type=_positive, default=None, help="triple pole [1/s] (default 10; ptp 12)")
+    p.add_argument("--payload", type=_nonnegative, default=None, help="unmodelled tip payload [kg] when not varied")
+    p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
+    p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
+    runner = p.add_mutually_exclusive_group()
+    runner.add_argument("--workers", type=_whole(1, 4096), default=None,
+                        help="start a Dask LocalCluster of N worker processes (default: a local process pool)")
+    runner.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster: its scheduler's address")
+    runner.add_argument("--serial", action="store_true", help="run in this process (no pool)")
+    p.add_argument("--chunk-size", type=_whole(1, 10**6), default=None, help="runs per task and per chunk file")
+    p.add_argument("--resume", action="store_true", help="continue the interrupted sweep in --out")
+    p.add_argument("--format", choices=("parquet", "csv"), default="parquet", help="table format (default parquet)")
+    p.add_argument("--out", default="results/sweep", help="output folder (default results/sweep)")
+    p.set_defaults(run=_sweep)
 
     p = commands.add_parser("bench", help="speed ratios measured in one process (coupling law, loop, PTP study)")
     # No choices= here: argparse 3.11 checks an empty list against them and refuses it.

@@ -17,9 +17,10 @@ from .scenarios import (
     track_scenario,
     variant_for,
 )
+from .sweep import PARAMETERS, SweepSpec, sweep
 
 __all__ = [
     "MoveRun", "PTP_GOAL", "PTPRun", "RobustnessRow", "move_scenario", "robustness_sweep", "write_robustness_csv", "make_arm_ptp_plan", "make_ptp_plan", "ptp_repeatability", "run_plan",
     "DEFAULT_LAMBDA", "IDEAL", "REALISTIC", "START_XY", "VARIANTS", "ScenarioRun", "Variant", "ramp_scenario", "seed_start", "variant_for",
-    "step_scenario", "track_scenario",
+    "step_scenario", "track_scenario", "PARAMETERS", "SweepSpec", "sweep",
 ]

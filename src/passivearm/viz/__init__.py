@@ -17,11 +17,12 @@ from .plots import (
     singularity_figure,
     step_figure,
     stick_diagram,
+    sweep_figure,
 )
 from .switching_adaptive import adaptive_figure, switching_figure
 
 __all__ = [
     "adaptive_figure", "animate", "arm_figure", "joint_singularity_figure", "operation_count_figure", "plot_response",
     "ptp_figure", "repeatability_figure", "robustness_figure", "run_figure", "save", "singularity_figure", "step_figure", "stick_diagram",
-    "switching_figure",
+    "sweep_figure", "switching_figure",
 ]

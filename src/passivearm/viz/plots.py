@@ -591,3 +591,78 @@ def robustness_figure(rows, *, controlled: str):
         ax.legend(fontsize=8)
     fig.suptitle(f"step of {controlled} on plants that differ from the controller's model (Table 1)")
     return fig
+
+
+def sweep_figure(table, metric: str, *, parameters=(), scale: float = 1.0, unit: str = "", title: str = "",
+                 labels=None):
+    """A sweep at a glance: the distribution of one metric, and the metric over the varied parameters.
+
+    Left: histogram of the runs that finished, with the median and the 10th and 90th percentiles.
+    Right: the metric over the first two varied parameters (a scatter coloured by the metric), or
+    against the one varied parameter; runs that stopped early are red crosses.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        One row per run, with ``metric``, ``stopped`` and the columns of ``parameters``.
+    metric : str
+        The column shown.
+    parameters : sequence of str
+        The varied parameters (at most the first two are drawn).
+    scale : float
+        Factor from the column's SI unit to the unit shown (1e3 for mm).
+    unit : str
+        The unit shown, e.g. ``"mm"``.
+    title : str
+        Figure title.
+    labels : dict of str to str, optional
+        Axis labels of the parameters, with their units (default the names).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    labels = dict(labels or {})
+    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.2), constrained_layout=True)
+    finished = table[(table["stopped"] == "") & np.isfinite(table[metric])]
+    failed = table[table["stopped"] != ""]
+    values = finished[metric].to_numpy() * scale
+    label = f"{metric.replace('_', ' ')} [{unit}]" if unit else metric.replace("_", " ")
+    ax = axes[0]
+    if values.size:
+        ax.hist(values, bins=min(40, max(5, values.size // 5)), color="tab:blue", alpha=0.8,
+                label=f"{values.size} runs finished")
+        p10, median, p90 = np.percentile(values, [10, 50, 90])
+        ax.axvline(median, color="k", label=f"median {median:.3g} {unit}")
+        ax.axvline(p10, color="k", ls="--", lw=0.8, label=f"10 % / 90 %: {p10:.3g} / {p90:.3g} {unit}")
+        ax.axvline(p90, color="k", ls="--", lw=0.8)
+    ax.set_xlabel(label)
+    ax.set_ylabel("runs")
+    ax.set_title(f"{len(table)} runs, {len(failed)} stopped early", fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    ax = axes[1]
+    names = list(parameters)[:2]
+    if len(names) == 2:
+        points = ax.scatter(finished[names[0]], finished[names[1]], c=values, cmap="viridis", s=14)
+        fig.colorbar(points, ax=ax, label=label)
+        if len(failed):
+            ax.plot(failed[names[0]], failed[names[1]], "rx", label="stopped early")
+        ax.set_xlabel(labels.get(names[0], names[0]))
+        ax.set_ylabel(labels.get(names[1], names[1]))
+    elif len(names) == 1:
+        ax.plot(finished[names[0]], values, ".", color="tab:blue", label="finished")
+        if len(failed):
+            ax.plot(failed[names[0]], np.zeros(len(failed)), "rx", label="stopped early (drawn at 0)")
+        ax.set_xlabel(labels.get(names[0], names[0]))
+        ax.set_ylabel(label)
+    else:
+        ax.plot(finished["run"], values, ".", color="tab:blue", label="finished")
+        ax.set_xlabel("run")
+        ax.set_ylabel(label)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    return fig

@@ -1,0 +1,471 @@
+"""Monte-Carlo and grid sweeps of a scenario: one row of metrics per run, on one core or a cluster.
+
+A sweep is a scenario of the seed's arm (``"step"``, ``"track"`` or ``"ptp"``) with fixed settings
+and parameters that vary from run to run, drawn uniformly from ranges (``runs`` random draws) or
+taken on a grid. Run ``i`` draws its parameters and its sensor-noise seed from
+``numpy.random.SeedSequence([seed, i])`` alone, so its row is the same whatever the engine, the
+number of workers and the chunking. A run that fails (a dynamic singular point, a limit, a fault,
+divergence) is a row with its reason, never the end of the sweep.
+
+Rows are computed in chunks; each finished chunk is written at once (atomically, Parquet) under
+``DIR/chunks/``, so an interrupted sweep keeps what was done and ``resume=True`` continues it
+without redoing a finished chunk. The table ``DIR/sweep.parquet`` (or ``.csv``) is written when
+every chunk is in.
+
+Engines: ``"serial"`` (this process), ``"processes"`` (a local process pool, the default) and
+``"dask"`` (``dask.distributed``: ``scheduler=ADDRESS`` connects to a running cluster, otherwise a
+``LocalCluster`` of ``workers`` processes on the loopback address is started for the sweep).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import dataclasses
+import itertools
+import json
+import math
+import os
+import pathlib
+
+import numpy as np
+
+from .._atomic import atomic_path
+from ..errors import ConfigurationError, PassiveArmError
+
+#: Parameters a sweep may vary, per scenario, with their unit and meaning.
+PARAMETERS = {
+    "payload": ("kg", "unmodelled point mass at the tip of the plant"),
+    "mass-scale": ("1", "plant masses, inertia and friction times this (step)"),
+    "passive-friction": ("N m", "unmodelled Coulomb friction of the passive joint"),
+    "lam": ("1/s", "triple pole of the PID loops"),
+    "target": ("m", "step set-point of the controlled coordinate (step)"),
+    "amplitude": ("m", "height of the triangle (track)"),
+}
+SCENARIOS = ("step", "track", "ptp")
+_VALID = {"step": {"payload", "mass-scale", "passive-friction", "lam", "target"},
+          "track": {"payload", "passive-friction", "lam", "amplitude"},
+          "ptp": {"payload", "passive-friction", "lam"}}
+#: The columns every row has, after the varied parameters.
+COMMON_COLUMNS = ("run", "noise_seed", "stopped", "stop_kind", "max_abs_torque", "min_abs_singularity")
+METRIC_COLUMNS = {
+    "step": ("final_error", "settling_time", "overshoot"),
+    "track": ("rms_error", "max_error"),
+    "ptp": ("passive_error", "active_error", "brakes_on"),
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSpec:
+    """What a sweep runs: a scenario, its fixed settings and the parameters that vary.
+
+    Parameters
+    ----------
+    scenario : {"step", "track", "ptp"}
+        The seed arm's scenario.
+    vary : dict of str to (float, float) or sequence of float
+        Per parameter of :data:`PARAMETERS`: a range ``(low, high)`` drawn uniformly (random
+        sweeps), or the list of values of a grid axis.
+    runs : int
+        Number of runs of a random sweep (a grid sweep runs every combination).
+    seed : int
+        The sweep's seed; run ``i`` is seeded by ``SeedSequence([seed, i])``.
+    grid : bool
+        True: ``vary`` holds grid axes and every combination runs once.
+    settings : dict
+        Fixed settings of the scenario: ``controlled`` (``"x"`` or ``"y"``), ``target`` [m],
+        ``amplitude`` [m], ``duration`` [s], ``realistic`` (bool), ``engine``, ``lam`` [1/s],
+        ``payload`` [kg], ``goal`` (ptp: ``(phi, psi)`` [rad]).
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown scenario or parameter, an empty or reversed range, or a bad count.
+    """
+
+    scenario: str
+    vary: dict
+    runs: int = 100
+    seed: int = 0
+    grid: bool = False
+    settings: dict = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.scenario not in SCENARIOS:
+            raise ConfigurationError(f"unknown sweep scenario {self.scenario!r}; valid ones are {list(SCENARIOS)}")
+        vary = {}
+        for name, value in dict(self.vary).items():
+            if name not in _VALID[self.scenario]:
+                raise ConfigurationError(f"a {self.scenario} sweep cannot vary {name!r}; it can vary "
+                                         f"{sorted(_VALID[self.scenario])}")
+            values = tuple(float(v) for v in value)
+            if not values or not all(math.isfinite(v) for v in values):
+                raise ConfigurationError(f"{name}: values must be finite numbers, got {value!r}")
+            if not self.grid and (len(values) != 2 or values[1] < values[0]):
+                raise ConfigurationError(f"{name}: a random sweep takes a range LOW:HIGH with LOW <= HIGH, got {value!r}")
+            if name in ("payload", "passive-friction") and min(values) < 0:
+                raise ConfigurationError(f"{name} must be non-negative, got {value!r}")
+            if name in ("mass-scale", "lam") and min(values) <= 0:
+                raise ConfigurationError(f"{name} must be positive, got {value!r}")
+            vary[name] = values
+        object.__setattr__(self, "vary", vary)
+        if isinstance(self.runs, bool) or int(self.runs) != self.runs or self.runs < 1:
+            raise ConfigurationError(f"runs must be a positive whole number, got {self.runs!r}")
+        if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0:
+            raise ConfigurationError(f"seed must be a non-negative whole number, got {self.seed!r}")
+        object.__setattr__(self, "settings", dict(self.settings))
+
+    @property
+    def total(self) -> int:
+        """Number of runs: ``runs``, or the size of the grid."""
+        if self.grid:
+            return math.prod(len(v) for v in self.vary.values())
+        return int(self.runs)
+
+    @property
+    def columns(self) -> tuple:
+        """The table's columns: the varied parameters, then :data:`COMMON_COLUMNS` and the metrics."""
+        return tuple(self.vary) + COMMON_COLUMNS + METRIC_COLUMNS[self.scenario]
+
+    def parameters(self, index: int) -> tuple[dict, int]:
+        """The parameters and the noise seed of run ``index``.
+
+        Parameters
+        ----------
+        index : int
+            0 to ``total - 1``.
+
+        Returns
+        -------
+        params : dict of str to float
+        noise_seed : int
+        """
+        rng = np.random.default_rng(np.random.SeedSequence([int(self.seed), int(index)]))
+        noise_seed = int(rng.integers(2**31))
+        if self.grid:
+            combo = next(itertools.islice(itertools.product(*self.vary.values()), index, None))
+            return dict(zip(self.vary, combo)), noise_seed
+        return {name: float(rng.uniform(lo, hi)) for name, (lo, hi) in self.vary.items()}, noise_seed
+
+    def as_json(self) -> dict:
+        """The spec as JSON-able data (what ``resume`` compares).
+
+        Returns
+        -------
+        dict
+        """
+        return {"scenario": self.scenario, "vary": {k: list(v) for k, v in self.vary.items()}, "runs": self.runs,
+                "seed": self.seed, "grid": self.grid, "settings": self.settings}
+
+
+def run_one(spec: SweepSpec, index: int) -> dict:
+    """Run ``index`` of the sweep and its row of metrics (never raises for what happens in the run).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    index : int
+
+    Returns
+    -------
+    dict
+        One value per column of ``spec.columns`` (SI units; NaN where a metric does not exist).
+    """
+    from .ptp import run_plan
+    from .scenarios import VARIANTS, step_scenario, track_scenario
+
+    params, noise_seed = spec.parameters(index)
+    settings = spec.settings
+    variant = VARIANTS["realistic" if settings.get("realistic") else "ideal"]
+    if "passive-friction" in params:
+        variant = dataclasses.replace(variant, passive_coulomb=params["passive-friction"])
+    lam = params.get("lam", settings.get("lam", 10.0))
+    payload = params.get("payload", settings.get("payload", 0.0))
+    row = {**params, "run": index, "noise_seed": noise_seed, "stopped": "", "stop_kind": ""}
+    row.update({name: math.nan for name in COMMON_COLUMNS[4:] + METRIC_COLUMNS[spec.scenario]})
+    try:
+        if spec.scenario == "ptp":
+            plan = _ptp_plan(tuple(settings.get("goal") or ()) or None, variant.name, float(settings.get("lam", 12.0)))
+            run = run_plan(plan, variant=variant, payload=payload, engine=settings.get("engine", "native"),
+                           seed=noise_seed)
+            result = run.result
+            row.update(passive_error=run.passive_error, active_error=run.active_error, brakes_on=float(run.brakes_on))
+        else:
+            common = dict(duration=float(settings.get("duration", 3.0)), lam=lam, payload=payload,
+                          scale=params.get("mass-scale", 1.0), variant=variant, engine=settings.get("engine", "native"),
+                          seed=noise_seed)
+            controlled = settings.get("controlled", "y")
+            if spec.scenario == "step":
+                target = params.get("target", settings.get("target"))
+                if target is None:
+                    target = 0.05 if controlled == "y" else 0.45
+                run = step_scenario(controlled, float(target), **common)
+            else:
+                common.pop("scale")
+                run = track_scenario(controlled, amplitude=params.get("amplitude", settings.get("amplitude", 0.05)),
+                                     **common)
+            result = run.result
+            if run.metrics is not None:  # a run that stopped early has no step or tracking figures
+                row.update({k: v for k, v in run.metrics.as_dict().items() if k in METRIC_COLUMNS[spec.scenario]})
+        seen = np.abs(result.singularity[np.isfinite(result.singularity)])
+        row["min_abs_singularity"] = float(seen.min()) if seen.size else math.nan
+        row["max_abs_torque"] = float(np.max(np.abs(result.tau))) if result.tau.size else math.nan
+        row["stopped"] = result.stopped or ""
+        row["stop_kind"] = result.stop_kind or ""
+    except PassiveArmError as exc:  # refused before it ran (a plan that cannot be made, say): a row
+        row["stopped"] = str(exc)
+        row["stop_kind"] = "refused"
+    return {name: (math.nan if row.get(name) is None else row.get(name)) for name in spec.columns}
+
+
+_PLANS: dict = {}
+
+
+def _ptp_plan(goal, variant_name: str, lam: float):
+    """One plan per goal and variant in each worker (planning pre-simulates every period)."""
+    from .ptp import make_ptp_plan
+    from .scenarios import VARIANTS
+
+    key = (goal, variant_name, lam)
+    if key not in _PLANS:
+        _PLANS[key] = make_ptp_plan(goal, variant=VARIANTS[variant_name], lam=lam)
+    return _PLANS[key]
+
+
+def run_chunk(spec: SweepSpec, indices) -> list[dict]:
+    """The rows of runs ``indices`` (one task of the sweep).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    indices : sequence of int
+
+    Returns
+    -------
+    list of dict
+    """
+    return [run_one(spec, i) for i in indices]
+
+
+def _chunks(total: int, size: int) -> list[range]:
+    return [range(start, min(total, start + size)) for start in range(0, total, size)]
+
+
+def _chunk_path(out: pathlib.Path, number: int) -> pathlib.Path:
+    return out / "chunks" / f"chunk-{number:06d}.parquet"
+
+
+def _write_chunk(out: pathlib.Path, number: int, rows: list[dict], columns) -> None:
+    import pandas as pd
+
+    path = _chunk_path(out, number)
+    with atomic_path(path) as tmp:
+        pd.DataFrame(rows, columns=list(columns)).to_parquet(tmp, index=False)
+
+
+def sweep(spec: SweepSpec, out=None, *, engine: str = "processes", workers: int | None = None,
+          scheduler: str | None = None, chunk_size: int | None = None, resume: bool = False, progress=None,
+          table_format: str = "parquet"):
+    """Run a sweep and collect its table.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        What to run.
+    out : str or pathlib.Path, optional
+        Folder for the chunks, ``sweep.json`` and the table; without it nothing is written (and
+        nothing can be resumed).
+    engine : {"serial", "processes", "dask"}
+        Where the runs go (results are identical on every engine).
+    workers : int, optional
+        Processes of the pool or of the ``LocalCluster`` (default: the CPUs).
+    scheduler : str, optional
+        Address of a running Dask scheduler (``engine="dask"``; then ``workers`` is not used).
+    chunk_size : int, optional
+        Runs per task and per chunk file (default: about four tasks per worker, 5 to 200 runs).
+    resume : bool
+        Continue the sweep in ``out``: finished chunks are read, not run again.
+    progress : callable, optional
+        ``progress(done, total)`` in runs, as chunks complete.
+    table_format : {"parquet", "csv"}
+        Format of ``out/sweep.<format>``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run, ordered by run index, with the columns of ``spec.columns``.
+
+    Raises
+    ------
+    ConfigurationError
+        A bad engine, a resume without ``out`` or of a different sweep, a folder that holds another sweep.
+    """
+    import pandas as pd
+
+    if engine not in ("serial", "processes", "dask"):
+        raise ConfigurationError(f"unknown engine {engine!r}; valid ones are 'serial', 'processes', 'dask'")
+    if table_format not in ("parquet", "csv"):
+        raise ConfigurationError(f"table_format must be 'parquet' or 'csv', got {table_format!r}")
+    if workers is not None and (isinstance(workers, bool) or int(workers) != workers or workers < 1):
+        raise ConfigurationError(f"workers must be a positive whole number, got {workers!r}")
+    if resume and out is None:
+        raise ConfigurationError("resume needs the folder of the interrupted sweep (out)")
+    total = spec.total
+    workers = int(workers or os.cpu_count() or 1)
+    if chunk_size is None:
+        chunk_size = max(5, min(200, math.ceil(total / (4 * workers))))
+    chunks = _chunks(total, int(chunk_size))
+    done: dict[int, list[dict]] = {}
+    if out is not None:
+        out = pathlib.Path(out)
+        _prepare(out, spec, chunk_size, resume)
+        for number in range(len(chunks)):
+            path = _chunk_path(out, number)
+            if path.exists():
+                done[number] = pd.read_parquet(path).to_dict("records")
+    todo = [number for number in range(len(chunks)) if number not in done]
+    finished = sum(len(chunks[n]) for n in done)
+    if progress:
+        progress(finished, total)
+
+    def collect(number, rows):
+        nonlocal finished
+        if out is not None:
+            _write_chunk(out, number, rows, spec.columns)
+        done[number] = rows
+        finished += len(rows)
+        if progress:
+            progress(finished, total)
+
+    if engine == "serial" or not todo:
+        for number in todo:
+            collect(number, run_chunk(spec, chunks[number]))
+    elif engine == "processes":
+        _run_pool(spec, chunks, todo, workers, collect)
+    else:
+        _run_dask(spec, chunks, todo, workers, scheduler, collect)
+    rows = [row for number in sorted(done) for row in done[number]]
+    table = pd.DataFrame(rows, columns=list(spec.columns)).sort_values("run", kind="stable").reset_index(drop=True)
+    if out is not None:
+        path = out / f"sweep.{table_format}"
+        with atomic_path(path) as tmp:
+            table.to_parquet(tmp, index=False) if table_format == "parquet" else table.to_csv(tmp, index=False)
+    return table
+
+
+def _prepare(out: pathlib.Path, spec: SweepSpec, chunk_size: int, resume: bool) -> None:
+    """Write (or, resuming, check) ``out/sweep.json``: a folder holds one sweep."""
+    record = {"spec": spec.as_json(), "chunk_size": int(chunk_size)}
+    path = out / "sweep.json"
+    (out / "chunks").mkdir(parents=True, exist_ok=True)
+    if path.exists():
+        saved = json.loads(path.read_text())
+        if saved != json.loads(json.dumps(record)):
+            raise ConfigurationError(f"{out} holds another sweep (its sweep.json differs); use another folder, "
+                                     "or the same options to resume")
+        if not resume and any((out / "chunks").iterdir()):
+            raise ConfigurationError(f"{out} holds a started sweep; add --resume to continue it, or use another folder")
+        return
+    if resume:
+        raise ConfigurationError(f"nothing to resume in {out} (no sweep.json)")
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(record, indent=1))
+
+
+def _run_pool(spec, chunks, todo, workers, collect) -> None:
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn" if os.name != "posix" else "forkserver")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=context) as pool:
+        futures = {pool.submit(run_chunk, spec, chunks[number]): number for number in todo}
+        try:
+            for future in concurrent.futures.as_completed(futures):
+                collect(futures[future], future.result())
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
+
+
+def _run_dask(spec, chunks, todo, workers, scheduler, collect) -> None:
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=min(workers, len(todo)), threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None)
+    client = Client(scheduler or cluster)
+    try:
+        futures = {client.submit(run_chunk, spec, chunks[number], pure=False): number for number in todo}
+        for future in as_completed(list(futures)):
+            collect(futures[future], future.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def parse_vary(text: str, *, grid: bool = False) -> tuple[str, tuple]:
+    """``NAME=LOW:HIGH`` (a random range) or ``NAME=V1,V2,...`` (grid values), as the CLI takes it.
+
+    Parameters
+    ----------
+    text : str
+    grid : bool
+        Whether a ``LOW:HIGH:STEPS`` grid axis is allowed (``STEPS`` values from LOW to HIGH).
+
+    Returns
+    -------
+    name : str
+    values : tuple of float
+
+    Raises
+    ------
+    ConfigurationError
+        Text that is neither form, or an unknown name.
+    """
+    name, sep, value = text.partition("=")
+    if not sep or name not in PARAMETERS:
+        raise ConfigurationError(f"--vary takes NAME=LOW:HIGH or NAME=V1,V2,...; NAME one of {list(PARAMETERS)}, "
+                                 f"got {text!r}")
+    try:
+        if ":" in value:
+            parts = [float(v) for v in value.split(":")]
+            if len(parts) == 3 and grid:
+                steps = int(parts[2])
+                if steps != parts[2] or steps < 1:
+                    raise ValueError
+                return name, tuple(np.linspace(parts[0], parts[1], steps).tolist())
+            if len(parts) != 2:
+                raise ValueError
+            return name, tuple(parts)
+        return name, tuple(float(v) for v in value.split(","))
+    except ValueError:
+        raise ConfigurationError(f"--vary {text!r}: the values must be numbers (LOW:HIGH"
+                                 f"{', LOW:HIGH:STEPS' if grid else ''} or V1,V2,...)") from None
+
+
+#: Per scenario: the metric a sweep's figure shows, its scale to the unit shown, and that unit.
+PRIMARY = {"step": ("final_error", 1e3, "mm"), "track": ("rms_error", 1e3, "mm"), "ptp": ("passive_error", 1e3, "mrad")}
+
+
+def write_figure(table, spec: SweepSpec, path) -> None:
+    """``sweep_figure`` of the scenario's main metric, saved atomically to ``path``.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The sweep's table.
+    spec : SweepSpec
+    path : str or pathlib.Path
+    """
+    from ..viz import save, sweep_figure
+
+    metric, scale, unit = PRIMARY[spec.scenario]
+    settings = spec.settings
+    what = {"step": f"step of {settings.get('controlled', 'y')}", "track": f"tracking of {settings.get('controlled', 'y')}",
+            "ptp": "point-to-point, passive joint"}[spec.scenario]
+    variant = "realistic" if settings.get("realistic") else "ideal"
+    title = f"{what} ({variant}): {spec.total} runs" + (f" over {', '.join(spec.vary)}" if spec.vary else "")
+    labels = {name: f"{name} [{PARAMETERS[name][0]}]" for name in spec.vary}
+    save(sweep_figure(table, metric, parameters=tuple(spec.vary), scale=scale, unit=unit, title=title, labels=labels),
+         path)

@@ -1,0 +1,106 @@
+"""Sweeps (issue 12): the same rows whatever the engine, workers and chunking (a real Dask
+LocalCluster on the loopback address included), failed runs as rows, resume after a kill."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+
+from passivearm.errors import ConfigurationError
+from passivearm.experiments.sweep import SweepSpec, parse_vary, sweep
+
+#: Short realistic steps: sensor noise, payload and plant scale all vary from run to run.
+SPEC = SweepSpec("step", {"payload": (0.0, 0.5), "mass-scale": (0.9, 1.1)}, runs=12, seed=7,
+                 settings={"controlled": "y", "realistic": True, "duration": 0.3})
+
+
+@pytest.fixture(scope="module")
+def serial():
+    return sweep(SPEC, engine="serial")
+
+
+def test_each_run_is_seeded_by_the_sweep_seed_and_its_index(serial):
+    assert list(serial["run"]) == list(range(12))
+    assert serial["noise_seed"].nunique() == 12 and serial["payload"].between(0, 0.5).all()
+    assert serial["final_error"].nunique() == 12  # every run is a different draw
+    again = SweepSpec(**{**SPEC.__dict__, "runs": 20})  # more runs: the first 12 are the same runs
+    assert again.parameters(5) == SPEC.parameters(5)
+
+
+def test_a_process_pool_with_other_chunks_gives_exactly_the_serial_rows(serial):
+    pooled = sweep(SPEC, engine="processes", workers=2, chunk_size=5)
+    pd.testing.assert_frame_equal(pooled, serial)
+
+
+def test_a_dask_local_cluster_gives_exactly_the_serial_rows(serial):
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        table = sweep(SPEC, engine="dask", scheduler=cluster.scheduler_address, chunk_size=4)
+    pd.testing.assert_frame_equal(table, serial)
+
+
+def test_a_run_that_meets_a_dynamic_singular_point_is_a_row_with_its_reason():
+    # y alone from x = 0.4 m towards 0.2 m meets a singular point at t = 0.90 s (README, switching)
+    spec = SweepSpec("step", {"lam": [10.0]}, grid=True, settings={"controlled": "y", "target": 0.2, "duration": 1.5})
+    row = sweep(spec, engine="serial").iloc[0]
+    assert row["stop_kind"] == "singular" and "singular" in row["stopped"]
+    assert row["min_abs_singularity"] < 0.03  # the last sample recorded before the 0.02 guard stopped it
+
+
+def test_bad_specs_are_refused_with_the_reason():
+    for kwargs, message in [(dict(scenario="walk", vary={}), "unknown sweep scenario"),
+                            (dict(scenario="ptp", vary={"mass-scale": (0.9, 1.1)}), "cannot vary 'mass-scale'"),
+                            (dict(scenario="step", vary={"payload": (0.5, 0.1)}), "LOW <= HIGH"),
+                            (dict(scenario="step", vary={"payload": (-1, 0)}), "non-negative"),
+                            (dict(scenario="step", vary={}, runs=0), "runs must be")]:
+        with pytest.raises(ConfigurationError, match=message):
+            SweepSpec(**kwargs)
+    assert parse_vary("payload=0:0.5") == ("payload", (0.0, 0.5))
+    assert parse_vary("lam=8:12:3", grid=True) == ("lam", (8.0, 10.0, 12.0))
+    with pytest.raises(ConfigurationError, match="NAME=LOW:HIGH"):
+        parse_vary("weight=1:2")
+
+
+def _cli(*args):
+    return [sys.executable, "-m", "passivearm", *args]
+
+
+def test_a_killed_sweep_resumes_without_redoing_finished_chunks_and_ends_with_the_serial_table(tmp_path, serial):
+    out = tmp_path / "sweep"
+    args = ["sweep", "step", "--controlled", "y", "--realistic", "--duration", "0.3", "--runs", "12", "--seed", "7",
+            "--vary", "payload=0:0.5", "--vary", "mass-scale=0.9:1.1", "--serial", "--chunk-size", "2",
+            "--out", str(out)]
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    process = subprocess.Popen(_cli(*args), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               start_new_session=True)
+    deadline = time.monotonic() + 120
+    while len(list((out / "chunks").glob("chunk-*.parquet"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)  # no clean-up: as a machine that loses power
+    process.wait()
+    kept = sorted((out / "chunks").glob("chunk-*.parquet"))
+    assert 2 <= len(kept) < 6 and not (out / "sweep.parquet").exists()
+    stamps = {path.name: path.stat().st_mtime_ns for path in kept}
+    refused = subprocess.run(_cli(*args), env=env, capture_output=True, text=True)
+    assert refused.returncode == 2 and "--resume" in refused.stderr and len(refused.stderr.strip().split("\n")) == 1
+    finished = subprocess.run(_cli(*args, "--resume"), env=env, capture_output=True, text=True)
+    assert finished.returncode == 0, finished.stderr
+    assert {p.name: p.stat().st_mtime_ns for p in kept} == stamps  # the finished chunks were not run again
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), serial)
+    assert (out / "sweep.png").stat().st_size > 10_000
+
+
+def test_the_command_line_refuses_bad_input_in_one_line(tmp_path):
+    for args, message in [(["sweep", "step", "--vary", "weight=1:2"], "NAME=LOW:HIGH"),
+                          (["sweep", "ptp", "--vary", "mass-scale=0.9:1.1"], "cannot vary"),
+                          (["sweep", "step", "--resume", "--out", str(tmp_path / "none")], "nothing to resume")]:
+        done = subprocess.run(_cli(*args), capture_output=True, text=True, env={**os.environ, "MPLBACKEND": "Agg"})
+        assert done.returncode == 2 and message in done.stderr, (args, done.stderr)
+        assert len(done.stderr.strip().split("\n")) == 1
