@@ -76,6 +76,7 @@ def test_a_killed_sweep_resumes_without_redoing_finished_chunks_and_ends_with_th
     out = tmp_path / "sweep"
     args = ["sweep", "step", "--controlled", "y", "--realistic", "--duration", "0.3", "--runs", "12", "--seed", "7",
             "--vary", "payload=0:0.5", "--vary", "mass-scale=0.9:1.1", "--serial", "--chunk-size", "2",
+            "--supervised",  # the Python loop: slow enough to be killed half-way (its rows are the same)
             "--out", str(out)]
     env = {**os.environ, "MPLBACKEND": "Agg"}
     process = subprocess.Popen(_cli(*args), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,

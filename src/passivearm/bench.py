@@ -74,7 +74,7 @@ def closed_loop(engine: str, supervised: bool = True) -> float:
     controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0))
     plant = make_plant(arm, engine=engine)
     start = time.perf_counter()
-    options = {} if supervised else {"supervision": None}
+    options = {} if supervised else {"supervision": None, "compiled": False}
     result = simulate(plant, [Phase(10.0, controller, (False,), "y controlled")], seed_start(arm), **options)
     elapsed = time.perf_counter() - start
     assert len(result.t) == 5001
@@ -89,6 +89,34 @@ def loop() -> dict:
     mujoco = min(closed_loop("mujoco") for _ in range(3))
     return {"native_s": native, "unsupervised_s": bare, "mujoco_s": mujoco, "ratio": native / mujoco,
             "supervision_ratio": native / bare, "target": "native < 0.25 s, ratio <= 1"}
+
+
+def compiled_loop(realistic: bool) -> dict:
+    """The 10 s loop of the seed's arm (unsupervised) on the compiled engine against the Python loop,
+    best of three each, and how far apart their trajectories are."""
+    from .control import OperationalController, triple_pole_gains
+    from .experiments import REALISTIC
+    from .experiments.scenarios import seed_start
+    from .plan import Step
+    from .sim import IDEAL_ACTUATOR, IDEAL_SENSORS, Phase, make_plant, simulate
+
+    arm = TwoLinkArm(effort=20.0)
+    sensors, actuator = (REALISTIC.sensors, REALISTIC.actuator) if realistic else (IDEAL_SENSORS, IDEAL_ACTUATOR)
+
+    def run(compiled):
+        controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
+        plant = make_plant(arm, passive_coulomb=REALISTIC.passive_coulomb if realistic else 0.0)
+        start = time.perf_counter()
+        result = simulate(plant, [Phase(10.0, controller, (False,))], seed_start(arm), sensors=sensors,
+                          actuator=actuator, seed=1, supervision=None, compiled=compiled)
+        return time.perf_counter() - start, result
+
+    run(True)  # compile (or load numba's cache)
+    python = min(run(False)[0] for _ in range(3))
+    fast = min(run(True)[0] for _ in range(3))
+    difference = float(abs(run(True)[1].q - run(False)[1].q).max())
+    return {"python_s": python, "compiled_s": fast, "speedup": python / fast, "max_dq": difference,
+            "target": ">= 20x, same trajectory"}
 
 
 def ptp_repeatability_time(runs: int = 100, workers: int = 2) -> dict:
@@ -122,13 +150,23 @@ def _loop_lines() -> list[str]:
             f"MuJoCo {closed['mujoco_s']:.3f} s supervised; native/MuJoCo = {closed['ratio']:.2f} (target <= 1)"]
 
 
+def _compiled_lines() -> list[str]:
+    lines = []
+    for realistic in (False, True):
+        c = compiled_loop(realistic)
+        lines.append(f"compiled engine, 10 s loop ({'realistic' if realistic else 'ideal'}, unsupervised): "
+                     f"{c['compiled_s'] * 1e3:.2f} ms against the Python loop's {c['python_s']:.3f} s -> "
+                     f"{c['speedup']:.0f}x (target >= 20x); trajectories differ by {c['max_dq']:.1e} rad")
+    return lines
+
+
 def _ptp_lines() -> list[str]:
     ptp = ptp_repeatability_time()
     return [f"{ptp['runs']} realistic PTP runs on 2 workers: {ptp['total_s']:.1f} s (target < 30 s); one run "
             f"{ptp['single_s']:.3f} s; std {ptp['std_rad']:.2e} rad"]
 
 
-SECTIONS = {"coupling": _coupling_lines, "loop": _loop_lines, "ptp": _ptp_lines}
+SECTIONS = {"coupling": _coupling_lines, "loop": _loop_lines, "compiled": _compiled_lines, "ptp": _ptp_lines}
 
 
 def report(sections=tuple(SECTIONS)) -> list[str]:

@@ -550,7 +550,8 @@ def _sweep(args) -> int:
     if args.scenario != "ptp" and args.goal is not None:
         raise ConfigurationError("--goal goes with the ptp scenario")
     settings = {"controlled": args.controlled, "realistic": args.realistic, "duration": args.duration,
-                "engine": args.engine, "lam": args.lam, "payload": args.payload}
+                "engine": args.engine, "lam": args.lam, "payload": args.payload,
+                "supervised": True if args.supervised else None}
     if args.target is not None:
         settings["target"] = args.target
     if args.amplitude is not None:
@@ -734,6 +735,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--payload", type=_nonnegative, default=None, help="unmodelled tip payload [kg] when not varied")
     p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
+    p.add_argument("--supervised", action="store_true",
+                   help="step/track: run the fault supervisor too (the Python loop; default unsupervised, compiled)")
     runner = p.add_mutually_exclusive_group()
     runner.add_argument("--workers", type=_whole(1, 4096), default=None,
                         help="start a Dask LocalCluster of N worker processes (default: a local process pool)")

@@ -37,6 +37,15 @@ class Step:
     def __post_init__(self):
         object.__setattr__(self, "target", _values(self.target))
 
+    def compiled_form(self):
+        """``(0, (target,))`` for the compiled engine (one coordinate), else None.
+
+        Returns
+        -------
+        tuple or None
+        """
+        return (0, (float(self.target[0]),)) if len(self.target) == 1 else None
+
     def at(self, t: float):
         """The reference at time ``t``.
 
@@ -87,6 +96,17 @@ class Triangle:
             raise ConfigurationError("Triangle: start and speed must have the same length")
         object.__setattr__(self, "rise", _checks.finite_scalar(self.rise, "rise", positive=True))
         object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
+
+    def compiled_form(self):
+        """``(1, (start, speed, rise, t0))`` for the compiled engine (one coordinate), else None.
+
+        Returns
+        -------
+        tuple or None
+        """
+        if len(self.start) != 1:
+            return None
+        return (1, (float(self.start[0]), float(self.speed[0]), float(self.rise), float(self.t0)))
 
     def at(self, t: float):
         """The reference at time ``t``.

@@ -158,6 +158,27 @@ class OperationalController(Controller):
     def initial_state(self, t: float, q, qd) -> PIDState:
         return PIDState((0.0,) * len(self.controlled), math.nan, False)
 
+    def compiled_form(self):
+        """What the compiled engine (:mod:`passivearm.sim.compiled`) needs of this controller, or None.
+
+        Returns
+        -------
+        dict or None
+            The model's eq. (17) constants, the controlled row's weights, the gains, the law's
+            threshold and zero-row length, the torque limit and the reference's compiled form;
+            None unless the model has closed-form kernels, one coordinate is controlled with no
+            joint held, and the reference has a compiled form (a step or a triangle).
+        """
+        kernels = self.arm.kernels
+        form = getattr(self.reference, "compiled_form", None)  # an optional capability of references
+        reference = form() if form is not None else None
+        if kernels is None or self.held or len(self.controlled) != 1 or reference is None:
+            return None
+        limit = math.inf if self.torque_limit is None else float(self.torque_limit[0])
+        return {"constants": (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2),
+                "row": tuple(self.coords.rows[0]), "gains": (self.gains.Kp, self.gains.Kv, self.gains.Ki),
+                "tol": float(self.tol), "limit": limit, "reference": reference, "zero_row": self.law.layout.zero_row}
+
     def desired(self, state: PIDState, t: float) -> list:
         """Desired values of ``reference_names`` at ``t`` (for the record).
 

@@ -23,6 +23,7 @@ from ..sim import (
     make_plant,
     simulate,
 )
+from ..sim.loop import DEFAULT_SUPERVISION
 
 #: The seed's start posture for the Cartesian experiments (section 5.2) [m].
 START_XY = (0.4, 0.0)
@@ -164,7 +165,7 @@ def _check_target(arm: TwoLinkArm, controlled: str, target: float) -> float:
 
 
 def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbow, seed, label, scale=1.0, faults=(),
-         progress=None):
+         progress=None, supervision=DEFAULT_SUPERVISION):
     model = variant.seed_arm()
     plant_arm = variant.seed_arm(payload).scaled(scale) if scale != 1.0 else variant.seed_arm(payload)
     q0 = seed_start(model, elbow)
@@ -173,12 +174,13 @@ def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbo
     plant = make_plant(plant_arm, engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
     phase = Phase(duration, controller, (False,), f"{controlled} controlled")
     return simulate(plant, [phase], q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed,
-                    faults=faults, progress=progress)
+                    faults=faults, progress=progress, supervision=supervision)
 
 
 def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam: float = DEFAULT_LAMBDA,
                   payload: float = 0.0, scale: float = 1.0, variant: Variant = IDEAL, engine: str = "native",
-                  elbow: str = "down", seed: int = 0, faults=(), progress=None) -> ScenarioRun:
+                  elbow: str = "down", seed: int = 0, faults=(), progress=None,
+                  supervision=DEFAULT_SUPERVISION) -> ScenarioRun:
     """The seed's Fig. 5 (and section 5.4 with ``payload``): a step of one Cartesian coordinate from rest at x = 0.4 m, y = 0.
 
     ``payload`` [kg] and ``scale`` (masses, inertia and friction of the plant times this) make the
@@ -211,6 +213,9 @@ def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam:
         Injected into the run (:mod:`passivearm.sim.faults`).
     progress : callable, optional
         ``progress(done, total)`` in samples.
+    supervision : Supervision or None
+        The supervisor's thresholds (default on); None runs unsupervised, which lets the compiled
+        engine take the run (:mod:`passivearm.sim.compiled`).
 
     Returns
     -------
@@ -220,7 +225,7 @@ def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam:
     target = _check_target(TwoLinkArm(), controlled, target)
     if not (math.isfinite(scale) and scale > 0):
         raise ConfigurationError(f"scale must be a positive number, got {scale}")
-    kwargs = dict(duration=duration, lam=lam, variant=variant, engine=engine, elbow=elbow, seed=seed,
+    kwargs = dict(duration=duration, lam=lam, variant=variant, engine=engine, elbow=elbow, seed=seed, supervision=supervision,
                   label=f"step {controlled}")
     result = _run(controlled, Step([target]), payload=payload, scale=scale, faults=faults, progress=progress, **kwargs)
     deviation, predicted = None, None
@@ -234,7 +239,8 @@ def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam:
 
 def track_scenario(controlled: str, *, amplitude: float = 0.05, rise: float = 1.0, duration: float = 3.0,
                    lam: float = DEFAULT_LAMBDA, payload: float = 0.0, variant: Variant = IDEAL, engine: str = "native",
-                   elbow: str = "down", seed: int = 0, faults=(), progress=None) -> ScenarioRun:
+                   elbow: str = "down", seed: int = 0, faults=(), progress=None,
+                   supervision=DEFAULT_SUPERVISION) -> ScenarioRun:
     """The seed's Fig. 6: the controlled coordinate rises at constant velocity for ``rise`` seconds, then returns.
 
     Parameters
@@ -263,6 +269,9 @@ def track_scenario(controlled: str, *, amplitude: float = 0.05, rise: float = 1.
         Injected into the run (:mod:`passivearm.sim.faults`).
     progress : callable, optional
         ``progress(done, total)`` in samples.
+    supervision : Supervision or None
+        The supervisor's thresholds (default on); None runs unsupervised, which lets the compiled
+        engine take the run (:mod:`passivearm.sim.compiled`).
 
     Returns
     -------
@@ -273,7 +282,8 @@ def track_scenario(controlled: str, *, amplitude: float = 0.05, rise: float = 1.
     _check_target(TwoLinkArm(), controlled, start + amplitude)
     reference = Triangle([start], [amplitude / rise], rise, t0=0.2)
     result = _run(controlled, reference, duration=duration, lam=lam, payload=payload, variant=variant,
-                  engine=engine, elbow=elbow, seed=seed, label=f"track {controlled}", faults=faults, progress=progress)
+                  engine=engine, elbow=elbow, seed=seed, label=f"track {controlled}", faults=faults, progress=progress,
+                  supervision=supervision)
     metrics = tracking_metrics(result, controlled) if not result.stopped else None
     return ScenarioRun(f"triangle tracking of {controlled}", controlled, compensating, result, metrics)
 

@@ -74,7 +74,9 @@ class SweepSpec:
     settings : dict
         Fixed settings of the scenario: ``controlled`` (``"x"`` or ``"y"``), ``target`` [m],
         ``amplitude`` [m], ``duration`` [s], ``realistic`` (bool), ``engine``, ``lam`` [1/s],
-        ``payload`` [kg], ``goal`` (ptp: ``(phi, psi)`` [rad]).
+        ``payload`` [kg], ``goal`` (ptp: ``(phi, psi)`` [rad]), ``supervised`` (bool, default False:
+        step and track runs are unsupervised, which lets the compiled engine run them; the
+        singularity guard, divergence and limit checks still stop a run).
 
     Raises
     ------
@@ -193,6 +195,8 @@ def run_one(spec: SweepSpec, index: int) -> dict:
             common = dict(duration=float(settings.get("duration", 3.0)), lam=lam, payload=payload,
                           scale=params.get("mass-scale", 1.0), variant=variant, engine=settings.get("engine", "native"),
                           seed=noise_seed)
+            if not settings.get("supervised"):  # fault-free studies: unsupervised, so the compiled engine runs them
+                common["supervision"] = None
             controlled = settings.get("controlled", "y")
             if spec.scenario == "step":
                 target = params.get("target", settings.get("target"))

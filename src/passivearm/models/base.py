@@ -57,6 +57,13 @@ class ScalarKernels(Protocol):
     """
 
     L: float  # link length [m]: the workspace is the disc of radius 2 L
+    #: Eq. (17) with the tip payload: M11 = A + 2 k cos(psi), M12 = B + k cos(psi), M22 = B [kg m^2];
+    #: D1, D2 viscous friction [N m s/rad] (the compiled engine reads them).
+    A: float
+    B: float
+    k: float
+    D1: float
+    D2: float
 
     def coordinate_state(self, rows, phi: float, psi: float, dphi: float, dpsi: float) -> tuple[list, list]:
         """Values and velocities of the coordinates with weights ``rows``."""

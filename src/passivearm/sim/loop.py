@@ -12,7 +12,9 @@ from .. import _checks
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
 from ..supervisor import Supervision, Supervisor
+from .compiled import DIVERGED, NONFINITE_TORQUE, RUNNING, SINGULAR, compiled_run, run_compiled
 from .faults import FaultSchedule
+from .plant import PlantState
 from .protocols import Controller, Plant
 from .result import SimulationResult
 from .sensors import IDEAL_ACTUATOR, IDEAL_SENSORS, ActuatorModel, Sensing, SensorModel
@@ -103,7 +105,8 @@ def _limit_violation(arm: Arm, state, t: float, position: bool, velocity: bool):
 
 def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: SensorModel = IDEAL_SENSORS,
              actuator: ActuatorModel = IDEAL_ACTUATOR, seed=None, faults=(),
-             supervision: Supervision | None = DEFAULT_SUPERVISION, progress=None) -> SimulationResult:
+             supervision: Supervision | None = DEFAULT_SUPERVISION, progress=None,
+             compiled: bool | None = None) -> SimulationResult:
     """Run ``phases`` in order on ``plant`` from ``(q0, qd0)`` with a sampled controller.
 
     Each sample: the sensors read the true state (through any injected ``faults``), the
@@ -138,6 +141,9 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         ``None`` runs unsupervised (the law's singularity guard and the plant's limits still stop).
     progress : callable, optional
         ``progress(done, total)`` every 500 samples (a progress bar), and at the end.
+    compiled : bool or None
+        The compiled engine (:mod:`passivearm.sim.compiled`): None uses it where every part of the
+        run has a compiled form (same trajectory as the Python loop), False never, True requires it.
 
     Returns
     -------
@@ -199,6 +205,15 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     last_holding = schedule.holding(0.0)
     plant.set_holding_torques(last_holding)
     state = plant.reset(q0, qd0, actual)
+    fast = None
+    if compiled is not False:
+        fast = compiled_run(plant, plan, state.q, state.qd, dt, sensors, actuator, sensing, schedule, supervisor)
+        if fast is None and compiled:
+            raise ConfigurationError("compiled=True, but a part of this run has no compiled form (one phase with "
+                                     "the brakes released, an operational controller on the seed's arm with a step or "
+                                     "triangle reference, the native plant, no supervisor, no faults)")
+    if fast is not None:  # every part has a compiled form: the whole run in one kernel
+        return _compiled_result(plant, plan, fast, dt, ref_names, progress)
     k = 0
     r = len(arm.active)
     nan = math.nan
@@ -351,9 +366,14 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         values = dict(zip(phase_names[entry[0]], entry[1])) if entry is not None else {}
         for name in ref_names:
             REF[name].append(values.get(name, nan))
+    return _result(arm, dt, Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REF, phase_marks, stopped, stop_kind, detected)
+
+
+def _result(arm, dt, Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REF, phase_marks, stopped, stop_kind, detected):
+    """The run's :class:`SimulationResult` from its recorded rows (Python loop and compiled engine alike)."""
     q = np.array(Q)
     tip, orientation = arm.tip_series(q)
-    rows = len(Q)
+    rows, r = len(Q), len(arm.active)
     return SimulationResult(
         joints=arm.joints, active=arm.active, passive=arm.passive,
         t=np.arange(rows) * dt, q=q, qd=np.array(QD), tau=np.array(TAU, dtype=float).reshape(rows, r),
@@ -364,3 +384,35 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         orientation=orientation, tau_applied=np.array(APPLIED, dtype=float).reshape(rows, r),
         brakes_actual=np.array(ACTUAL, dtype=bool).reshape(rows, len(arm.passive)), faults=tuple(detected),
     )
+
+
+def _compiled_result(plant, plan, fast: dict, dt: float, ref_names, progress) -> SimulationResult:
+    """Run the compiled engine and record its run as the Python loop would."""
+    arm = plant.arm
+    k, code, t, measure, (Q, QD, TAU, APPLIED, MEASURE, REF) = run_compiled(fast)
+    rows = k + 1
+    Q, QD, TAU, APPLIED, MEASURE, REF = Q[:rows], QD[:rows], TAU[:rows], APPLIED[:rows], MEASURE[:rows], REF[:rows]
+    released = tuple(False for _ in arm.passive)
+    BRAKES = np.zeros((rows, len(arm.passive)), dtype=bool)
+    stopped, stop_kind = None, None
+    if code != RUNNING:
+        q = Q[k].copy()
+        stop_kind = {SINGULAR: "singular", DIVERGED: "diverged"}.get(code, "controller")
+        stopped = {
+            SINGULAR: (f"at a dynamic singular point at t = {t:.3f} s, q = {np.round(q, 4).tolist()} rad "
+                       f"(singularity measure {measure:.2g}); brakes engaged, motors off"),
+            NONFINITE_TORQUE: (f"the controller asked a non-finite torque at t = {t:.3f} s ({[float(TAU[k])]}); "
+                               f"brakes engaged, motors off"),
+            DIVERGED: (f"the motion diverged after t = {t:.3f} s from q = {np.round(q, 4).tolist()} rad "
+                       f"(no torque limit?); brakes engaged, motors off"),
+        }.get(code, f"the controller failed at t = {t:.3f} s (a reading or an acceleration that is not finite); "
+                    f"brakes engaged, motors off")
+        engaged = tuple(True for _ in arm.passive)
+        state = plant.switch_brakes(PlantState(q, QD[k].copy(), released), engaged)
+        Q[k], QD[k], TAU[k], APPLIED[k], MEASURE[k], REF[k] = state.q, state.qd, 0.0, 0.0, math.nan, math.nan
+        BRAKES[k] = True
+    if progress is not None:
+        progress(plan[0][0], plan[0][0])
+    phase = plan[0][1]
+    return _result(arm, dt, Q, QD, TAU[:, None], APPLIED[:, None], BRAKES, BRAKES, MEASURE,
+                   {name: REF for name in ref_names}, ((0.0, phase.label),), stopped, stop_kind, [])

@@ -123,6 +123,24 @@ class NativePlant(Plant):
         self._scalar_arm = self._kernels is not None
         self._fast = self._scalar_arm and self.holding_torque == math.inf
 
+    def compiled_form(self):
+        """What the compiled engine needs of this plant, or None where it cannot serve it.
+
+        Returns
+        -------
+        dict or None
+            ``constants`` (the true arm's ``(A, B, k, L, D1, D2)`` of eq. 17), ``substeps``,
+            ``coulomb`` (passive joint [N m]), ``smoothing`` [rad/s], ``effort`` (the motor's [N m]);
+            None unless the plant runs on its closed-form fast path (the seed's arm, brakes that
+            never slip).
+        """
+        if not self._fast:
+            return None
+        kernels = self._kernels
+        return {"constants": (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2),
+                "substeps": self.substeps, "coulomb": float(self._coulomb[1]), "smoothing": _COULOMB_SMOOTHING,
+                "effort": float(self.effort[0])}
+
     def set_holding_torques(self, holding: dict) -> None:
         """Brakes that hold at most ``holding[position]`` [N m] from now on (a brake-slip fault).
 

@@ -1,0 +1,81 @@
+"""The compiled engine (issue 12): a whole run of the seed's arm in one kernel gives the Python
+loop's run -- trajectory, torques, measure, reference, stop -- to 1e-12 (here: bit for bit)."""
+
+import numpy as np
+import pytest
+from tolerances import ROUND_OFF
+
+import passivearm as pa
+from passivearm.control import BrakeLockedController, OperationalController, triple_pole_gains
+from passivearm.experiments import REALISTIC
+from passivearm.experiments.scenarios import seed_start
+from passivearm.references import Quintic, Step, Triangle
+from passivearm.sim import IDEAL_ACTUATOR, IDEAL_SENSORS, Phase, make_plant, simulate
+
+MODEL = pa.TwoLinkArm(effort=20.0)
+
+
+def both(plant_arm, controlled, reference, duration, *, realistic, seed=0, coulomb=0.0):
+    sensors, actuator = (REALISTIC.sensors, REALISTIC.actuator) if realistic else (IDEAL_SENSORS, IDEAL_ACTUATOR)
+    runs = []
+    for compiled in (False, True):
+        controller = OperationalController(MODEL, (controlled,), reference, triple_pole_gains(10.0),
+                                           torque_limit=20.0, tol=0.02)
+        plant = make_plant(plant_arm, passive_coulomb=coulomb)
+        runs.append(simulate(plant, [Phase(duration, controller, (False,), "run")], seed_start(MODEL),
+                             sensors=sensors, actuator=actuator, seed=seed, supervision=None, compiled=compiled))
+    return runs
+
+
+CASES = {
+    "ideal step of y": (MODEL, "y", Step([0.05]), 3.0, False, 0.0),
+    "realistic step of x, plant with 0.5 kg": (MODEL.with_payload(0.5), "x", Step([0.45]), 3.0, True, 0.01),
+    "realistic step of y, heavier plant": (MODEL.with_payload(0.2).scaled(1.1), "y", Step([0.05]), 2.0, True, 0.01),
+    "realistic triangle of y": (MODEL, "y", Triangle([0.0], [0.05], 1.0, t0=0.2), 3.0, True, 0.01),
+    "y into a dynamic singular point": (MODEL, "y", Step([0.2]), 1.5, False, 0.0),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_the_compiled_run_is_the_python_run(case):
+    plant_arm, controlled, reference, duration, realistic, coulomb = CASES[case]
+    python, compiled = both(plant_arm, controlled, reference, duration, realistic=realistic, seed=4, coulomb=coulomb)
+    assert python.q.shape == compiled.q.shape
+    for field in ("q", "qd", "tau", "tau_applied"):
+        np.testing.assert_allclose(getattr(compiled, field), getattr(python, field), rtol=0, atol=ROUND_OFF, err_msg=field)
+    np.testing.assert_allclose(compiled.singularity, python.singularity, rtol=0, atol=ROUND_OFF, equal_nan=True)
+    np.testing.assert_allclose(compiled.reference[controlled], python.reference[controlled], atol=ROUND_OFF,
+                               equal_nan=True)
+    np.testing.assert_array_equal(compiled.brakes, python.brakes)
+    assert (compiled.stopped, compiled.stop_kind) == (python.stopped, python.stop_kind)
+    if case == "y into a dynamic singular point":
+        assert python.stop_kind == "singular" and len(python.t) < 751 and python.brakes[-1].all()
+
+
+def test_the_engine_takes_only_runs_it_can_serve():
+    arm = MODEL
+    controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
+    phase = Phase(0.1, controller, (False,))
+    refused = 0
+    for kwargs, phases in [({}, [phase]),  # supervised (the default)
+                           ({"supervision": None, "faults": ["nan:psi@0.05"]}, [phase]),
+                           ({"supervision": None}, [Phase(0.1, OperationalController(
+                               arm, ("y",), Quintic([0.0], [0.01], 0.1), triple_pole_gains(10.0)), (False,))]),
+                           ({"supervision": None}, [Phase(0.1, BrakeLockedController(
+                               arm, goal=[0.1], duration=0.1, gains=triple_pole_gains(10.0)), (True,))])]:
+        with pytest.raises(pa.ConfigurationError, match="no compiled form"):
+            simulate(make_plant(arm), phases, seed_start(arm), compiled=True, **kwargs)
+        simulate(make_plant(arm), phases, seed_start(arm), **kwargs)  # the Python loop serves it
+        refused += 1
+    assert refused == 4
+    urdf = pa.load_urdf(_two_link_urdf(), passive=["psi"],
+                        tip="tool", friction={"phi": 2.2}, armature={"phi": 0.24}, gravity=(0, 0, 0))
+    on_urdf = OperationalController(urdf, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
+    with pytest.raises(pa.ConfigurationError, match="no compiled form"):
+        simulate(make_plant(urdf), [Phase(0.1, on_urdf, (False,))], seed_start(MODEL), supervision=None, compiled=True)
+
+
+def _two_link_urdf():
+    import pathlib
+
+    return pathlib.Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf"
