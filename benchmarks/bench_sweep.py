@@ -1,9 +1,10 @@
-"""A realistic Monte-Carlo sweep of the seed's y step (3 s runs, payload and plant scale drawn per
-run): serial in this process against the local process pool and a Dask LocalCluster, in one
-process, with the per-run cost of the Python path (the reference the issue's compiled engine is
-to beat: 1,000 runs in under 5 s on 2 cores).
+"""Monte-Carlo sweeps, timed in one process: 1,000 realistic runs of the seed's y step (3 s each,
+payload and plant scale drawn per run, so each run also pre-simulates the nominal model) on every
+engine, beside the per-run cost of the Python loop (the same runs, supervised), and 100 realistic
+PTP runs (the Python loop: PTP has no compiled form yet). Targets of issue 12: the 1,000 step runs
+in under 5 s on 2 cores, the 100 PTP runs in under 1 s.
 
-Run: ``.venv/bin/python benchmarks/bench_sweep.py [RUNS]`` (default 40)
+Run: ``.venv/bin/python benchmarks/bench_sweep.py [RUNS]`` (default 1000)
 """
 
 import os
@@ -13,22 +14,29 @@ import time
 from passivearm.experiments.sweep import SweepSpec, sweep
 
 
+def timed(spec, **options) -> float:
+    start = time.perf_counter()
+    sweep(spec, **options)
+    return time.perf_counter() - start
+
+
 def main(runs: int) -> None:
-    spec = SweepSpec("step", {"payload": (0.0, 0.5), "mass-scale": (0.9, 1.1)}, runs=runs, seed=1,
-                     settings={"controlled": "y", "target": 0.05, "realistic": True, "duration": 3.0})
+    settings = {"controlled": "y", "target": 0.05, "realistic": True, "duration": 3.0}
+    spec = SweepSpec("step", {"payload": (0.0, 0.5), "mass-scale": (0.9, 1.1)}, runs=runs, seed=1, settings=settings)
+    python = SweepSpec("step", spec.vary, runs=20, seed=1, settings={**settings, "supervised": True})
     workers = os.cpu_count() or 1
-    times = {}
-    for engine in ("serial", "processes", "dask"):
-        start = time.perf_counter()
-        sweep(spec, engine=engine, workers=workers)
-        times[engine] = time.perf_counter() - start
-    per_run = times["serial"] / runs
-    print(f"realistic y step sweep, {runs} runs of 3 s, {workers} CPUs")
-    print(f"  serial: {times['serial']:.2f} s ({per_run * 1e3:.0f} ms a run; 1,000 runs would take "
-          f"{per_run * 1000 / workers:.0f} s on {workers} cores at perfect scaling; target 5 s)")
-    for engine in ("processes", "dask"):
-        print(f"  {engine}: {times[engine]:.2f} s ({times['serial'] / times[engine]:.2f}x serial)")
+    timed(SweepSpec("step", spec.vary, runs=2, seed=1, settings=settings), engine="serial")  # compile or load the kernel
+    per_run_python = timed(python, engine="serial") / python.runs
+    times = {engine: timed(spec, engine=engine, workers=workers) for engine in ("threads", "serial", "processes", "dask")}
+    print(f"realistic y step sweep, {runs} runs of 3 s, {workers} CPUs (target: under 5 s on 2 cores)")
+    print(f"  the Python loop (supervised): {per_run_python * 1e3:.0f} ms a run -> {per_run_python * runs:.0f} s serial")
+    for engine, seconds in times.items():
+        print(f"  {engine:>9}: {seconds:.2f} s ({seconds / runs * 1e3:.2f} ms a run; "
+              f"{per_run_python * runs / seconds:.0f}x the Python loop serial)")
+    ptp = SweepSpec("ptp", {"payload": (0.0, 0.0)}, runs=100, seed=1, settings={"realistic": True})
+    seconds = timed(ptp, engine="processes", workers=workers)
+    print(f"100 realistic PTP runs (Python loop, process pool): {seconds:.1f} s (target: under 1 s)")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 40)
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 1000)

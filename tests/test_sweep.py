@@ -31,9 +31,11 @@ def test_each_run_is_seeded_by_the_sweep_seed_and_its_index(serial):
     assert again.parameters(5) == SPEC.parameters(5)
 
 
-def test_a_process_pool_with_other_chunks_gives_exactly_the_serial_rows(serial):
+def test_a_process_pool_and_threads_with_other_chunks_give_exactly_the_serial_rows(serial):
     pooled = sweep(SPEC, engine="processes", workers=2, chunk_size=5)
     pd.testing.assert_frame_equal(pooled, serial)
+    threaded = sweep(SPEC, engine="threads", workers=3, chunk_size=2)
+    pd.testing.assert_frame_equal(threaded, serial)
 
 
 def test_a_dask_local_cluster_gives_exactly_the_serial_rows(serial):

@@ -12,9 +12,11 @@ Rows are computed in chunks; each finished chunk is written at once (atomically,
 without redoing a finished chunk. The table ``DIR/sweep.parquet`` (or ``.csv``) is written when
 every chunk is in.
 
-Engines: ``"serial"`` (this process), ``"processes"`` (a local process pool, the default) and
-``"dask"`` (``dask.distributed``: ``scheduler=ADDRESS`` connects to a running cluster, otherwise a
-``LocalCluster`` of ``workers`` processes on the loopback address is started for the sweep).
+Engines: ``"threads"`` (threads of this process over the compiled kernel, which releases the GIL:
+the default), ``"serial"`` (this process), ``"processes"`` (a local process pool, for runs the
+compiled engine does not take) and ``"dask"`` (``dask.distributed``: ``scheduler=ADDRESS`` connects
+to a running cluster, otherwise a ``LocalCluster`` of ``workers`` processes on the loopback address
+is started for the sweep).
 """
 
 from __future__ import annotations
@@ -42,6 +44,8 @@ PARAMETERS = {
     "amplitude": ("m", "height of the triangle (track)"),
 }
 SCENARIOS = ("step", "track", "ptp")
+#: Where the runs of a sweep go (the rows are the same on each).
+ENGINES = ("serial", "threads", "processes", "dask")
 _VALID = {"step": {"payload", "mass-scale", "passive-friction", "lam", "target"},
           "track": {"payload", "passive-friction", "lam", "amplitude"},
           "ptp": {"payload", "passive-friction", "lam"}}
@@ -266,7 +270,7 @@ def _write_chunk(out: pathlib.Path, number: int, rows: list[dict], columns) -> N
         pd.DataFrame(rows, columns=list(columns)).to_parquet(tmp, index=False)
 
 
-def sweep(spec: SweepSpec, out=None, *, engine: str = "processes", workers: int | None = None,
+def sweep(spec: SweepSpec, out=None, *, engine: str = "threads", workers: int | None = None,
           scheduler: str | None = None, chunk_size: int | None = None, resume: bool = False, progress=None,
           table_format: str = "parquet"):
     """Run a sweep and collect its table.
@@ -278,8 +282,10 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "processes", workers: int 
     out : str or pathlib.Path, optional
         Folder for the chunks, ``sweep.json`` and the table; without it nothing is written (and
         nothing can be resumed).
-    engine : {"serial", "processes", "dask"}
-        Where the runs go (results are identical on every engine).
+    engine : {"serial", "threads", "processes", "dask"}
+        Where the runs go (results are identical on every engine): this process, threads of this
+        process (the compiled kernel releases the GIL; the Python around it does not), a local
+        process pool, or Dask.
     workers : int, optional
         Processes of the pool or of the ``LocalCluster`` (default: the CPUs).
     scheduler : str, optional
@@ -305,8 +311,8 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "processes", workers: int 
     """
     import pandas as pd
 
-    if engine not in ("serial", "processes", "dask"):
-        raise ConfigurationError(f"unknown engine {engine!r}; valid ones are 'serial', 'processes', 'dask'")
+    if engine not in ENGINES:
+        raise ConfigurationError(f"unknown engine {engine!r}; valid ones are {list(ENGINES)}")
     if table_format not in ("parquet", "csv"):
         raise ConfigurationError(f"table_format must be 'parquet' or 'csv', got {table_format!r}")
     if workers is not None and (isinstance(workers, bool) or int(workers) != workers or workers < 1):
@@ -343,6 +349,8 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "processes", workers: int 
     if engine == "serial" or not todo:
         for number in todo:
             collect(number, run_chunk(spec, chunks[number]))
+    elif engine == "threads":
+        _run_threads(spec, chunks, todo, workers, collect)
     elif engine == "processes":
         _run_pool(spec, chunks, todo, workers, collect)
     else:
@@ -373,6 +381,18 @@ def _prepare(out: pathlib.Path, spec: SweepSpec, chunk_size: int, resume: bool) 
         raise ConfigurationError(f"nothing to resume in {out} (no sweep.json)")
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps(record, indent=1))
+
+
+def _run_threads(spec, chunks, todo, workers, collect) -> None:
+    with concurrent.futures.ThreadPoolExecutor(max_workers=min(workers, len(todo))) as pool:
+        futures = {pool.submit(run_chunk, spec, chunks[number]): number for number in todo}
+        try:
+            for future in concurrent.futures.as_completed(futures):
+                collect(futures[future], future.result())
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
 
 
 def _run_pool(spec, chunks, todo, workers, collect) -> None:

@@ -11,6 +11,152 @@ from ..errors import ModelError, UnreachableError
 from .base import Arm, Terms
 from .limits import JointLimits
 
+#: The seed arm's equations on floats, one source for both engines: :class:`TwoLinkKernels` calls
+#: these functions in Python, and :mod:`passivearm.sim.compiled` compiles the very same functions
+#: (numba's ``register_jitable``) into its whole-run kernel. ``A, B, k`` are eq. (17)'s constants
+#: with the tip payload (``M11 = A + 2 k cos psi``, ``M12 = B + k cos psi``, ``M22 = B`` [kg m^2]);
+#: ``D1, D2`` viscous friction [N m s/rad]; a coordinate row is its weights ``(sx, sy, sr, e0, e1)``.
+FLOAT_KERNELS = ("coordinate_of", "direct_form_of", "accelerations_of", "advance_of")
+
+
+def coordinate_of(L, sx, sy, sr, e0, e1, phi, psi, dphi, dpsi):
+    """Value [m or rad] and rate of one coordinate (eqs. 18-19; ``rz = phi + psi``).
+
+    Parameters
+    ----------
+    L : float
+        Link length [m].
+    sx, sy, sr, e0, e1 : float
+        The coordinate's weights on x, y, rz, phi and psi.
+    phi, psi, dphi, dpsi : float
+        Joint angles [rad] and velocities [rad/s].
+
+    Returns
+    -------
+    value, rate : float
+    """
+    c1, s1, c12, s12 = math.cos(phi), math.sin(phi), math.cos(phi + psi), math.sin(phi + psi)
+    x, y = L * (c1 + c12), L * (s1 + s12)
+    w = dphi + dpsi
+    xd, yd = -L * (s1 * dphi + s12 * w), L * (c1 * dphi + c12 * w)
+    return (sx * x + sy * y + sr * (phi + psi) + e0 * phi + e1 * psi,
+            sx * xd + sy * yd + sr * w + e0 * dphi + e1 * dpsi)
+
+
+def direct_form_of(A, B, k, L, D1, D2, sx, sy, sr, e0, e1, phi, psi, dphi, dpsi, a, zero_row):
+    """The coupling law for one controlled coordinate with psi passive (eqs. 12-14 in direct form).
+
+    Parameters
+    ----------
+    A, B, k, L, D1, D2 : float
+        The arm's constants (eq. 17).
+    sx, sy, sr, e0, e1 : float
+        The controlled coordinate's weights.
+    phi, psi, dphi, dpsi : float
+        The state [rad, rad/s].
+    a : float
+        Desired acceleration of the coordinate [m/s^2 or rad/s^2].
+    zero_row : float
+        A controlled row shorter than this is a coordinate that does not move (measure 0).
+
+    Returns
+    -------
+    tau, qdd_phi, qdd_psi, measure : float
+        NaN accelerations and torque where the measure (Hadamard ratio of ``[M_P; J_C]``) is 0.
+    """
+    c, s = math.cos(psi), math.sin(psi)
+    c1, s1 = math.cos(phi), math.sin(phi)
+    c12, s12 = math.cos(phi + psi), math.sin(phi + psi)
+    M12 = B + k * c
+    # Controlled row J_C (eq. 19, rz = phi + psi) and passive row [M12, M22 = B].
+    j0 = L * (sy * (c1 + c12) - sx * (s1 + s12)) + sr + e0
+    j1 = L * (sy * c12 - sx * s12) + sr + e1
+    det = M12 * j1 - B * j0
+    norm = math.hypot(j0, j1)
+    measure = det / (math.hypot(M12, B) * norm) if norm > zero_row else 0.0
+    if measure == 0.0:
+        return math.nan, math.nan, math.nan, 0.0
+    w = dphi + dpsi
+    b2 = k * s * dphi * dphi + D2 * dpsi
+    r2 = a + L * (sx * (c1 * dphi * dphi + c12 * w * w) + sy * (s1 * dphi * dphi + s12 * w * w))
+    qdd0 = -(b2 * j1 + B * r2) / det
+    qdd1 = (M12 * r2 + j0 * b2) / det
+    tau = (A + 2.0 * k * c) * qdd0 + M12 * qdd1 - k * s * dpsi * (2.0 * dphi + dpsi) + D1 * dphi
+    return tau, qdd0, qdd1, measure
+
+
+def accelerations_of(A, B, k, D1, D2, psi, dphi, dpsi, u1, u2, held):
+    """Joint accelerations of eq. (1) under torques ``(u1, u2)`` [N m]; psi braked if ``held``.
+
+    Parameters
+    ----------
+    A, B, k, D1, D2 : float
+        The arm's constants (eq. 17).
+    psi, dphi, dpsi : float
+        The state [rad, rad/s] (phi does not enter M or b).
+    u1, u2 : float
+        Joint torques [N m].
+    held : bool
+
+    Returns
+    -------
+    qdd_phi, qdd_psi : float
+        [rad/s^2]; ``qdd_psi`` is 0 when held.
+    """
+    c, s = math.cos(psi), math.sin(psi)
+    r1 = u1 + k * s * dpsi * (2.0 * dphi + dpsi) - D1 * dphi
+    M11 = A + 2.0 * k * c
+    if held:
+        return r1 / M11, 0.0
+    r2 = u2 - k * s * dphi * dphi - D2 * dpsi
+    M12 = B + k * c
+    det = M11 * B - M12 * M12
+    return (B * r1 - M12 * r2) / det, (M11 * r2 - M12 * r1) / det
+
+
+def advance_of(A, B, k, D1, D2, phi, psi, dphi, dpsi, u1, h, substeps, held, coulomb, smoothing):
+    """``substeps`` classical RK4 steps of length ``h`` [s] with the motor torque ``u1`` held.
+
+    Parameters
+    ----------
+    A, B, k, D1, D2 : float
+        The arm's constants (eq. 17).
+    phi, psi, dphi, dpsi : float
+        The state [rad, rad/s].
+    u1 : float
+        Motor torque [N m].
+    h : float
+        Step [s].
+    substeps : int
+    held : bool
+        psi braked.
+    coulomb : float
+        Coulomb friction on psi [N m], as ``-coulomb tanh(dpsi / smoothing)``.
+    smoothing : float
+        [rad/s].
+
+    Returns
+    -------
+    phi, psi, dphi, dpsi : float
+    """
+    for _ in range(substeps):
+        a1p, a1s = accelerations_of(A, B, k, D1, D2, psi, dphi, dpsi, u1,
+                                    -coulomb * math.tanh(dpsi / smoothing) if coulomb else 0.0, held)
+        v2p, v2s = dphi + 0.5 * h * a1p, dpsi + 0.5 * h * a1s
+        a2p, a2s = accelerations_of(A, B, k, D1, D2, psi + 0.5 * h * dpsi, v2p, v2s, u1,
+                                    -coulomb * math.tanh(v2s / smoothing) if coulomb else 0.0, held)
+        v3p, v3s = dphi + 0.5 * h * a2p, dpsi + 0.5 * h * a2s
+        a3p, a3s = accelerations_of(A, B, k, D1, D2, psi + 0.5 * h * v2s, v3p, v3s, u1,
+                                    -coulomb * math.tanh(v3s / smoothing) if coulomb else 0.0, held)
+        v4p, v4s = dphi + h * a3p, dpsi + h * a3s
+        a4p, a4s = accelerations_of(A, B, k, D1, D2, psi + h * v3s, v4p, v4s, u1,
+                                    -coulomb * math.tanh(v4s / smoothing) if coulomb else 0.0, held)
+        phi += h / 6.0 * (dphi + 2.0 * v2p + 2.0 * v3p + v4p)
+        psi += h / 6.0 * (dpsi + 2.0 * v2s + 2.0 * v3s + v4s)
+        dphi += h / 6.0 * (a1p + 2.0 * a2p + 2.0 * a3p + a4p)
+        dpsi = 0.0 if held else dpsi + h / 6.0 * (a1s + 2.0 * a2s + 2.0 * a3s + a4s)
+    return phi, psi, dphi, dpsi
+
 
 class TwoLinkKernels:
     """The seed's arm on floats: eqs. (17)-(19) with the tip payload, written once for every hot path.
@@ -47,79 +193,35 @@ class TwoLinkKernels:
 
     def accelerations(self, psi: float, dphi: float, dpsi: float, u1: float, u2: float, held: bool) -> tuple[float, float]:
         """Joint accelerations of eq. (1) under torques ``(u1, u2)`` [N m]; ``held``: psi braked
-        (then its acceleration is zero). phi itself does not enter ``M`` or ``b``."""
-        k, B = self.k, self.B
-        c, s = math.cos(psi), math.sin(psi)
-        r1 = u1 + k * s * dpsi * (2.0 * dphi + dpsi) - self.D1 * dphi
-        M11 = self.A + 2.0 * k * c
-        if held:
-            return r1 / M11, 0.0
-        r2 = u2 - k * s * dphi * dphi - self.D2 * dpsi
-        M12 = B + k * c
-        det = M11 * B - M12 * M12
-        return (B * r1 - M12 * r2) / det, (M11 * r2 - M12 * r1) / det
+        (then its acceleration is zero). phi itself does not enter ``M`` or ``b`` (:func:`accelerations_of`)."""
+        return accelerations_of(self.A, self.B, self.k, self.D1, self.D2, psi, dphi, dpsi, u1, u2, held)
 
     def coordinate_state(self, rows, phi: float, psi: float, dphi: float, dpsi: float) -> tuple[list, list]:
-        """Values [m or rad] and velocities of the coordinates with weight ``rows`` (eqs. 18-19)."""
-        L = self.L
-        c1, s1, c12, s12 = math.cos(phi), math.sin(phi), math.cos(phi + psi), math.sin(phi + psi)
-        x, y = L * (c1 + c12), L * (s1 + s12)
-        w = dphi + dpsi
-        xd, yd = -L * (s1 * dphi + s12 * w), L * (c1 * dphi + c12 * w)
+        """Values [m or rad] and velocities of the coordinates with weight ``rows`` (:func:`coordinate_of`)."""
         values, rates = [], []
         for sx, sy, sr, e0, e1 in rows:
-            values.append(sx * x + sy * y + sr * (phi + psi) + e0 * phi + e1 * psi)
-            rates.append(sx * xd + sy * yd + sr * w + e0 * dphi + e1 * dpsi)
+            value, rate = coordinate_of(self.L, sx, sy, sr, e0, e1, phi, psi, dphi, dpsi)
+            values.append(value)
+            rates.append(rate)
         return values, rates
 
     def direct_form(self, row, phi: float, psi: float, dphi: float, dpsi: float, a: float,
                     zero_row: float) -> tuple[float, float, float, float]:
         """The coupling law for one controlled coordinate (weights ``row``) with psi passive:
-        ``(tau, qdd_phi, qdd_psi, measure)``. ``measure`` is the Hadamard ratio of
-        ``[M_P; J_C]`` (0 where the controlled row is shorter than ``zero_row``: the coordinate does
-        not move); where it is 0 the accelerations are not finite and the caller refuses."""
+        ``(tau, qdd_phi, qdd_psi, measure)`` (:func:`direct_form_of`). ``measure`` is the Hadamard
+        ratio of ``[M_P; J_C]`` (0 where the controlled row is shorter than ``zero_row``: the
+        coordinate does not move); where it is 0 the accelerations are not finite and the caller refuses."""
         sx, sy, sr, e0, e1 = row
-        k, B, L = self.k, self.B, self.L
-        c, s = math.cos(psi), math.sin(psi)
-        c1, s1 = math.cos(phi), math.sin(phi)
-        c12, s12 = math.cos(phi + psi), math.sin(phi + psi)
-        M12 = B + k * c
-        # Controlled row J_C (eq. 19, rz = phi + psi) and passive row [M12, M22 = B].
-        j0 = L * (sy * (c1 + c12) - sx * (s1 + s12)) + sr + e0
-        j1 = L * (sy * c12 - sx * s12) + sr + e1
-        det = M12 * j1 - B * j0
-        norm = math.hypot(j0, j1)
-        measure = det / (math.hypot(M12, B) * norm) if norm > zero_row else 0.0
-        if measure == 0.0:
-            return math.nan, math.nan, math.nan, 0.0
-        w = dphi + dpsi
-        b2 = k * s * dphi * dphi + self.D2 * dpsi
-        r2 = a + L * (sx * (c1 * dphi * dphi + c12 * w * w) + sy * (s1 * dphi * dphi + s12 * w * w))
-        qdd0 = -(b2 * j1 + B * r2) / det
-        qdd1 = (M12 * r2 + j0 * b2) / det
-        tau = (self.A + 2.0 * k * c) * qdd0 + M12 * qdd1 - k * s * dpsi * (2.0 * dphi + dpsi) + self.D1 * dphi
-        return tau, qdd0, qdd1, measure
+        return direct_form_of(self.A, self.B, self.k, self.L, self.D1, self.D2, sx, sy, sr, e0, e1,
+                              phi, psi, dphi, dpsi, a, zero_row)
 
     def advance(self, phi: float, psi: float, dphi: float, dpsi: float, u1: float, h: float, substeps: int,
                 held: bool, coulomb: float = 0.0, smoothing: float = 1e-3) -> tuple[float, float, float, float]:
         """``substeps`` classical RK4 steps of length ``h`` [s] with the motor torque ``u1`` [N m]
         held; psi braked if ``held``; Coulomb friction ``coulomb`` [N m] on psi as
-        ``-coulomb tanh(dpsi / smoothing)``. Returns ``(phi, psi, dphi, dpsi)``."""
-        f = self.accelerations
-        tanh = math.tanh
-        for _ in range(substeps):
-            a1p, a1s = f(psi, dphi, dpsi, u1, -coulomb * tanh(dpsi / smoothing) if coulomb else 0.0, held)
-            v2p, v2s = dphi + 0.5 * h * a1p, dpsi + 0.5 * h * a1s
-            a2p, a2s = f(psi + 0.5 * h * dpsi, v2p, v2s, u1, -coulomb * tanh(v2s / smoothing) if coulomb else 0.0, held)
-            v3p, v3s = dphi + 0.5 * h * a2p, dpsi + 0.5 * h * a2s
-            a3p, a3s = f(psi + 0.5 * h * v2s, v3p, v3s, u1, -coulomb * tanh(v3s / smoothing) if coulomb else 0.0, held)
-            v4p, v4s = dphi + h * a3p, dpsi + h * a3s
-            a4p, a4s = f(psi + h * v3s, v4p, v4s, u1, -coulomb * tanh(v4s / smoothing) if coulomb else 0.0, held)
-            phi += h / 6.0 * (dphi + 2.0 * v2p + 2.0 * v3p + v4p)
-            psi += h / 6.0 * (dpsi + 2.0 * v2s + 2.0 * v3s + v4s)
-            dphi += h / 6.0 * (a1p + 2.0 * a2p + 2.0 * a3p + a4p)
-            dpsi = 0.0 if held else dpsi + h / 6.0 * (a1s + 2.0 * a2s + 2.0 * a3s + a4s)
-        return phi, psi, dphi, dpsi
+        ``-coulomb tanh(dpsi / smoothing)``. Returns ``(phi, psi, dphi, dpsi)`` (:func:`advance_of`)."""
+        return advance_of(self.A, self.B, self.k, self.D1, self.D2, phi, psi, dphi, dpsi, u1, h, substeps, held,
+                          coulomb, smoothing)
 
     def singularity_measures(self, phi, psi, controlled: str) -> np.ndarray:
         """Singularity measure (as :meth:`direct_form`'s) for ``controlled`` in ``("x", "y", "q:phi",

@@ -19,6 +19,8 @@ import math
 
 import numpy as np
 
+from ..models import two_link
+
 #: Stop codes of the kernel.
 RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING = 0, 1, 2, 3, 4
 
@@ -26,32 +28,46 @@ _KERNEL = None
 
 
 def _kernel():
-    """The compiled kernel (numba compiles it on first use and caches it on disk)."""
+    """The compiled kernel (numba compiles it on first use and caches it on disk).
+
+    The seed arm's equations are not written here: the kernel calls the float functions of
+    :mod:`passivearm.models.two_link` (``FLOAT_KERNELS``), which numba compiles in as they are
+    (``register_jitable``), the same functions the Python path calls.
+    """
     global _KERNEL
     if _KERNEL is None:
         import numba  # a heavy dependency: imported when a run first asks for the compiled engine
+        from numba.extending import register_jitable
 
-        global _accelerations
-        _accelerations = numba.njit(cache=True, nogil=True)(_accelerations_of)
+        for name in two_link.FLOAT_KERNELS:
+            register_jitable(getattr(two_link, name))
+        _drop_stale_cache()
         _KERNEL = numba.njit(cache=True, nogil=True)(_run)
     return _KERNEL
 
 
-def _accelerations_of(c, psi, dphi, dpsi, u1, u2, held):
-    """Joint accelerations of the free or braked arm (:meth:`TwoLinkKernels.accelerations`)."""
-    A, B, k, D1, D2 = c[0], c[1], c[2], c[4], c[5]
-    cs, sn = math.cos(psi), math.sin(psi)
-    r1 = u1 + k * sn * dpsi * (2.0 * dphi + dpsi) - D1 * dphi
-    M11 = A + 2.0 * k * cs
-    if held:
-        return r1 / M11, 0.0
-    r2 = u2 - k * sn * dphi * dphi - D2 * dpsi
-    M12 = B + k * cs
-    det = M11 * B - M12 * M12
-    return (B * r1 - M12 * r2) / det, (M11 * r2 - M12 * r1) / det
+def _drop_stale_cache() -> None:
+    """Remove numba's cached kernel when the equations it compiles in have changed.
 
+    numba keys its cache on this file alone; the float functions of ``models/two_link.py`` are
+    compiled into the kernel too, so a digest of both sources decides whether the cache is current.
+    """
+    import hashlib
+    import pathlib
 
-_accelerations = _accelerations_of  # replaced by its compiled version in _kernel()
+    here = pathlib.Path(__file__)
+    digest = hashlib.sha256(here.read_bytes() + pathlib.Path(two_link.__file__).read_bytes()).hexdigest()
+    folder = here.parent / "__pycache__"
+    stamp = folder / "compiled.sources"
+    try:
+        if stamp.exists() and stamp.read_text() == digest:
+            return
+        for cached in folder.glob("compiled.*.nb[ic]"):
+            cached.unlink(missing_ok=True)
+        folder.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:  # a read-only install: numba keeps its cache elsewhere (and the sources do not change)
+        pass
 
 
 def _run(model, plant, row, gains, tol, ctl_limit, ref_kind, ref, q0, qd0, steps, dt, substeps, quantum,
@@ -64,11 +80,11 @@ def _run(model, plant, row, gains, tol, ctl_limit, ref_kind, ref, q0, qd0, steps
     """
     sx, sy, sr, e0, e1 = row[0], row[1], row[2], row[3], row[4]
     Kp, Kv, Ki = gains[0], gains[1], gains[2]
-    L = model[3]
+    A, B, kk, L, D1, D2 = model[0], model[1], model[2], model[3], model[4], model[5]
+    pA, pB, pk, pD1, pD2 = plant[0], plant[1], plant[2], plant[4], plant[5]
     nan = math.nan
     phi, psi, dphi, dpsi = q0[0], q0[1], qd0[0], qd0[1]
-    # sensing state
-    have_previous = False
+    have_previous = False  # the velocity estimator's state (Sensing)
     have_velocity = False
     prev0, prev1, vel0, vel1 = 0.0, 0.0, 0.0, 0.0
     integral = 0.0
@@ -93,9 +109,8 @@ def _run(model, plant, row, gains, tol, ctl_limit, ref_kind, ref, q0, qd0, steps
                     v0, v1 = 0.0, 0.0
                 else:
                     v0, v1 = (qm0 - prev0) / dt, (qm1 - prev1) / dt
-                if alpha == alpha:  # a low-pass (alpha is NaN without one)
-                    if have_velocity:
-                        v0, v1 = vel0 + alpha * (v0 - vel0), vel1 + alpha * (v1 - vel1)
+                if alpha == alpha and have_velocity:  # a low-pass (alpha is NaN without one)
+                    v0, v1 = vel0 + alpha * (v0 - vel0), vel1 + alpha * (v1 - vel1)
                 prev0, prev1, vel0, vel1 = qm0, qm1, v0, v1
                 have_previous, have_velocity = True, True
                 qdm0, qdm1 = v0, v1
@@ -110,81 +125,42 @@ def _run(model, plant, row, gains, tol, ctl_limit, ref_kind, ref, q0, qd0, steps
             elif s < rise:
                 y_ref, yd_ref, ydd_ref = start + speed * s, speed, 0.0
             else:
-                back = 2.0 * rise - s
-                y_ref, yd_ref, ydd_ref = start + speed * back, -speed, 0.0
+                y_ref, yd_ref, ydd_ref = start + speed * (2.0 * rise - s), -speed, 0.0
         REF[k] = y_ref
-        # -- the controller (pid_coupling_step with the closed-form kernels) --
-        c1, s1, c12, s12 = math.cos(qm0), math.sin(qm0), math.cos(qm0 + qm1), math.sin(qm0 + qm1)
-        x, y = L * (c1 + c12), L * (s1 + s12)
-        w = qdm0 + qdm1
-        xd, ydot = -L * (s1 * qdm0 + s12 * w), L * (c1 * qdm0 + c12 * w)
-        value = sx * x + sy * y + sr * (qm0 + qm1) + e0 * qm0 + e1 * qm1
-        rate = sx * xd + sy * ydot + sr * w + e0 * qdm0 + e1 * qdm1
+        Q[k, 0], Q[k, 1], QD[k, 0], QD[k, 1] = phi, psi, dphi, dpsi
+        # -- the controller (pid_coupling_step on the closed-form kernels) --
+        value, rate = two_link.coordinate_of(L, sx, sy, sr, e0, e1, qm0, qm1, qdm0, qdm1)
         error = y_ref - value
         a = ydd_ref + Kv * (yd_ref - rate) + Kp * error + Ki * integral
         if not math.isfinite(qm0 + qm1 + qdm0 + qdm1 + a):
-            Q[k, 0], Q[k, 1], QD[k, 0], QD[k, 1] = phi, psi, dphi, dpsi
             return k, BAD_READING, t, nan
-        # the direct form (TwoLinkKernels.direct_form)
-        A, B, kk, D1, D2 = model[0], model[1], model[2], model[4], model[5]
-        cs, sn = math.cos(qm1), math.sin(qm1)
-        M12 = B + kk * cs
-        j0 = L * (sy * (c1 + c12) - sx * (s1 + s12)) + sr + e0
-        j1 = L * (sy * c12 - sx * s12) + sr + e1
-        det = M12 * j1 - B * j0
-        norm = math.hypot(j0, j1)
-        measure = det / (math.hypot(M12, B) * norm) if norm > zero_row else 0.0
+        tau, _, _, measure = two_link.direct_form_of(A, B, kk, L, D1, D2, sx, sy, sr, e0, e1, qm0, qm1, qdm0, qdm1,
+                                                     a, zero_row)
         if not abs(measure) >= tol:
-            if final:
+            if final:  # the last sample records no torque
                 TAU[k], APPLIED[k], MEASURE[k] = 0.0, 0.0, measure
-                Q[k, 0], Q[k, 1], QD[k, 0], QD[k, 1] = phi, psi, dphi, dpsi
                 return k, RUNNING, t, measure
-            Q[k, 0], Q[k, 1], QD[k, 0], QD[k, 1] = phi, psi, dphi, dpsi
             return k, SINGULAR, t, measure
-        b2 = kk * sn * qdm0 * qdm0 + D2 * qdm1
-        r2 = a + L * (sx * (c1 * qdm0 * qdm0 + c12 * w * w) + sy * (s1 * qdm0 * qdm0 + s12 * w * w))
-        qdd0 = -(b2 * j1 + B * r2) / det
-        qdd1 = (M12 * r2 + j0 * b2) / det
-        tau = (A + 2.0 * kk * cs) * qdd0 + M12 * qdd1 - kk * sn * qdm1 * (2.0 * qdm0 + qdm1) + D1 * qdm0
         clipped = max(-ctl_limit, min(ctl_limit, tau))
-        saturated = clipped != tau
-        tau = clipped
-        if not saturated:
+        if clipped == tau:  # not saturated: the integral runs (anti-windup)
             integral = integral + error * dt
-        Q[k, 0], Q[k, 1], QD[k, 0], QD[k, 1] = phi, psi, dphi, dpsi
+        tau = clipped
         TAU[k], MEASURE[k] = tau, measure
         if final:
             APPLIED[k] = tau
             return k, RUNNING, t, measure
         if not math.isfinite(tau):
             return k, NONFINITE_TORQUE, t, measure
-        # -- the actuator (Sensing.actuate), the motor's effort, the plant's clamp --
-        applied = tau + noise[step]
-        applied = min(max(applied, -act_limit), act_limit)
+        # -- the actuator (Sensing.actuate), the motor's effort (loop and plant clamp alike) --
+        applied = min(max(tau + noise[step], -act_limit), act_limit)
         applied = min(max(applied, -effort), effort)
         APPLIED[k] = applied
-        u1 = min(max(applied, -effort), effort)
-        # -- the plant (TwoLinkKernels.advance on the true arm) --
-        p0, p1, v0_, v1_ = phi, psi, dphi, dpsi
-        for _ in range(substeps):
-            u2 = -coulomb * math.tanh(v1_ / smoothing) if coulomb else 0.0
-            a1p, a1s = _accelerations(plant, p1, v0_, v1_, u1, u2, False)
-            v2p, v2s = v0_ + 0.5 * h * a1p, v1_ + 0.5 * h * a1s
-            u2 = -coulomb * math.tanh(v2s / smoothing) if coulomb else 0.0
-            a2p, a2s = _accelerations(plant, p1 + 0.5 * h * v1_, v2p, v2s, u1, u2, False)
-            v3p, v3s = v0_ + 0.5 * h * a2p, v1_ + 0.5 * h * a2s
-            u2 = -coulomb * math.tanh(v3s / smoothing) if coulomb else 0.0
-            a3p, a3s = _accelerations(plant, p1 + 0.5 * h * v2s, v3p, v3s, u1, u2, False)
-            v4p, v4s = v0_ + h * a3p, v1_ + h * a3s
-            u2 = -coulomb * math.tanh(v4s / smoothing) if coulomb else 0.0
-            a4p, a4s = _accelerations(plant, p1 + h * v3s, v4p, v4s, u1, u2, False)
-            p0 += h / 6.0 * (v0_ + 2.0 * v2p + 2.0 * v3p + v4p)
-            p1 += h / 6.0 * (v1_ + 2.0 * v2s + 2.0 * v3s + v4s)
-            v0_ += h / 6.0 * (a1p + 2.0 * a2p + 2.0 * a3p + a4p)
-            v1_ = v1_ + h / 6.0 * (a1s + 2.0 * a2s + 2.0 * a3s + a4s)
-        if not math.isfinite(p0 + p1 + v0_ + v1_):
+        # -- the plant (NativePlant's fast path on the true arm) --
+        p0, p1, w0, w1 = two_link.advance_of(pA, pB, pk, pD1, pD2, phi, psi, dphi, dpsi,
+                                             min(max(applied, -effort), effort), h, substeps, False, coulomb, smoothing)
+        if not math.isfinite(p0 + p1 + w0 + w1):
             return k, DIVERGED, t, measure
-        phi, psi, dphi, dpsi = p0, p1, v0_, v1_
+        phi, psi, dphi, dpsi = p0, p1, w0, w1
         k += 1
     return k, RUNNING, k * dt, nan
 
