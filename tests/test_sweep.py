@@ -107,3 +107,22 @@ def test_the_command_line_refuses_bad_input_in_one_line(tmp_path):
         done = subprocess.run(_cli(*args), capture_output=True, text=True, env={**os.environ, "MPLBACKEND": "Agg"})
         assert done.returncode == 2 and message in done.stderr, (args, done.stderr)
         assert len(done.stderr.strip().split("\n")) == 1
+
+
+def test_a_move_sweep_of_a_stock_ur5_on_the_command_line(tmp_path, robots):
+    """A user's own arm from its maker's URDF: the UR5 of example-robot-data, wrist 3 passive, the tip
+    moved 10 cm with the tool axis kept, under a payload and gains drawn per run."""
+    ur5 = robots.urdf("ur5")
+    out = tmp_path / "ur5"
+    done = subprocess.run(_cli("sweep", "move", "--urdf", str(ur5), "--passive", "wrist_3_joint", "--tip", "tool0",
+                               "--start", "0", "-1.2", "1.2", "-1.5707963", "-1.5707963", "0",
+                               "--controlled", "x", "y", "z", "rx", "ry", "--to", "0.6409", "0.2091", "0.4030",
+                               "--runs", "3", "--vary", "payload=0:0.3", "--vary", "lam=6:10", "--serial",
+                               "--out", str(out)),
+                          capture_output=True, text=True, env={**os.environ, "MPLBACKEND": "Agg"})
+    assert done.returncode == 0, done.stderr
+    table = pd.read_parquet(out / "sweep.parquet")
+    assert len(table) == 3 and (table["stopped"] == "").all()
+    assert table["payload"].between(0, 0.3).all() and table["lam"].between(6, 10).all()
+    assert (table["final_error"] < 1e-3).all()  # within a millimetre (or milliradian) of the goal
+    assert (table["min_abs_singularity"] > 1e-3).all()

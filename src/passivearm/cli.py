@@ -547,9 +547,26 @@ def _sweep(args) -> int:
     vary = dict(args.vary)
     if len(vary) != len(args.vary):
         raise ConfigurationError("--vary names a parameter twice")
+    arm_settings = {}
+    if args.scenario == "move":
+        if not args.urdf or not args.controlled:
+            raise ConfigurationError("a move sweep needs --urdf, --passive, --tip and --controlled")
+        if args.torque_limit:
+            raise ConfigurationError("--torque-limit is not taken by sweeps (the URDF's effort limits are)")
+        arm = _load_arm(args)  # checked here, in one line, before any worker starts
+        arm_settings = {"urdf": str(pathlib.Path(args.urdf).resolve()), "passive": list(args.passive), "tip": args.tip,
+                        "gravity": list(args.gravity), "lock": dict(args.lock), "friction": dict(args.friction),
+                        "coulomb": dict(args.coulomb), "armature": dict(args.armature),
+                        "controlled": list(args.controlled), "to": list(args.to or ()),
+                        "start": [float(v) for v in _start(args, arm)], "hold": args.hold, "guard": args.guard}
+    else:
+        if args.urdf or args.to or args.start:
+            raise ConfigurationError(f"--urdf, --to and --start go with the move scenario, not {args.scenario}")
+        if args.controlled is not None and (len(args.controlled) != 1 or args.controlled[0] not in ("x", "y")):
+            raise ConfigurationError(f"{args.scenario}: --controlled takes x or y, got {' '.join(args.controlled)}")
     if args.scenario != "ptp" and args.goal is not None:
         raise ConfigurationError("--goal goes with the ptp scenario")
-    settings = {"controlled": args.controlled, "realistic": args.realistic, "duration": args.duration,
+    settings = {"controlled": (args.controlled or ["y"])[0], "realistic": args.realistic, "duration": args.duration,
                 "engine": args.engine, "lam": args.lam, "payload": args.payload,
                 "supervised": True if args.supervised else None}
     if args.target is not None:
@@ -560,6 +577,7 @@ def _sweep(args) -> int:
         settings["goal"] = list(args.goal)
     if args.scenario == "ptp" and args.lam is None:
         settings["lam"] = 12.0
+    settings.update(arm_settings)
     settings = {k: v for k, v in settings.items() if v is not None}
     spec = SweepSpec(args.scenario, vary, runs=args.runs, seed=args.seed, grid=args.grid, settings=settings)
     out = _out_dir(args.out)
@@ -719,15 +737,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/robustness", help="output folder")
     p.set_defaults(run=_robustness)
 
-    p = commands.add_parser("sweep", help="a scenario over many runs: random or grid parameters, one row of metrics each")
-    p.add_argument("scenario", choices=("step", "track", "ptp"), help="the seed arm's scenario")
+    p = commands.add_parser("sweep", help="a scenario over many runs: random or grid parameters, one row of metrics each",
+                            parents=[optional_arm])
+    p.add_argument("scenario", choices=("step", "track", "ptp", "move"),
+                   help="the seed arm's step, track or ptp, or a move of your URDF arm (--urdf ...)")
     p.add_argument("--vary", action="append", type=_vary, default=[], metavar="NAME=LOW:HIGH",
                    help="a parameter drawn uniformly from LOW to HIGH (with --grid: V1,V2,... or LOW:HIGH:STEPS); "
                         "payload [kg], mass-scale, passive-friction [N m], lam [1/s], target [m], amplitude [m]")
     p.add_argument("--runs", type=_whole(1, 10**7), default=100, help="random runs (default 100)")
     p.add_argument("--grid", action="store_true", help="every combination of the --vary values, once")
     p.add_argument("--seed", type=_seed, default=0, help="the sweep's seed: run i is seeded by (seed, i)")
-    p.add_argument("--controlled", choices=("x", "y"), default="y", help="step/track: the controlled coordinate")
+    p.add_argument("--controlled", nargs="+", default=None,
+                   help="step/track: x or y (default y); move: the URDF arm's r coordinates")
+    p.add_argument("--to", nargs="+", type=_finite, default=None, help="move: goals of the controlled coordinates")
+    p.add_argument("--start", nargs="+", type=_finite, default=None,
+                   help="move: start joint positions [rad] (default zero where the limits allow, else mid-range)")
+    p.add_argument("--hold", type=_nonnegative, default=None, help="move: time held at the goal [s] (default 0.5)")
+    p.add_argument("--guard", type=_positive, default=None, help="move: stop below this |singularity measure| (1e-3)")
     p.add_argument("--target", type=_finite, default=None, help="step target [m] (default 0.05 for y, 0.45 for x)")
     p.add_argument("--amplitude", type=_finite, default=None, help="track: triangle height [m] (default 0.05)")
     p.add_argument("--goal", nargs=2, type=_finite, metavar=("PHI", "PSI"), help="ptp: joint goal [rad]")

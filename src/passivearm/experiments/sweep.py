@@ -43,18 +43,20 @@ PARAMETERS = {
     "target": ("m", "step set-point of the controlled coordinate (step)"),
     "amplitude": ("m", "height of the triangle (track)"),
 }
-SCENARIOS = ("step", "track", "ptp")
+SCENARIOS = ("step", "track", "ptp", "move")
 #: Where the runs of a sweep go (the rows are the same on each).
 ENGINES = ("serial", "threads", "processes", "dask")
 _VALID = {"step": {"payload", "mass-scale", "passive-friction", "lam", "target"},
           "track": {"payload", "passive-friction", "lam", "amplitude"},
-          "ptp": {"payload", "passive-friction", "lam"}}
+          "ptp": {"payload", "passive-friction", "lam"},
+          "move": {"payload", "lam"}}
 #: The columns every row has, after the varied parameters.
 COMMON_COLUMNS = ("run", "noise_seed", "stopped", "stop_kind", "max_abs_torque", "min_abs_singularity")
 METRIC_COLUMNS = {
     "step": ("final_error", "settling_time", "overshoot"),
     "track": ("rms_error", "max_error"),
     "ptp": ("passive_error", "active_error", "brakes_on"),
+    "move": ("final_error",),
 }
 
 
@@ -78,7 +80,10 @@ class SweepSpec:
     settings : dict
         Fixed settings of the scenario: ``controlled`` (``"x"`` or ``"y"``), ``target`` [m],
         ``amplitude`` [m], ``duration`` [s], ``realistic`` (bool), ``engine``, ``lam`` [1/s],
-        ``payload`` [kg], ``goal`` (ptp: ``(phi, psi)`` [rad]), ``supervised`` (bool, default False:
+        ``payload`` [kg], ``goal`` (ptp: ``(phi, psi)`` [rad]); for ``"move"`` (a URDF arm):
+        ``urdf`` (path), ``passive``, ``tip``, ``gravity``, ``lock``, ``friction``, ``coulomb``,
+        ``armature`` (as :func:`passivearm.load_urdf` takes them), ``controlled`` (list), ``to``
+        (goals), ``start`` (joint positions), ``duration``, ``hold`` [s], ``guard``; ``supervised`` (bool, default False:
         step and track runs are unsupervised, which lets the compiled engine run them; the
         singularity guard, divergence and limit checks still stop a run).
 
@@ -189,7 +194,18 @@ def run_one(spec: SweepSpec, index: int) -> dict:
     row = {**params, "run": index, "noise_seed": noise_seed, "stopped": "", "stop_kind": ""}
     row.update({name: math.nan for name in COMMON_COLUMNS[4:] + METRIC_COLUMNS[spec.scenario]})
     try:
-        if spec.scenario == "ptp":
+        if spec.scenario == "move":
+            from .move import move_scenario
+
+            arm = _urdf_arm(settings)
+            run = move_scenario(arm, tuple(settings["controlled"]), list(settings.get("to") or ()),
+                                start=settings.get("start"), duration=float(settings.get("duration", 1.0)),
+                                hold=float(settings.get("hold", 0.5)), lam=params.get("lam", settings.get("lam", 8.0)),
+                                guard=float(settings.get("guard", 1e-3)), payload=payload,
+                                engine=settings.get("engine", "native"))
+            result = run.result
+            row["final_error"] = max(run.final_errors(arm).values())
+        elif spec.scenario == "ptp":
             plan = _ptp_plan(tuple(settings.get("goal") or ()) or None, variant.name, float(settings.get("lam", 12.0)))
             run = run_plan(plan, variant=variant, payload=payload, engine=settings.get("engine", "native"),
                            seed=noise_seed)
@@ -226,6 +242,23 @@ def run_one(spec: SweepSpec, index: int) -> dict:
 
 
 _PLANS: dict = {}
+_ARMS: dict = {}
+
+
+def _urdf_arm(settings: dict):
+    """The sweep's URDF arm, loaded once per worker."""
+    from ..models.urdf import load_urdf
+
+    if not settings.get("urdf") or not settings.get("passive") or not settings.get("tip"):
+        raise ConfigurationError("a move sweep needs the arm: urdf, passive and tip")
+    key = json.dumps({k: settings.get(k) for k in ("urdf", "passive", "tip", "gravity", "lock", "friction", "coulomb",
+                                                     "armature")}, sort_keys=True)
+    if key not in _ARMS:
+        _ARMS[key] = load_urdf(settings["urdf"], passive=settings["passive"], tip=settings["tip"],
+                               gravity=tuple(settings.get("gravity") or (0.0, 0.0, -9.81)),
+                               lock=dict(settings.get("lock") or {}), friction=dict(settings.get("friction") or {}),
+                               coulomb=dict(settings.get("coulomb") or {}), armature=dict(settings.get("armature") or {}))
+    return _ARMS[key]
 
 
 def _ptp_plan(goal, variant_name: str, lam: float):
@@ -469,7 +502,8 @@ def parse_vary(text: str, *, grid: bool = False) -> tuple[str, tuple]:
 
 
 #: Per scenario: the metric a sweep's figure shows, its scale to the unit shown, and that unit.
-PRIMARY = {"step": ("final_error", 1e3, "mm"), "track": ("rms_error", 1e3, "mm"), "ptp": ("passive_error", 1e3, "mrad")}
+PRIMARY = {"step": ("final_error", 1e3, "mm"), "track": ("rms_error", 1e3, "mm"), "ptp": ("passive_error", 1e3, "mrad"),
+           "move": ("final_error", 1e3, "mm or mrad")}
 
 
 def write_figure(table, spec: SweepSpec, path) -> None:
@@ -487,7 +521,8 @@ def write_figure(table, spec: SweepSpec, path) -> None:
     metric, scale, unit = PRIMARY[spec.scenario]
     settings = spec.settings
     what = {"step": f"step of {settings.get('controlled', 'y')}", "track": f"tracking of {settings.get('controlled', 'y')}",
-            "ptp": "point-to-point, passive joint"}[spec.scenario]
+            "ptp": "point-to-point, passive joint",
+            "move": f"move of {', '.join(settings.get('controlled') or ())} on {pathlib.Path(str(settings.get('urdf'))).name}"}[spec.scenario]
     variant = "realistic" if settings.get("realistic") else "ideal"
     title = f"{what} ({variant}): {spec.total} runs" + (f" over {', '.join(spec.vary)}" if spec.vary else "")
     labels = {name: f"{name} [{PARAMETERS[name][0]}]" for name in spec.vary}
