@@ -1,7 +1,7 @@
 """Monte-Carlo sweeps, timed in one process: 1,000 realistic runs of the seed's y step (3 s each,
 payload and plant scale drawn per run, so each run also pre-simulates the nominal model) on every
 engine, beside the per-run cost of the Python loop (the same runs, supervised), and 100 realistic
-PTP runs (the Python loop: PTP has no compiled form yet). Targets of issue 12: the 1,000 step runs
+PTP runs (compiled too), each beside the Python loop. Targets of issue 12: the 1,000 step runs
 in under 5 s on 2 cores, the 100 PTP runs in under 1 s.
 
 Run: ``.venv/bin/python benchmarks/bench_sweep.py [RUNS]`` (default 1000)
@@ -33,9 +33,15 @@ def main(runs: int) -> None:
     for engine, seconds in times.items():
         print(f"  {engine:>9}: {seconds:.2f} s ({seconds / runs * 1e3:.2f} ms a run; "
               f"{per_run_python * runs / seconds:.0f}x the Python loop serial)")
-    ptp = SweepSpec("ptp", {"payload": (0.0, 0.0)}, runs=100, seed=1, settings={"realistic": True})
-    seconds = timed(ptp, engine="processes", workers=workers)
-    print(f"100 realistic PTP runs (Python loop, process pool): {seconds:.1f} s (target: under 1 s)")
+    ptp = SweepSpec("ptp", {"payload": (0.0, 0.3)}, runs=100, seed=1, settings={"realistic": True})
+    ptp_python = SweepSpec("ptp", ptp.vary, runs=10, seed=1, settings={"realistic": True, "supervised": True})
+    timed(SweepSpec("ptp", ptp.vary, runs=1, seed=1, settings={"realistic": True}), engine="serial")  # plan once
+    per_run = timed(ptp_python, engine="serial") / ptp_python.runs
+    print(f"100 realistic PTP runs (payload drawn per run; target: under 1 s); the Python loop (supervised) "
+          f"{per_run * 1e3:.0f} ms a run -> {per_run * 100:.1f} s serial")
+    for engine in ("threads", "serial", "processes"):
+        seconds = timed(ptp, engine=engine, workers=workers)
+        print(f"  {engine:>9}: {seconds:.2f} s")
 
 
 if __name__ == "__main__":

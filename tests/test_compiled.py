@@ -6,11 +6,11 @@ import pytest
 from tolerances import ROUND_OFF
 
 import passivearm as pa
-from passivearm.control import BrakeLockedController, OperationalController, triple_pole_gains
-from passivearm.experiments import REALISTIC
+from passivearm.control import OperationalController, triple_pole_gains
+from passivearm.experiments import IDEAL, REALISTIC
 from passivearm.experiments.scenarios import seed_start
-from passivearm.references import Quintic, Step, Triangle
-from passivearm.sim import IDEAL_ACTUATOR, IDEAL_SENSORS, Phase, make_plant, simulate
+from passivearm.references import Quintic, Ramp, Step, Triangle
+from passivearm.sim import IDEAL_ACTUATOR, IDEAL_SENSORS, Phase, SensorModel, make_plant, simulate
 
 MODEL = pa.TwoLinkArm(effort=20.0)
 
@@ -33,6 +33,7 @@ CASES = {
     "realistic step of y, heavier plant": (MODEL.with_payload(0.2).scaled(1.1), "y", Step([0.05]), 2.0, True, 0.01),
     "realistic triangle of y": (MODEL, "y", Triangle([0.0], [0.05], 1.0, t0=0.2), 3.0, True, 0.01),
     "y into a dynamic singular point": (MODEL, "y", Step([0.2]), 1.5, False, 0.0),
+    "realistic quintic of x": (MODEL.with_payload(0.1), "x", Quintic([0.4], [0.45], 1.0, t0=0.1), 2.0, True, 0.01),
 }
 
 
@@ -56,23 +57,47 @@ def test_the_engine_takes_only_runs_it_can_serve():
     arm = MODEL
     controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
     phase = Phase(0.1, controller, (False,))
+    noisy = SensorModel(counts_per_rev=(8192.0, 8192.0), position_noise=(1e-4, 1e-4))
     refused = 0
     for kwargs, phases in [({}, [phase]),  # supervised (the default)
                            ({"supervision": None, "faults": ["nan:psi@0.05"]}, [phase]),
+                           ({"supervision": None, "sensors": noisy}, [phase]),
                            ({"supervision": None}, [Phase(0.1, OperationalController(
-                               arm, ("y",), Quintic([0.0], [0.01], 0.1), triple_pole_gains(10.0)), (False,))]),
-                           ({"supervision": None}, [Phase(0.1, BrakeLockedController(
-                               arm, goal=[0.1], duration=0.1, gains=triple_pole_gains(10.0)), (True,))])]:
+                               arm, ("y",), Ramp([0.0], [0.01]), triple_pole_gains(10.0)), (False,))])]:
         with pytest.raises(pa.ConfigurationError, match="no compiled form"):
             simulate(make_plant(arm), phases, seed_start(arm), compiled=True, **kwargs)
         simulate(make_plant(arm), phases, seed_start(arm), **kwargs)  # the Python loop serves it
         refused += 1
     assert refused == 4
-    urdf = pa.load_urdf(_two_link_urdf(), passive=["psi"],
-                        tip="tool", friction={"phi": 2.2}, armature={"phi": 0.24}, gravity=(0, 0, 0))
+    urdf = pa.load_urdf(_two_link_urdf(), passive=["psi"], tip="tool", friction={"phi": 2.2}, armature={"phi": 0.24},
+                        gravity=(0, 0, 0))
     on_urdf = OperationalController(urdf, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
     with pytest.raises(pa.ConfigurationError, match="no compiled form"):
         simulate(make_plant(urdf), [Phase(0.1, on_urdf, (False,))], seed_start(MODEL), supervision=None, compiled=True)
+
+
+@pytest.mark.parametrize("realistic", [False, True])
+def test_a_compiled_point_to_point_move_is_the_python_one(realistic):
+    """The seed's three periods: brakes on and a velocity ramp, release and q:psi along a quintic until
+    psi settles, brake (an impact) and phi to its goal until it settles; on a plant with 0.3 kg."""
+    from passivearm.experiments import make_ptp_plan
+
+    variant = REALISTIC if realistic else IDEAL
+    plan = make_ptp_plan(variant=variant)
+    runs = []
+    for compiled in (False, True):
+        plant = make_plant(plan.arm.with_payload(0.3), passive_coulomb=variant.passive_coulomb)
+        runs.append(simulate(plant, plan.phases(), plan.q0, sensors=variant.sensors, actuator=variant.actuator,
+                             seed=11, supervision=None, compiled=compiled))
+    python, compiled = runs
+    assert python.q.shape == compiled.q.shape and len(python.phases) == 3
+    assert compiled.phases == python.phases  # each period ended at the same sample (the settling tests)
+    for field in ("q", "qd", "tau", "tau_applied"):
+        np.testing.assert_allclose(getattr(compiled, field), getattr(python, field), rtol=0, atol=ROUND_OFF, err_msg=field)
+    for name in python.reference:
+        np.testing.assert_allclose(compiled.reference[name], python.reference[name], atol=ROUND_OFF, equal_nan=True)
+    np.testing.assert_array_equal(compiled.brakes, python.brakes)
+    assert python.stopped is None and compiled.stopped is None and python.brakes[-1].all()
 
 
 def _two_link_urdf():

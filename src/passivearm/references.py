@@ -218,6 +218,19 @@ class Quintic:
             coefficients.append((a0, w, 10 * d - 6 * w, -15 * d + 8 * w, 6 * d - 3 * w))
         object.__setattr__(self, "_coefficients", tuple(coefficients))
 
+    def compiled_form(self):
+        """``(2, (a0, a1, a3, a4, a5, T, t0, goal, start, v0))`` for the compiled engine (one
+        coordinate), else None.
+
+        Returns
+        -------
+        tuple or None
+        """
+        if len(self.start) != 1:
+            return None
+        return (2, tuple(float(v) for v in self._coefficients[0]) + (float(self.duration), float(self.t0),
+                float(self.goal[0]), float(self.start[0]), float(self.start_velocity[0])))
+
     def at(self, t: float):
         """The reference at time ``t``.
 
@@ -276,6 +289,17 @@ class VelocityRamp:
         object.__setattr__(self, "velocity", _values(self.velocity))
         object.__setattr__(self, "duration", _checks.finite_scalar(self.duration, "duration", positive=True))
         object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
+
+    def compiled_form(self):
+        """``(3, (start, velocity, T, t0))`` for the compiled engine (one coordinate), else None.
+
+        Returns
+        -------
+        tuple or None
+        """
+        if len(self.start) != 1:
+            return None
+        return (3, (float(self.start[0]), float(self.velocity[0]), float(self.duration), float(self.t0)))
 
     def at(self, t: float):
         """The reference at time ``t``.

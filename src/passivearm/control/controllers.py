@@ -175,7 +175,7 @@ class OperationalController(Controller):
         if kernels is None or self.held or len(self.controlled) != 1 or reference is None:
             return None
         limit = math.inf if self.torque_limit is None else float(self.torque_limit[0])
-        return {"constants": (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2),
+        return {"kind": 0, "constants": (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2),
                 "row": tuple(self.coords.rows[0]), "gains": (self.gains.Kp, self.gains.Kv, self.gains.Ki),
                 "tol": float(self.tol), "limit": limit, "reference": reference, "zero_row": self.law.layout.zero_row}
 
@@ -261,6 +261,32 @@ class BrakeLockedController(Controller):
             reference = Quintic(np.asarray(q, float)[A], self.goal, self.duration, t0=t,
                                 start_velocity=np.asarray(qd, float)[A])
         return BrakeLockedState((0.0,) * len(self._active), math.nan, False, reference)
+
+    def compiled_form(self):
+        """What the compiled engine (:mod:`passivearm.sim.compiled`) needs of this controller, or None.
+
+        Returns
+        -------
+        dict or None
+            As :meth:`OperationalController.compiled_form`; the reference is its compiled form (a
+            velocity ramp, say) or ``(4, (goal, duration))`` for a quintic to ``goal`` from where
+            the joint is when the phase starts. None unless the model has closed-form kernels (one
+            active joint) and the reference has a compiled form.
+        """
+        kernels = self.arm.kernels
+        if kernels is None or len(self._active) != 1:
+            return None
+        if self.reference is None:
+            reference = (4, (float(self.goal[0]), float(self.duration)))
+        else:
+            form = getattr(self.reference, "compiled_form", None)  # an optional capability of references
+            reference = form() if form is not None else None
+            if reference is None:
+                return None
+        limit = math.inf if self.torque_limit is None else float(self.torque_limit[0])
+        return {"kind": 1, "constants": (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2),
+                "row": (0.0, 0.0, 0.0, 1.0, 0.0), "gains": (self.gains.Kp, self.gains.Kv, self.gains.Ki),
+                "tol": 0.0, "limit": limit, "reference": reference, "zero_row": 0.0}
 
     def desired(self, state: BrakeLockedState, t: float) -> list:
         return state.reference.at(t)[0]

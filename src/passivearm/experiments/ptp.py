@@ -13,6 +13,7 @@ from ..errors import ConfigurationError
 from ..models.two_link import TwoLinkArm
 from ..plan import PTPPlan, goal_from_tip, inverse_kinematics, plan_ptp, ptp_errors
 from ..sim import SimulationResult, make_plant, simulate
+from ..sim.loop import DEFAULT_SUPERVISION
 from .scenarios import DT, IDEAL, REALISTIC, Variant, seed_start, variant_for
 
 #: The default PTP goal [rad] (phi, psi) from the seed's start posture (the seed gives no numbers).
@@ -127,7 +128,7 @@ def make_arm_ptp_plan(arm, q0, goal=None, *, goal_xy=None, variant: Variant = ID
 
 
 def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, engine: str = "native",
-             seed: int = 0, faults=()) -> PTPRun:
+             seed: int = 0, faults=(), supervision=DEFAULT_SUPERVISION) -> PTPRun:
     """Simulate ``plan`` on its arm (with an unmodelled ``payload`` [kg] at the tip) under ``variant``,
     with ``faults`` injected.
 
@@ -141,6 +142,8 @@ def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, e
     seed : int
         Noise seed.
     faults : sequence of Fault
+    supervision : Supervision or None
+        The supervisor's thresholds (default on); None lets the compiled engine run the move.
 
     Returns
     -------
@@ -150,7 +153,7 @@ def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, e
     arm = plan.arm.with_payload(payload) if payload else plan.arm
     plant = make_plant(arm, engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
     result = simulate(plant, plan.phases(), plan.q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed,
-                      faults=faults)
+                      faults=faults, supervision=supervision)
     errors = ptp_errors(plan, result)
     return PTPRun(plan, result, errors["passive_error"], errors["active_error"], errors["brakes_on"])
 

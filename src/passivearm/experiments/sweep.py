@@ -33,6 +33,7 @@ import numpy as np
 
 from .._atomic import atomic_path
 from ..errors import ConfigurationError, PassiveArmError
+from ..sim.loop import DEFAULT_SUPERVISION
 
 #: Parameters a sweep may vary, per scenario, with their unit and meaning.
 PARAMETERS = {
@@ -208,7 +209,7 @@ def run_one(spec: SweepSpec, index: int) -> dict:
         elif spec.scenario == "ptp":
             plan = _ptp_plan(tuple(settings.get("goal") or ()) or None, variant.name, float(settings.get("lam", 12.0)))
             run = run_plan(plan, variant=variant, payload=payload, engine=settings.get("engine", "native"),
-                           seed=noise_seed)
+                           seed=noise_seed, supervision=DEFAULT_SUPERVISION if settings.get("supervised") else None)
             result = run.result
             row.update(passive_error=run.passive_error, active_error=run.active_error, brakes_on=float(run.brakes_on))
         else:

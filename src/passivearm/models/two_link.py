@@ -16,7 +16,35 @@ from .limits import JointLimits
 #: (numba's ``register_jitable``) into its whole-run kernel. ``A, B, k`` are eq. (17)'s constants
 #: with the tip payload (``M11 = A + 2 k cos psi``, ``M12 = B + k cos psi``, ``M22 = B`` [kg m^2]);
 #: ``D1, D2`` viscous friction [N m s/rad]; a coordinate row is its weights ``(sx, sy, sr, e0, e1)``.
-FLOAT_KERNELS = ("coordinate_of", "direct_form_of", "accelerations_of", "advance_of")
+FLOAT_KERNELS = ("terms_of", "coordinate_of", "direct_form_of", "accelerations_of", "advance_of")
+
+
+def terms_of(A, B, k, L, D1, D2, phi, psi, dphi, dpsi):
+    """All terms of eqs. (17)-(19) as floats.
+
+    Parameters
+    ----------
+    A, B, k, L, D1, D2 : float
+        The arm's constants (eq. 17).
+    phi, psi, dphi, dpsi : float
+        The state [rad, rad/s].
+
+    Returns
+    -------
+    tuple of 11 float
+        ``(M11, M12, M22, b1, b2, J00, J01, J10, J11, jx, jy)``: inertia [kg m^2], bias [N m], the
+        tip Jacobian of eq. (19) [m/rad] and the tip's ``Jdot qd`` [m/s^2].
+    """
+    c, s = math.cos(psi), math.sin(psi)
+    c1, s1 = math.cos(phi), math.sin(phi)
+    c12, s12 = math.cos(phi + psi), math.sin(phi + psi)
+    w = dphi + dpsi
+    return (
+        A + 2.0 * k * c, B + k * c, B,
+        -k * s * dpsi * (2.0 * dphi + dpsi) + D1 * dphi, k * s * dphi * dphi + D2 * dpsi,
+        -L * (s1 + s12), -L * s12, L * (c1 + c12), L * c12,
+        -L * (c1 * dphi * dphi + c12 * w * w), -L * (s1 * dphi * dphi + s12 * w * w),
+    )
 
 
 def coordinate_of(L, sx, sy, sr, e0, e1, phi, psi, dphi, dpsi):
@@ -178,18 +206,8 @@ class TwoLinkKernels:
 
     def terms(self, phi: float, psi: float, dphi: float, dpsi: float) -> tuple:
         """All terms as floats: ``(M11, M12, M22, b1, b2, J00, J01, J10, J11, jx, jy)``;
-        ``J`` is eq. (19) and ``(jx, jy)`` is ``Jdot qd`` of the tip [m/s^2]."""
-        k, L = self.k, self.L
-        c, s = math.cos(psi), math.sin(psi)
-        c1, s1 = math.cos(phi), math.sin(phi)
-        c12, s12 = math.cos(phi + psi), math.sin(phi + psi)
-        w = dphi + dpsi
-        return (
-            self.A + 2.0 * k * c, self.B + k * c, self.B,
-            -k * s * dpsi * (2.0 * dphi + dpsi) + self.D1 * dphi, k * s * dphi * dphi + self.D2 * dpsi,
-            -L * (s1 + s12), -L * s12, L * (c1 + c12), L * c12,
-            -L * (c1 * dphi * dphi + c12 * w * w), -L * (s1 * dphi * dphi + s12 * w * w),
-        )
+        ``J`` is eq. (19) and ``(jx, jy)`` is ``Jdot qd`` of the tip [m/s^2] (:func:`terms_of`)."""
+        return terms_of(self.A, self.B, self.k, self.L, self.D1, self.D2, phi, psi, dphi, dpsi)
 
     def accelerations(self, psi: float, dphi: float, dpsi: float, u1: float, u2: float, held: bool) -> tuple[float, float]:
         """Joint accelerations of eq. (1) under torques ``(u1, u2)`` [N m]; ``held``: psi braked

@@ -122,6 +122,18 @@ class Settled:
     position_tol: tuple  # per joint of the arm
     velocity_tol: float
 
+    def compiled_form(self):
+        """``(1, joint, goal, t_end, position_tol, velocity_tol)`` for the compiled engine (one joint), else None.
+
+        Returns
+        -------
+        tuple or None
+        """
+        if len(self.joints) != 1:
+            return None
+        j = self.joints[0]
+        return (1.0, float(j), float(self.goal[0]), float(self.t_end), float(self.position_tol[j]), float(self.velocity_tol))
+
     def __call__(self, elapsed, q, qd) -> bool:
         if elapsed < self.t_end:
             return False

@@ -1,14 +1,17 @@
 """A whole run of the seed's arm as one compiled kernel (numba): the fast engine behind :func:`simulate`.
 
 :func:`~passivearm.sim.simulate` hands a run to this engine when every part of it has a compiled
-form: one phase with the brakes released and an operational controller whose model has
-closed-form kernels (:attr:`~passivearm.models.Arm.kernels`) and a step or triangle reference;
-the native plant on its closed-form fast path; the standard sensor and actuator models
+form: phases whose controllers are operational (one coordinate: step, triangle or quintic
+reference) or brake-locked (velocity ramp, or a quintic to a goal from where the joint is) on a
+model with closed-form kernels (:attr:`~passivearm.models.Arm.kernels`), optionally ending when a
+joint has settled (the point-to-point planner's test); the native plant on its closed-form path
+(brakes that hold, engaging a moving joint an impact); the standard sensor and actuator models
 (encoder quantization, velocity by backward difference and a first-order low-pass, torque noise
-and saturation); no injected faults, no supervisor (``supervision=None``) and no progress
-callback. The run is then the same sequence of floating-point operations as the Python loop
-(which stays the reference: ``tests/test_compiled.py`` compares the two), including the torque
-noise, drawn from the run's generator before the kernel starts, in the order the loop draws it.
+and saturation); no injected faults, no supervisor (``supervision=None``). The run is then the
+same sequence of floating-point operations as the Python loop (which stays the reference:
+``tests/test_compiled.py`` compares the two), the seed arm's equations being the very functions of
+:mod:`passivearm.models.two_link` the Python path calls, and the torque noise drawn from the run's
+generator before the kernel starts, in the order the loop draws it.
 
 Everything else takes the Python loop.
 """
@@ -21,7 +24,6 @@ import numpy as np
 
 from ..models import two_link
 
-#: Stop codes of the kernel.
 RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING = 0, 1, 2, 3, 4
 
 _KERNEL = None
@@ -41,6 +43,7 @@ def _kernel():
 
         for name in two_link.FLOAT_KERNELS:
             register_jitable(getattr(two_link, name))
+        register_jitable(_reference)
         _drop_stale_cache()
         _KERNEL = numba.njit(cache=True, nogil=True)(_run)
     return _KERNEL
@@ -70,98 +73,184 @@ def _drop_stale_cache() -> None:
         pass
 
 
-def _run(model, plant, row, gains, tol, ctl_limit, ref_kind, ref, q0, qd0, steps, dt, substeps, quantum,
-         velocity_mode, alpha, noise, act_limit, effort, coulomb, smoothing, zero_row,
-         Q, QD, TAU, APPLIED, MEASURE, REF):
+#: Reference kinds of the kernel (a phase's reference in its compiled form).
+STEP, TRIANGLE, QUINTIC, VELOCITY_RAMP, QUINTIC_TO_GOAL = 0, 1, 2, 3, 4
+#: Controller kinds.
+OPERATIONAL, BRAKE_LOCKED = 0, 1
+
+
+def _reference(kind, r, t):
+    """(value, velocity, acceleration) of a compiled reference at ``t`` (as its ``at``)."""
+    if kind == STEP:
+        return r[0], 0.0, 0.0
+    if kind == TRIANGLE:
+        start, speed, rise, t0 = r[0], r[1], r[2], r[3]
+        s = t - t0
+        if s <= 0.0 or s >= 2.0 * rise:
+            return start, 0.0, 0.0
+        if s < rise:
+            return start + speed * s, speed, 0.0
+        return start + speed * (2.0 * rise - s), -speed, 0.0
+    if kind == VELOCITY_RAMP:
+        start, velocity, T, t0 = r[0], r[1], r[2], r[3]
+        s = t - t0
+        u = min(1.0, max(0.0, s / T))
+        blend = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+        integral = T * math.pow(u, 4.0) * (2.5 + u * (-3.0 + u))
+        extra = max(0.0, s - T)
+        slope = 30.0 * u * u * math.pow(1.0 - u, 2.0) / T
+        return start + velocity * (integral + extra), velocity * blend, velocity * slope
+    # QUINTIC (and QUINTIC_TO_GOAL once its start is known): r = a0, a1, a3, a4, a5, T, t0, goal, start, v0
+    a0, a1, a3, a4, a5, T, t0 = r[0], r[1], r[2], r[3], r[4], r[5], r[6]
+    u = (t - t0) / T
+    if u >= 1.0:
+        return r[7], 0.0, 0.0
+    if u <= 0.0:
+        return r[8], r[9], 0.0
+    return (a0 + u * (a1 + u * u * (a3 + u * (a4 + u * a5))),
+            (a1 + u * u * (3 * a3 + u * (4 * a4 + 5 * u * a5))) / T,
+            u * (6 * a3 + u * (12 * a4 + 20 * u * a5)) / (T * T))
+
+
+def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains, tols, limits, untils, q0, qd0, dt,
+         substeps, quantum, velocity_mode, alpha, noise, act_limit, effort, coulomb, smoothing, zero_rows,
+         Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
 
-    Writes rows 0..k of the output arrays and returns ``(k, stop code, t, measure)``; ``k`` is the
-    index of the last recorded sample (the final one when the run did not stop).
+    ``untils[p]`` is ``(on, joint, goal, t_end, position_tol, velocity_tol)`` of phase ``p``'s
+    settling test. Writes rows 0..k of the output arrays and the start time of each phase begun
+    (``STARTS``, NaN for the others); returns ``(k, stop code, t, measure)``, ``k`` the index of the
+    last recorded sample (the final one when the run did not stop).
     """
-    sx, sy, sr, e0, e1 = row[0], row[1], row[2], row[3], row[4]
-    Kp, Kv, Ki = gains[0], gains[1], gains[2]
     A, B, kk, L, D1, D2 = model[0], model[1], model[2], model[3], model[4], model[5]
     pA, pB, pk, pD1, pD2 = plant[0], plant[1], plant[2], plant[4], plant[5]
     nan = math.nan
     phi, psi, dphi, dpsi = q0[0], q0[1], qd0[0], qd0[1]
+    held = brakes[0] != 0
     have_previous = False  # the velocity estimator's state (Sensing)
     have_velocity = False
     prev0, prev1, vel0, vel1 = 0.0, 0.0, 0.0, 0.0
-    integral = 0.0
+    qm0, qm1, qdm0, qdm1 = phi, psi, dphi, dpsi
     h = dt / substeps
     k = 0
-    for step in range(steps + 1):
-        final = step == steps
-        t = k * dt
-        # -- measure (Sensing.measure) --
-        if velocity_mode < 0:  # ideal sensors: the true state
-            qm0, qm1, qdm0, qdm1 = phi, psi, dphi, dpsi
-        else:
-            qm0, qm1 = phi, psi
-            if quantum[0] > 0.0:
-                qm0 = np.round(qm0 / quantum[0]) * quantum[0]
-            if quantum[1] > 0.0:
-                qm1 = np.round(qm1 / quantum[1]) * quantum[1]
-            if velocity_mode == 0:
-                qdm0, qdm1 = dphi, dpsi
-            else:
-                if not have_previous:
-                    v0, v1 = 0.0, 0.0
-                else:
-                    v0, v1 = (qm0 - prev0) / dt, (qm1 - prev1) / dt
-                if alpha == alpha and have_velocity:  # a low-pass (alpha is NaN without one)
-                    v0, v1 = vel0 + alpha * (v0 - vel0), vel1 + alpha * (v1 - vel1)
-                prev0, prev1, vel0, vel1 = qm0, qm1, v0, v1
-                have_previous, have_velocity = True, True
-                qdm0, qdm1 = v0, v1
-        # -- the reference (Step, Triangle) --
-        if ref_kind == 0:
-            y_ref, yd_ref, ydd_ref = ref[0], 0.0, 0.0
-        else:
-            start, speed, rise, t0 = ref[0], ref[1], ref[2], ref[3]
-            s = t - t0
-            if s <= 0.0 or s >= 2.0 * rise:
-                y_ref, yd_ref, ydd_ref = start, 0.0, 0.0
-            elif s < rise:
-                y_ref, yd_ref, ydd_ref = start + speed * s, speed, 0.0
-            else:
-                y_ref, yd_ref, ydd_ref = start + speed * (2.0 * rise - s), -speed, 0.0
-        REF[k] = y_ref
-        Q[k, 0], Q[k, 1], QD[k, 0], QD[k, 1] = phi, psi, dphi, dpsi
-        # -- the controller (pid_coupling_step on the closed-form kernels) --
-        value, rate = two_link.coordinate_of(L, sx, sy, sr, e0, e1, qm0, qm1, qdm0, qdm1)
-        error = y_ref - value
-        a = ydd_ref + Kv * (yd_ref - rate) + Kp * error + Ki * integral
-        if not math.isfinite(qm0 + qm1 + qdm0 + qdm1 + a):
-            return k, BAD_READING, t, nan
-        tau, _, _, measure = two_link.direct_form_of(A, B, kk, L, D1, D2, sx, sy, sr, e0, e1, qm0, qm1, qdm0, qdm1,
-                                                     a, zero_row)
-        if not abs(measure) >= tol:
-            if final:  # the last sample records no torque
-                TAU[k], APPLIED[k], MEASURE[k] = 0.0, 0.0, measure
-                return k, RUNNING, t, measure
-            return k, SINGULAR, t, measure
-        clipped = max(-ctl_limit, min(ctl_limit, tau))
-        if clipped == tau:  # not saturated: the integral runs (anti-windup)
-            integral = integral + error * dt
-        tau = clipped
-        TAU[k], MEASURE[k] = tau, measure
+    draws = 0
+    last = 0
+    ref = np.zeros(10)
+    integral = 0.0
+    phase_start = 0.0
+    for p in range(len(kinds) + 1):
+        final = p == len(kinds)
         if final:
-            APPLIED[k] = tau
-            return k, RUNNING, t, measure
-        if not math.isfinite(tau):
-            return k, NONFINITE_TORQUE, t, measure
-        # -- the actuator (Sensing.actuate), the motor's effort (loop and plant clamp alike) --
-        applied = min(max(tau + noise[step], -act_limit), act_limit)
-        applied = min(max(applied, -effort), effort)
-        APPLIED[k] = applied
-        # -- the plant (NativePlant's fast path on the true arm) --
-        p0, p1, w0, w1 = two_link.advance_of(pA, pB, pk, pD1, pD2, phi, psi, dphi, dpsi,
-                                             min(max(applied, -effort), effort), h, substeps, False, coulomb, smoothing)
-        if not math.isfinite(p0 + p1 + w0 + w1):
-            return k, DIVERGED, t, measure
-        phi, psi, dphi, dpsi = p0, p1, w0, w1
-        k += 1
+            p = last
+        t = k * dt
+        if not final:
+            STARTS[p] = t
+            engage = brakes[p] != 0
+            if engage and not held and dpsi != 0.0:
+                # A brake engaging a moving joint: a plastic impact that keeps the free joint's momentum.
+                M11, M12 = pA + 2.0 * pk * math.cos(psi), pB + pk * math.cos(psi)
+                dphi, dpsi = (M11 * dphi + M12 * dpsi) / M11, 0.0
+            elif engage and not held:
+                dpsi = 0.0
+            held = engage
+        steps = 0 if final else phase_steps[p]
+        for step in range(steps + 1):
+            if final and step > 0:
+                break
+            if not final and step == steps:
+                break
+            # -- measure (Sensing.measure) --
+            if velocity_mode < 0:  # ideal sensors: the true state
+                qm0, qm1, qdm0, qdm1 = phi, psi, dphi, dpsi
+            else:
+                qm0, qm1 = phi, psi
+                if quantum[0] > 0.0:
+                    qm0 = np.round(qm0 / quantum[0]) * quantum[0]
+                if quantum[1] > 0.0:
+                    qm1 = np.round(qm1 / quantum[1]) * quantum[1]
+                if velocity_mode == 0:
+                    qdm0, qdm1 = dphi, dpsi
+                else:
+                    if not have_previous:
+                        v0, v1 = 0.0, 0.0
+                    else:
+                        v0, v1 = (qm0 - prev0) / dt, (qm1 - prev1) / dt
+                    if alpha == alpha and have_velocity:  # a low-pass (alpha is NaN without one)
+                        v0, v1 = vel0 + alpha * (v0 - vel0), vel1 + alpha * (v1 - vel1)
+                    prev0, prev1, vel0, vel1 = qm0, qm1, v0, v1
+                    have_previous, have_velocity = True, True
+                    qdm0, qdm1 = v0, v1
+            if step == 0 and not final:
+                # -- the controller's initial state (phase start) --
+                integral = 0.0
+                for i in range(10):
+                    ref[i] = refs[p, i]
+                if ref_kinds[p] == QUINTIC_TO_GOAL:  # BrakeLockedController(goal=...): from the measured joint
+                    a0, g, v0q, T = qm0, refs[p, 0], qdm0, refs[p, 1]
+                    d, w = g - a0, v0q * T
+                    ref[0], ref[1], ref[2], ref[3], ref[4] = a0, w, 10 * d - 6 * w, -15 * d + 8 * w, 6 * d - 3 * w
+                    ref[5], ref[6], ref[7], ref[8], ref[9] = T, t, g, a0, v0q
+                phase_start = t
+            elif not final and untils[p, 0] != 0.0 and t - phase_start >= untils[p, 3]:
+                j = int(untils[p, 1])
+                qj, qdj = (qm0, qdm0) if j == 0 else (qm1, qdm1)
+                if abs(qj - untils[p, 2]) <= untils[p, 4] and abs(qdj) <= untils[p, 5]:
+                    break  # settled: the next phase starts at this sample
+            kind = QUINTIC if ref_kinds[p] == QUINTIC_TO_GOAL else ref_kinds[p]
+            y_ref, yd_ref, ydd_ref = _reference(kind, ref, t)
+            REF[k], PHASE[k] = y_ref, p
+            Q[k, 0], Q[k, 1], QD[k, 0], QD[k, 1] = phi, psi, dphi, dpsi
+            Kp, Kv, Ki = gains[p, 0], gains[p, 1], gains[p, 2]
+            limit = limits[p]
+            if kinds[p] == OPERATIONAL:
+                sx, sy, sr, e0, e1 = rows[p, 0], rows[p, 1], rows[p, 2], rows[p, 3], rows[p, 4]
+                value, rate = two_link.coordinate_of(L, sx, sy, sr, e0, e1, qm0, qm1, qdm0, qdm1)
+                error = y_ref - value
+                a = ydd_ref + Kv * (yd_ref - rate) + Kp * error + Ki * integral
+                if not math.isfinite(qm0 + qm1 + qdm0 + qdm1 + a):
+                    if final:
+                        TAU[k], APPLIED[k], MEASURE[k] = 0.0, 0.0, nan
+                        return k, RUNNING, t, nan
+                    return k, BAD_READING, t, nan
+                tau, _, _, measure = two_link.direct_form_of(A, B, kk, L, D1, D2, sx, sy, sr, e0, e1,
+                                                             qm0, qm1, qdm0, qdm1, a, zero_rows[p])
+                if not abs(measure) >= tols[p]:
+                    if final:  # the last sample records no torque
+                        TAU[k], APPLIED[k], MEASURE[k] = 0.0, 0.0, measure
+                        return k, RUNNING, t, measure
+                    return k, SINGULAR, t, measure
+            else:  # BrakeLockedController: computed torque on phi with psi locked
+                measure = nan
+                error = y_ref - qm0
+                a = ydd_ref + Kv * (yd_ref - qdm0) + Kp * error + Ki * integral
+                M11 = two_link.terms_of(A, B, kk, L, D1, D2, 0.0, qm1, 0.0, 0.0)[0]
+                b1 = two_link.terms_of(A, B, kk, L, D1, D2, 0.0, qm1, qdm0, 0.0)[3]
+                tau = M11 * a + b1
+            clipped = max(-limit, min(limit, tau))
+            if clipped == tau:  # not saturated: the integral runs (anti-windup)
+                integral = integral + error * dt
+            tau = clipped
+            TAU[k], MEASURE[k] = tau, measure
+            if final:
+                APPLIED[k] = tau
+                return k, RUNNING, t, measure
+            if not math.isfinite(tau):
+                return k, NONFINITE_TORQUE, t, measure
+            # -- the actuator (Sensing.actuate), the motor's effort (loop and plant clamp alike) --
+            applied = min(max(tau + noise[draws], -act_limit), act_limit)
+            draws += 1
+            applied = min(max(applied, -effort), effort)
+            APPLIED[k] = applied
+            # -- the plant (NativePlant's fast path on the true arm) --
+            p0, p1, w0, w1 = two_link.advance_of(pA, pB, pk, pD1, pD2, phi, psi, dphi, dpsi,
+                                                 min(max(applied, -effort), effort), h, substeps, held, coulomb,
+                                                 smoothing)
+            if not math.isfinite(p0 + p1 + w0 + w1):
+                return k, DIVERGED, t, measure
+            phi, psi, dphi, dpsi = p0, p1, w0, w1
+            k += 1
+            t = k * dt
+        last = p
     return k, RUNNING, k * dt, nan
 
 
@@ -174,6 +263,7 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     plan : list of (int, Phase)
         The run's phases with their sample counts.
     q0, qd0 : (n,) ndarray
+        The state after the plant's reset [rad, rad/s].
     dt : float
         [s].
     sensors : SensorModel
@@ -187,35 +277,55 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     -------
     dict or None
     """
-    if supervisor is not None or schedule or len(plan) != 1:
-        return None
-    steps, phase = plan[0]
-    if tuple(phase.brakes) != (False,) or phase.until is not None:
+    if supervisor is not None or schedule or sensors.position_noise is not None:
         return None
     plant_form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
-    form = getattr(phase.controller, "compiled_form", None)  # an optional capability of controllers
-    controller = form() if form is not None else None
-    if plant_form is None or controller is None or sensors.position_noise is not None:
+    if plant_form is None:
         return None
+    forms, untils = [], []
+    for _, phase in plan:
+        form = getattr(phase.controller, "compiled_form", None)  # an optional capability of controllers
+        controller = form() if form is not None else None
+        until = None
+        if phase.until is not None:
+            test = getattr(phase.until, "compiled_form", None)
+            until = test() if test is not None else None
+            if until is None:
+                return None
+        if controller is None or len(phase.brakes) != 1:
+            return None
+        forms.append(controller)
+        untils.append(until or (0.0,) * 6)
+    if len({f["constants"] for f in forms}) != 1:
+        return None  # one model for the whole run (the supervisor-free loop would allow more; the kernel does not)
     if sensors.ideal:
         velocity_mode, quantum, alpha = -1, (0.0, 0.0), math.nan
     else:
         velocity_mode = 0 if sensors.velocity == "exact" else 1
         quantum = (0.0, 0.0) if sensing.quantum is None else tuple(float(v) for v in sensing.quantum)
         alpha = math.nan if sensing.alpha is None else float(sensing.alpha)
-    noise = np.zeros(steps)
+    total = sum(steps for steps, _ in plan)
+    noise = np.zeros(max(1, total))
     if not actuator.ideal and actuator.torque_noise > 0:
         # The Python loop draws rng.normal(0, sigma, (1,)) once a sample: the same stream, drawn ahead.
-        noise = sensing.rng.normal(0.0, actuator.torque_noise, (steps, 1))[:, 0].copy()
-    act_limit = math.inf if actuator.torque_limit is None else float(actuator.torque_limit)
-    kind, params = controller["reference"]
-    return dict(model=np.array(controller["constants"]), plant=np.array(plant_form["constants"]),
-                row=np.array(controller["row"]), gains=np.array(controller["gains"]), tol=controller["tol"],
-                ctl_limit=controller["limit"], ref_kind=int(kind), ref=np.array(params + (0.0,) * (4 - len(params))),
-                q0=np.array(q0, dtype=float), qd0=np.array(qd0, dtype=float), steps=int(steps), dt=float(dt),
-                substeps=int(plant_form["substeps"]), quantum=np.array(quantum), velocity_mode=velocity_mode,
-                alpha=alpha, noise=noise, act_limit=act_limit, effort=plant_form["effort"],
-                coulomb=plant_form["coulomb"], smoothing=plant_form["smoothing"], zero_row=float(controller["zero_row"]))
+        noise = sensing.rng.normal(0.0, actuator.torque_noise, (max(1, total), 1))[:, 0].copy()
+    refs = np.zeros((len(forms), 10))
+    for p, form in enumerate(forms):
+        params = form["reference"][1]
+        refs[p, :len(params)] = params
+    return dict(
+        model=np.array(forms[0]["constants"]), plant=np.array(plant_form["constants"]),
+        kinds=np.array([f["kind"] for f in forms], dtype=np.int64),
+        phase_steps=np.array([steps for steps, _ in plan], dtype=np.int64),
+        brakes=np.array([int(bool(phase.brakes[0])) for _, phase in plan], dtype=np.int64),
+        ref_kinds=np.array([f["reference"][0] for f in forms], dtype=np.int64), refs=refs,
+        rows=np.array([f["row"] for f in forms], dtype=float), gains=np.array([f["gains"] for f in forms], dtype=float),
+        tols=np.array([f["tol"] for f in forms], dtype=float), limits=np.array([f["limit"] for f in forms], dtype=float),
+        untils=np.array(untils, dtype=float), q0=np.array(q0, dtype=float), qd0=np.array(qd0, dtype=float),
+        dt=float(dt), substeps=int(plant_form["substeps"]), quantum=np.array(quantum), velocity_mode=velocity_mode,
+        alpha=alpha, noise=noise, act_limit=math.inf if actuator.torque_limit is None else float(actuator.torque_limit),
+        effort=plant_form["effort"], coulomb=plant_form["coulomb"], smoothing=plant_form["smoothing"],
+        zero_rows=np.array([f["zero_row"] for f in forms], dtype=float), total=total)
 
 
 def run_compiled(inputs: dict) -> tuple:
@@ -236,15 +346,15 @@ def run_compiled(inputs: dict) -> tuple:
     measure : float
         Singularity measure at the stop.
     rows : tuple of ndarray
-        ``Q``, ``QD`` (N + 1, 2), ``TAU``, ``APPLIED``, ``MEASURE``, ``REF`` (N + 1,).
+        ``Q``, ``QD`` (N + 1, 2), ``TAU``, ``APPLIED``, ``MEASURE``, ``REF`` (N + 1,), ``PHASE``
+        (N + 1,) the phase of each row, ``STARTS`` the start time of each phase (NaN if not begun).
     """
-    n = inputs["steps"] + 1
+    n = inputs["total"] + 1
     Q, QD = np.zeros((n, 2)), np.zeros((n, 2))
     TAU, APPLIED, MEASURE, REF = np.zeros(n), np.zeros(n), np.full(n, math.nan), np.full(n, math.nan)
-    k, code, t, measure = _kernel()(
-        inputs["model"], inputs["plant"], inputs["row"], inputs["gains"], inputs["tol"], inputs["ctl_limit"],
-        inputs["ref_kind"], inputs["ref"], inputs["q0"], inputs["qd0"], inputs["steps"], inputs["dt"],
-        inputs["substeps"], inputs["quantum"], inputs["velocity_mode"], inputs["alpha"], inputs["noise"],
-        inputs["act_limit"], inputs["effort"], inputs["coulomb"], inputs["smoothing"], inputs["zero_row"],
-        Q, QD, TAU, APPLIED, MEASURE, REF)
-    return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF)
+    PHASE, STARTS = np.zeros(n, dtype=np.int64), np.full(len(inputs["kinds"]), math.nan)
+    names = ("model", "plant", "kinds", "phase_steps", "brakes", "ref_kinds", "refs", "rows", "gains", "tols",
+             "limits", "untils", "q0", "qd0", "dt", "substeps", "quantum", "velocity_mode", "alpha", "noise",
+             "act_limit", "effort", "coulomb", "smoothing", "zero_rows")
+    k, code, t, measure = _kernel()(*(inputs[name] for name in names), Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS)
+    return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS)

@@ -389,11 +389,19 @@ def _result(arm, dt, Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REF, phase_ma
 def _compiled_result(plant, plan, fast: dict, dt: float, ref_names, progress) -> SimulationResult:
     """Run the compiled engine and record its run as the Python loop would."""
     arm = plant.arm
-    k, code, t, measure, (Q, QD, TAU, APPLIED, MEASURE, REF) = run_compiled(fast)
+    k, code, t, measure, (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS) = run_compiled(fast)
     rows = k + 1
-    Q, QD, TAU, APPLIED, MEASURE, REF = Q[:rows], QD[:rows], TAU[:rows], APPLIED[:rows], MEASURE[:rows], REF[:rows]
-    released = tuple(False for _ in arm.passive)
-    BRAKES = np.zeros((rows, len(arm.passive)), dtype=bool)
+    Q, QD, TAU, APPLIED, MEASURE, PHASE = Q[:rows], QD[:rows], TAU[:rows], APPLIED[:rows], MEASURE[:rows], PHASE[:rows]
+    per_phase = np.array([bool(phase.brakes[0]) for _, phase in plan])
+    BRAKES = per_phase[PHASE][:, None].copy()
+    if code == RUNNING:
+        BRAKES[k] = plan[-1][1].brakes  # the final sample: the last phase's command
+    names = [tuple(phase.controller.reference_names) for _, phase in plan]
+    REFS = {name: np.full(rows, math.nan) for name in ref_names}
+    for p, phase_names in enumerate(names):
+        mine = PHASE == p
+        for name in phase_names:
+            REFS[name][mine] = REF[:rows][mine]
     stopped, stop_kind = None, None
     if code != RUNNING:
         q = Q[k].copy()
@@ -408,11 +416,15 @@ def _compiled_result(plant, plan, fast: dict, dt: float, ref_names, progress) ->
         }.get(code, f"the controller failed at t = {t:.3f} s (a reading or an acceleration that is not finite); "
                     f"brakes engaged, motors off")
         engaged = tuple(True for _ in arm.passive)
-        state = plant.switch_brakes(PlantState(q, QD[k].copy(), released), engaged)
-        Q[k], QD[k], TAU[k], APPLIED[k], MEASURE[k], REF[k] = state.q, state.qd, 0.0, 0.0, math.nan, math.nan
+        was = tuple(bool(v) for v in BRAKES[k])
+        state = plant.switch_brakes(PlantState(q, QD[k].copy(), was), engaged)
+        Q[k], QD[k], TAU[k], APPLIED[k], MEASURE[k] = state.q, state.qd, 0.0, 0.0, math.nan
+        for series in REFS.values():
+            series[k] = math.nan
         BRAKES[k] = True
     if progress is not None:
-        progress(plan[0][0], plan[0][0])
-    phase = plan[0][1]
-    return _result(arm, dt, Q, QD, TAU[:, None], APPLIED[:, None], BRAKES, BRAKES, MEASURE,
-                   {name: REF for name in ref_names}, ((0.0, phase.label),), stopped, stop_kind, [])
+        total = sum(steps for steps, _ in plan)
+        progress(total, total)
+    marks = tuple((float(start), phase.label) for start, (_, phase) in zip(STARTS, plan) if math.isfinite(start))
+    return _result(arm, dt, Q, QD, TAU[:, None], APPLIED[:, None], BRAKES, BRAKES, MEASURE, REFS, marks, stopped,
+                   stop_kind, [])
