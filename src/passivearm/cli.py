@@ -763,7 +763,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
     p.add_argument("--supervised", action="store_true",
-                   help="step/track: run the fault supervisor too (the Python loop; default unsupervised, compiled)")
+                   help="step/track/ptp: run the fault supervisor too (the Python loop; default unsupervised, compiled)")
     runner = p.add_mutually_exclusive_group()
     runner.add_argument("--workers", type=_whole(1, 4096), default=None,
                         help="start a Dask LocalCluster of N worker processes (default: threads over the CPUs)")
