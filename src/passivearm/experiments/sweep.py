@@ -31,6 +31,7 @@ import pathlib
 
 import numpy as np
 
+from .. import _atomic
 from .._atomic import atomic_path
 from ..errors import ConfigurationError, PassiveArmError
 from ..sim.loop import DEFAULT_SUPERVISION
@@ -366,6 +367,7 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "threads", workers: int | 
             path = _chunk_path(out, number)
             if path.exists():
                 done[number] = pd.read_parquet(path).to_dict("records")
+                _atomic.WRITTEN.append(path.resolve())  # still part of this folder's output
     todo = [number for number in range(len(chunks)) if number not in done]
     finished = sum(len(chunks[n]) for n in done)
     if progress:
@@ -408,8 +410,9 @@ def _prepare(out: pathlib.Path, spec: SweepSpec, chunk_size: int, resume: bool) 
         if saved != json.loads(json.dumps(record)):
             raise ConfigurationError(f"{out} holds another sweep (its sweep.json differs); use another folder, "
                                      "or the same options to resume")
-        if not resume and any((out / "chunks").iterdir()):
+        if not resume and any((out / "chunks").glob("chunk-*.parquet")):
             raise ConfigurationError(f"{out} holds a started sweep; add --resume to continue it, or use another folder")
+        _atomic.WRITTEN.append(path.resolve())
         return
     if resume:
         raise ConfigurationError(f"nothing to resume in {out} (no sweep.json)")

@@ -639,7 +639,10 @@ def sweep_figure(table, metric: str, *, parameters=(), scale: float = 1.0, unit:
     ax.set_xlabel(label)
     ax.set_ylabel("runs")
     ax.set_title(f"{len(table)} runs, {len(failed)} stopped early", fontsize=10)
-    ax.legend(fontsize=8)
+    if values.size:
+        ax.legend(fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "no run finished", transform=ax.transAxes, ha="center", va="center")
     ax.grid(True, alpha=0.3)
     ax = axes[1]
     names = list(parameters)[:2]
