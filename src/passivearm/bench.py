@@ -162,8 +162,8 @@ def _compiled_lines() -> list[str]:
 
 def _ptp_lines() -> list[str]:
     ptp = ptp_repeatability_time()
-    return [f"{ptp['runs']} realistic PTP runs on 2 workers: {ptp['total_s']:.1f} s (target < 30 s); one run "
-            f"{ptp['single_s']:.3f} s; std {ptp['std_rad']:.2e} rad"]
+    return [f"{ptp['runs']} realistic PTP runs (passivearm ptp --runs; compiled, unsupervised): {ptp['total_s']:.2f} s "
+            f"(target < 30 s); one supervised run on the Python loop {ptp['single_s']:.3f} s; std {ptp['std_rad']:.2e} rad"]
 
 
 SECTIONS = {"coupling": _coupling_lines, "loop": _loop_lines, "compiled": _compiled_lines, "ptp": _ptp_lines}

@@ -158,15 +158,20 @@ def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, e
     return PTPRun(plan, result, errors["passive_error"], errors["active_error"], errors["brakes_on"])
 
 
-def _passive_errors(plan: PTPPlan, variant: Variant, seed: int) -> np.ndarray:
-    run = run_plan(plan, variant=variant, seed=seed)
+def _passive_errors(plan: PTPPlan, variant: Variant, supervised: bool, seed: int) -> np.ndarray:
+    run = run_plan(plan, variant=variant, seed=seed, supervision=DEFAULT_SUPERVISION if supervised else None)
     return np.array([math.remainder(run.result.q[-1, j] - plan.goal[j], 2 * math.pi) for j in plan.arm.passive])
 
 
 def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REALISTIC, workers: int | None = None,
-                      progress=None) -> Repeatability:
+                      progress=None, supervised: bool = False) -> Repeatability:
     """Run ``plan`` ``runs`` times with different noise seeds (the seed: 100 runs, std 1.7e-4 rad);
     ``progress(done, total)`` after each.
+
+    The runs are fault-free, so by default they run unsupervised: on the seed's arm that is the
+    compiled engine (:mod:`passivearm.sim.compiled`, about a millisecond a run), in this process;
+    other arms take the Python loop on ``workers`` processes. The trajectories are the supervised
+    ones wherever the supervisor would not have stopped a run.
 
     Parameters
     ----------
@@ -174,11 +179,16 @@ def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REAL
     runs : int
     variant : Variant
     workers : int, optional
-        Processes (default the CPUs).
+        Processes for the Python loop (default the CPUs).
     progress : callable, optional
+    supervised : bool
+        Run the fault supervisor too (the Python loop).
 
     Returns
     -------
     Repeatability
     """
-    return repeatability(functools.partial(_passive_errors, plan, variant), runs, workers=workers, progress=progress)
+    if plan.arm.kernels is not None and not supervised:
+        workers = 1  # the compiled engine: a pool's start-up would cost more than the runs
+    return repeatability(functools.partial(_passive_errors, plan, variant, supervised), runs, workers=workers,
+                         progress=progress)
