@@ -185,7 +185,8 @@ def test_a_killed_repeatability_study_leaves_no_worker(tmp_path):
     import sys
     import time
 
-    parent = subprocess.Popen([sys.executable, "-m", "passivearm", "ptp", "--realistic", "--runs", "2000",
+    # --supervised: the Python loop on a process pool (unsupervised, the seed's arm runs in-process, compiled)
+    parent = subprocess.Popen([sys.executable, "-m", "passivearm", "ptp", "--realistic", "--runs", "2000", "--supervised",
                                "--out", str(tmp_path)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     def children():

@@ -347,7 +347,7 @@ def _ptp(args) -> int:
     if args.runs > 1:
         bar = _Bar("repeatability")
         try:
-            study = ptp_repeatability(plan, runs=args.runs, variant=variant, progress=bar)
+            study = ptp_repeatability(plan, runs=args.runs, variant=variant, progress=bar, supervised=args.supervised)
         finally:
             bar.close()
         print(f"  {study.runs} runs: max |passive error| {study.passive_error:.3g} rad, "
@@ -687,6 +687,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
     p.add_argument("--seed", type=_seed, default=0, help="noise seed of the first run (0 to 2**32 - 1)")
+    p.add_argument("--supervised", action="store_true",
+                   help="with --runs: supervise the repeated runs too (the Python loop on a process pool; "
+                        "default unsupervised, on the compiled engine for the seed's arm)")
     p.add_argument("--out", default="results/ptp", help="output folder (default results/ptp)")
     p.add_argument("--gif", action="store_true", help="also write an animation, motion.gif")
     p.add_argument("--start", nargs="+", type=_finite, metavar="Q",
