@@ -542,7 +542,7 @@ def _vary(text: str):
 
 
 def _sweep(args) -> int:
-    from .experiments.sweep import PRIMARY, SweepSpec, sweep, write_figure
+    from .experiments.sweep import PRIMARY, SweepSpec, SweepStopped, sweep, write_figure
 
     vary = dict(args.vary)
     if len(vary) != len(args.vary):
@@ -591,6 +591,10 @@ def _sweep(args) -> int:
     try:
         table = sweep(spec, out, engine=executor, workers=args.workers, scheduler=args.scheduler,
                       chunk_size=args.chunk_size, resume=args.resume, progress=bar, table_format=args.format)
+    except SweepStopped as exc:
+        bar.close()
+        print(f"passivearm: stopped: {exc}", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         bar.close()
         kept = len(list((out / "chunks").glob("chunk-*.parquet")))

@@ -343,6 +343,8 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "threads", workers: int | 
     ------
     ConfigurationError
         A bad engine, a resume without ``out`` or of a different sweep, a folder that holds another sweep.
+    SweepStopped
+        A worker process died; the finished chunks are on disk.
     """
     import pandas as pd
 
@@ -388,7 +390,11 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "threads", workers: int | 
     elif engine == "threads":
         _run_threads(spec, chunks, todo, workers, collect)
     elif engine == "processes":
-        _run_pool(spec, chunks, todo, workers, collect)
+        try:
+            _run_pool(spec, chunks, todo, workers, collect)
+        except SweepStopped as exc:
+            raise SweepStopped(f"{exc}; {finished} of {total} runs kept" + (f" in {out / 'chunks'}; resume=True "
+                               "(--resume) continues" if out is not None else ""), finished) from None
     else:
         _run_dask(spec, chunks, todo, workers, scheduler, collect)
     rows = [row for number in sorted(done) for row in done[number]]
@@ -432,6 +438,20 @@ def _run_threads(spec, chunks, todo, workers, collect) -> None:
             raise
 
 
+class SweepStopped(RuntimeError):
+    """A sweep that ended before its last chunk (a worker process died); what was done is kept.
+
+    Attributes
+    ----------
+    kept : int
+        Runs whose rows are on disk (``resume=True`` continues from them).
+    """
+
+    def __init__(self, message: str, kept: int):
+        super().__init__(message)
+        self.kept = kept
+
+
 def _run_pool(spec, chunks, todo, workers, collect) -> None:
     import multiprocessing
 
@@ -441,6 +461,10 @@ def _run_pool(spec, chunks, todo, workers, collect) -> None:
         try:
             for future in concurrent.futures.as_completed(futures):
                 collect(futures[future], future.result())
+        except concurrent.futures.process.BrokenProcessPool as exc:
+            for future in futures:
+                future.cancel()
+            raise SweepStopped(f"a worker process died ({exc})", 0) from None
         except BaseException:
             for future in futures:
                 future.cancel()
