@@ -37,6 +37,13 @@ def finite_scalar(value, name: str, *, positive: bool = False, nonnegative: bool
     return number
 
 
+def fast_types(q, qd, acc, n: int, r: int) -> bool:
+    """Whether (q, qd, acc) are float64 arrays of shapes (n,), (n,), (r,) (finiteness not checked)."""
+    return (type(q) is np.ndarray and type(qd) is np.ndarray and type(acc) is np.ndarray
+            and q.dtype == np.float64 and qd.dtype == np.float64 and acc.dtype == np.float64
+            and q.shape == (n,) and qd.shape == (n,) and acc.shape == (r,))
+
+
 def fast_state(q, qd, acc, n: int, r: int):
     """(q, qd, acc) checked with one finiteness test; falls back to :func:`vector` for the message."""
     ok = (type(q) is np.ndarray and type(qd) is np.ndarray and type(acc) is np.ndarray
