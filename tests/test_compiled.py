@@ -48,6 +48,7 @@ def test_the_compiled_run_is_the_python_run(case):
     np.testing.assert_allclose(compiled.reference[controlled], python.reference[controlled], atol=ROUND_OFF,
                                equal_nan=True)
     np.testing.assert_array_equal(compiled.brakes, python.brakes)
+    np.testing.assert_allclose(compiled.q_measured, python.q_measured, rtol=0, atol=ROUND_OFF, equal_nan=True)
     assert (compiled.stopped, compiled.stop_kind) == (python.stopped, python.stop_kind)
     if case == "y into a dynamic singular point":
         assert python.stop_kind == "singular" and len(python.t) < 751 and python.brakes[-1].all()
@@ -104,3 +105,24 @@ def _two_link_urdf():
     import pathlib
 
     return pathlib.Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf"
+
+
+def test_the_encoders_read_the_state_in_whole_counts_and_the_measured_tip_follows():
+    """What the realistic encoders read is the true angle rounded to a count (800 000 and 8192 per
+    turn); the measured tip is eq. (18) of the readings; with exact sensing it is the true tip."""
+    counts = np.array(REALISTIC.sensors.counts_per_rev)
+    quantum = 2 * np.pi / counts
+    checked = 0
+    for realistic in (False, True):
+        for compiled in (False, True):
+            run = both(MODEL, "x", Step([0.45]), 1.0, realistic=realistic, seed=2)[int(compiled)]
+            if realistic:
+                np.testing.assert_allclose(run.q_measured, np.round(run.q / quantum) * quantum, rtol=0, atol=1e-15)
+                assert np.abs(run.q_measured - run.q).max() > 1e-4  # the passive encoder's counts show
+            else:
+                np.testing.assert_array_equal(run.q_measured, run.q)
+            L = MODEL.L
+            phi, psi = run.q_measured[:, 0], run.q_measured[:, 1]
+            np.testing.assert_allclose(run.measured["x"], L * (np.cos(phi) + np.cos(phi + psi)), atol=ROUND_OFF)
+            checked += 1
+    assert checked == 4

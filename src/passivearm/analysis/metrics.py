@@ -32,6 +32,10 @@ class StepMetrics:
         Largest |tau| over the run [N m].
     min_singularity : float
         Smallest |singularity measure| met while the brakes were released.
+    measured_error : float
+        ``final_error`` as the arm's own encoders see it: the same mean over the tip computed
+        from the readings (:attr:`SimulationResult.measured`) [m] -- what the seed's hardware
+        figures are. NaN where the run recorded no readings.
     """
 
     final_error: float
@@ -39,6 +43,7 @@ class StepMetrics:
     overshoot: float
     max_abs_torque: float
     min_singularity: float
+    measured_error: float = math.nan
 
     def as_dict(self) -> dict:
         """The figures as a plain dict (for JSON).
@@ -116,12 +121,15 @@ def step_metrics(result, name: str, target: float, start: float | None = None) -
     else:
         settling = float(result.t[outside[-1] + 1])
     overshoot = max(0.0, float(np.max(error * math.copysign(1.0, step))))
+    seen = result.measured.get(name) if result.measured else None
+    measured = float(np.mean(np.abs(seen[window] - target))) if seen is not None else math.nan
     return StepMetrics(
         final_error=float(np.mean(np.abs(error[window]))),
         settling_time=settling,
         overshoot=overshoot,
         max_abs_torque=float(np.max(np.abs(result.tau))) if result.tau.size else 0.0,
         min_singularity=_min_singularity(result),
+        measured_error=measured,
     )
 
 

@@ -37,7 +37,7 @@ STEP_CASES = {  # name: (controlled, target [m], payload [kg])
     "step_y": ("y", 0.05, 0.0), "step_x": ("x", 0.45, 0.0),
     "step_y_payload": ("y", 0.05, 0.5), "step_x_payload": ("x", 0.45, 0.5),
 }
-STEP_KEYS = ("final_error", "settling_time", "overshoot", "max_abs_torque")
+STEP_KEYS = ("final_error", "measured_error", "settling_time", "overshoot", "max_abs_torque")
 
 
 @dataclasses.dataclass(frozen=True)

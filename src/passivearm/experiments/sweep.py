@@ -55,7 +55,7 @@ _VALID = {"step": {"payload", "mass-scale", "passive-friction", "lam", "target"}
 #: The columns every row has, after the varied parameters.
 COMMON_COLUMNS = ("run", "noise_seed", "stopped", "stop_kind", "max_abs_torque", "min_abs_singularity")
 METRIC_COLUMNS = {
-    "step": ("final_error", "settling_time", "overshoot"),
+    "step": ("final_error", "measured_error", "settling_time", "overshoot"),
     "track": ("rms_error", "max_error"),
     "ptp": ("passive_error", "active_error", "brakes_on"),
     "move": ("final_error",),

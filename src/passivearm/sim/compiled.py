@@ -114,7 +114,7 @@ def _reference(kind, r, t):
 
 def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains, tols, limits, untils, q0, qd0, dt,
          substeps, quantum, velocity_mode, alpha, noise, act_limit, effort, coulomb, smoothing, zero_rows,
-         Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS):
+         Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
 
     ``untils[p]`` is ``(on, joint, goal, t_end, position_tol, velocity_tol)`` of phase ``p``'s
@@ -200,6 +200,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
             y_ref, yd_ref, ydd_ref = _reference(kind, ref, t)
             REF[k], PHASE[k] = y_ref, p
             Q[k, 0], Q[k, 1], QD[k, 0], QD[k, 1] = phi, psi, dphi, dpsi
+            QM[k, 0], QM[k, 1] = qm0, qm1
             Kp, Kv, Ki = gains[p, 0], gains[p, 1], gains[p, 2]
             limit = limits[p]
             if kinds[p] == OPERATIONAL:
@@ -347,14 +348,17 @@ def run_compiled(inputs: dict) -> tuple:
         Singularity measure at the stop.
     rows : tuple of ndarray
         ``Q``, ``QD`` (N + 1, 2), ``TAU``, ``APPLIED``, ``MEASURE``, ``REF`` (N + 1,), ``PHASE``
-        (N + 1,) the phase of each row, ``STARTS`` the start time of each phase (NaN if not begun).
+        (N + 1,) the phase of each row, ``STARTS`` the start time of each phase (NaN if not begun),
+        ``QM`` (N + 1, 2) the encoders' readings.
     """
     n = inputs["total"] + 1
     Q, QD = np.zeros((n, 2)), np.zeros((n, 2))
     TAU, APPLIED, MEASURE, REF = np.zeros(n), np.zeros(n), np.full(n, math.nan), np.full(n, math.nan)
     PHASE, STARTS = np.zeros(n, dtype=np.int64), np.full(len(inputs["kinds"]), math.nan)
+    QM = np.full((n, 2), math.nan)
     names = ("model", "plant", "kinds", "phase_steps", "brakes", "ref_kinds", "refs", "rows", "gains", "tols",
              "limits", "untils", "q0", "qd0", "dt", "substeps", "quantum", "velocity_mode", "alpha", "noise",
              "act_limit", "effort", "coulomb", "smoothing", "zero_rows")
-    k, code, t, measure = _kernel()(*(inputs[name] for name in names), Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS)
-    return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS)
+    k, code, t, measure = _kernel()(*(inputs[name] for name in names), Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS,
+                                    QM)
+    return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM)

@@ -198,7 +198,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         for name in phase.controller.reference_names:
             if name not in ref_names:
                 ref_names.append(name)
-    Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REFS = [], [], [], [], [], [], [], []
+    Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REFS, QM = [], [], [], [], [], [], [], [], []
     phase_marks = []
     stopped, stop_kind, detected = None, None, []
     actual = schedule.brakes(0.0, plan[0][1].brakes)
@@ -219,7 +219,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     nan = math.nan
     phase_names = [tuple(phase.controller.reference_names) for _, phase in plan]
 
-    def record(state, tau, applied, brakes, actual, measure, ref):
+    def record(state, tau, applied, brakes, actual, measure, ref, reading):
+        QM.append(reading)
         Q.append(state.q)
         QD.append(state.qd)
         TAU.append(tau)
@@ -314,7 +315,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 elif now != actual:
                     state = plant.switch_brakes(state, now)
                 actual = now
-            record(state, list(tau), list(applied), phase.brakes, actual, measure, ref)
+            record(state, list(tau), list(applied), phase.brakes, actual, measure, ref, q_m)
             if supervisor is not None:
                 supervisor.advance_model(intended, phase.brakes)
             try:
@@ -326,7 +327,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 stop_kind = "diverged"
                 stopped = (f"the motion diverged after t = {t:.3f} s from q = {np.round(state.q, 4).tolist()} rad "
                            f"(no torque limit?); brakes engaged, motors off")
-                for series in (Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REFS):
+                for series in (Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REFS, QM):
                     series.pop()
                 break
             state = after
@@ -348,7 +349,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     if stopped:
         actual = schedule.brakes(t, final_brakes)
         state = plant.switch_brakes(state, actual)
-        tau, measure, ref = [0.0] * r, nan, None
+        tau, measure, ref, q_m = [0.0] * r, nan, None, np.full(arm.n, nan)
     else:
         q_m, qd_m = sensing.measure(state.q, state.qd, t, schedule)
         ref = reference_of(last_controller, last_cstate, t)
@@ -357,7 +358,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
             measure = getattr(after, "measure", nan)
         except (ValueError, ArithmeticError) as exc:
             tau, measure = [0.0] * r, getattr(exc, "measure", nan)
-    record(state, list(tau), [0.0] * r if stopped else list(tau), final_brakes, actual, measure, ref)
+    record(state, list(tau), [0.0] * r if stopped else list(tau), final_brakes, actual, measure, ref, q_m)
 
     if progress is not None:
         progress(total, total)
@@ -366,13 +367,21 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         values = dict(zip(phase_names[entry[0]], entry[1])) if entry is not None else {}
         for name in ref_names:
             REF[name].append(values.get(name, nan))
-    return _result(arm, dt, Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REF, phase_marks, stopped, stop_kind, detected)
+    return _result(arm, dt, Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REF, phase_marks, stopped, stop_kind, detected,
+                   QM)
 
 
-def _result(arm, dt, Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REF, phase_marks, stopped, stop_kind, detected):
+def _result(arm, dt, Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REF, phase_marks, stopped, stop_kind, detected, QM):
     """The run's :class:`SimulationResult` from its recorded rows (Python loop and compiled engine alike)."""
     q = np.array(Q)
     tip, orientation = arm.tip_series(q)
+    q_measured = np.array(QM, dtype=float).reshape(q.shape)
+    if np.array_equal(q_measured, q):  # exact sensing: what the encoders read is the state
+        measured = tip
+    else:
+        read = np.isfinite(q_measured).all(axis=1)
+        seen = arm.tip_series(np.where(read[:, None], q_measured, q))[0]
+        measured = {name: np.where(read, values, np.nan) for name, values in seen.items()}
     rows, r = len(Q), len(arm.active)
     return SimulationResult(
         joints=arm.joints, active=arm.active, passive=arm.passive,
@@ -383,15 +392,17 @@ def _result(arm, dt, Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REF, phase_ma
         stop_kind=stop_kind,
         orientation=orientation, tau_applied=np.array(APPLIED, dtype=float).reshape(rows, r),
         brakes_actual=np.array(ACTUAL, dtype=bool).reshape(rows, len(arm.passive)), faults=tuple(detected),
+        q_measured=q_measured, measured=measured,
     )
 
 
 def _compiled_result(plant, plan, fast: dict, dt: float, ref_names, progress) -> SimulationResult:
     """Run the compiled engine and record its run as the Python loop would."""
     arm = plant.arm
-    k, code, t, measure, (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS) = run_compiled(fast)
+    k, code, t, measure, (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM) = run_compiled(fast)
     rows = k + 1
     Q, QD, TAU, APPLIED, MEASURE, PHASE = Q[:rows], QD[:rows], TAU[:rows], APPLIED[:rows], MEASURE[:rows], PHASE[:rows]
+    QM = QM[:rows]
     per_phase = np.array([bool(phase.brakes[0]) for _, phase in plan])
     BRAKES = per_phase[PHASE][:, None].copy()
     if code == RUNNING:
@@ -418,7 +429,7 @@ def _compiled_result(plant, plan, fast: dict, dt: float, ref_names, progress) ->
         engaged = tuple(True for _ in arm.passive)
         was = tuple(bool(v) for v in BRAKES[k])
         state = plant.switch_brakes(PlantState(q, QD[k].copy(), was), engaged)
-        Q[k], QD[k], TAU[k], APPLIED[k], MEASURE[k] = state.q, state.qd, 0.0, 0.0, math.nan
+        Q[k], QD[k], TAU[k], APPLIED[k], MEASURE[k], QM[k] = state.q, state.qd, 0.0, 0.0, math.nan, math.nan
         for series in REFS.values():
             series[k] = math.nan
         BRAKES[k] = True
@@ -427,4 +438,4 @@ def _compiled_result(plant, plan, fast: dict, dt: float, ref_names, progress) ->
         progress(total, total)
     marks = tuple((float(start), phase.label) for start, (_, phase) in zip(STARTS, plan) if math.isfinite(start))
     return _result(arm, dt, Q, QD, TAU[:, None], APPLIED[:, None], BRAKES, BRAKES, MEASURE, REFS, marks, stopped,
-                   stop_kind, [])
+                   stop_kind, [], QM)

@@ -65,6 +65,13 @@ class SimulationResult:
         measure change sign), ``"fault"`` another fault the supervisor detected, ``"limit"`` the
         true state left a position or velocity limit, ``"diverged"`` the motion stopped being
         finite, ``"controller"`` the controller could not give a finite torque.
+    q_measured : (N, n) ndarray or None
+        What the encoders read at each sample (the controller's input: quantized, noisy, faulty as
+        the sensor model and faults make it) [rad or m]; NaN at a stop's last sample, which is not
+        read. Not in the CSV.
+    measured : dict of str to (N,) ndarray
+        The tip's x, y (, z) computed from ``q_measured`` [m]: the error as the hardware's own
+        encoders see it (the seed's measured values), beside the true one in ``coordinates``.
     """
 
     joints: tuple
@@ -86,6 +93,8 @@ class SimulationResult:
     brakes_actual: np.ndarray | None = None
     faults: tuple = ()
     stop_kind: str | None = None
+    q_measured: np.ndarray | None = None
+    measured: dict = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
         if self.stop_kind not in STOP_KINDS + (None,):
