@@ -130,8 +130,8 @@ def test_a_move_sweep_of_a_stock_ur5_on_the_command_line(tmp_path, robots):
 
 def test_a_killed_worker_stops_the_sweep_with_its_reason_and_resume_finishes_it(tmp_path):
     out = tmp_path / "sweep"
-    spec = SweepSpec("step", SPEC.vary, runs=60, seed=7, settings=SPEC.settings)
-    args = ["sweep", "step", "--controlled", "y", "--realistic", "--duration", "0.3", "--runs", "60", "--seed", "7",
+    spec = SweepSpec("step", SPEC.vary, runs=120, seed=7, settings=SPEC.settings)
+    args = ["sweep", "step", "--controlled", "y", "--realistic", "--duration", "0.3", "--runs", "120", "--seed", "7",
             "--vary", "payload=0:0.5", "--vary", "mass-scale=0.9:1.1", "--processes",
             "--chunk-size", "1", "--supervised", "--out", str(out)]
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -142,13 +142,15 @@ def test_a_killed_worker_stops_the_sweep_with_its_reason_and_resume_finishes_it(
     # The pool's workers are the forkserver's children (grandchildren of the command).
     children = [pid for pid in _processes() if _parent_of(pid) == process.pid]
     workers = [pid for pid in _processes() if _parent_of(pid) in children]
-    assert workers, "no pool worker to kill"
+    assert workers, f"no pool worker to kill (children {children})"
     os.kill(workers[0], signal.SIGKILL)
     stderr = process.communicate(timeout=120)[1]
-    assert process.returncode == 3 and "worker process died" in stderr and "--resume" in stderr, stderr
+    done = len(list((out / "chunks").glob("chunk-*.parquet")))
+    assert process.returncode == 3 and "worker process died" in stderr and "--resume" in stderr, \
+        (process.returncode, done, stderr)
     assert len(stderr.strip().split("\n")) == 1
     kept = len(list((out / "chunks").glob("chunk-*.parquet")))
-    assert 1 <= kept < 60
+    assert 1 <= kept < 120
     finished = subprocess.run(_cli(*args, "--resume"), env=env, capture_output=True, text=True)
     assert finished.returncode == 0, finished.stderr
     pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), sweep(spec, engine="serial"))

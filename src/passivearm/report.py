@@ -28,29 +28,50 @@ def _format(value, unit: str) -> str:
     return f"{scaled:.3g} {unit}" if abs(scaled) >= 1e-3 or scaled == 0 else f"{scaled:.2e} {unit}"
 
 
+def _spread(entry: dict, field: str, unit: str) -> str:
+    """``median (p10-p90) unit`` of a realistic distribution, or the single realistic value."""
+    spread = (entry.get("realistic_spread") or {}).get(field)
+    if spread is None:
+        return _format((entry.get("realistic") or {}).get(field), unit) if field == "final_error" or \
+            "realistic_spread" not in entry else "&mdash;"
+    p10, p90 = _format(spread["p10"], unit).split()[0], _format(spread["p90"], unit)
+    return f"{_format(spread['median'], unit).split()[0]} ({p10}&ndash;{p90})"
+
+
+def _cells(entry: dict, field: str, unit: str) -> list[str]:
+    realistic = (entry.get("realistic") or {}).get(field)
+    measured = "&mdash;"
+    if "realistic_spread" in entry:
+        realistic_text = _spread(entry, field, unit)
+        measured = _spread(entry, "measured_error", unit)
+    else:
+        realistic_text = _format(realistic, unit)
+    return [_format(entry.get("paper", {}).get(field), unit), _format((entry.get("ideal") or {}).get(field), unit),
+            realistic_text, measured]
+
+
+#: The table's columns after the experiment's name.
+_HEADER = ("seed (hardware)", "ours, ideal", "ours, realistic: median (10-90 %)",
+           "realistic, encoder-measured: median (10-90 %)")
+
+
 def results_table(metrics: dict) -> str:
     """The comparison table as HTML (also used for the README)."""
-    lines = ["<table id='results'>", "<tr><th>experiment</th><th>seed (hardware)</th><th>ours, ideal</th>"
-             "<th>ours, realistic</th></tr>"]
+    lines = ["<table id='results'>", "<tr><th>experiment</th>" + "".join(f"<th>{h}</th>" for h in _HEADER) + "</tr>"]
     for label, key, field, unit in _ROWS:
-        entry = metrics.get(key, {})
-        paper = entry.get("paper", {}).get(field)
-        ideal = (entry.get("ideal") or {}).get(field)
-        realistic = (entry.get("realistic") or {}).get(field)
-        lines.append(f"<tr><td>{html.escape(label)}</td><td>{_format(paper, unit)}</td>"
-                     f"<td>{_format(ideal, unit)}</td><td>{_format(realistic, unit)}</td></tr>")
+        cells = _cells(metrics.get(key, {}), field, unit)
+        lines.append(f"<tr><td>{html.escape(label)}</td>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
     lines.append("</table>")
     return "\n".join(lines)
 
 
 def markdown_table(metrics: dict) -> str:
     """The same table in Markdown."""
-    lines = ["| experiment | seed (hardware) | ours, ideal | ours, realistic |", "|---|---|---|---|"]
+    lines = ["| experiment | " + " | ".join(_HEADER) + " |", "|---" * (len(_HEADER) + 1) + "|"]
     for label, key, field, unit in _ROWS:
-        entry = metrics.get(key, {})
-        cells = [entry.get("paper", {}).get(field), (entry.get("ideal") or {}).get(field),
-                 (entry.get("realistic") or {}).get(field)]
-        lines.append(f"| {label} | " + " | ".join(_format(c, unit).replace("&mdash;", "—") for c in cells) + " |")
+        cells = _cells(metrics.get(key, {}), field, unit)
+        text = " | ".join(c.replace("&mdash;", "—").replace("&ndash;", "–") for c in cells)
+        lines.append(f"| {label} | {text} |")
     return "\n".join(lines)
 
 

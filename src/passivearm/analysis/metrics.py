@@ -87,7 +87,8 @@ def _min_singularity(result) -> float:
     return float(values.min()) if values.size else math.nan
 
 
-def step_metrics(result, name: str, target: float, start: float | None = None) -> StepMetrics:
+def step_metrics(result, name: str, target: float, start: float | None = None, *,
+                 window: float = FINAL_WINDOW) -> StepMetrics:
     """Step figures of coordinate ``name`` towards ``target``.
 
     Parameters
@@ -101,6 +102,10 @@ def step_metrics(result, name: str, target: float, start: float | None = None) -
     start : float, optional
         The coordinate's value at t = 0 (default the run's first sample).
 
+    window : float
+        Length of the final window the errors are averaged over [s] (default 0.5 s, the seed's
+        "after convergence"; longer windows average a limit cycle as one).
+
     Returns
     -------
     StepMetrics
@@ -111,7 +116,7 @@ def step_metrics(result, name: str, target: float, start: float | None = None) -
     if step == 0.0:
         raise ConfigurationError(f"the step of {name} is zero (start = target = {target})")
     error = y - target
-    window = result.t >= result.t[-1] - FINAL_WINDOW
+    window = result.t >= result.t[-1] - window
     band = SETTLING_BAND * abs(step)
     outside = np.nonzero(np.abs(error) > band)[0]
     if outside.size == 0:

@@ -49,10 +49,36 @@ class Config:
     ptp_runs: int = 100
     map_resolution: int = 501
     quick: bool = False
+    #: The realistic steps as distributions: runs (noise seeds and target offsets), their length
+    #: and the final window their errors are averaged over [s], and the largest target offset [m].
+    spread_runs: int = 20
+    spread_duration: float = 5.0
+    spread_window: float = 2.0
+    spread_offset: float = 2.5e-4
 
 
 FULL = Config()
-QUICK = Config(step_duration=2.5, track_duration=1.6, ptp_runs=4, map_resolution=101, quick=True)
+QUICK = Config(step_duration=2.5, track_duration=1.6, ptp_runs=4, map_resolution=101, quick=True, spread_runs=10,
+               spread_duration=2.5, spread_window=1.0)
+
+
+def _step_spread(controlled: str, target: float, payload: float, config: Config) -> dict:
+    """The realistic step as a distribution: ``spread_runs`` runs with their own noise seeds and
+    targets up to ``spread_offset`` beyond ``target``, errors over the last ``spread_window``."""
+    from .sweep import SweepSpec, sweep
+
+    spec = SweepSpec("step", {"target": (target, target + config.spread_offset)}, runs=config.spread_runs, seed=2026,
+                     settings={"controlled": controlled, "realistic": True, "duration": config.spread_duration,
+                               "payload": payload, "window": config.spread_window})
+    table = sweep(spec, engine="threads")
+    done = table[table["stopped"] == ""]
+    spread = {"runs": len(table), "finished": len(done), "duration": config.spread_duration,
+              "window": config.spread_window, "target_offsets": [0.0, config.spread_offset], "seed": 2026}
+    for column in ("final_error", "measured_error"):
+        values = done[column].to_numpy()
+        spread[column] = ({"median": float(np.median(values)), "p10": float(np.percentile(values, 10)),
+                           "p90": float(np.percentile(values, 90))} if len(values) else None)
+    return spread
 
 
 def _finite(value):
@@ -118,6 +144,7 @@ def reproduce(out, *, config: Config = FULL, progress=None, extra=()) -> dict:
             if run.compensating_deviation is not None:
                 entry[variant]["compensating_deviation"] = run.compensating_deviation
         entry["paper"] = {"final_error": PAPER[name]}
+        entry["realistic_spread"] = _step_spread(controlled, target, payload, config)
         metrics[name] = entry
         ideal = runs["ideal"]
         payload_text = f", unmodelled {payload:g} kg tip weight" if payload else ""

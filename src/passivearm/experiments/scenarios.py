@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from ..analysis.metrics import max_deviation, step_metrics, tracking_metrics
+from ..analysis.metrics import FINAL_WINDOW, max_deviation, step_metrics, tracking_metrics
 from ..control import OperationalController, triple_pole_gains
 from ..errors import ConfigurationError, UnreachableError
 from ..models.two_link import TwoLinkArm
@@ -180,7 +180,7 @@ def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbo
 def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam: float = DEFAULT_LAMBDA,
                   payload: float = 0.0, scale: float = 1.0, variant: Variant = IDEAL, engine: str = "native",
                   elbow: str = "down", seed: int = 0, faults=(), progress=None,
-                  supervision=DEFAULT_SUPERVISION) -> ScenarioRun:
+                  supervision=DEFAULT_SUPERVISION, window: float = FINAL_WINDOW) -> ScenarioRun:
     """The seed's Fig. 5 (and section 5.4 with ``payload``): a step of one Cartesian coordinate from rest at x = 0.4 m, y = 0.
 
     ``payload`` [kg] and ``scale`` (masses, inertia and friction of the plant times this) make the
@@ -217,6 +217,9 @@ def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam:
         The supervisor's thresholds (default on); None runs unsupervised, which lets the compiled
         engine take the run (:mod:`passivearm.sim.compiled`).
 
+    window : float
+        The final window the error after convergence is averaged over [s].
+
     Returns
     -------
     ScenarioRun
@@ -232,7 +235,7 @@ def step_scenario(controlled: str, target: float, *, duration: float = 3.0, lam:
     if payload or scale != 1.0:
         predicted = _run(controlled, Step([target]), payload=0.0, **kwargs)
         deviation = max_deviation(result.coordinate(compensating), predicted.coordinate(compensating))
-    metrics = step_metrics(result, controlled, target) if not result.stopped else None
+    metrics = step_metrics(result, controlled, target, window=window) if not result.stopped else None
     return ScenarioRun(f"step {controlled} -> {target:g} m", controlled, compensating, result, metrics, deviation,
                        predicted)
 

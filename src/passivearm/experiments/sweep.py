@@ -82,7 +82,8 @@ class SweepSpec:
     settings : dict
         Fixed settings of the scenario: ``controlled`` (``"x"`` or ``"y"``), ``target`` [m],
         ``amplitude`` [m], ``duration`` [s], ``realistic`` (bool), ``engine``, ``lam`` [1/s],
-        ``payload`` [kg], ``goal`` (ptp: ``(phi, psi)`` [rad]); for ``"move"`` (a URDF arm):
+        ``payload`` [kg], ``window`` (step: the final window of the errors [s], default 0.5),
+        ``goal`` (ptp: ``(phi, psi)`` [rad]); for ``"move"`` (a URDF arm):
         ``urdf`` (path), ``passive``, ``tip``, ``gravity``, ``lock``, ``friction``, ``coulomb``,
         ``armature`` (as :func:`passivearm.load_urdf` takes them), ``controlled`` (list), ``to``
         (goals), ``start`` (joint positions), ``duration``, ``hold`` [s], ``guard``; ``supervised`` (bool, default False:
@@ -224,7 +225,7 @@ def run_one(spec: SweepSpec, index: int) -> dict:
                 target = params.get("target", settings.get("target"))
                 if target is None:
                     target = 0.05 if controlled == "y" else 0.45
-                run = step_scenario(controlled, float(target), **common)
+                run = step_scenario(controlled, float(target), window=float(settings.get("window", 0.5)), **common)
             else:
                 common.pop("scale")
                 run = track_scenario(controlled, amplitude=params.get("amplitude", settings.get("amplitude", 0.05)),
