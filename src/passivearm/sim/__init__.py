@@ -1,5 +1,6 @@
 """Simulation: the digital loop, hybrid brakes, sensors and actuators, native and MuJoCo plants."""
 
+from .friction import StickSlip
 from .loop import DEFAULT_DT, Phase, simulate, whole_steps
 from .plant import MujocoPlant, NativePlant, PlantState, impact_velocities, make_plant
 from .result import SimulationResult, read_csv
@@ -16,5 +17,5 @@ from .sensors import (
 __all__ = [
     "DEFAULT_DT", "IDEAL_ACTUATOR", "IDEAL_SENSORS", "REALISTIC_ACTUATOR", "REALISTIC_PASSIVE_COULOMB",
     "REALISTIC_SENSORS", "ActuatorModel", "MujocoPlant", "NativePlant", "Phase", "PlantState", "SensorModel",
-    "SimulationResult", "impact_velocities", "make_plant", "read_csv", "simulate", "whole_steps",
+    "SimulationResult", "StickSlip", "impact_velocities", "make_plant", "read_csv", "simulate", "whole_steps",
 ]

@@ -28,6 +28,7 @@ import numpy as np
 from ..errors import ConfigurationError
 from ..models.base import Arm
 from ..models.mujoco_model import mujoco_model
+from .friction import StickSlip, advance_stick_slip, stick_slip_of
 from .protocols import Plant
 
 _COULOMB_SMOOTHING = 1e-3  # rad/s: Coulomb friction is -Fc tanh(qd / this)
@@ -42,11 +43,14 @@ class PlantState(NamedTuple):
         Joint positions and velocities.
     locked : tuple of bool
         Per passive joint: held still by its brake now (engaged and not slipping).
+    stuck : frozenset of int
+        Joints held still by their stick-slip friction now.
     """
 
     q: np.ndarray
     qd: np.ndarray
     locked: tuple
+    stuck: frozenset = frozenset()  # joints held by stick-slip friction now (see passivearm.sim.friction)
 
 
 def impact_velocities(arm: Arm, q, qd, held) -> np.ndarray:
@@ -95,11 +99,17 @@ class NativePlant(Plant):
         ``arm.coulomb`` (both smoothed as ``tanh(qd / 1e-3 rad/s)``).
     holding_torque : float
         Brake holding torque [N m]; ``inf`` for a brake that never slips.
+    stick_slip : dict of str or int to StickSlip, optional
+        Dry friction that sticks (:mod:`passivearm.sim.friction`), per joint: static and kinetic
+        levels, exact sticking, event-driven integration. With it, every dry friction of the plant
+        is stick-slip: joints not named keep their Coulomb level (``arm.coulomb``, plus
+        ``passive_coulomb`` on passive joints) as both levels.
     """
 
     engine = "native"
 
-    def __init__(self, arm: Arm, *, substeps: int = 2, passive_coulomb: float = 0.0, holding_torque: float = math.inf):
+    def __init__(self, arm: Arm, *, substeps: int = 2, passive_coulomb: float = 0.0, holding_torque: float = math.inf,
+                 stick_slip=None):
         if int(substeps) != substeps or substeps < 1:
             raise ConfigurationError(f"substeps must be a positive whole number, got {substeps!r}")
         if not (passive_coulomb >= 0 and math.isfinite(passive_coulomb)):
@@ -120,6 +130,17 @@ class NativePlant(Plant):
         self._clamped = bool(np.isfinite(self.effort).any())
         # An arm's closed-form kernels integrate it on floats while its brakes never slip.
         self._kernels = arm.kernels if not np.any(self._coulomb[self._active]) else None
+        self._stick = stick_slip_of(arm, stick_slip)
+        if self._stick:
+            for j in range(arm.n):  # every dry friction sticks: unnamed joints keep their Coulomb level
+                if j not in self._stick and self._coulomb[j] > 0:
+                    self._stick[j] = StickSlip(float(self._coulomb[j]), float(self._coulomb[j]))
+            self._coulomb = np.zeros(arm.n)
+            self._has_coulomb = False
+            self._kernels = None
+            if holding_torque != math.inf:
+                raise ConfigurationError("brakes that slip (a finite holding_torque) are not modelled with stick-slip "
+                                         "friction; give one or the other")
         self._scalar_arm = self._kernels is not None
         self._fast = self._scalar_arm and self.holding_torque == math.inf
 
@@ -151,6 +172,8 @@ class NativePlant(Plant):
         """
         if not holding:
             return
+        if self._stick and any(math.isfinite(v) for v in holding.values()):
+            raise ConfigurationError("a slipping brake is not modelled with stick-slip friction on the native engine")
         for index, value in holding.items():
             self.holding[index] = float(value)
         self._fast = self._scalar_arm and all(h == math.inf for h in self.holding)
@@ -178,7 +201,7 @@ class NativePlant(Plant):
         # the joints left free keep their generalized momentum.
         engaged = [j for j, on in zip(self._passive, brakes) if on]
         qd = impact_velocities(self.arm, state.q, state.qd, engaged) if newly else state.qd
-        return PlantState(state.q, qd, brakes)
+        return PlantState(state.q, qd, brakes, state.stuck)
 
     def _torques(self, u: np.ndarray, qd: np.ndarray) -> np.ndarray:
         if not self._has_coulomb:
@@ -212,6 +235,11 @@ class NativePlant(Plant):
             return self._advance_two_link(state, tau, dt)
         u = np.zeros(self.arm.n)
         u[self._active] = tau
+        if self._stick:
+            braked = [j for j, lock in zip(self._passive, state.locked) if lock]
+            q, qd, stuck = advance_stick_slip(self.arm, state.q, state.qd, u, dt, self.substeps, braked, self._stick,
+                                              state.stuck)
+            return PlantState(q, qd, state.locked, stuck)
         h = dt / self.substeps
         q, qd, locked = state.q, state.qd, list(state.locked)
         for _ in range(self.substeps):
@@ -297,11 +325,16 @@ class MujocoPlant(Plant):
         Sample period [s].
     passive_coulomb : float
         Extra dry friction on every passive joint [N m].
+    stick_slip : dict of str or int to StickSlip, optional
+        Per joint, its kinetic level becomes the joint's ``frictionloss`` (MuJoCo's dry friction
+        has one level and is a soft constraint: no breakaway torque above it, no Stribeck curve,
+        and a joint held below it creeps; the native engine's stick-slip model sticks exactly).
     """
 
     engine = "mujoco"
 
-    def __init__(self, arm: Arm, *, substeps: int = 4, dt: float = 0.002, passive_coulomb: float = 0.0):
+    def __init__(self, arm: Arm, *, substeps: int = 4, dt: float = 0.002, passive_coulomb: float = 0.0,
+                 stick_slip=None):
         if not (passive_coulomb >= 0 and math.isfinite(passive_coulomb)):
             raise ConfigurationError(f"passive_coulomb must be finite and non-negative [N m], got {passive_coulomb}")
         if int(substeps) != substeps or substeps < 1:
@@ -320,6 +353,10 @@ class MujocoPlant(Plant):
         if passive_coulomb:
             for j in self._passive:
                 self.model.dof_frictionloss[self._dof[j]] += float(passive_coulomb)
+        for j, friction in stick_slip_of(arm, stick_slip).items():
+            # MuJoCo's dry friction has one level: the kinetic one (no breakaway above it, no
+            # Stribeck curve), and it is a soft constraint: a joint held below that level creeps.
+            self.model.dof_frictionloss[self._dof[j]] = friction.kinetic
         self._friction = [float(self.model.dof_frictionloss[self._dof[j]]) for j in self._passive]
         self.holding = [math.inf] * len(self._passive)
 
@@ -375,7 +412,8 @@ class MujocoPlant(Plant):
 
 
 def make_plant(arm: Arm, *, engine: str = "native", dt: float = 0.002, substeps: int | None = None,
-               integration_step: float | None = None, passive_coulomb: float = 0.0, holding_torque: float = math.inf):
+               integration_step: float | None = None, passive_coulomb: float = 0.0, holding_torque: float = math.inf,
+               stick_slip=None):
     """A plant by engine name, ``"native"`` or ``"mujoco"``.
 
     The integration step is ``dt / substeps``; ``integration_step`` [s] may be given instead and
@@ -396,6 +434,9 @@ def make_plant(arm: Arm, *, engine: str = "native", dt: float = 0.002, substeps:
         Extra Coulomb friction on every passive joint [N m].
     holding_torque : float
         Brake holding torque [N m] (native engine; ``inf``: never slips).
+    stick_slip : dict of str or int to StickSlip, optional
+        Friction that sticks, per joint (:mod:`passivearm.sim.friction`); on MuJoCo only its
+        kinetic level, as ``frictionloss``.
 
     Returns
     -------
@@ -413,9 +454,10 @@ def make_plant(arm: Arm, *, engine: str = "native", dt: float = 0.002, substeps:
                 f"integration_step {integration_step} s does not divide the sample period {dt} s into whole steps"
             )
     if engine == "native":
-        return NativePlant(arm, substeps=substeps or 2, passive_coulomb=passive_coulomb, holding_torque=holding_torque)
+        return NativePlant(arm, substeps=substeps or 2, passive_coulomb=passive_coulomb, holding_torque=holding_torque,
+                           stick_slip=stick_slip)
     if engine == "mujoco":
         if holding_torque != math.inf:
             raise ConfigurationError("a finite holding_torque is modelled by the native engine only")
-        return MujocoPlant(arm, substeps=substeps or 4, dt=dt, passive_coulomb=passive_coulomb)
+        return MujocoPlant(arm, substeps=substeps or 4, dt=dt, passive_coulomb=passive_coulomb, stick_slip=stick_slip)
     raise ConfigurationError(f"unknown engine {engine!r}; valid engines are ['native', 'mujoco']")

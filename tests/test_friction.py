@@ -1,0 +1,115 @@
+"""Friction that sticks (issue 14): a stuck joint is exactly still while the torque needed to hold it
+is within its static level, breaks away above it with the kinetic level's acceleration, and the
+integration converges with the number of sub-steps (a smoothed Coulomb law does not)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import passivearm as pa
+from passivearm.control import OperationalController, triple_pole_gains
+from passivearm.experiments.scenarios import seed_start
+from passivearm.references import Step
+from passivearm.sim import Phase, StickSlip, make_plant, simulate
+from passivearm.sim.plant import PlantState
+
+#: The seed's arm loaded from URDF (the generic n-joint integrator the friction model runs in).
+ARM_TOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def arm():
+    import pathlib
+
+    path = pathlib.Path(__file__).resolve().parents[1] / "examples" / "two_link.urdf"
+    return pa.load_urdf(path, passive=["psi"], tip="tool", friction={"phi": 2.2}, armature={"phi": 0.24},
+                        gravity=(0, 0, 0))
+
+
+def held_torque(arm, q, tau_phi):
+    """The torque psi's friction must give to keep psi still while phi gets tau_phi (from rest)."""
+    qd = np.zeros(2)
+    qdd = arm.forward_dynamics(q, qd, [tau_phi, 0.0], held=(1,))
+    return float((arm.mass_matrix(q) @ qdd + arm.bias(q, qd))[1])
+
+
+def test_a_stuck_joint_stays_exactly_still_below_its_static_level_and_breaks_away_above(arm):
+    q = np.array([0.2, 1.0])
+    need = abs(held_torque(arm, q, 1.0))  # per N m on phi, what holding psi takes
+    checked = 0
+    for static, moves in ((1.2 * need, False), (0.8 * need, True)):
+        plant = make_plant(arm, stick_slip={"psi": StickSlip(static=static, kinetic=0.5 * static)})
+        state = plant.reset(q, np.zeros(2), (False,))
+        for _ in range(50):
+            state = plant.advance(state, [1.0], 0.002, (False,))
+        if moves:
+            assert abs(state.q[1] - q[1]) > 1e-6 and 1 not in state.stuck
+        else:
+            assert state.q[1] == q[1] and state.qd[1] == 0.0 and 1 in state.stuck  # exactly, as a braked joint
+        checked += 1
+    assert checked == 2
+
+
+def test_breakaway_accelerates_with_the_kinetic_level(arm):
+    """Right after breakaway psi's acceleration is that of eq. (1) with -Fc opposing the motion."""
+    q, tau = np.array([0.2, 1.0]), 1.0
+    need = held_torque(arm, q, tau)
+    friction = StickSlip(static=0.5 * abs(need), kinetic=0.25 * abs(need))
+    plant = make_plant(arm, stick_slip={"psi": friction}, substeps=8)
+    h = 1e-4
+    after = plant.advance(plant.reset(q, np.zeros(2), (False,)), [tau], h, (False,))
+    direction = -math.copysign(1.0, need)
+    expected = arm.forward_dynamics(q, np.zeros(2), [tau, -friction.kinetic * direction])
+    np.testing.assert_allclose(after.qd / h, expected, rtol=2e-3)
+
+
+def test_stick_slip_converges_with_substeps_where_smoothed_coulomb_does_not(arm):
+    """The seed's y step with 0.2 N m of kinetic (0.25 N m static) friction on psi, the issue's chatter
+    case: the final states for 2, 4 and 8 sub-steps agree with 16 to far below an encoder count with
+    stick-slip friction (RK4's order), while the smoothed Coulomb law moves by half a count."""
+    def run(substeps, stick):
+        controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=1e-3)
+        options = {"stick_slip": {"psi": StickSlip(0.25, 0.2)}} if stick else {"passive_coulomb": 0.2}
+        plant = make_plant(arm, substeps=substeps, **options)
+        return simulate(plant, [Phase(1.5, controller, (False,))], seed_start(pa.TwoLinkArm()), supervision=None)
+
+    runs = {n: run(n, True) for n in (2, 4, 8, 16)}
+    assert all(r.stopped is None for r in runs.values())
+    differences = [float(np.abs(runs[n].q - runs[16].q).max()) for n in (2, 4, 8)]
+    count = 2 * math.pi / 8192  # one count of the passive encoder
+    assert max(differences) < 1e-3 * count, differences
+    assert differences[0] > differences[1] > differences[2]  # converging
+    assert int((runs[16].qd[:, 1] == 0.0).sum()) > 100  # psi sticks, exactly still, for stretches of the run
+    smoothed = {n: run(n, False) for n in (2, 16)}
+    assert float(np.abs(smoothed[2].q - smoothed[16].q).max()) > 100 * max(differences)
+
+
+def test_stick_slip_refuses_bad_levels_and_slipping_brakes(arm):
+    with pytest.raises(pa.ConfigurationError, match="exceeds the static"):
+        StickSlip(static=0.1, kinetic=0.2)
+    with pytest.raises(pa.ConfigurationError, match="finite non-negative"):
+        StickSlip(static=-1.0, kinetic=0.0)
+    with pytest.raises(pa.ConfigurationError, match="not modelled"):
+        make_plant(arm, stick_slip={"psi": StickSlip(0.1, 0.1)}, holding_torque=1.0)
+    with pytest.raises(pa.ModelError, match="unknown joint"):
+        make_plant(arm, stick_slip={"elbow": StickSlip(0.1, 0.1)})
+    state = PlantState(np.zeros(2), np.zeros(2), (False,))
+    assert state.stuck == frozenset()
+
+
+def test_mujoco_takes_the_kinetic_level_and_ends_where_the_native_engine_does(arm):
+    """MuJoCo's dry friction has one level: the kinetic one becomes frictionloss. Over the y step
+    the two engines differ by millimetres in psi on the way (where sticking starts and ends), and
+    the tip ends within a micrometre of each other's error (README: the difference stated)."""
+    friction = StickSlip(0.25, 0.2)
+    plant = make_plant(arm, engine="mujoco", stick_slip={"psi": friction})
+    assert plant.model.dof_frictionloss[plant.model.joint("psi").dofadr[0]] == friction.kinetic
+    errors = {}
+    for engine in ("native", "mujoco"):
+        controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=1e-3)
+        run = simulate(make_plant(arm, engine=engine, stick_slip={"psi": friction}), [Phase(1.5, controller, (False,))],
+                       seed_start(pa.TwoLinkArm()), supervision=None)
+        errors[engine] = abs(run.coordinates["y"][-1] - 0.05)
+    assert errors["native"] > 1e-6 and errors["mujoco"] > 1e-6  # friction leaves a visible error on both
+    assert abs(errors["native"] - errors["mujoco"]) < 1e-6
