@@ -264,7 +264,7 @@ class SimulatedArm(ArmIO):
         return self.sensing.measure(self.state.q, self.state.qd, self.clock, self.faults)
 
     def write_torques(self, tau) -> None:
-        applied = self.sensing.actuate(list(tau))
+        applied = self.sensing.actuate(list(tau), self.state.q[list(self.plant.arm.active)])
         self.tau = self.faults.torques(self.clock, applied) if self.faults else list(applied)
         self.written.append((self.clock, list(self.tau)))
 

@@ -278,7 +278,7 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     -------
     dict or None
     """
-    if supervisor is not None or schedule or sensors.position_noise is not None:
+    if supervisor is not None or schedule or sensors.position_noise is not None or not actuator.standard:
         return None
     plant_form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
     if plant_form is None:

@@ -11,7 +11,7 @@ The integration is event-driven (:func:`advance_stick_slip`): within a segment t
 direction is fixed, so the right-hand side is smooth and RK4 keeps its order; the instant a sliding
 joint's velocity reaches zero is located by bisection (to 1e-12 of the step), the state is taken
 there and the stick-or-slip decision made anew. The result therefore does not depend on the number
-of sub-steps beyond RK4's own error (``tests/test_friction.py`` shows the convergence), unlike a
+of sub-steps beyond RK4's own error (``tests/test_hardware_realism.py`` shows the convergence), unlike a
 smoothed Coulomb law ``tanh(v / v0)``, whose stiffness near ``v = 0`` needs the step to be guessed.
 """
 

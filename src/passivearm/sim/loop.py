@@ -169,6 +169,11 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         raise ConfigurationError(f"q0: joint {arm.joints[outside]} starts at {q0[outside]:.6g}, outside its position "
                                  f"limits [{limits.lower[outside]:.6g}, {limits.upper[outside]:.6g}]")
     effort = limits.effort[list(arm.active)]
+    active = list(arm.active)
+    delay = float(actuator.delay)
+    previous = [0.0] * len(active)  # the torque at the motors before the first sample
+    if delay and plant.engine != "native":
+        raise ConfigurationError("a computation delay (ActuatorModel.delay) needs the native engine")
     effort_list = effort.tolist()
     clamp = bool(np.isfinite(effort).any())
     watch_position = bool(np.isfinite(limits.lower).any() or np.isfinite(limits.upper).any())
@@ -300,7 +305,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 stopped = (f"the controller asked a non-finite torque at t = {t:.3f} s ({list(tau)}); "
                            f"brakes engaged, motors off")
                 break
-            intended = sensing.actuate(tau)
+            intended = sensing.actuate(tau, state.q[active])
             if clamp:  # the motors give at most their effort (the plant clamps the same way)
                 intended = [min(max(float(v), -e), e) for v, e in zip(intended, effort_list)]
             # What the motors give (a motor fault changes it); the supervisor knows only `intended`.
@@ -319,7 +324,12 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
             if supervisor is not None:
                 supervisor.advance_model(intended, phase.brakes)
             try:
-                after = plant.advance(state, applied, dt, actual)
+                if delay:  # the previous torque holds until the new one arrives, delay * dt later
+                    held_over = plant.advance(state, previous, delay * dt, actual)
+                    after = plant.advance(held_over, applied, dt - delay * dt, actual)
+                else:
+                    after = plant.advance(state, applied, dt, actual)
+                previous = applied
                 finite = _isfinite(sum(after.q.tolist()) + sum(after.qd.tolist()))
             except (ValueError, OverflowError, ArithmeticError):  # math.cos(inf) and kin: the state blew up
                 finite = False

@@ -62,22 +62,59 @@ class ActuatorModel:
     torque_limit : float or None
         Symmetric saturation of each active joint [N m].
     torque_noise : float
-        Standard deviation of white torque noise per sample [N m] (amplifier noise, ripple).
+        Standard deviation of white torque noise per sample [N m] (amplifier noise).
+    dac_bits : int or None
+        Torque quantization: the command goes through a DAC of this many bits spanning
+        ``[-dac_range, dac_range]`` (steps of ``2 dac_range / 2^bits``); None: no quantization.
+    dac_range : float or None
+        Full scale of the DAC [N m] (default ``torque_limit``).
+    ripple : float
+        Amplitude of position-dependent torque ripple [N m]: the motor gives
+        ``tau + ripple sin(ripple_cycles q)`` at joint angle ``q`` (cogging, commutation).
+    ripple_cycles : float
+        Ripple periods per joint revolution (a ratio-100 drive with an 8-pole motor: 400).
+    delay : float
+        Computation delay as a fraction of a sample, in [0, 1): the new torque reaches the motor
+        ``delay * dt`` after the sample instant; until then the previous one holds.
     """
 
     torque_limit: float | None = None
     torque_noise: float = 0.0
+    dac_bits: int | None = None
+    dac_range: float | None = None
+    ripple: float = 0.0
+    ripple_cycles: float = 0.0
+    delay: float = 0.0
 
     def __post_init__(self):
         if self.torque_limit is not None and not (math.isfinite(self.torque_limit) and self.torque_limit > 0):
             raise ConfigurationError(f"torque_limit must be positive and finite [N m], got {self.torque_limit}")
         if not (math.isfinite(self.torque_noise) and self.torque_noise >= 0):
             raise ConfigurationError(f"torque_noise must be finite and non-negative [N m], got {self.torque_noise}")
+        if self.dac_bits is not None:
+            if isinstance(self.dac_bits, bool) or int(self.dac_bits) != self.dac_bits or not 1 <= self.dac_bits <= 32:
+                raise ConfigurationError(f"dac_bits must be a whole number from 1 to 32, got {self.dac_bits!r}")
+            scale = self.dac_range if self.dac_range is not None else self.torque_limit
+            if scale is None or not (math.isfinite(scale) and scale > 0):
+                raise ConfigurationError("dac_bits needs a positive full scale: dac_range or torque_limit [N m]")
+        elif self.dac_range is not None:
+            raise ConfigurationError("dac_range goes with dac_bits")
+        for name in ("ripple", "ripple_cycles"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigurationError(f"{name} must be finite and non-negative, got {value}")
+        if not (math.isfinite(self.delay) and 0.0 <= self.delay < 1.0):
+            raise ConfigurationError(f"delay must be a fraction of a sample in [0, 1), got {self.delay}")
+
+    @property
+    def standard(self) -> bool:
+        """Whether only the torque limit and white noise are in use (what the compiled engine models)."""
+        return self.dac_bits is None and self.ripple == 0.0 and self.delay == 0.0
 
     @property
     def ideal(self) -> bool:
         """Whether the model changes nothing (the command is the torque)."""
-        return self.torque_limit is None and self.torque_noise == 0.0
+        return self.torque_limit is None and self.torque_noise == 0.0 and self.standard
 
 
 class Sensing:
@@ -134,15 +171,23 @@ class Sensing:
         self.previous, self.velocity = q_m, velocity
         return q_m, velocity
 
-    def actuate(self, tau: list) -> list:
-        """Applied torque from the commanded one (noise, then saturation)."""
+    def actuate(self, tau: list, q_active=None) -> list:
+        """Applied torque from the commanded one: the DAC's quantization, noise, ripple at the
+        active joints' angles ``q_active`` [rad], then saturation."""
         if self.actuator.ideal:
             return tau
+        model = self.actuator
         applied = np.asarray(tau, dtype=float)
-        if self.actuator.torque_noise > 0:
-            applied = applied + self.rng.normal(0.0, self.actuator.torque_noise, applied.shape)
-        if self.actuator.torque_limit is not None:
-            applied = np.clip(applied, -self.actuator.torque_limit, self.actuator.torque_limit)
+        if model.dac_bits is not None:
+            scale = model.dac_range if model.dac_range is not None else model.torque_limit
+            step = 2.0 * scale / 2 ** int(model.dac_bits)
+            applied = np.clip(np.round(applied / step) * step, -scale, scale)
+        if model.torque_noise > 0:
+            applied = applied + self.rng.normal(0.0, model.torque_noise, applied.shape)
+        if model.ripple and q_active is not None:
+            applied = applied + model.ripple * np.sin(model.ripple_cycles * np.asarray(q_active, dtype=float))
+        if model.torque_limit is not None:
+            applied = np.clip(applied, -model.torque_limit, model.torque_limit)
         return applied.tolist()
 
 

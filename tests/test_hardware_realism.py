@@ -1,6 +1,7 @@
-"""Friction that sticks (issue 14): a stuck joint is exactly still while the torque needed to hold it
-is within its static level, breaks away above it with the kinetic level's acceleration, and the
-integration converges with the number of sub-steps (a smoothed Coulomb law does not)."""
+"""Hardware realism (issue 14). Friction that sticks: a stuck joint is exactly still while the
+torque needed to hold it is within its static level, breaks away above it with the kinetic level's
+acceleration, and the integration converges with the number of sub-steps (a smoothed Coulomb law
+does not). Drive electronics: DAC quantization, position-dependent ripple, computation delay."""
 
 import math
 
@@ -113,3 +114,51 @@ def test_mujoco_takes_the_kinetic_level_and_ends_where_the_native_engine_does(ar
         errors[engine] = abs(run.coordinates["y"][-1] - 0.05)
     assert errors["native"] > 1e-6 and errors["mujoco"] > 1e-6  # friction leaves a visible error on both
     assert abs(errors["native"] - errors["mujoco"]) < 1e-6
+
+
+def _one_sample(actuator, tau, q0=(0.2, 1.0)):
+    """The torque the motor gets over one sample of a replay, and the state after."""
+    from passivearm.control import TorqueSequence
+
+    arm = pa.TwoLinkArm(effort=math.inf)
+    result = simulate(make_plant(arm), [Phase(0.004, TorqueSequence([[tau], [tau]], dt=0.002), (False,))],
+                      np.array(q0), actuator=actuator, supervision=None, compiled=False)
+    return result
+
+
+def test_the_dac_gives_whole_steps_of_its_full_scale():
+    from passivearm.sim import ActuatorModel
+
+    actuator = ActuatorModel(torque_limit=20.0, dac_bits=12)
+    step = 40.0 / 2**12
+    result = _one_sample(actuator, 1.2345)
+    applied = result.tau_applied[:-1, 0]
+    np.testing.assert_allclose(applied, np.round(1.2345 / step) * step, rtol=0, atol=1e-15)
+    assert abs(applied[0] - 1.2345) <= step / 2
+
+
+def test_ripple_adds_its_sine_of_the_joint_angle():
+    from passivearm.sim import ActuatorModel
+
+    actuator = ActuatorModel(ripple=0.05, ripple_cycles=400.0)
+    result = _one_sample(actuator, 1.0)
+    expected = 1.0 + 0.05 * np.sin(400.0 * result.q[:-1, 0])
+    np.testing.assert_allclose(result.tau_applied[:-1, 0], expected, rtol=0, atol=1e-15)
+
+
+def test_a_computation_delay_holds_the_previous_torque_for_that_fraction_of_the_sample():
+    """With delay d the first sample integrates zero torque for d dt, then the new torque."""
+    from passivearm.sim import ActuatorModel
+
+    arm = pa.TwoLinkArm(effort=math.inf)
+    delayed = _one_sample(ActuatorModel(delay=0.25), 2.0)
+    plant = make_plant(arm)
+    state = plant.reset(np.array([0.2, 1.0]), np.zeros(2), (False,))
+    by_hand = plant.advance(plant.advance(state, [0.0], 0.0005, (False,)), [2.0], 0.0015, (False,))
+    np.testing.assert_allclose(delayed.q[1], by_hand.q, rtol=0, atol=1e-15)
+    prompt = _one_sample(ActuatorModel(), 2.0)
+    assert abs(prompt.q[1, 0] - delayed.q[1, 0]) > 1e-9  # the delay shows
+    with pytest.raises(pa.ConfigurationError, match="fraction of a sample"):
+        ActuatorModel(delay=1.0)
+    with pytest.raises(pa.ConfigurationError, match="full scale"):
+        ActuatorModel(dac_bits=12)
