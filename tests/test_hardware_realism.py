@@ -162,3 +162,54 @@ def test_a_computation_delay_holds_the_previous_torque_for_that_fraction_of_the_
         ActuatorModel(delay=1.0)
     with pytest.raises(pa.ConfigurationError, match="full scale"):
         ActuatorModel(dac_bits=12)
+
+
+def _step_with(plant, duration=0.6):
+    controller = OperationalController(pa.TwoLinkArm(), ("y",), Step([0.05]), triple_pole_gains(10.0), tol=1e-3)
+    return simulate(plant, [Phase(duration, controller, (False,))], seed_start(pa.TwoLinkArm()), supervision=None,
+                    compiled=False)
+
+
+def test_a_stiff_drive_without_lost_motion_is_the_rigid_arm_in_the_limit():
+    """Two masses, motor (J_M = 0.24, D1 = 2.2 on the motor side) and links, joined by a gear of
+    stiffness K: the seed's y step approaches the rigid arm's as K grows (error ~ 1/K). (K = 1e6
+    N m/rad is left out: the gear's resonance, about 450 Hz, then sits near the 500 Hz sampling and
+    the held torque excites it.)"""
+    from passivearm.sim import Drive
+
+    rigid = _step_with(make_plant(pa.TwoLinkArm(), substeps=20))
+    links = pa.TwoLinkArm(JM=0.0, D1=0.0)
+    gaps = []
+    for stiffness in (1e4, 1e5, 1e7):
+        drive = Drive(stiffness=stiffness, motor_inertia=0.24, motor_damping=2.2, damping=0.02 * math.sqrt(stiffness))
+        run = _step_with(make_plant(links, substeps=20, drives={"phi": drive}))
+        assert run.stopped is None
+        gaps.append(float(np.abs(run.q - rigid.q).max()))
+    assert gaps[0] > 3 * gaps[1] > 9 * gaps[2], gaps
+    assert gaps[2] < 1e-5
+
+
+def test_the_encoder_reads_the_motor_and_the_gear_twists_by_the_torque_over_its_stiffness():
+    from passivearm.sim import Drive
+
+    drive = Drive(stiffness=2e4, motor_inertia=0.24, motor_damping=2.2, damping=3.0)
+    plant = make_plant(pa.TwoLinkArm(JM=0.0, D1=0.0), substeps=10, drives={"phi": drive})
+    run = _step_with(plant, 1.0)
+    twist = run.q_measured[:, 0] - run.q[:, 0]  # ideal sensors: the reading is the motor's angle
+    assert np.abs(twist).max() > 1e-5
+    # At the end, nearly at rest, the gear carries the joint's (small) torque: twist = torque / K.
+    assert abs(twist[-1]) < 20.0 / drive.stiffness
+
+
+def test_lost_motion_is_a_dead_band_of_the_gear():
+    from passivearm.sim import ARCMIN, Drive
+
+    drive = Drive(stiffness=1e4, motor_inertia=0.2, lost_motion=2 * ARCMIN)
+    half = ARCMIN
+    assert drive.spring(0.999 * half, 1.0) == 0.0 and drive.spring(-0.999 * half, -1.0) == 0.0
+    assert drive.spring(half + 1e-4, 0.0) == pytest.approx(1e4 * 1e-4)
+    assert drive.spring(-half - 1e-4, 0.0) == pytest.approx(-1e4 * 1e-4)
+    with pytest.raises(pa.ConfigurationError, match="passive"):
+        make_plant(pa.TwoLinkArm(), drives={"psi": drive})
+    with pytest.raises(pa.ConfigurationError, match="native engine"):
+        make_plant(pa.TwoLinkArm(), engine="mujoco", drives={"phi": drive})

@@ -148,7 +148,10 @@ def test_a_killed_worker_stops_the_sweep_with_its_reason_and_resume_finishes_it(
     done = len(list((out / "chunks").glob("chunk-*.parquet")))
     assert process.returncode == 3 and "worker process died" in stderr and "--resume" in stderr, \
         (process.returncode, done, stderr)
-    assert len(stderr.strip().split("\n")) == 1
+    ours = [line for line in stderr.strip().split("\n") if line.startswith("passivearm:")]
+    others = [line for line in stderr.strip().split("\n") if line and not line.startswith("passivearm:")]
+    # One line of ours; a worker killed mid-run may leave multiprocessing's resource tracker a warning.
+    assert len(ours) == 1 and all("resource_tracker" in line or "warnings.warn" in line for line in others), stderr
     kept = len(list((out / "chunks").glob("chunk-*.parquet")))
     assert 1 <= kept < 120
     finished = subprocess.run(_cli(*args, "--resume"), env=env, capture_output=True, text=True)

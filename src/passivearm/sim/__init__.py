@@ -1,5 +1,6 @@
 """Simulation: the digital loop, hybrid brakes, sensors and actuators, native and MuJoCo plants."""
 
+from .drives import ARCMIN, Drive
 from .friction import StickSlip
 from .loop import DEFAULT_DT, Phase, simulate, whole_steps
 from .plant import MujocoPlant, NativePlant, PlantState, impact_velocities, make_plant
@@ -15,7 +16,7 @@ from .sensors import (
 )
 
 __all__ = [
-    "DEFAULT_DT", "IDEAL_ACTUATOR", "IDEAL_SENSORS", "REALISTIC_ACTUATOR", "REALISTIC_PASSIVE_COULOMB",
+    "ARCMIN", "DEFAULT_DT", "Drive", "IDEAL_ACTUATOR", "IDEAL_SENSORS", "REALISTIC_ACTUATOR", "REALISTIC_PASSIVE_COULOMB",
     "REALISTIC_SENSORS", "ActuatorModel", "MujocoPlant", "NativePlant", "Phase", "PlantState", "SensorModel",
     "SimulationResult", "StickSlip", "impact_velocities", "make_plant", "read_csv", "simulate", "whole_steps",
 ]

@@ -210,6 +210,10 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     last_holding = schedule.holding(0.0)
     plant.set_holding_torques(last_holding)
     state = plant.reset(q0, qd0, actual)
+    read = getattr(plant, "readings", None)  # a plant may read some joints elsewhere (a drive's motor encoder)
+
+    def readings(state):
+        return read(state) if read is not None else (state.q, state.qd)
     fast = None
     if compiled is not False:
         fast = compiled_run(plant, plan, state.q, state.qd, dt, sensors, actuator, sensing, schedule, supervisor)
@@ -255,7 +259,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         if now != actual:
             state = plant.switch_brakes(state, now)
             actual = now
-        q_m, qd_m = sensing.measure(state.q, state.qd, t, schedule)
+        q_m, qd_m = sensing.measure(*readings(state), t, schedule)
         if supervisor is not None:
             supervisor.reset_phase()
             fault = supervisor.check_reading(t, q_m, qd_m, phase.brakes)
@@ -271,7 +275,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         set_key = getattr(cstate, "active", None)
         for step in range(steps):
             if step:
-                q_m, qd_m = sensing.measure(state.q, state.qd, t, schedule)
+                q_m, qd_m = sensing.measure(*readings(state), t, schedule)
                 if supervisor is not None:
                     fault = supervisor.check_reading(t, q_m, qd_m, phase.brakes)
                     if fault:
@@ -361,7 +365,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         state = plant.switch_brakes(state, actual)
         tau, measure, ref, q_m = [0.0] * r, nan, None, np.full(arm.n, nan)
     else:
-        q_m, qd_m = sensing.measure(state.q, state.qd, t, schedule)
+        q_m, qd_m = sensing.measure(*readings(state), t, schedule)
         ref = reference_of(last_controller, last_cstate, t)
         try:
             tau, after = last_controller.step(last_cstate, t, q_m, qd_m)

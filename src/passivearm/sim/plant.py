@@ -28,6 +28,7 @@ import numpy as np
 from ..errors import ConfigurationError
 from ..models.base import Arm
 from ..models.mujoco_model import mujoco_model
+from .drives import advance_drives, drives_of
 from .friction import StickSlip, advance_stick_slip, stick_slip_of
 from .protocols import Plant
 
@@ -45,12 +46,16 @@ class PlantState(NamedTuple):
         Per passive joint: held still by its brake now (engaged and not slipping).
     stuck : frozenset of int
         Joints held still by their stick-slip friction now.
+    motor : tuple of (k,) ndarray
+        With compliant drives: the motors' angles [rad] and velocities [rad/s] in joint units, in
+        the order of the drives; empty otherwise.
     """
 
     q: np.ndarray
     qd: np.ndarray
     locked: tuple
     stuck: frozenset = frozenset()  # joints held by stick-slip friction now (see passivearm.sim.friction)
+    motor: tuple = ()  # (angles, velocities) of the drives' motors in joint units (see passivearm.sim.drives)
 
 
 def impact_velocities(arm: Arm, q, qd, held) -> np.ndarray:
@@ -104,12 +109,15 @@ class NativePlant(Plant):
         levels, exact sticking, event-driven integration. With it, every dry friction of the plant
         is stick-slip: joints not named keep their Coulomb level (``arm.coulomb``, plus
         ``passive_coulomb`` on passive joints) as both levels.
+    drives : dict of str or int to Drive, optional
+        Compliant harmonic drives on active joints (:mod:`passivearm.sim.drives`): motor inertia
+        and friction, gear stiffness, damping and lost motion, the encoder on the motor.
     """
 
     engine = "native"
 
     def __init__(self, arm: Arm, *, substeps: int = 2, passive_coulomb: float = 0.0, holding_torque: float = math.inf,
-                 stick_slip=None):
+                 stick_slip=None, drives=None):
         if int(substeps) != substeps or substeps < 1:
             raise ConfigurationError(f"substeps must be a positive whole number, got {substeps!r}")
         if not (passive_coulomb >= 0 and math.isfinite(passive_coulomb)):
@@ -141,6 +149,11 @@ class NativePlant(Plant):
             if holding_torque != math.inf:
                 raise ConfigurationError("brakes that slip (a finite holding_torque) are not modelled with stick-slip "
                                          "friction; give one or the other")
+        self._drives = drives_of(arm, drives)
+        if self._drives:
+            if self._stick or holding_torque != math.inf:
+                raise ConfigurationError("compliant drives are not combined with stick-slip friction or slipping brakes")
+            self._kernels = None
         self._scalar_arm = self._kernels is not None
         self._fast = self._scalar_arm and self.holding_torque == math.inf
 
@@ -180,7 +193,30 @@ class NativePlant(Plant):
 
     def reset(self, q, qd, brakes) -> PlantState:
         q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
-        return self.switch_brakes(PlantState(q, qd, (False,) * len(self._passive)), brakes)
+        motor = ()
+        if self._drives:  # the motors start where their joints are (the gears untwisted), at their speed
+            joints = list(self._drives)
+            motor = (q[joints].copy(), qd[joints].copy())
+        return self.switch_brakes(PlantState(q, qd, (False,) * len(self._passive), frozenset(), motor), brakes)
+
+    def readings(self, state: PlantState) -> tuple[np.ndarray, np.ndarray]:
+        """What the encoders see: the joint angles and velocities, except that a joint with a
+        drive is read on its motor (in joint units), as on the seed's arm.
+
+        Parameters
+        ----------
+        state : PlantState
+
+        Returns
+        -------
+        q, qd : (n,) ndarray
+        """
+        if not self._drives:
+            return state.q, state.qd
+        q, qd = state.q.copy(), state.qd.copy()
+        joints = list(self._drives)
+        q[joints], qd[joints] = state.motor
+        return q, qd
 
     def switch_brakes(self, state: PlantState, brakes) -> PlantState:
         """Apply a brake command at a sample instant (engaging a moving joint is a plastic impact).
@@ -201,7 +237,7 @@ class NativePlant(Plant):
         # the joints left free keep their generalized momentum.
         engaged = [j for j, on in zip(self._passive, brakes) if on]
         qd = impact_velocities(self.arm, state.q, state.qd, engaged) if newly else state.qd
-        return PlantState(state.q, qd, brakes, state.stuck)
+        return PlantState(state.q, qd, brakes, state.stuck, state.motor)
 
     def _torques(self, u: np.ndarray, qd: np.ndarray) -> np.ndarray:
         if not self._has_coulomb:
@@ -235,6 +271,11 @@ class NativePlant(Plant):
             return self._advance_two_link(state, tau, dt)
         u = np.zeros(self.arm.n)
         u[self._active] = tau
+        if self._drives:
+            held = tuple(j for j, lock in zip(self._passive, state.locked) if lock)
+            q, qd, phi, phid = advance_drives(self.arm, state.q, state.qd, state.motor[0], state.motor[1], u, dt,
+                                              self.substeps, held, self._drives, self._torques)
+            return PlantState(q, qd, state.locked, state.stuck, (phi, phid))
         if self._stick:
             braked = [j for j, lock in zip(self._passive, state.locked) if lock]
             q, qd, stuck = advance_stick_slip(self.arm, state.q, state.qd, u, dt, self.substeps, braked, self._stick,
@@ -413,7 +454,7 @@ class MujocoPlant(Plant):
 
 def make_plant(arm: Arm, *, engine: str = "native", dt: float = 0.002, substeps: int | None = None,
                integration_step: float | None = None, passive_coulomb: float = 0.0, holding_torque: float = math.inf,
-               stick_slip=None):
+               stick_slip=None, drives=None):
     """A plant by engine name, ``"native"`` or ``"mujoco"``.
 
     The integration step is ``dt / substeps``; ``integration_step`` [s] may be given instead and
@@ -437,6 +478,8 @@ def make_plant(arm: Arm, *, engine: str = "native", dt: float = 0.002, substeps:
     stick_slip : dict of str or int to StickSlip, optional
         Friction that sticks, per joint (:mod:`passivearm.sim.friction`); on MuJoCo only its
         kinetic level, as ``frictionloss``.
+    drives : dict of str or int to Drive, optional
+        Compliant drives on active joints (native engine only).
 
     Returns
     -------
@@ -455,9 +498,11 @@ def make_plant(arm: Arm, *, engine: str = "native", dt: float = 0.002, substeps:
             )
     if engine == "native":
         return NativePlant(arm, substeps=substeps or 2, passive_coulomb=passive_coulomb, holding_torque=holding_torque,
-                           stick_slip=stick_slip)
+                           stick_slip=stick_slip, drives=drives)
     if engine == "mujoco":
         if holding_torque != math.inf:
             raise ConfigurationError("a finite holding_torque is modelled by the native engine only")
+        if drives:
+            raise ConfigurationError("compliant drives (drives=) need the native engine")
         return MujocoPlant(arm, substeps=substeps or 4, dt=dt, passive_coulomb=passive_coulomb, stick_slip=stick_slip)
     raise ConfigurationError(f"unknown engine {engine!r}; valid engines are ['native', 'mujoco']")
