@@ -171,3 +171,11 @@ def _parent_of(pid: int) -> int:
         return -1
 
 
+
+
+def test_every_varied_parameter_reaches_the_run():
+    """A parameter in --vary changes the run (no silently ignored option): ptp gains, step target."""
+    ptp = sweep(SweepSpec("ptp", {"lam": [8.0, 16.0]}, grid=True, settings={"realistic": True}), engine="serial")
+    assert ptp["passive_error"].nunique() == 2 and (ptp["stopped"] == "").all()
+    step = sweep(SweepSpec("step", {"target": [0.04, 0.05]}, grid=True, settings={"duration": 0.5}), engine="serial")
+    assert step["final_error"].nunique() == 2

@@ -209,7 +209,8 @@ def run_one(spec: SweepSpec, index: int) -> dict:
             result = run.result
             row["final_error"] = max(run.final_errors(arm).values())
         elif spec.scenario == "ptp":
-            plan = _ptp_plan(tuple(settings.get("goal") or ()) or None, variant.name, float(settings.get("lam", 12.0)))
+            plan = _ptp_plan(tuple(settings.get("goal") or ()) or None, variant.name,
+                             float(params.get("lam", settings.get("lam", 12.0))))
             run = run_plan(plan, variant=variant, payload=payload, engine=settings.get("engine", "native"),
                            seed=noise_seed, supervision=DEFAULT_SUPERVISION if settings.get("supervised") else None)
             result = run.result
