@@ -65,16 +65,31 @@ QUICK = Config(step_duration=2.5, track_duration=1.6, ptp_runs=4, map_resolution
 def _step_spread(controlled: str, target: float, payload: float, config: Config) -> dict:
     """The realistic step as a distribution: ``spread_runs`` runs with their own noise seeds and
     targets up to ``spread_offset`` beyond ``target``, errors over the last ``spread_window``."""
+    spread = _spread_of("step", {"target": (target, target + config.spread_offset)},
+                        {"controlled": controlled, "realistic": True, "duration": config.spread_duration,
+                         "payload": payload, "window": config.spread_window}, ("final_error", "measured_error"), config)
+    spread.update(duration=config.spread_duration, window=config.spread_window)
+    return spread
+
+
+def _track_spread(controlled: str, config: Config) -> dict:
+    """The realistic tracking as a distribution: noise seeds and triangle heights up to
+    ``spread_offset`` above the nominal 0.05 m."""
+    return _spread_of("track", {"amplitude": (0.05, 0.05 + config.spread_offset)},
+                      {"controlled": controlled, "realistic": True, "duration": config.track_duration},
+                      ("rms_error",), config)
+
+
+def _spread_of(scenario: str, vary: dict, settings: dict, columns, config: Config) -> dict:
+    """Median and 10th/90th percentiles of ``columns`` over ``config.spread_runs`` runs of a sweep."""
     from .sweep import SweepSpec, sweep
 
-    spec = SweepSpec("step", {"target": (target, target + config.spread_offset)}, runs=config.spread_runs, seed=2026,
-                     settings={"controlled": controlled, "realistic": True, "duration": config.spread_duration,
-                               "payload": payload, "window": config.spread_window})
+    spec = SweepSpec(scenario, vary, runs=config.spread_runs, seed=2026, settings=settings)
     table = sweep(spec, engine="threads")
     done = table[table["stopped"] == ""]
-    spread = {"runs": len(table), "finished": len(done), "duration": config.spread_duration,
-              "window": config.spread_window, "target_offsets": [0.0, config.spread_offset], "seed": 2026}
-    for column in ("final_error", "measured_error"):
+    (name, (low, high)), = vary.items()
+    spread = {"runs": len(table), "finished": len(done), "varied": name, "offsets": [0.0, high - low], "seed": 2026}
+    for column in columns:
         values = done[column].to_numpy()
         spread[column] = ({"median": float(np.median(values)), "p10": float(np.percentile(values, 10)),
                            "p90": float(np.percentile(values, 90))} if len(values) else None)
@@ -160,6 +175,7 @@ def reproduce(out, *, config: Config = FULL, progress=None, extra=()) -> dict:
     for controlled in ("y", "x"):
         runs = {v.name: track_scenario(controlled, duration=config.track_duration, variant=v) for v in (IDEAL, REALISTIC)}
         metrics[f"tracking_{controlled}"] = {k: run.metrics.as_dict() for k, run in runs.items()}
+        metrics[f"tracking_{controlled}"]["realistic_spread"] = _track_spread(controlled, config)
         fig, ax = plt.subplots(figsize=(6.6, 3.8), constrained_layout=True)
         plot_response(runs["ideal"].result, [controlled], ax=ax)
         ax.plot(runs["realistic"].result.t, runs["realistic"].result.coordinate(controlled), lw=0.9, alpha=0.8,
