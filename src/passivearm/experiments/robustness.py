@@ -7,7 +7,9 @@ import dataclasses
 import pathlib
 
 from .._atomic import atomic_path
-from .scenarios import IDEAL, step_scenario
+from ..errors import ConfigurationError
+from .scenarios import IDEAL, REALISTIC
+from .sweep import SweepSpec, sweep
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,23 +73,20 @@ def robustness_sweep(controlled: str = "y", target: float | None = None, *, payl
     """
 
     target = (0.05 if controlled == "y" else 0.45) if target is None else target
-    rows = []
-    for scale in scales:
-        for payload in payloads:
-            run = step_scenario(controlled, target, duration=duration, lam=lam, payload=payload, scale=scale,
-                                variant=variant or IDEAL)
-            m = run.metrics
-            nan = float("nan")
-            rows.append(RobustnessRow(
-                float(payload), float(scale), bool(run.result.stopped),
-                m.final_error if m else nan, m.settling_time if m else nan, m.overshoot if m else nan,
-                m.max_abs_torque if m else nan,
-                run.controlled_deviation if run.predicted is not None else 0.0,
-                run.compensating_deviation if run.compensating_deviation is not None else 0.0,
-            ))
-            if progress is not None:
-                progress(len(rows), len(scales) * len(payloads))
-    return rows
+    variant = variant or IDEAL
+    if variant not in (IDEAL, REALISTIC):
+        raise ConfigurationError("robustness_sweep runs the ideal or the realistic variant")
+    # One grid sweep over (mass scale, payload): the sweep machinery's engines and rows.
+    spec = SweepSpec("step", {"mass-scale": tuple(scales), "payload": tuple(payloads)}, grid=True,
+                     settings={"controlled": controlled, "target": float(target), "duration": float(duration),
+                               "lam": float(lam), "realistic": variant is REALISTIC})
+    table = sweep(spec, engine="threads", progress=progress)
+    nan = float("nan")
+    return [RobustnessRow(float(r["payload"]), float(r["mass-scale"]), bool(r["stopped"]),
+                          *(nan if r["stopped"] else float(r[k]) for k in ("final_error", "settling_time", "overshoot",
+                                                                            "max_abs_torque", "extra_transient",
+                                                                            "compensating_deviation")))
+            for r in table.to_dict("records")]
 
 
 def write_robustness_csv(rows, path) -> pathlib.Path:

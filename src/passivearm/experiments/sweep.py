@@ -34,7 +34,11 @@ import numpy as np
 from .. import _atomic
 from .._atomic import atomic_path
 from ..errors import ConfigurationError, PassiveArmError
+from ..models.urdf import load_urdf
 from ..sim.loop import DEFAULT_SUPERVISION
+from .move import move_scenario
+from .ptp import make_ptp_plan, run_plan
+from .scenarios import VARIANTS, step_scenario, track_scenario
 
 #: Parameters a sweep may vary, per scenario, with their unit and meaning.
 PARAMETERS = {
@@ -55,7 +59,7 @@ _VALID = {"step": {"payload", "mass-scale", "passive-friction", "lam", "target"}
 #: The columns every row has, after the varied parameters.
 COMMON_COLUMNS = ("run", "noise_seed", "stopped", "stop_kind", "max_abs_torque", "min_abs_singularity")
 METRIC_COLUMNS = {
-    "step": ("final_error", "measured_error", "settling_time", "overshoot"),
+    "step": ("final_error", "measured_error", "settling_time", "overshoot", "extra_transient", "compensating_deviation"),
     "track": ("rms_error", "max_error"),
     "ptp": ("passive_error", "active_error", "brakes_on"),
     "move": ("final_error",),
@@ -184,8 +188,6 @@ def run_one(spec: SweepSpec, index: int) -> dict:
     dict
         One value per column of ``spec.columns`` (SI units; NaN where a metric does not exist).
     """
-    from .ptp import run_plan
-    from .scenarios import VARIANTS, step_scenario, track_scenario
 
     params, noise_seed = spec.parameters(index)
     settings = spec.settings
@@ -198,8 +200,6 @@ def run_one(spec: SweepSpec, index: int) -> dict:
     row.update({name: math.nan for name in COMMON_COLUMNS[4:] + METRIC_COLUMNS[spec.scenario]})
     try:
         if spec.scenario == "move":
-            from .move import move_scenario
-
             arm = _urdf_arm(settings)
             run = move_scenario(arm, tuple(settings["controlled"]), list(settings.get("to") or ()),
                                 start=settings.get("start"), duration=float(settings.get("duration", 1.0)),
@@ -234,6 +234,12 @@ def run_one(spec: SweepSpec, index: int) -> dict:
             result = run.result
             if run.metrics is not None:  # a run that stopped early has no step or tracking figures
                 row.update({k: v for k, v in run.metrics.as_dict().items() if k in METRIC_COLUMNS[spec.scenario]})
+            if spec.scenario == "step" and not result.stopped:
+                # How far the plant that differs from the model strays from the model's own response
+                # (zero where they are the same plant).
+                row["extra_transient"] = run.controlled_deviation if run.predicted is not None else 0.0
+                row["compensating_deviation"] = (run.compensating_deviation if run.compensating_deviation is not None
+                                                 else 0.0)
         seen = np.abs(result.singularity[np.isfinite(result.singularity)])
         row["min_abs_singularity"] = float(seen.min()) if seen.size else math.nan
         row["max_abs_torque"] = float(np.max(np.abs(result.tau))) if result.tau.size else math.nan
@@ -251,8 +257,6 @@ _ARMS: dict = {}
 
 def _urdf_arm(settings: dict):
     """The sweep's URDF arm, loaded once per worker."""
-    from ..models.urdf import load_urdf
-
     if not settings.get("urdf") or not settings.get("passive") or not settings.get("tip"):
         raise ConfigurationError("a move sweep needs the arm: urdf, passive and tip")
     key = json.dumps({k: settings.get(k) for k in ("urdf", "passive", "tip", "gravity", "lock", "friction", "coulomb",
@@ -267,9 +271,6 @@ def _urdf_arm(settings: dict):
 
 def _ptp_plan(goal, variant_name: str, lam: float):
     """One plan per goal and variant in each worker (planning pre-simulates every period)."""
-    from .ptp import make_ptp_plan
-    from .scenarios import VARIANTS
-
     key = (goal, variant_name, lam)
     if key not in _PLANS:
         _PLANS[key] = make_ptp_plan(goal, variant=VARIANTS[variant_name], lam=lam)
