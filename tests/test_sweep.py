@@ -139,10 +139,10 @@ def test_a_killed_worker_stops_the_sweep_with_its_reason_and_resume_finishes_it(
     deadline = time.monotonic() + 120
     while not list((out / "chunks").glob("chunk-*.parquet")) and time.monotonic() < deadline:
         time.sleep(0.02)
-    # The pool's workers are the forkserver's children (grandchildren of the command).
+    # The pool's workers are the command's children started by multiprocessing's spawn.
     children = [pid for pid in _processes() if _parent_of(pid) == process.pid]
-    workers = [pid for pid in _processes() if _parent_of(pid) in children]
-    assert workers, f"no pool worker to kill (children {children})"
+    workers = [pid for pid in children if "spawn_main" in _command(pid)]
+    assert workers, f"no pool worker to kill (children {[_command(pid) for pid in children]})"
     os.kill(workers[0], signal.SIGKILL)
     stderr = process.communicate(timeout=120)[1]
     done = len(list((out / "chunks").glob("chunk-*.parquet")))
@@ -179,3 +179,11 @@ def test_every_varied_parameter_reaches_the_run():
     assert ptp["passive_error"].nunique() == 2 and (ptp["stopped"] == "").all()
     step = sweep(SweepSpec("step", {"target": [0.04, 0.05]}, grid=True, settings={"duration": 0.5}), engine="serial")
     assert step["final_error"].nunique() == 2
+
+
+def _command(pid: int) -> str:
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as cmdline:
+            return cmdline.read().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""

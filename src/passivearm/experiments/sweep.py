@@ -458,7 +458,9 @@ class SweepStopped(RuntimeError):
 def _run_pool(spec, chunks, todo, workers, collect) -> None:
     import multiprocessing
 
-    context = multiprocessing.get_context("spawn" if os.name != "posix" else "forkserver")
+    # spawn: the workers are this process's own children (with a fork server between, a killed
+    # worker makes the server print a traceback of its own).
+    context = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=context) as pool:
         futures = {pool.submit(run_chunk, spec, chunks[number]): number for number in todo}
         try:
