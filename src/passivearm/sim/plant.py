@@ -283,6 +283,25 @@ class NativePlant(Plant):
             return PlantState(q, qd, state.locked, stuck)
         h = dt / self.substeps
         q, qd, locked = state.q, state.qd, list(state.locked)
+        if all(value == math.inf for value in self.holding):
+            # Every brake holds (the common case): the held set is the brakes' command, no slip to
+            # track. The same arithmetic as the general loop below, without its bookkeeping.
+            held = tuple(j for j, on in zip(self._passive, brakes) if on)
+            fd, torques, half, sixth = self.arm.forward_dynamics, self._torques, 0.5 * h, h / 6.0
+            for _ in range(self.substeps):
+                k1a = fd(q, qd, torques(u, qd), held)
+                k2v = qd + half * k1a
+                k2a = fd(q + half * qd, k2v, torques(u, k2v), held)
+                k3v = qd + half * k2a
+                k3a = fd(q + half * k2v, k3v, torques(u, k3v), held)
+                k4v = qd + h * k3a
+                k4a = fd(q + h * k3v, k4v, torques(u, k4v), held)
+                q = q + sixth * (qd + 2 * k2v + 2 * k3v + k4v)
+                qd = qd + sixth * (k1a + 2 * k2a + 2 * k3a + k4a)
+                if held:
+                    qd = qd.copy()
+                    qd[list(held)] = 0.0
+            return PlantState(q, qd, tuple(bool(b) for b in brakes), state.stuck, state.motor)
         for _ in range(self.substeps):
             locked = self._update_grip(q, qd, u, brakes, locked)
             held = tuple(j for j, lock in zip(self._passive, locked) if lock)

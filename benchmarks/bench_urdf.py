@@ -1,0 +1,63 @@
+"""URDF arms, in one process: the coupling law against the Pinocchio passes it needs, and the
+native plant's step with every brake holding (its streamlined RK4) against its general loop (the
+one that tracks slipping brakes) -- both integrate the same arithmetic, so the trajectories agree
+bit for bit. The arm is the 6-joint example with two passive joints (`spatial6.urdf`).
+
+Run: ``.venv/bin/python benchmarks/bench_urdf.py``
+"""
+
+import math
+import pathlib
+import tempfile
+
+import numpy as np
+import pinocchio as pin
+
+import passivearm as pa
+from passivearm.bench import best
+from passivearm.models import EXAMPLE_ARMS
+from passivearm.sim import make_plant
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as folder:
+        path = pathlib.Path(folder) / "spatial6.urdf"
+        path.write_text(EXAMPLE_ARMS["spatial6.urdf"])
+        arm = pa.load_urdf(path, passive=["j3", "j5"], tip="tool", friction={"j1": 0.3, "j2": 0.3},
+                           armature={"j1": 0.05, "j2": 0.05})
+    model, data = arm.pinocchio_model, arm.pinocchio_model.createData()
+    frame, world, zero = model.getFrameId("tool"), pin.LOCAL_WORLD_ALIGNED, np.zeros(6)
+    rng = np.random.default_rng(1)
+    q, qd, acc = rng.uniform(-1, 1, 6), rng.normal(size=6), rng.normal(size=4)
+    names = ("x", "y", "z", "q:j4")
+
+    def passes():
+        pin.crba(model, data, q)
+        pin.nle(model, data, q, qd)
+        pin.forwardKinematics(model, data, q, qd, zero)
+        pin.getFrameClassicalAcceleration(model, data, frame, world)
+        pin.computeJointJacobians(model, data)
+        pin.getFrameJacobian(model, data, frame, world)
+
+    law = best(lambda: pa.coupling_torque(arm, q, qd, acc, controlled=names), 5000)
+    floor = best(passes, 5000)
+    print(f"6-joint arm: coupling_torque {law * 1e6:.2f} us, the Pinocchio passes it needs {floor * 1e6:.2f} us "
+          f"-> {law / floor:.2f}x (issue 12's target: <= 1.5x)")
+
+    fast, general = make_plant(arm), make_plant(arm)
+    general.holding = [1e300] * len(arm.passive)  # finite: the general loop, which never slips at this torque
+    state = fast.reset(q, qd * 0.1, (False, False))
+    tau = np.zeros(arm.r)
+    a, b = fast.advance(state, tau, 0.002, (False, False)), general.advance(state, tau, 0.002, (False, False))
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.qd, b.qd)
+    t_fast = best(lambda: fast.advance(state, tau, 0.002, (False, False)), 2000)
+    t_general = best(lambda: general.advance(state, tau, 0.002, (False, False)), 2000)
+    aba = best(lambda: pin.aba(model, data, q, qd, zero), 20000)
+    calls = 4 * fast.substeps
+    print(f"native plant, one 2 ms sample ({calls} aba calls of {aba * 1e6:.2f} us): {t_fast * 1e6:.1f} us streamlined, "
+          f"{t_general * 1e6:.1f} us general ({t_general / t_fast:.2f}x); {t_fast / (calls * aba):.1f}x its Pinocchio calls")
+    assert math.isfinite(t_fast)
+
+
+if __name__ == "__main__":
+    main()
