@@ -43,7 +43,7 @@ def _cells(entry: dict, field: str, unit: str) -> list[str]:
     measured = "&mdash;"
     if "realistic_spread" in entry:
         realistic_text = _spread(entry, field, unit)
-        measured = _spread(entry, "measured_error", unit)
+        measured = _spread(entry, "measured_rms_error" if field == "rms_error" else "measured_error", unit)
     else:
         realistic_text = _format(realistic, unit)
     return [_format(entry.get("paper", {}).get(field), unit), _format((entry.get("ideal") or {}).get(field), unit),

@@ -66,10 +66,13 @@ class TrackingMetrics:
         Root mean square of y - y_d [m].
     max_error : float
         Largest |y - y_d| [m].
+    measured_rms_error : float
+        ``rms_error`` as the encoders see it (the tip from the readings) [m]; NaN without readings.
     """
 
     rms_error: float
     max_error: float
+    measured_rms_error: float = math.nan
 
     def as_dict(self) -> dict:
         """The figures as a plain dict (for JSON).
@@ -79,7 +82,7 @@ class TrackingMetrics:
         dict of str to float or None
             SI units; None where a figure does not exist (never settled).
         """
-        return {k: float(v) for k, v in dataclasses.asdict(self).items()}
+        return {k: (None if not math.isfinite(v) else float(v)) for k, v in dataclasses.asdict(self).items()}
 
 
 def _min_singularity(result) -> float:
@@ -158,8 +161,14 @@ def tracking_metrics(result, name: str, *, start_time: float = 0.0) -> TrackingM
         raise ConfigurationError(f"{name!r} has no reference in this run; it has {list(result.reference)}")
     error = result.coordinate(name) - result.reference[name]
     mask = np.isfinite(error) & (result.t >= start_time)
+    seen = result.measured.get(name) if result.measured else None
+    measured = math.nan
+    if seen is not None:
+        seen_error = (seen - result.reference[name])[mask]
+        seen_error = seen_error[np.isfinite(seen_error)]
+        measured = float(np.sqrt(np.mean(seen_error**2))) if seen_error.size else math.nan
     error = error[mask]
-    return TrackingMetrics(float(np.sqrt(np.mean(error**2))), float(np.max(np.abs(error))))
+    return TrackingMetrics(float(np.sqrt(np.mean(error**2))), float(np.max(np.abs(error))), measured)
 
 
 def max_deviation(a, b) -> float:

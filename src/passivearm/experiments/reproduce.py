@@ -77,7 +77,7 @@ def _track_spread(controlled: str, config: Config) -> dict:
     ``spread_offset`` above the nominal 0.05 m."""
     return _spread_of("track", {"amplitude": (0.05, 0.05 + config.spread_offset)},
                       {"controlled": controlled, "realistic": True, "duration": config.track_duration},
-                      ("rms_error",), config)
+                      ("rms_error", "measured_rms_error"), config)
 
 
 def _spread_of(scenario: str, vary: dict, settings: dict, columns, config: Config) -> dict:

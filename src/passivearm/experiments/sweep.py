@@ -60,7 +60,7 @@ _VALID = {"step": {"payload", "mass-scale", "passive-friction", "lam", "target"}
 COMMON_COLUMNS = ("run", "noise_seed", "stopped", "stop_kind", "max_abs_torque", "min_abs_singularity")
 METRIC_COLUMNS = {
     "step": ("final_error", "measured_error", "settling_time", "overshoot", "extra_transient", "compensating_deviation"),
-    "track": ("rms_error", "max_error"),
+    "track": ("rms_error", "measured_rms_error", "max_error"),
     "ptp": ("passive_error", "active_error", "brakes_on"),
     "move": ("final_error",),
 }
