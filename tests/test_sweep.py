@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from passivearm.errors import ConfigurationError
+from passivearm.experiments import PTP_GOAL
 from passivearm.experiments.sweep import SweepSpec, parse_vary, sweep
 
 #: Short realistic steps: sensor noise, payload and plant scale all vary from run to run.
@@ -187,3 +188,20 @@ def _command(pid: int) -> str:
             return cmdline.read().replace(b"\0", b" ").decode(errors="replace")
     except OSError:
         return ""
+
+
+def test_a_ptp_sweep_reports_what_the_passive_encoder_saw():
+    """The encoder reads whole counts (8192 a turn), so the measured passive error puts the reading
+    on a count: goal +- error is a multiple of 2 pi / 8192, and it is within the planner's tolerance."""
+    import math
+
+    table = sweep(SweepSpec("ptp", {"payload": (0.0, 0.3)}, runs=6, seed=3, settings={"realistic": True}),
+                  engine="serial")
+    quantum, goal = 2 * math.pi / 8192, PTP_GOAL[1]  # the goal of psi [rad]
+    checked = 0
+    for error in table["measured_passive_error"]:
+        counts = [(goal + sign * error) / quantum for sign in (1.0, -1.0)]
+        assert min(abs(c - round(c)) for c in counts) < 1e-6
+        assert error <= quantum + 1e-12
+        checked += 1
+    assert checked == 6

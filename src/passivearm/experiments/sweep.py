@@ -35,6 +35,7 @@ from .. import _atomic
 from .._atomic import atomic_path
 from ..errors import ConfigurationError, PassiveArmError
 from ..models.urdf import load_urdf
+from ..plan import ptp_errors
 from ..sim.loop import DEFAULT_SUPERVISION
 from .move import move_scenario
 from .ptp import make_ptp_plan, run_plan
@@ -61,7 +62,7 @@ COMMON_COLUMNS = ("run", "noise_seed", "stopped", "stop_kind", "max_abs_torque",
 METRIC_COLUMNS = {
     "step": ("final_error", "measured_error", "settling_time", "overshoot", "extra_transient", "compensating_deviation"),
     "track": ("rms_error", "measured_rms_error", "max_error"),
-    "ptp": ("passive_error", "active_error", "brakes_on"),
+    "ptp": ("passive_error", "measured_passive_error", "active_error", "brakes_on"),
     "move": ("final_error",),
 }
 
@@ -214,7 +215,8 @@ def run_one(spec: SweepSpec, index: int) -> dict:
             run = run_plan(plan, variant=variant, payload=payload, engine=settings.get("engine", "native"),
                            seed=noise_seed, supervision=DEFAULT_SUPERVISION if settings.get("supervised") else None)
             result = run.result
-            row.update(passive_error=run.passive_error, active_error=run.active_error, brakes_on=float(run.brakes_on))
+            row.update(passive_error=run.passive_error, active_error=run.active_error, brakes_on=float(run.brakes_on),
+                       measured_passive_error=ptp_errors(plan, result)["measured_passive_error"])
         else:
             common = dict(duration=float(settings.get("duration", 3.0)), lam=lam, payload=payload,
                           scale=params.get("mass-scale", 1.0), variant=variant, engine=settings.get("engine", "native"),

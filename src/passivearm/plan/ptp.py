@@ -532,13 +532,21 @@ def ptp_errors(plan: PTPPlan, result) -> dict:
     -------
     dict
         ``passive_error`` and ``active_error``: largest |q - goal| over those joints at the end [rad
-        or m, revolute ones wrapped]; ``brakes_on``: whether every brake is engaged at the end.
+        or m, revolute ones wrapped]; ``measured_passive_error``: the same from the encoders' last
+        reading (NaN without one); ``brakes_on``: whether every brake is engaged at the end.
     """
     arm = plan.arm
-    error = np.array([math.remainder(result.q[-1, i] - plan.goal[i], 2 * math.pi) if arm.revolute[i]
-                      else result.q[-1, i] - plan.goal[i] for i in range(arm.n)])
+
+    def errors_of(q):
+        return np.array([math.remainder(q[i] - plan.goal[i], 2 * math.pi) if arm.revolute[i] else q[i] - plan.goal[i]
+                         for i in range(arm.n)])
+
+    error = errors_of(result.q[-1])
+    reading = result.q_measured[-1] if result.q_measured is not None else np.full(arm.n, math.nan)
+    seen = errors_of(reading)[list(arm.passive)]
     return {
         "passive_error": float(np.max(np.abs(error[list(arm.passive)]))),
+        "measured_passive_error": float(np.max(np.abs(seen))) if np.isfinite(seen).all() else math.nan,
         "active_error": float(np.max(np.abs(error[list(arm.active)]))) if arm.active else 0.0,
         "errors": error,
         "brakes_on": bool(result.brakes[-1].all()),
