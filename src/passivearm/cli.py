@@ -609,8 +609,15 @@ def _sweep(args) -> int:
     print(f"  {len(table)} runs in {elapsed:.1f} s ({elapsed / max(1, len(table)) * 1e3:.1f} ms a run), "
           f"{len(table) - len(finished)} stopped early")
     if len(finished):
-        p10, median, p90 = np.percentile(finished[metric].to_numpy() * scale, [10, 50, 90])
-        print(f"  {metric}: median {median:.4g} {unit}, 10 % {p10:.4g}, 90 % {p90:.4g} {unit}")
+        seen = {"final_error": "measured_error", "rms_error": "measured_rms_error",
+                "passive_error": "measured_passive_error"}.get(metric)
+        for column in (metric, seen):
+            values = finished[column].to_numpy() * scale if column in finished else np.array([])
+            values = values[np.isfinite(values)]
+            if values.size:
+                p10, median, p90 = np.percentile(values, [10, 50, 90])
+                what = " (as the encoders see it)" if column == seen else ""
+                print(f"  {column}{what}: median {median:.4g} {unit}, 10 % {p10:.4g}, 90 % {p90:.4g} {unit}")
     for reason, count in table.loc[table["stopped"] != "", "stop_kind"].value_counts().items():
         print(f"  stopped ({reason}): {count} runs")
     write_figure(table, spec, out / "sweep.png")
