@@ -205,3 +205,13 @@ def test_a_ptp_sweep_reports_what_the_passive_encoder_saw():
         assert error <= quantum + 1e-12
         checked += 1
     assert checked == 6
+
+
+def test_threads_give_a_urdf_arms_serial_rows(robots):
+    """A PinocchioArm's Data is one thread's scratch: threads of a move sweep each load their own arm
+    (shared, the runs' results differed by 3e-6 from serial)."""
+    settings = {"urdf": str(robots.urdf("ur5")), "passive": ["wrist_3_joint"], "tip": "tool0",
+                "controlled": ["x", "y", "z", "rx", "ry"], "to": [0.6409, 0.2091, 0.4030],
+                "start": [0, -1.2, 1.2, -1.5707963, -1.5707963, 0], "duration": 0.6, "hold": 0.2}
+    spec = SweepSpec("move", {"payload": (0.0, 0.3)}, runs=4, seed=1, settings=settings)
+    pd.testing.assert_frame_equal(sweep(spec, engine="threads", workers=2, chunk_size=1), sweep(spec, engine="serial"))

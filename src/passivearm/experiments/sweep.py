@@ -28,6 +28,7 @@ import json
 import math
 import os
 import pathlib
+import threading
 
 import numpy as np
 
@@ -253,8 +254,17 @@ def run_one(spec: SweepSpec, index: int) -> dict:
     return {name: (math.nan if row.get(name) is None else row.get(name)) for name in spec.columns}
 
 
-_PLANS: dict = {}
-_ARMS: dict = {}
+#: Per thread (a PinocchioArm's Data is scratch space for one thread; threads are an engine): the
+#: sweep's URDF arm and point-to-point plans, built once per worker thread or process.
+_LOCAL = threading.local()
+
+
+def _cache(name: str) -> dict:
+    cache = getattr(_LOCAL, name, None)
+    if cache is None:
+        cache = {}
+        setattr(_LOCAL, name, cache)
+    return cache
 
 
 def _urdf_arm(settings: dict):
@@ -263,20 +273,22 @@ def _urdf_arm(settings: dict):
         raise ConfigurationError("a move sweep needs the arm: urdf, passive and tip")
     key = json.dumps({k: settings.get(k) for k in ("urdf", "passive", "tip", "gravity", "lock", "friction", "coulomb",
                                                      "armature")}, sort_keys=True)
-    if key not in _ARMS:
-        _ARMS[key] = load_urdf(settings["urdf"], passive=settings["passive"], tip=settings["tip"],
+    arms = _cache("arms")
+    if key not in arms:
+        arms[key] = load_urdf(settings["urdf"], passive=settings["passive"], tip=settings["tip"],
                                gravity=tuple(settings.get("gravity") or (0.0, 0.0, -9.81)),
                                lock=dict(settings.get("lock") or {}), friction=dict(settings.get("friction") or {}),
                                coulomb=dict(settings.get("coulomb") or {}), armature=dict(settings.get("armature") or {}))
-    return _ARMS[key]
+    return arms[key]
 
 
 def _ptp_plan(goal, variant_name: str, lam: float):
     """One plan per goal and variant in each worker (planning pre-simulates every period)."""
     key = (goal, variant_name, lam)
-    if key not in _PLANS:
-        _PLANS[key] = make_ptp_plan(goal, variant=VARIANTS[variant_name], lam=lam)
-    return _PLANS[key]
+    plans = _cache("plans")
+    if key not in plans:
+        plans[key] = make_ptp_plan(goal, variant=VARIANTS[variant_name], lam=lam)
+    return plans[key]
 
 
 def run_chunk(spec: SweepSpec, indices) -> list[dict]:

@@ -19,6 +19,7 @@ Everything else takes the Python loop.
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 
@@ -27,6 +28,7 @@ from ..models import two_link
 RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING = 0, 1, 2, 3, 4
 
 _KERNEL = None
+_KERNEL_LOCK = threading.Lock()
 
 
 def _kernel():
@@ -37,16 +39,21 @@ def _kernel():
     (``register_jitable``), the same functions the Python path calls.
     """
     global _KERNEL
-    if _KERNEL is None:
-        import numba  # a heavy dependency: imported when a run first asks for the compiled engine
-        from numba.extending import register_jitable
-
-        for name in two_link.FLOAT_KERNELS:
-            register_jitable(getattr(two_link, name))
-        register_jitable(_reference)
-        _drop_stale_cache()
-        _KERNEL = numba.njit(cache=True, nogil=True)(_run)
+    with _KERNEL_LOCK:  # threads of a sweep may ask at once: compile (and clear a stale cache) once
+        if _KERNEL is None:
+            _KERNEL = _compile()
     return _KERNEL
+
+
+def _compile():
+    import numba  # a heavy dependency: imported when a run first asks for the compiled engine
+    from numba.extending import register_jitable
+
+    for name in two_link.FLOAT_KERNELS:
+        register_jitable(getattr(two_link, name))
+    register_jitable(_reference)
+    _drop_stale_cache()
+    return numba.njit(cache=True, nogil=True)(_run)
 
 
 def _drop_stale_cache() -> None:
