@@ -9,6 +9,7 @@ import time
 
 import pandas as pd
 import pytest
+from tolerances import ROUND_OFF
 
 from passivearm.errors import ConfigurationError
 from passivearm.experiments import PTP_GOAL
@@ -34,9 +35,9 @@ def test_each_run_is_seeded_by_the_sweep_seed_and_its_index(serial):
 
 def test_a_process_pool_and_threads_with_other_chunks_give_exactly_the_serial_rows(serial):
     pooled = sweep(SPEC, engine="processes", workers=2, chunk_size=5)
-    pd.testing.assert_frame_equal(pooled, serial)
+    pd.testing.assert_frame_equal(pooled, serial, check_exact=True)
     threaded = sweep(SPEC, engine="threads", workers=3, chunk_size=2)
-    pd.testing.assert_frame_equal(threaded, serial)
+    pd.testing.assert_frame_equal(threaded, serial, check_exact=True)
 
 
 def test_a_dask_local_cluster_gives_exactly_the_serial_rows(serial):
@@ -46,7 +47,7 @@ def test_a_dask_local_cluster_gives_exactly_the_serial_rows(serial):
                       dashboard_address=None) as cluster:
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
         table = sweep(SPEC, engine="dask", scheduler=cluster.scheduler_address, chunk_size=4)
-    pd.testing.assert_frame_equal(table, serial)
+    pd.testing.assert_frame_equal(table, serial, check_exact=True)
 
 
 def test_a_run_that_meets_a_dynamic_singular_point_is_a_row_with_its_reason():
@@ -97,7 +98,8 @@ def test_a_killed_sweep_resumes_without_redoing_finished_chunks_and_ends_with_th
     finished = subprocess.run(_cli(*args, "--resume"), env=env, capture_output=True, text=True)
     assert finished.returncode == 0, finished.stderr
     assert {p.name: p.stat().st_mtime_ns for p in kept} == stamps  # the finished chunks were not run again
-    pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), serial)
+    # supervised (the Python loop) against the compiled engine: equal to round-off (the measure's hypot)
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), serial, check_exact=False, rtol=0, atol=ROUND_OFF)
     assert (out / "sweep.png").stat().st_size > 10_000
 
 
@@ -157,7 +159,8 @@ def test_a_killed_worker_stops_the_sweep_with_its_reason_and_resume_finishes_it(
     assert 1 <= kept < 120
     finished = subprocess.run(_cli(*args, "--resume"), env=env, capture_output=True, text=True)
     assert finished.returncode == 0, finished.stderr
-    pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), sweep(spec, engine="serial"))
+    # supervised (the Python loop) against the compiled engine: equal to round-off (the measure's hypot)
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), sweep(spec, engine="serial"), check_exact=False, rtol=0, atol=ROUND_OFF)
 
 
 def _processes():
@@ -214,4 +217,4 @@ def test_threads_give_a_urdf_arms_serial_rows(robots):
                 "controlled": ["x", "y", "z", "rx", "ry"], "to": [0.6409, 0.2091, 0.4030],
                 "start": [0, -1.2, 1.2, -1.5707963, -1.5707963, 0], "duration": 0.6, "hold": 0.2}
     spec = SweepSpec("move", {"payload": (0.0, 0.3)}, runs=4, seed=1, settings=settings)
-    pd.testing.assert_frame_equal(sweep(spec, engine="threads", workers=2, chunk_size=1), sweep(spec, engine="serial"))
+    pd.testing.assert_frame_equal(sweep(spec, engine="threads", workers=2, chunk_size=1), sweep(spec, engine="serial"), check_exact=True)
