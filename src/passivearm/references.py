@@ -6,6 +6,7 @@ Each returns three lists of floats with one entry per coordinate [m, m/s, m/s^2 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -20,6 +21,115 @@ def _values(value) -> tuple:
     if array.ndim != 1 or not np.all(np.isfinite(array)):
         raise ConfigurationError(f"reference values must be finite numbers, got {value!r}")
     return tuple(array.tolist())
+
+
+#: The references' time laws on floats, one coordinate at a time: the classes below call them, and
+#: the compiled engine (:mod:`passivearm.sim.compiled`) compiles the same functions into its kernel.
+FLOAT_REFERENCES = ("triangle_of", "velocity_ramp_of", "quintic_coefficients", "quintic_of")
+
+
+def triangle_of(start, speed, rise, t0, t):
+    """Value, velocity and acceleration of a triangle (see :class:`Triangle`) for one coordinate.
+
+    Parameters
+    ----------
+    start, speed, rise, t0 : float
+        As :class:`Triangle` [m or rad, per s, s, s].
+    t : float
+        Time [s].
+
+    Returns
+    -------
+    value, velocity, acceleration : float
+    """
+    s = t - t0
+    if s <= 0.0 or s >= 2.0 * rise:
+        return start, 0.0, 0.0
+    if s < rise:
+        return start + speed * s, speed, 0.0
+    return start + speed * (2.0 * rise - s), -speed, 0.0
+
+
+def velocity_ramp_of(start, velocity, T, t0, t):
+    """Value, velocity and acceleration of a velocity ramp (see :class:`VelocityRamp`) for one coordinate.
+
+    Parameters
+    ----------
+    start, velocity, T, t0 : float
+        As :class:`VelocityRamp` (``T`` its duration) [m or rad, per s, s, s].
+    t : float
+        Time [s].
+
+    Returns
+    -------
+    value, velocity, acceleration : float
+    """
+    s = t - t0
+    u = min(1.0, max(0.0, s / T))
+    blend = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+    integral = T * math.pow(u, 4.0) * (2.5 + u * (-3.0 + u))  # of the blend over [t0, t0 + u T]
+    extra = max(0.0, s - T)
+    slope = 30.0 * u * u * math.pow(1.0 - u, 2.0) / T
+    return start + velocity * (integral + extra), velocity * blend, velocity * slope
+
+
+def quintic_coefficients(start, goal, v0, T):
+    """Coefficients ``(a0, a1, a3, a4, a5)`` of ``p(u) = a0 + a1 u + a3 u^3 + a4 u^4 + a5 u^5``
+    with ``p(0) = start``, ``p'(0) = v0 T``, ``p''(0) = 0``, ``p(1) = goal``, ``p'(1) = p''(1) = 0``.
+
+    Parameters
+    ----------
+    start, goal : float
+        End values.
+    v0 : float
+        Start velocity [per s].
+    T : float
+        Duration [s].
+
+    Returns
+    -------
+    tuple of 5 float
+    """
+    d, w = goal - start, v0 * T
+    return start, w, 10 * d - 6 * w, -15 * d + 8 * w, 6 * d - 3 * w
+
+
+def quintic_of(a0, a1, a3, a4, a5, T, t0, goal, start, v0, t):
+    """Value, velocity and acceleration of a quintic (see :class:`Quintic`) for one coordinate.
+
+    Parameters
+    ----------
+    a0, a1, a3, a4, a5 : float
+        Its coefficients in ``u = (t - t0) / T``.
+    T, t0 : float
+        Duration and start [s].
+    goal, start, v0 : float
+        End values and start velocity.
+    t : float
+        Time [s].
+
+    Returns
+    -------
+    value, velocity, acceleration : float
+    """
+    u = (t - t0) / T
+    if u >= 1.0:
+        return goal, 0.0, 0.0
+    if u <= 0.0:
+        return start, v0, 0.0
+    return (a0 + u * (a1 + u * u * (a3 + u * (a4 + u * a5))),
+            (a1 + u * u * (3 * a3 + u * (4 * a4 + 5 * u * a5))) / T,
+            u * (6 * a3 + u * (12 * a4 + 20 * u * a5)) / (T * T))
+
+
+def _columns(rows):
+    """Per-coordinate ``(value, velocity, acceleration)`` triples as three lists."""
+    values, rates, accelerations = [], [], []
+    for value, rate, acceleration in rows:
+        values.append(value)
+        rates.append(rate)
+        accelerations.append(acceleration)
+    return values, rates, accelerations
 
 
 @dataclasses.dataclass(frozen=True)
@@ -122,13 +232,7 @@ class Triangle:
             Desired coordinates [m or rad] and their first and second derivatives, one entry per
             coordinate.
         """
-        s = t - self.t0
-        if s <= 0.0 or s >= 2.0 * self.rise:
-            return list(self.start), [0.0] * len(self.start), [0.0] * len(self.start)
-        if s < self.rise:
-            return [a + v * s for a, v in zip(self.start, self.speed)], list(self.speed), [0.0] * len(self.start)
-        back = 2.0 * self.rise - s
-        return [a + v * back for a, v in zip(self.start, self.speed)], [-v for v in self.speed], [0.0] * len(self.start)
+        return _columns(triangle_of(a, v, self.rise, self.t0, t) for a, v in zip(self.start, self.speed))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -212,11 +316,8 @@ class Quintic:
         T = self.duration
         # p(u) = a0 + a1 u + a3 u^3 + a4 u^4 + a5 u^5 with p(0) = start, p'(0) = v0 T, p''(0) = 0,
         # p(1) = goal, p'(1) = p''(1) = 0.
-        coefficients = []
-        for a0, g, v in zip(self.start, self.goal, v0):
-            d, w = g - a0, v * T
-            coefficients.append((a0, w, 10 * d - 6 * w, -15 * d + 8 * w, 6 * d - 3 * w))
-        object.__setattr__(self, "_coefficients", tuple(coefficients))
+        object.__setattr__(self, "_coefficients",
+                           tuple(quintic_coefficients(a0, g, v, T) for a0, g, v in zip(self.start, self.goal, v0)))
 
     def compiled_form(self):
         """``(2, (a0, a1, a3, a4, a5, T, t0, goal, start, v0))`` for the compiled engine (one
@@ -245,19 +346,8 @@ class Quintic:
             Desired coordinates [m or rad] and their first and second derivatives, one entry per
             coordinate.
         """
-        T = self.duration
-        u = (t - self.t0) / T
-        if u >= 1.0:
-            zero = [0.0] * len(self.goal)
-            return list(self.goal), zero, list(zero)
-        if u <= 0.0:
-            return list(self.start), list(self.start_velocity), [0.0] * len(self.start)
-        positions, velocities, accelerations = [], [], []
-        for a0, a1, a3, a4, a5 in self._coefficients:
-            positions.append(a0 + u * (a1 + u * u * (a3 + u * (a4 + u * a5))))
-            velocities.append((a1 + u * u * (3 * a3 + u * (4 * a4 + 5 * u * a5))) / T)
-            accelerations.append(u * (6 * a3 + u * (12 * a4 + 20 * u * a5)) / (T * T))
-        return positions, velocities, accelerations
+        return _columns(quintic_of(*c, self.duration, self.t0, g, a, v, t)
+                        for c, g, a, v in zip(self._coefficients, self.goal, self.start, self.start_velocity))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -315,15 +405,7 @@ class VelocityRamp:
             Desired coordinates [m or rad] and their first and second derivatives, one entry per
             coordinate.
         """
-        T = self.duration
-        s = t - self.t0
-        u = min(1.0, max(0.0, s / T))
-        blend = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
-        integral = T * u**4 * (2.5 + u * (-3.0 + u))  # of the blend over [t0, t0 + u T]
-        extra = max(0.0, s - T)
-        slope = 30.0 * u * u * (1.0 - u) ** 2 / T
-        positions = [a + v * (integral + extra) for a, v in zip(self.start, self.velocity)]
-        return positions, [v * blend for v in self.velocity], [v * slope for v in self.velocity]
+        return _columns(velocity_ramp_of(a, v, self.duration, self.t0, t) for a, v in zip(self.start, self.velocity))
 
 
 def _smoothstep(u: float) -> tuple[float, float, float]:

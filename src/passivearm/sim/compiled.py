@@ -23,6 +23,7 @@ import threading
 
 import numpy as np
 
+from .. import references
 from ..models import two_link
 
 RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING = 0, 1, 2, 3, 4
@@ -51,6 +52,8 @@ def _compile():
 
     for name in two_link.FLOAT_KERNELS:
         register_jitable(getattr(two_link, name))
+    for name in references.FLOAT_REFERENCES:
+        register_jitable(getattr(references, name))
     register_jitable(_reference)
     _drop_stale_cache()
     return numba.njit(cache=True, nogil=True)(_run)
@@ -59,14 +62,16 @@ def _compile():
 def _drop_stale_cache() -> None:
     """Remove numba's cached kernel when the equations it compiles in have changed.
 
-    numba keys its cache on this file alone; the float functions of ``models/two_link.py`` are
-    compiled into the kernel too, so a digest of both sources decides whether the cache is current.
+    numba keys its cache on this file alone; the float functions of ``models/two_link.py`` and
+    ``references.py`` are compiled into the kernel too, so a digest of the three sources decides
+    whether the cache is current.
     """
     import hashlib
     import pathlib
 
     here = pathlib.Path(__file__)
-    digest = hashlib.sha256(here.read_bytes() + pathlib.Path(two_link.__file__).read_bytes()).hexdigest()
+    sources = (here, pathlib.Path(two_link.__file__), pathlib.Path(references.__file__))
+    digest = hashlib.sha256(b"".join(path.read_bytes() for path in sources)).hexdigest()
     folder = here.parent / "__pycache__"
     stamp = folder / "compiled.sources"
     try:
@@ -87,36 +92,16 @@ OPERATIONAL, BRAKE_LOCKED = 0, 1
 
 
 def _reference(kind, r, t):
-    """(value, velocity, acceleration) of a compiled reference at ``t`` (as its ``at``)."""
+    """(value, velocity, acceleration) of a compiled reference at ``t``: the references' own float
+    functions (:data:`passivearm.references.FLOAT_REFERENCES`)."""
     if kind == STEP:
         return r[0], 0.0, 0.0
     if kind == TRIANGLE:
-        start, speed, rise, t0 = r[0], r[1], r[2], r[3]
-        s = t - t0
-        if s <= 0.0 or s >= 2.0 * rise:
-            return start, 0.0, 0.0
-        if s < rise:
-            return start + speed * s, speed, 0.0
-        return start + speed * (2.0 * rise - s), -speed, 0.0
+        return references.triangle_of(r[0], r[1], r[2], r[3], t)
     if kind == VELOCITY_RAMP:
-        start, velocity, T, t0 = r[0], r[1], r[2], r[3]
-        s = t - t0
-        u = min(1.0, max(0.0, s / T))
-        blend = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
-        integral = T * math.pow(u, 4.0) * (2.5 + u * (-3.0 + u))
-        extra = max(0.0, s - T)
-        slope = 30.0 * u * u * math.pow(1.0 - u, 2.0) / T
-        return start + velocity * (integral + extra), velocity * blend, velocity * slope
+        return references.velocity_ramp_of(r[0], r[1], r[2], r[3], t)
     # QUINTIC (and QUINTIC_TO_GOAL once its start is known): r = a0, a1, a3, a4, a5, T, t0, goal, start, v0
-    a0, a1, a3, a4, a5, T, t0 = r[0], r[1], r[2], r[3], r[4], r[5], r[6]
-    u = (t - t0) / T
-    if u >= 1.0:
-        return r[7], 0.0, 0.0
-    if u <= 0.0:
-        return r[8], r[9], 0.0
-    return (a0 + u * (a1 + u * u * (a3 + u * (a4 + u * a5))),
-            (a1 + u * u * (3 * a3 + u * (4 * a4 + 5 * u * a5))) / T,
-            u * (6 * a3 + u * (12 * a4 + 20 * u * a5)) / (T * T))
+    return references.quintic_of(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], r[9], t)
 
 
 def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains, tols, limits, untils, q0, qd0, dt,
@@ -155,7 +140,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
             engage = brakes[p] != 0
             if engage and not held and dpsi != 0.0:
                 # A brake engaging a moving joint: a plastic impact that keeps the free joint's momentum.
-                M11, M12 = pA + 2.0 * pk * math.cos(psi), pB + pk * math.cos(psi)
+                M11, M12 = two_link.terms_of(pA, pB, pk, 0.0, pD1, pD2, 0.0, psi, 0.0, 0.0)[:2]
                 dphi, dpsi = (M11 * dphi + M12 * dpsi) / M11, 0.0
             elif engage and not held:
                 dpsi = 0.0
@@ -193,10 +178,9 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                 for i in range(10):
                     ref[i] = refs[p, i]
                 if ref_kinds[p] == QUINTIC_TO_GOAL:  # BrakeLockedController(goal=...): from the measured joint
-                    a0, g, v0q, T = qm0, refs[p, 0], qdm0, refs[p, 1]
-                    d, w = g - a0, v0q * T
-                    ref[0], ref[1], ref[2], ref[3], ref[4] = a0, w, 10 * d - 6 * w, -15 * d + 8 * w, 6 * d - 3 * w
-                    ref[5], ref[6], ref[7], ref[8], ref[9] = T, t, g, a0, v0q
+                    g, T = refs[p, 0], refs[p, 1]
+                    ref[0], ref[1], ref[2], ref[3], ref[4] = references.quintic_coefficients(qm0, g, qdm0, T)
+                    ref[5], ref[6], ref[7], ref[8], ref[9] = T, t, g, qm0, qdm0
                 phase_start = t
             elif not final and untils[p, 0] != 0.0 and t - phase_start >= untils[p, 3]:
                 j = int(untils[p, 1])
