@@ -284,23 +284,10 @@ class NativePlant(Plant):
         h = dt / self.substeps
         q, qd, locked = state.q, state.qd, list(state.locked)
         if all(value == math.inf for value in self.holding):
-            # Every brake holds (the common case): the held set is the brakes' command, no slip to
-            # track. The same arithmetic as the general loop below, without its bookkeeping.
+            # Every brake holds (the common case): the held set is the brakes' command, no slip to track.
             held = tuple(j for j, on in zip(self._passive, brakes) if on)
-            fd, torques, half, sixth = self.arm.forward_dynamics, self._torques, 0.5 * h, h / 6.0
             for _ in range(self.substeps):
-                k1a = fd(q, qd, torques(u, qd), held)
-                k2v = qd + half * k1a
-                k2a = fd(q + half * qd, k2v, torques(u, k2v), held)
-                k3v = qd + half * k2a
-                k3a = fd(q + half * k2v, k3v, torques(u, k3v), held)
-                k4v = qd + h * k3a
-                k4a = fd(q + h * k3v, k4v, torques(u, k4v), held)
-                q = q + sixth * (qd + 2 * k2v + 2 * k3v + k4v)
-                qd = qd + sixth * (k1a + 2 * k2a + 2 * k3a + k4a)
-                if held:
-                    qd = qd.copy()
-                    qd[list(held)] = 0.0
+                q, qd = self._rk4(q, qd, h, held, lambda qd_: self._torques(u, qd_))
             return PlantState(q, qd, tuple(bool(b) for b in brakes), state.stuck, state.motor)
         for _ in range(self.substeps):
             locked = self._update_grip(q, qd, u, brakes, locked)
@@ -308,7 +295,7 @@ class NativePlant(Plant):
             slipping = [(j, on) for j, on, lock in zip(self._passive, brakes, locked) if on and not lock]
             before = qd.copy()
 
-            def f(q_, qd_):
+            def torques(qd_):
                 u_ = self._torques(u, qd_)
                 for j, _ in slipping:
                     u_ = u_.copy() if u_ is u else u_
@@ -316,25 +303,33 @@ class NativePlant(Plant):
                     # step's start, or within it for a joint that starts slipping from rest).
                     direction = np.sign(before[j]) or np.sign(qd_[j])
                     u_[j] -= self.holding[self._passive.index(j)] * direction
-                return self.arm.forward_dynamics(q_, qd_, u_, held)
+                return u_
 
-            k1v, k1a = qd, f(q, qd)
-            k2v = qd + 0.5 * h * k1a
-            k2a = f(q + 0.5 * h * k1v, k2v)
-            k3v = qd + 0.5 * h * k2a
-            k3a = f(q + 0.5 * h * k2v, k3v)
-            k4v = qd + h * k3a
-            k4a = f(q + h * k3v, k4v)
-            q = q + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v)
-            qd = qd + h / 6.0 * (k1a + 2 * k2a + 2 * k3a + k4a)
+            q, qd = self._rk4(q, qd, h, held, torques)
             for j, _ in slipping:
                 if before[j] != 0.0 and np.sign(qd[j]) != np.sign(before[j]):  # the slip stopped within the step
                     qd = qd.copy()
                     qd[j] = 0.0
-            if held:
-                qd = qd.copy()
-                qd[list(held)] = 0.0
         return PlantState(q, qd, tuple(locked))
+
+    def _rk4(self, q, qd, h: float, held: tuple, torques):
+        """One classical RK4 step of length ``h`` with the joints ``held`` still and the joint torques
+        ``torques(qd)`` (smoothed Coulomb friction, slipping brakes)."""
+        fd = self.arm.forward_dynamics
+        half, sixth = 0.5 * h, h / 6.0
+        k1a = fd(q, qd, torques(qd), held)
+        k2v = qd + half * k1a
+        k2a = fd(q + half * qd, k2v, torques(k2v), held)
+        k3v = qd + half * k2a
+        k3a = fd(q + half * k2v, k3v, torques(k3v), held)
+        k4v = qd + h * k3a
+        k4a = fd(q + h * k3v, k4v, torques(k4v), held)
+        q = q + sixth * (qd + 2 * k2v + 2 * k3v + k4v)
+        qd = qd + sixth * (k1a + 2 * k2a + 2 * k3a + k4a)
+        if held:
+            qd = qd.copy()
+            qd[list(held)] = 0.0
+        return q, qd
 
     def _update_grip(self, q, qd, u, brakes, locked):
         """Which engaged brakes hold at this instant (finite holding torque)."""
