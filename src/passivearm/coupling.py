@@ -442,24 +442,19 @@ def _motion(arm: Arm, layout: _Layout, q, qd, acc, tol: float, compiled: bool) -
     B, w = layout.B, layout.w
     n = len(B) - 6
     r = len(w) - n - 6
-    if compiled and _checks.fast_types(q, qd, acc, n, r):
-        # Finiteness is checked on the way out: a non-finite input makes the measure or tau
-        # non-finite, and only then are the inputs examined (for the message).
-        M, b, J, Jdqd = arm.terms(q, qd)
+    if not (compiled and _checks.fast_types(q, qd, acc, n, r)):
+        q, qd, acc = _checks.fast_state(q, qd, acc, n, r)
+    M, b, J, Jdqd = arm.terms(q, qd)
+    if compiled:
+        # Float64 arrays of the right shapes here; their finiteness is checked on the way out: a
+        # non-finite input makes the measure or tau non-finite, and only then are the inputs
+        # examined (for the message).
         tau, qdd = np.empty(r), np.empty(n)
         measure = _compiled(M, b, J, Jdqd, acc, layout.spec, tau, qdd, layout.zero_row, _ZERO_ROW)
         if not (abs(measure) >= tol and _isfinite(sum(tau.tolist()))):
             _checks.fast_state(q, qd, acc, n, r)  # raises for a non-finite input
             if not abs(measure) >= tol:
                 raise _singular(measure, q, layout.coords.names)
-        return CoupledMotion(tau, qdd, measure)
-    q, qd, acc = _checks.fast_state(q, qd, acc, n, r)
-    M, b, J, Jdqd = arm.terms(q, qd)
-    if compiled:
-        tau, qdd = np.empty(r), np.empty(n)
-        measure = _compiled(M, b, J, Jdqd, acc, layout.spec, tau, qdd, layout.zero_row, _ZERO_ROW)
-        if not abs(measure) >= tol:
-            raise _singular(measure, q, layout.coords.names)
         return CoupledMotion(tau, qdd, measure)
     # Few NumPy calls into scratch buffers: at n ~ 6 each call costs more than its arithmetic.
     B[:n] = M
