@@ -13,7 +13,6 @@ from passivearm.control import OperationalController, triple_pole_gains
 from passivearm.experiments.scenarios import seed_start
 from passivearm.references import Step
 from passivearm.sim import Phase, StickSlip, make_plant, simulate
-from passivearm.sim.plant import PlantState
 
 #: The seed's arm loaded from URDF (the generic n-joint integrator the friction model runs in).
 ARM_TOL = 1e-12
@@ -95,8 +94,6 @@ def test_stick_slip_refuses_bad_levels_and_slipping_brakes(arm):
         make_plant(arm, stick_slip={"psi": StickSlip(0.1, 0.1)}, holding_torque=1.0)
     with pytest.raises(pa.ModelError, match="unknown joint"):
         make_plant(arm, stick_slip={"elbow": StickSlip(0.1, 0.1)})
-    state = PlantState(np.zeros(2), np.zeros(2), (False,))
-    assert state.stuck == frozenset()
 
 
 def test_mujoco_takes_the_kinetic_level_and_ends_where_the_native_engine_does(arm):

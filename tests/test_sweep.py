@@ -103,8 +103,12 @@ def test_a_killed_sweep_resumes_without_redoing_finished_chunks_and_ends_with_th
     assert (out / "sweep.png").stat().st_size > 10_000
 
 
-def test_the_command_line_refuses_bad_input_in_one_line(tmp_path):
+def test_the_command_line_refuses_bad_input_in_one_line(tmp_path, examples_dir):
+    planar = ["sweep", "move", "--urdf", str(examples_dir / "planar3.urdf"), "--passive", "elbow", "--tip", "tool",
+              "--controlled", "x", "z", "--serial", "--runs", "2", "--out", str(tmp_path / "move")]
     for args, message in [(["sweep", "step", "--vary", "weight=1:2"], "NAME=LOW:HIGH"),
+                          (planar + ["--to", "0.5"], "goal needs one value per controlled coordinate"),
+                          (planar + ["--to", "0.5", "0.1", "--start", "0", "9", "0"], "outside its position limits"),
                           (["sweep", "ptp", "--vary", "mass-scale=0.9:1.1"], "cannot vary"),
                           (["sweep", "step", "--resume", "--out", str(tmp_path / "none")], "nothing to resume")]:
         done = subprocess.run(_cli(*args), capture_output=True, text=True, env={**os.environ, "MPLBACKEND": "Agg"})

@@ -82,6 +82,59 @@ def _saturation(arm: Arm, result: SimulationResult):
             f"(try a longer duration)")
 
 
+def _move_inputs(arm: Arm, controlled, goal, start, orientation):
+    """The checked inputs of a move: start, coordinates, their rotation and other names, a single
+    rotation's angle goal, and the goal values of the others."""
+    start = arm.limits.home() if start is None else _checks.vector(start, arm.n, "start")
+    outside = arm.limits.outside(start)
+    if outside is not None:
+        limits = arm.limits
+        raise ConfigurationError(f"start: joint {arm.joints[outside]} at {start[outside]:.6g} is outside its position "
+                                 f"limits [{limits.lower[outside]:.6g}, {limits.upper[outside]:.6g}]")
+    coords = coordinates(arm, controlled)
+    if len(coords) != arm.r:
+        raise ConfigurationError(f"controlled={list(coords.names)} must name r = {arm.r} coordinates (one per motor)")
+    rotations = [name for name in coords.names if name in ROTATION_NAMES]
+    scalars = [name for name in coords.names if name not in ROTATION_NAMES]
+    angle_goal = None
+    if (len(rotations) == 1 and orientation is None and np.ndim(goal) == 1 and len(goal) == len(coords)):
+        # One rotation row given as a value (a planar arm's rz): turn about that base axis.
+        row = coords.names.index(rotations[0])
+        angle_goal = (ROTATION_NAMES.index(rotations[0]), _checks.finite_scalar(goal[row], f"goal of {rotations[0]}"))
+        goal = [v for i, v in enumerate(goal) if i != row]
+    if np.ndim(goal) != 1 or len(goal) != len(scalars):
+        raise ConfigurationError(f"goal needs one value per controlled coordinate that is not a rotation {scalars}, "
+                                 f"got {np.size(goal)}")
+    goal = _checks.vector(goal, len(scalars), "goal")
+    if orientation is not None and not rotations:
+        raise ConfigurationError(f"an orientation goal needs rx, ry or rz among the controlled coordinates "
+                                 f"{list(coords.names)}")
+    return start, coords, rotations, scalars, angle_goal, goal
+
+
+def check_move(arm: Arm, controlled, goal, *, start=None, orientation=None) -> None:
+    """Check a move's input as :func:`move_scenario` does, without planning or running it.
+
+    Parameters
+    ----------
+    arm : Arm
+    controlled : sequence of str
+        r coordinates.
+    goal : sequence of float
+        Goals of the coordinates that are not rotations [m or rad].
+    start : (n,) array_like, optional
+        Start at rest [rad or m].
+    orientation : optional
+        Goal orientation of the tip.
+
+    Raises
+    ------
+    ConfigurationError, CoordinateError
+        Input a move cannot take (the message names it).
+    """
+    _move_inputs(arm, controlled, goal, start, orientation)
+
+
 def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, duration: float = 1.0,
                   hold: float = 0.5, lam: float = 8.0, guard: float = 1e-3, payload: float = 0.0,
                   engine: str = "native", torque_limit=None, faults=()) -> MoveRun:
@@ -140,25 +193,7 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, d
     DynamicSingularityError
         The pre-simulated move meets a dynamic singular point.
     """
-    start = arm.limits.home() if start is None else _checks.vector(start, arm.n, "start")
-    coords = coordinates(arm, controlled)
-    if len(coords) != arm.r:
-        raise ConfigurationError(f"controlled={list(coords.names)} must name r = {arm.r} coordinates (one per motor)")
-    rotations = [name for name in coords.names if name in ROTATION_NAMES]
-    scalars = [name for name in coords.names if name not in ROTATION_NAMES]
-    angle_goal = None
-    if (len(rotations) == 1 and orientation is None and np.ndim(goal) == 1 and len(goal) == len(coords)):
-        # One rotation row given as a value (a planar arm's rz): turn about that base axis.
-        row = coords.names.index(rotations[0])
-        angle_goal = (ROTATION_NAMES.index(rotations[0]), _checks.finite_scalar(goal[row], f"goal of {rotations[0]}"))
-        goal = [v for i, v in enumerate(goal) if i != row]
-    if np.ndim(goal) != 1 or len(goal) != len(scalars):
-        raise ConfigurationError(f"goal needs one value per controlled coordinate that is not a rotation {scalars}, "
-                                 f"got {np.size(goal)}")
-    goal = _checks.vector(goal, len(scalars), "goal")
-    if orientation is not None and not rotations:
-        raise ConfigurationError(f"an orientation goal needs rx, ry or rz among the controlled coordinates "
-                                 f"{list(coords.names)}")
+    start, coords, rotations, scalars, angle_goal, goal = _move_inputs(arm, controlled, goal, start, orientation)
     duration = _checks.finite_scalar(duration, "duration", positive=True)
     hold = _checks.finite_scalar(hold, "hold", nonnegative=True)
     payload = _checks.finite_scalar(payload, "payload", nonnegative=True)

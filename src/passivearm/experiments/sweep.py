@@ -38,7 +38,7 @@ from ..errors import ConfigurationError, PassiveArmError
 from ..models.urdf import load_urdf
 from ..plan import ptp_errors
 from ..sim.loop import DEFAULT_SUPERVISION
-from .move import move_scenario
+from .move import check_move, move_scenario
 from .ptp import make_ptp_plan, run_plan
 from .scenarios import VARIANTS, step_scenario, track_scenario
 
@@ -373,6 +373,10 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "threads", workers: int | 
         raise ConfigurationError(f"workers must be a positive whole number, got {workers!r}")
     if resume and out is None:
         raise ConfigurationError("resume needs the folder of the interrupted sweep (out)")
+    if spec.scenario == "move":  # input every run would refuse is bad input, not a sweep of refusals
+        settings = spec.settings
+        check_move(_urdf_arm(settings), tuple(settings.get("controlled") or ()), list(settings.get("to") or ()),
+                   start=settings.get("start"))
     total = spec.total
     workers = int(workers or os.cpu_count() or 1)
     if chunk_size is None:
