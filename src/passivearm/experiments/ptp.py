@@ -34,6 +34,8 @@ class PTPRun:
         Largest final |q - goal| over the passive and the active joints [rad].
     brakes_on : bool
         Whether every brake is engaged at the end.
+    measured_passive_error : float
+        ``passive_error`` from the encoders' last reading [rad] (NaN without one).
     """
 
     plan: PTPPlan
@@ -41,6 +43,7 @@ class PTPRun:
     passive_error: float
     active_error: float
     brakes_on: bool
+    measured_passive_error: float = math.nan
 
 
 def _tolerances(variant: Variant):
@@ -155,7 +158,8 @@ def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, e
     result = simulate(plant, plan.phases(), plan.q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed,
                       faults=faults, supervision=supervision)
     errors = ptp_errors(plan, result)
-    return PTPRun(plan, result, errors["passive_error"], errors["active_error"], errors["brakes_on"])
+    return PTPRun(plan, result, errors["passive_error"], errors["active_error"], errors["brakes_on"],
+                  errors["measured_passive_error"])
 
 
 def _passive_errors(plan: PTPPlan, variant: Variant, supervised: bool, seed: int) -> np.ndarray:

@@ -36,7 +36,6 @@ from .. import _atomic
 from .._atomic import atomic_path
 from ..errors import ConfigurationError, PassiveArmError
 from ..models.urdf import load_urdf
-from ..plan import ptp_errors
 from ..sim.loop import DEFAULT_SUPERVISION
 from .move import check_move, move_scenario
 from .ptp import make_ptp_plan, run_plan
@@ -217,7 +216,7 @@ def run_one(spec: SweepSpec, index: int) -> dict:
                            seed=noise_seed, supervision=DEFAULT_SUPERVISION if settings.get("supervised") else None)
             result = run.result
             row.update(passive_error=run.passive_error, active_error=run.active_error, brakes_on=float(run.brakes_on),
-                       measured_passive_error=ptp_errors(plan, result)["measured_passive_error"])
+                       measured_passive_error=run.measured_passive_error)
         else:
             common = dict(duration=float(settings.get("duration", 3.0)), lam=lam, payload=payload,
                           scale=params.get("mass-scale", 1.0), variant=variant, engine=settings.get("engine", "native"),

@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from ..errors import ConfigurationError
+from .integrate import rk4_step
 
 #: Bisection steps locating a velocity zero (2^-42 of a step is below 1e-12).
 _BISECTIONS = 42
@@ -124,23 +125,9 @@ def _friction_torque(friction, sliding, direction, qd, u):
 
 
 def _rk4(arm, q, qd, u, h, held, friction, sliding, direction):
-    held = tuple(sorted(held))
-
-    def f(q_, qd_):
-        qd_ = qd_.copy()
-        if held:
-            qd_[list(held)] = 0.0
-        return qd_, arm.forward_dynamics(q_, qd_, _friction_torque(friction, sliding, direction, qd_, u), held)
-
-    k1v, k1a = f(q, qd)
-    k2v, k2a = f(q + 0.5 * h * k1v, qd + 0.5 * h * k1a)
-    k3v, k3a = f(q + 0.5 * h * k2v, qd + 0.5 * h * k2a)
-    k4v, k4a = f(q + h * k3v, qd + h * k3a)
-    q_new = q + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
-    qd_new = qd + h / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
-    if held:
-        qd_new[list(held)] = 0.0
-    return q_new, qd_new
+    """An RK4 step with the sliding joints' friction in its fixed direction (:func:`rk4_step`)."""
+    return rk4_step(arm, q, qd, h, tuple(sorted(held)),
+                    lambda qd_: _friction_torque(friction, sliding, direction, qd_, u))
 
 
 def advance_stick_slip(arm, q, qd, u, dt: float, substeps: int, braked, friction: dict, stuck: frozenset):

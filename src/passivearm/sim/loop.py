@@ -171,6 +171,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     effort = limits.effort[list(arm.active)]
     active = list(arm.active)
     delay = float(actuator.delay)
+    ripple = actuator.ripple > 0.0  # the motors' angles are read for the ripple only
     previous = [0.0] * len(active)  # the torque at the motors before the first sample
     if delay and plant.engine != "native":
         raise ConfigurationError("a computation delay (ActuatorModel.delay) needs the native engine")
@@ -309,7 +310,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 stopped = (f"the controller asked a non-finite torque at t = {t:.3f} s ({list(tau)}); "
                            f"brakes engaged, motors off")
                 break
-            intended = sensing.actuate(tau, state.q[active])
+            intended = sensing.actuate(tau, state.q[active] if ripple else None)
             if clamp:  # the motors give at most their effort (the plant clamps the same way)
                 intended = [min(max(float(v), -e), e) for v, e in zip(intended, effort_list)]
             # What the motors give (a motor fault changes it); the supervisor knows only `intended`.

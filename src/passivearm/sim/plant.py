@@ -30,6 +30,7 @@ from ..models.base import Arm
 from ..models.mujoco_model import mujoco_model
 from .drives import advance_drives, drives_of
 from .friction import StickSlip, advance_stick_slip, stick_slip_of
+from .integrate import rk4_step
 from .protocols import Plant
 
 _COULOMB_SMOOTHING = 1e-3  # rad/s: Coulomb friction is -Fc tanh(qd / this)
@@ -287,7 +288,7 @@ class NativePlant(Plant):
             # Every brake holds (the common case): the held set is the brakes' command, no slip to track.
             held = tuple(j for j, on in zip(self._passive, brakes) if on)
             for _ in range(self.substeps):
-                q, qd = self._rk4(q, qd, h, held, lambda qd_: self._torques(u, qd_))
+                q, qd = rk4_step(self.arm, q, qd, h, held, lambda qd_: self._torques(u, qd_))
             return PlantState(q, qd, tuple(bool(b) for b in brakes), state.stuck, state.motor)
         for _ in range(self.substeps):
             locked = self._update_grip(q, qd, u, brakes, locked)
@@ -305,31 +306,12 @@ class NativePlant(Plant):
                     u_[j] -= self.holding[self._passive.index(j)] * direction
                 return u_
 
-            q, qd = self._rk4(q, qd, h, held, torques)
+            q, qd = rk4_step(self.arm, q, qd, h, held, torques)
             for j, _ in slipping:
                 if before[j] != 0.0 and np.sign(qd[j]) != np.sign(before[j]):  # the slip stopped within the step
                     qd = qd.copy()
                     qd[j] = 0.0
         return PlantState(q, qd, tuple(locked))
-
-    def _rk4(self, q, qd, h: float, held: tuple, torques):
-        """One classical RK4 step of length ``h`` with the joints ``held`` still and the joint torques
-        ``torques(qd)`` (smoothed Coulomb friction, slipping brakes)."""
-        fd = self.arm.forward_dynamics
-        half, sixth = 0.5 * h, h / 6.0
-        k1a = fd(q, qd, torques(qd), held)
-        k2v = qd + half * k1a
-        k2a = fd(q + half * qd, k2v, torques(k2v), held)
-        k3v = qd + half * k2a
-        k3a = fd(q + half * k2v, k3v, torques(k3v), held)
-        k4v = qd + h * k3a
-        k4a = fd(q + h * k3v, k4v, torques(k4v), held)
-        q = q + sixth * (qd + 2 * k2v + 2 * k3v + k4v)
-        qd = qd + sixth * (k1a + 2 * k2a + 2 * k3a + k4a)
-        if held:
-            qd = qd.copy()
-            qd[list(held)] = 0.0
-        return q, qd
 
     def _update_grip(self, q, qd, u, brakes, locked):
         """Which engaged brakes hold at this instant (finite holding torque)."""
