@@ -191,57 +191,11 @@ def run_one(spec: SweepSpec, index: int) -> dict:
     """
 
     params, noise_seed = spec.parameters(index)
-    settings = spec.settings
-    variant = VARIANTS["realistic" if settings.get("realistic") else "ideal"]
-    if "passive-friction" in params:
-        variant = dataclasses.replace(variant, passive_coulomb=params["passive-friction"])
-    lam = params.get("lam", settings.get("lam", 10.0))
-    payload = params.get("payload", settings.get("payload", 0.0))
     row = {**params, "run": index, "noise_seed": noise_seed, "stopped": "", "stop_kind": ""}
     row.update({name: math.nan for name in COMMON_COLUMNS[4:] + METRIC_COLUMNS[spec.scenario]})
     try:
-        if spec.scenario == "move":
-            arm = _urdf_arm(settings)
-            run = move_scenario(arm, tuple(settings["controlled"]), list(settings.get("to") or ()),
-                                start=settings.get("start"), duration=float(settings.get("duration", 1.0)),
-                                hold=float(settings.get("hold", 0.5)), lam=params.get("lam", settings.get("lam", 8.0)),
-                                guard=float(settings.get("guard", 1e-3)), payload=payload,
-                                engine=settings.get("engine", "native"))
-            result = run.result
-            row["final_error"] = max(run.final_errors(arm).values())
-        elif spec.scenario == "ptp":
-            plan = _ptp_plan(tuple(settings.get("goal") or ()) or None, variant.name,
-                             float(params.get("lam", settings.get("lam", 12.0))))
-            run = run_plan(plan, variant=variant, payload=payload, engine=settings.get("engine", "native"),
-                           seed=noise_seed, supervision=DEFAULT_SUPERVISION if settings.get("supervised") else None)
-            result = run.result
-            row.update(passive_error=run.passive_error, active_error=run.active_error, brakes_on=float(run.brakes_on),
-                       measured_passive_error=run.measured_passive_error)
-        else:
-            common = dict(duration=float(settings.get("duration", 3.0)), lam=lam, payload=payload,
-                          scale=params.get("mass-scale", 1.0), variant=variant, engine=settings.get("engine", "native"),
-                          seed=noise_seed)
-            if not settings.get("supervised"):  # fault-free studies: unsupervised, so the compiled engine runs them
-                common["supervision"] = None
-            controlled = settings.get("controlled", "y")
-            if spec.scenario == "step":
-                target = params.get("target", settings.get("target"))
-                if target is None:
-                    target = 0.05 if controlled == "y" else 0.45
-                run = step_scenario(controlled, float(target), window=float(settings.get("window", 0.5)), **common)
-            else:
-                common.pop("scale")
-                run = track_scenario(controlled, amplitude=params.get("amplitude", settings.get("amplitude", 0.05)),
-                                     **common)
-            result = run.result
-            if run.metrics is not None:  # a run that stopped early has no step or tracking figures
-                row.update({k: v for k, v in run.metrics.as_dict().items() if k in METRIC_COLUMNS[spec.scenario]})
-            if spec.scenario == "step" and not result.stopped:
-                # How far the plant that differs from the model strays from the model's own response
-                # (zero where they are the same plant).
-                row["extra_transient"] = run.controlled_deviation if run.predicted is not None else 0.0
-                row["compensating_deviation"] = (run.compensating_deviation if run.compensating_deviation is not None
-                                                 else 0.0)
+        result, metrics = _RUNNERS[spec.scenario](spec.settings, params, noise_seed)
+        row.update(metrics)
         seen = np.abs(result.singularity[np.isfinite(result.singularity)])
         row["min_abs_singularity"] = float(seen.min()) if seen.size else math.nan
         row["max_abs_torque"] = float(np.max(np.abs(result.tau))) if result.tau.size else math.nan
@@ -251,6 +205,75 @@ def run_one(spec: SweepSpec, index: int) -> dict:
         row["stopped"] = str(exc)
         row["stop_kind"] = "refused"
     return {name: (math.nan if row.get(name) is None else row.get(name)) for name in spec.columns}
+
+
+def _variant(settings: dict, params: dict):
+    variant = VARIANTS["realistic" if settings.get("realistic") else "ideal"]
+    if "passive-friction" in params:
+        variant = dataclasses.replace(variant, passive_coulomb=params["passive-friction"])
+    return variant
+
+
+def _payload(settings: dict, params: dict) -> float:
+    return params.get("payload", settings.get("payload", 0.0))
+
+
+def _run_move(settings: dict, params: dict, noise_seed: int):
+    """A move of the sweep's URDF arm (exact sensing: the seed is not used)."""
+    arm = _urdf_arm(settings)
+    run = move_scenario(arm, tuple(settings["controlled"]), list(settings.get("to") or ()),
+                        start=settings.get("start"), duration=float(settings.get("duration", 1.0)),
+                        hold=float(settings.get("hold", 0.5)), lam=params.get("lam", settings.get("lam", 8.0)),
+                        guard=float(settings.get("guard", 1e-3)), payload=_payload(settings, params),
+                        engine=settings.get("engine", "native"))
+    return run.result, {"final_error": max(run.final_errors(arm).values())}
+
+
+def _run_ptp(settings: dict, params: dict, noise_seed: int):
+    """The seed arm's point-to-point move (one plan per goal, variant and gains in each worker)."""
+    variant = _variant(settings, params)
+    plan = _ptp_plan(tuple(settings.get("goal") or ()) or None, variant.name,
+                     float(params.get("lam", settings.get("lam", 12.0))))
+    run = run_plan(plan, variant=variant, payload=_payload(settings, params), engine=settings.get("engine", "native"),
+                   seed=noise_seed, supervision=DEFAULT_SUPERVISION if settings.get("supervised") else None)
+    return run.result, {"passive_error": run.passive_error, "active_error": run.active_error,
+                        "brakes_on": float(run.brakes_on), "measured_passive_error": run.measured_passive_error}
+
+
+def _run_step_or_track(scenario: str):
+    def run_it(settings: dict, params: dict, noise_seed: int):
+        common = dict(duration=float(settings.get("duration", 3.0)), lam=params.get("lam", settings.get("lam", 10.0)),
+                      payload=_payload(settings, params), variant=_variant(settings, params),
+                      engine=settings.get("engine", "native"), seed=noise_seed,
+                      # fault-free studies run unsupervised, so the compiled engine takes them
+                      supervision=DEFAULT_SUPERVISION if settings.get("supervised") else None)
+        controlled = settings.get("controlled", "y")
+        if scenario == "step":
+            target = params.get("target", settings.get("target"))
+            if target is None:
+                target = 0.05 if controlled == "y" else 0.45
+            run = step_scenario(controlled, float(target), scale=params.get("mass-scale", 1.0),
+                                window=float(settings.get("window", 0.5)), **common)
+        else:
+            run = track_scenario(controlled, amplitude=params.get("amplitude", settings.get("amplitude", 0.05)),
+                                 **common)
+        metrics = {}
+        if run.metrics is not None:  # a run that stopped early has no step or tracking figures
+            metrics = {k: v for k, v in run.metrics.as_dict().items() if k in METRIC_COLUMNS[scenario]}
+        if scenario == "step" and not run.result.stopped:
+            # How far the plant that differs from the model strays from the model's own response
+            # (zero where they are the same plant).
+            metrics["extra_transient"] = run.controlled_deviation if run.predicted is not None else 0.0
+            metrics["compensating_deviation"] = (run.compensating_deviation
+                                                 if run.compensating_deviation is not None else 0.0)
+        return run.result, metrics
+
+    return run_it
+
+
+#: Each scenario's run: ``(settings, params, noise seed) -> (SimulationResult, metrics)``.
+_RUNNERS = {"move": _run_move, "ptp": _run_ptp, "step": _run_step_or_track("step"),
+            "track": _run_step_or_track("track")}
 
 
 #: Per thread (a PinocchioArm's Data is scratch space for one thread; threads are an engine): the
