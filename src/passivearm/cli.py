@@ -54,6 +54,19 @@ def _coupling(args) -> int:
 _CREATED: list = []
 
 
+def _variant_name(args) -> str:
+    """The sensing variant a command's flags ask for: ideal, realistic, or realistic with the observer."""
+    if getattr(args, "observer", False):
+        return "observer"
+    return "realistic" if args.realistic else "ideal"
+
+
+def _sensing_options(p, realistic_help: str = "encoders, velocity by differences, torque noise and limit") -> None:
+    p.add_argument("--realistic", action="store_true", help=realistic_help)
+    p.add_argument("--observer", action="store_true",
+                   help="realistic, with velocities from the model-based Kalman observer instead of differences")
+
+
 def _out_dir(path: str) -> pathlib.Path:
     """Create the output folder up front, so an unwritable path fails before any work."""
     out = pathlib.Path(path)
@@ -269,7 +282,7 @@ def _step(args) -> int:
     bar = _Bar("step", unit="sample")
     try:
         run = step_scenario(args.controlled, args.target, duration=args.duration, lam=args.lam, payload=args.payload,
-                            variant=VARIANTS["realistic" if args.realistic else "ideal"], engine=args.engine,
+                            variant=VARIANTS[_variant_name(args)], engine=args.engine,
                             elbow=args.elbow, seed=args.seed, faults=args.fault, progress=bar)
     finally:
         bar.close()
@@ -286,7 +299,7 @@ def _track(args) -> int:
     try:
         run = track_scenario(args.controlled, amplitude=args.amplitude, rise=args.rise, duration=args.duration,
                              lam=args.lam, payload=args.payload,
-                             variant=VARIANTS["realistic" if args.realistic else "ideal"],
+                             variant=VARIANTS[_variant_name(args)],
                              engine=args.engine, elbow=args.elbow, seed=args.seed, faults=args.fault, progress=bar)
     finally:
         bar.close()
@@ -302,7 +315,7 @@ def _ptp(args) -> int:
     from .viz import arm_figure, ptp_figure, repeatability_figure, run_figure, save, stick_diagram
 
     out = _out_dir(args.out)
-    variant = VARIANTS["realistic" if args.realistic else "ideal"]
+    variant = VARIANTS[_variant_name(args)]
     if args.urdf:
         plan = _urdf_ptp_plan(args, variant)
     elif args.drive or args.torque_limit or args.lock or args.friction or args.coulomb or args.armature:
@@ -342,7 +355,7 @@ def _ptp(args) -> int:
 
         animate(arm, run.result, out / "motion.gif", title="point-to-point")
         written.append("motion.gif")
-    if args.urdf and args.runs > 1 and not args.realistic:
+    if args.urdf and args.runs > 1 and _variant_name(args) == "ideal":
         print("  (ideal runs are identical: use --realistic for a repeatability study)")
     if args.runs > 1:
         bar = _Bar("repeatability")
@@ -424,11 +437,13 @@ def _switch(args) -> int:
 
 
 def _adapt(args) -> int:
+    from .experiments import VARIANTS
     from .experiments.switching_adaptive import adaptive_scenario
     from .viz import adaptive_figure, save
 
     out = _out_dir(args.out)
-    run = adaptive_scenario(args.controlled, payload=args.payload, duration=args.duration)
+    run = adaptive_scenario(args.controlled, payload=args.payload, duration=args.duration,
+                            variant=VARIANTS[_variant_name(args)], seed=args.seed)
     for key, value in run.metrics().items():
         print(f"  {key:>32}: {value:.6g}" if value is not None else f"  {key:>32}: not converged")
     run.adaptive.to_csv(out / "trajectory.csv")
@@ -485,7 +500,7 @@ def _robustness(args) -> int:
     bar = _Bar("robustness")
     try:
         rows = robustness_sweep(args.controlled, args.target, payloads=args.payloads, scales=args.scales,
-                                duration=args.duration, variant=VARIANTS["realistic" if args.realistic else "ideal"],
+                                duration=args.duration, variant=VARIANTS[_variant_name(args)],
                                 progress=bar)
     finally:
         bar.close()
@@ -646,7 +661,7 @@ def _run_options(p, *, duration: float) -> None:
     p.add_argument("--duration", type=_nonnegative, default=duration, help=f"run length [s] (default {duration:g})")
     p.add_argument("--lam", type=_positive, default=10.0, help="triple pole magnitude lambda [1/s] (default 10)")
     p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
-    p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
+    _sensing_options(p)
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
     p.add_argument("--elbow", choices=ELBOWS, default="down", help="start posture (default down: psi > 0, elbow below the x axis)")
     p.add_argument("--seed", type=_seed, default=0, help="noise seed of the realistic variant (0 to 2**32 - 1)")
@@ -692,7 +707,7 @@ def build_parser() -> argparse.ArgumentParser:
     goal.add_argument("--goal", nargs="+", type=_finite, metavar="Q", help="joint goal [rad]: PHI PSI, or one per URDF joint")
     goal.add_argument("--goal-xy", nargs=2, type=_finite, metavar=("X", "Y"), help="tip goal [m] (by inverse kinematics)")
     p.add_argument("--elbow", choices=ELBOWS, default="down", help="elbow posture for --goal-xy (default down: psi > 0)")
-    p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
+    _sensing_options(p)
     p.add_argument("--runs", type=_whole(1, MAX_RUNS), default=1,
                    help=f"repeat N times with different noise seeds (repeatability), 1 to {MAX_RUNS}")
     p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
@@ -747,7 +762,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--payloads", nargs="+", type=_nonnegative, default=[0.0, 0.25, 0.5, 1.0], help="tip payloads [kg]")
     p.add_argument("--scales", nargs="+", type=_positive, default=[0.8, 1.0, 1.2], help="plant mass/inertia/friction scales")
     p.add_argument("--duration", type=_positive, default=3.0, help="run length [s]")
-    p.add_argument("--realistic", action="store_true", help="the realistic sensors and actuators")
+    _sensing_options(p, "the realistic sensors and actuators")
     p.add_argument("--out", default="results/robustness", help="output folder")
     p.set_defaults(run=_robustness)
 
@@ -807,6 +822,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controlled", choices=("x", "y"), default="y", help="the controlled coordinate (default y)")
     p.add_argument("--payload", type=_nonnegative, default=0.5, help="true, unmodelled payload [kg] (default 0.5)")
     p.add_argument("--duration", type=_positive, default=3.0, help="run length [s]")
+    _sensing_options(p)
+    p.add_argument("--seed", type=_seed, default=0, help="noise seed (0 to 2**32 - 1)")
     p.add_argument("--out", default="results/adapt", help="output folder")
     p.set_defaults(run=_adapt)
 

@@ -21,6 +21,7 @@ from .errors import ConfigurationError, DynamicSingularityError
 from .models.base import Arm
 from .sim.faults import FaultSchedule
 from .sim.loop import DEFAULT_DT, DEFAULT_SUPERVISION, whole_steps
+from .sim.observer import VelocityObserver
 from .sim.sensors import IDEAL_ACTUATOR, IDEAL_SENSORS, Sensing
 from .supervisor import FaultRecord, Supervision, Supervisor
 
@@ -123,7 +124,7 @@ class LoopRecord:
 
 
 def run_loop(io: ArmIO, arm: Arm, phases, *, dt: float = DEFAULT_DT,
-             supervision: Supervision | None = DEFAULT_SUPERVISION) -> LoopRecord:
+             supervision: Supervision | None = DEFAULT_SUPERVISION, observer: VelocityObserver | None = None) -> LoopRecord:
     """Run ``phases`` at a fixed period ``dt`` over ``io`` with a supervisor; always end braked.
 
     Parameters
@@ -138,6 +139,10 @@ def run_loop(io: ArmIO, arm: Arm, phases, *, dt: float = DEFAULT_DT,
         Loop period [s].
     supervision : Supervision or None
         The supervisor's thresholds (``period_tolerance`` for the loop's own timing).
+    observer : VelocityObserver, optional
+        Velocities from the model-based observer (:mod:`passivearm.sim.observer`) instead of
+        those ``io.read`` gives: it is told every torque written and brake command. The record
+        holds the observer's velocities.
 
     Returns
     -------
@@ -148,6 +153,10 @@ def run_loop(io: ArmIO, arm: Arm, phases, *, dt: float = DEFAULT_DT,
         raise ConfigurationError(f"io must provide read, write_torques, set_brakes, now and wait_until; got {type(io).__name__}")
     if not phases:
         raise ConfigurationError("a run needs at least one phase")
+    if observer is not None:
+        if not isinstance(observer, VelocityObserver):
+            raise ConfigurationError(f"observer must be a VelocityObserver, got {type(observer).__name__}")
+        observer.restart()
     plan = [(whole_steps(p.duration, dt, f"phase {p.label!r} duration"), p) for p in phases]
     supervisor = None if supervision is None else Supervisor(arm, dt, supervision)
     late_limit = None if supervision is None or supervision.period_tolerance is None else supervision.period_tolerance * dt
@@ -170,6 +179,8 @@ def run_loop(io: ArmIO, arm: Arm, phases, *, dt: float = DEFAULT_DT,
                 t = k * dt
                 q, qd = io.read()
                 q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+                if observer is not None:
+                    qd = observer.update(q)[1]
                 if late_limit is not None and lateness > late_limit:
                     fault = FaultRecord(t, "period overrun", None, lateness,
                                         f"the sample started {lateness * 1e3:.2f} ms late (more than "
@@ -195,6 +206,8 @@ def run_loop(io: ArmIO, arm: Arm, phases, *, dt: float = DEFAULT_DT,
                                f"brakes engaged, motors off")
                     break
                 io.write_torques(list(tau))
+                if observer is not None:
+                    observer.hold(tau, phase.brakes)
                 if supervisor is not None:
                     supervisor.advance_model(tau, phase.brakes)
                 T.append(t)
@@ -244,14 +257,15 @@ class SimulatedArm(ArmIO):
     dt : float
         The plant's integration period [s] (the loop's).
     sensors, actuator, seed, faults
-        As for :func:`passivearm.sim.simulate`.
+        As for :func:`passivearm.sim.simulate` (an observer in ``sensors`` predicts with the
+        plant's own model; on hardware pass one to :func:`run_loop` instead).
     """
 
     def __init__(self, plant, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors=IDEAL_SENSORS, actuator=IDEAL_ACTUATOR,
                  seed=None, faults=()):
         arm = plant.arm
         self.plant, self.dt = plant, float(dt)
-        self.sensing = Sensing(sensors, actuator, arm.n, self.dt, seed)
+        self.sensing = Sensing(sensors, actuator, arm.n, self.dt, seed, arm)
         self.faults = FaultSchedule(faults, arm)
         qd0 = np.zeros(arm.n) if qd0 is None else qd0
         self.brakes = (True,) * len(arm.passive)
@@ -264,6 +278,7 @@ class SimulatedArm(ArmIO):
         return self.sensing.measure(self.state.q, self.state.qd, self.clock, self.faults)
 
     def write_torques(self, tau) -> None:
+        self.sensing.hold(list(tau), self.brakes)  # a velocity observer predicts with the command
         applied = self.sensing.actuate(list(tau), self.state.q[list(self.plant.arm.active)])
         self.tau = self.faults.torques(self.clock, applied) if self.faults else list(applied)
         self.written.append((self.clock, list(self.tau)))

@@ -239,6 +239,12 @@ class AdaptiveController(Controller):
         Smallest change of the bounded estimate that replaces the model [kg].
     min_updates : int
         Excited samples the estimator must have seen before the model is replaced.
+
+    Attributes
+    ----------
+    estimates : list of float
+        The bounded estimate after each sample of the last run [kg] (what the controller learnt
+        from the readings it was given, whatever the sensing).
     """
 
     def __init__(self, model: Arm, controlled, reference, gains, *, estimator: PayloadEstimator | None = None,
@@ -255,6 +261,7 @@ class AdaptiveController(Controller):
         self.resolution, self.min_updates = resolution, min_updates
         self._inner = {}
         self.reference_names = self.controlled
+        self.estimates = []  # the bounded estimate at every sample of the last run [kg]
 
     def _controller(self, payload: float) -> OperationalController:
         key = round(payload / self.resolution)
@@ -266,6 +273,7 @@ class AdaptiveController(Controller):
 
     def initial_state(self, t, q, qd) -> AdaptiveState:
         inner = self._controller(0.0)
+        self.estimates = []
         return AdaptiveState(inner.initial_state(t, q, qd), self.estimator.initial_state(), 0.0, math.nan)
 
     def desired(self, state, t):
@@ -282,6 +290,7 @@ class AdaptiveController(Controller):
         u = np.zeros(self.model.n)
         u[list(self.model.active)] = tau
         estimator = self.estimator.update(state.estimator, q, qd, u)
+        self.estimates.append(self.estimator.bounded(estimator))
         return tau, AdaptiveState(control, estimator, payload, control.measure)
 
 

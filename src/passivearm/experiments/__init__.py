@@ -6,6 +6,7 @@ from .robustness import RobustnessRow, robustness_sweep, write_robustness_csv
 from .scenarios import (
     DEFAULT_LAMBDA,
     IDEAL,
+    OBSERVER,
     REALISTIC,
     START_XY,
     VARIANTS,
@@ -21,6 +22,6 @@ from .sweep import PARAMETERS, SweepSpec, sweep
 
 __all__ = [
     "MoveRun", "PTP_GOAL", "PTPRun", "RobustnessRow", "move_scenario", "robustness_sweep", "write_robustness_csv", "make_arm_ptp_plan", "make_ptp_plan", "ptp_repeatability", "run_plan",
-    "DEFAULT_LAMBDA", "IDEAL", "REALISTIC", "START_XY", "VARIANTS", "ScenarioRun", "Variant", "ramp_scenario", "seed_start", "variant_for",
+    "DEFAULT_LAMBDA", "IDEAL", "OBSERVER", "REALISTIC", "START_XY", "VARIANTS", "ScenarioRun", "Variant", "ramp_scenario", "seed_start", "variant_for",
     "step_scenario", "track_scenario", "PARAMETERS", "SweepSpec", "sweep",
 ]

@@ -13,6 +13,7 @@ from ..plan import Step, Triangle, inverse_kinematics
 from ..sim import (
     IDEAL_ACTUATOR,
     IDEAL_SENSORS,
+    OBSERVER_SENSORS,
     REALISTIC_ACTUATOR,
     REALISTIC_PASSIVE_COULOMB,
     REALISTIC_SENSORS,
@@ -75,7 +76,9 @@ class Variant:
 IDEAL = Variant("ideal", IDEAL_SENSORS, IDEAL_ACTUATOR, 0.0)
 REALISTIC = Variant("realistic", REALISTIC_SENSORS, REALISTIC_ACTUATOR, REALISTIC_PASSIVE_COULOMB,
                     REALISTIC_ACTUATOR.torque_limit)
-VARIANTS = {"ideal": IDEAL, "realistic": REALISTIC}
+#: The realistic variant with velocities from the model-based observer (:mod:`passivearm.sim.observer`).
+OBSERVER = dataclasses.replace(REALISTIC, name="observer", sensors=OBSERVER_SENSORS)
+VARIANTS = {"ideal": IDEAL, "realistic": REALISTIC, "observer": OBSERVER}
 
 
 def variant_for(arm, variant: Variant) -> Variant:

@@ -3,18 +3,17 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
 from ..analysis.metrics import max_deviation
-from ..control import AdaptiveController, OperationalController, PayloadEstimator, estimate_history, triple_pole_gains
+from ..control import AdaptiveController, OperationalController, PayloadEstimator, triple_pole_gains
 from ..models.two_link import TwoLinkArm
 from ..plan import Quintic, Step, plan_switching
 from ..sim import Phase, SimulationResult, make_plant, simulate
 from ..viz import adaptive_figure, robustness_figure, save, switching_figure
 from .robustness import robustness_sweep, write_robustness_csv
-from .scenarios import DEFAULT_LAMBDA, DT, SINGULARITY_GUARD, _check_target, seed_start
+from .scenarios import DEFAULT_LAMBDA, DT, IDEAL, SINGULARITY_GUARD, Variant, _check_target, seed_start
 
 #: The switching scenario: y from 0 to this [m], from the seed's start, torque limit [N m].
 SWITCH_GOAL_Y = 0.2
@@ -114,32 +113,61 @@ class AdaptiveRun:
 
 
 def adaptive_scenario(controlled: str = "y", target: float | None = None, *, payload: float = 0.5,
-                      duration: float = 3.0, lam: float = DEFAULT_LAMBDA) -> AdaptiveRun:
+                      duration: float = 3.0, lam: float = DEFAULT_LAMBDA, variant: Variant = IDEAL,
+                      seed: int = 0) -> AdaptiveRun:
     """Section 5.4's step with an unmodelled payload, fixed model against online identification.
 
     The compensating deviation compares each run with the pre-simulation of the model its
     controller ends with: the nominal model for the fixed controller, the identified payload for
     the adaptive one. The controlled transient is the largest deviation from the exact-model run.
+
+    Parameters
+    ----------
+    controlled : {"y", "x"}
+    target : float, optional
+        Step target [m] (default 0.05 for y, 0.45 for x).
+    payload : float
+        The plant's unmodelled tip payload [kg].
+    duration : float
+        [s].
+    lam : float
+        Triple pole [1/s].
+    variant : Variant
+        Sensing and actuation of the three runs on the plant (``IDEAL``, ``REALISTIC``, or
+        ``OBSERVER``: realistic with the model-based velocity observer); the pre-simulations are ideal.
+    seed : int
+        Noise seed.
+
+    Returns
+    -------
+    AdaptiveRun
+        ``estimates`` are what the adaptive controller identified from the readings it was given.
     """
     target = (0.05 if controlled == "y" else 0.45) if target is None else target
-    model = TwoLinkArm(effort=math.inf)  # exact sensing and an unlimited motor, as the ideal variant
+    model = variant.seed_arm()  # the ideal variant: an unlimited motor
     q0 = seed_start(model)
     gains = triple_pole_gains(lam)
     reference = Step([target])
-    plant = lambda: make_plant(model.with_payload(payload), dt=DT)  # noqa: E731
+    limit = variant.actuator.torque_limit
+    plant = lambda: make_plant(model.with_payload(payload), dt=DT, passive_coulomb=variant.passive_coulomb)  # noqa: E731
 
-    def run(controller, arm_plant):
-        return simulate(arm_plant, [Phase(duration, controller, (False,), controller.__class__.__name__)], q0, dt=DT)
+    def run(controller, arm_plant, sensed=True):
+        phases = [Phase(duration, controller, (False,), controller.__class__.__name__)]
+        if not sensed:
+            return simulate(arm_plant, phases, q0, dt=DT)
+        return simulate(arm_plant, phases, q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed)
 
-    fixed_controller = OperationalController(model, (controlled,), reference, gains, dt=DT)
+    fixed_controller = OperationalController(model, (controlled,), reference, gains, dt=DT, torque_limit=limit)
     fixed = run(fixed_controller, plant())
-    nominal = run(fixed_controller, make_plant(model, dt=DT))
+    nominal = run(fixed_controller, make_plant(model, dt=DT), sensed=False)
     estimator = PayloadEstimator(model, dt=DT)
-    adaptive = run(AdaptiveController(model, (controlled,), reference, gains, estimator=estimator, dt=DT), plant())
-    estimates = estimate_history(estimator, adaptive)
+    adaptive_controller = AdaptiveController(model, (controlled,), reference, gains, estimator=estimator, dt=DT,
+                                             torque_limit=limit)
+    adaptive = run(adaptive_controller, plant())
+    estimates = np.array(adaptive_controller.estimates)
     identified = model.with_payload(float(estimates[-1]))
-    predicted_adaptive = run(OperationalController(identified, (controlled,), reference, gains, dt=DT),
-                             make_plant(identified, dt=DT))
+    predicted_adaptive = run(OperationalController(identified, (controlled,), reference, gains, dt=DT, torque_limit=limit),
+                             make_plant(identified, dt=DT), sensed=False)
     return AdaptiveRun(controlled, target, payload, fixed, adaptive, nominal, nominal, predicted_adaptive, estimates)
 
 

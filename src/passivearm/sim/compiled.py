@@ -269,7 +269,8 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     -------
     dict or None
     """
-    if supervisor is not None or schedule or sensors.position_noise is not None or not actuator.standard:
+    if (supervisor is not None or schedule or sensors.position_noise is not None or not actuator.standard
+            or sensors.velocity == "observer"):
         return None
     plant_form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
     if plant_form is None:

@@ -198,7 +198,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     model = plan[0][1].controller.arm or arm  # the supervisor predicts with the controller's model
     supervisor = None if supervision is None else Supervisor(model, dt, supervision)
 
-    sensing = Sensing(sensors, actuator, arm.n, dt, seed)
+    sensing = Sensing(sensors, actuator, arm.n, dt, seed, model)
     ref_names = []
     for _, phase in plan:
         for name in phase.controller.reference_names:
@@ -326,6 +326,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                     state = plant.switch_brakes(state, now)
                 actual = now
             record(state, list(tau), list(applied), phase.brakes, actual, measure, ref, q_m)
+            if sensing.observer is not None:  # the observer predicts with the command the motors were given
+                sensing.hold([min(max(float(v), -e), e) for v, e in zip(tau, effort_list)], phase.brakes)
             if supervisor is not None:
                 supervisor.advance_model(intended, phase.brakes)
             try:

@@ -9,6 +9,11 @@ import math
 import numpy as np
 
 from ..errors import ConfigurationError
+from ..models.base import Arm
+from .observer import DEFAULT_OBSERVER, ObserverSettings, VelocityObserver, measurement_std
+
+#: How :class:`SensorModel` gets velocities.
+VELOCITY_MODES = ("exact", "difference", "observer")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -23,20 +28,29 @@ class SensorModel:
     position_noise : tuple of float or None
         Standard deviation of white measurement noise per joint [rad], added before quantization.
     velocity : str
-        ``"exact"`` (the true velocity) or ``"difference"`` (backward difference of the measured
-        positions over one sample, as a digital controller computes it).
+        ``"exact"`` (the true velocity), ``"difference"`` (backward difference of the measured
+        positions over one sample, as a digital controller computes it) or ``"observer"`` (the
+        model-based Kalman observer of :mod:`passivearm.sim.observer`, predicting with the
+        controller's model and the torques commanded).
     velocity_cutoff_hz : float or None
         First-order low-pass on the differenced velocity [Hz]; ``None`` for none.
+    observer : ObserverSettings or None
+        Tuning of the observer (``velocity="observer"``; default ``ObserverSettings()``).
     """
 
     counts_per_rev: tuple | None = None
     position_noise: tuple | None = None
     velocity: str = "exact"
     velocity_cutoff_hz: float | None = None
+    observer: ObserverSettings | None = None
 
     def __post_init__(self):
-        if self.velocity not in ("exact", "difference"):
-            raise ConfigurationError(f"velocity must be 'exact' or 'difference', got {self.velocity!r}")
+        if self.velocity not in VELOCITY_MODES:
+            raise ConfigurationError(f"velocity must be one of {', '.join(map(repr, VELOCITY_MODES))}, got {self.velocity!r}")
+        if self.observer is not None and self.velocity != "observer":
+            raise ConfigurationError("observer settings go with velocity='observer'")
+        if self.velocity == "observer" and self.velocity_cutoff_hz is not None:
+            raise ConfigurationError("velocity_cutoff_hz filters differenced velocities; the observer has its own tuning")
         for name in ("counts_per_rev", "position_noise"):
             value = getattr(self, name)
             if value is not None:
@@ -120,7 +134,7 @@ class ActuatorModel:
 class Sensing:
     """Runs a :class:`SensorModel` and an :class:`ActuatorModel` for one simulation (holds the rng)."""
 
-    def __init__(self, sensors: SensorModel, actuator: ActuatorModel, n: int, dt: float, seed):
+    def __init__(self, sensors: SensorModel, actuator: ActuatorModel, n: int, dt: float, seed, model: Arm | None = None):
         self.sensors, self.actuator = sensors, actuator
         self.dt = dt
         self.rng = np.random.default_rng(seed)
@@ -137,6 +151,29 @@ class Sensing:
             self.alpha = dt / (tau + dt)
         self.previous = None
         self.velocity = None
+        self.observer = None
+        if sensors.velocity == "observer":
+            if model is None or model.n != n:
+                raise ConfigurationError("velocity='observer' needs the controller's model of the arm")
+            std = measurement_std(sensors.counts_per_rev, sensors.position_noise, n)
+            self.observer = VelocityObserver(model, dt, std, sensors.observer or DEFAULT_OBSERVER)
+
+    def hold(self, tau, brakes) -> None:
+        """The torque commanded for the coming sample and the brake command (what the observer
+        predicts with; nothing without one).
+
+        Parameters
+        ----------
+        tau : (r,) array_like
+            Commanded active-joint torques [N m or N].
+        brakes : sequence of bool
+            Brake command per passive joint.
+        """
+        if self.observer is not None:
+            limit = self.actuator.torque_limit
+            if limit is not None:
+                tau = np.clip(np.asarray(tau, dtype=float), -limit, limit)
+            self.observer.hold(tau, brakes)
 
     def measure(self, q: np.ndarray, qd: np.ndarray, t: float = 0.0, faults=None):
         """Measured (q, qd) from the true state, advancing the velocity estimator by one sample.
@@ -156,6 +193,8 @@ class Sensing:
             q_m, affected = faults.read(t, q_m)
         else:
             affected = {}
+        if self.observer is not None:
+            return q_m, self.observer.update(q_m)[1]
         if self.sensors.velocity == "exact":
             if affected:
                 qd = np.array(qd, dtype=float)
@@ -202,5 +241,7 @@ IDEAL_ACTUATOR = ActuatorModel()
 REALISTIC_COUNTS = (800_000.0, 8192.0)
 REALISTIC_SENSORS = SensorModel(counts_per_rev=REALISTIC_COUNTS, velocity="difference", velocity_cutoff_hz=40.0)
 REALISTIC_ACTUATOR = ActuatorModel(torque_limit=20.0, torque_noise=0.02)
+#: The realistic encoders with the model-based velocity observer instead of differences.
+OBSERVER_SENSORS = SensorModel(counts_per_rev=REALISTIC_COUNTS, velocity="observer")
 #: Unmodelled Coulomb friction of the passive joint in the realistic plant [N m].
 REALISTIC_PASSIVE_COULOMB = 0.01
