@@ -25,6 +25,8 @@ def test_coupling_command_prints_the_law_at_the_seed_start(capsys):
     (["coupling", "--elbow", "sideways"], "invalid choice"),
     (["coupling", "--payload", "-1"], "payload"),
     (["nonsense"], "invalid choice"),
+    (["step", "--controlled", "y", "--target", "0.05", "--hardware", "--observer"], "give one"),
+    (["sweep", "step", "--runs", "2", "--hardware", "--observer"], "give one"),
 ])
 def test_bad_arguments_exit_2_with_one_line(capsys, argv, fragment):
     assert main(argv) == 2
@@ -55,6 +57,17 @@ def test_track_command_realistic(tmp_path, capsys):
     assert main(["track", "--controlled", "x", "--realistic", "--out", str(tmp_path)]) == 0
     assert "rms_error" in capsys.readouterr().out
     assert (tmp_path / "track.png").exists()
+
+
+@pytest.mark.parametrize("flag", ["--observer", "--hardware"])
+def test_step_on_the_observer_and_the_hardware_scenario(tmp_path, capsys, flag):
+    """The velocity observer and the calibrated hardware scenario from the command line; the
+    hardware run reads coarser encoders, so its measured error is not the realistic run's."""
+    assert main(["step", "--controlled", "x", "--target", "0.45", "--duration", "1.5", flag, "--out",
+                 str(tmp_path / flag)]) == 0
+    text = capsys.readouterr().out
+    assert "measured_error" in text
+    assert (tmp_path / flag / "step.png").exists()
 
 
 def test_step_into_a_singular_point_stops_exits_3_and_still_writes(tmp_path, capsys):

@@ -64,6 +64,29 @@ def test_breakaway_accelerates_with_the_kinetic_level(arm):
     np.testing.assert_allclose(after.qd / h, expected, rtol=2e-3)
 
 
+def test_the_energy_friction_takes_is_its_level_times_the_path_slid():
+    """Power balance of dry friction: with no input and no viscous friction, dE/dt = -Fc |psi'|,
+    so the energy lost is Fc times psi's total path (summed over samples, exact as long as psi
+    does not turn round within one: it only stops where it sticks). Released at 3 rad/s with
+    phi free, psi slides, sticks, and the arm turns on as a rigid body."""
+    arm = pa.TwoLinkArm(D1=0.0, D2=0.0)
+    from passivearm.control import TorqueSequence
+
+    level = 0.2  # N m
+    dt = 0.002
+    steps = 400
+    result = simulate(make_plant(arm, dt=dt, stick_slip={"psi": StickSlip(level, level)}),
+                      [Phase(steps * dt, TorqueSequence([[0.0]] * steps, dt=dt), (False,))], np.array([0.3, 1.2]),
+                      np.array([0.5, 3.0]), dt=dt, supervision=None)
+    energy = np.array([arm.kinetic_energy(q, qd) for q, qd in zip(result.q, result.qd)])
+    path = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(result.q[:, 1])))])
+    stuck = np.flatnonzero(result.qd[:, 1] == 0.0)
+    assert stuck.size and stuck[0] < steps // 2  # it did stick, and stayed stuck to the end
+    assert np.all(result.qd[stuck[0]:, 1] == 0.0)
+    np.testing.assert_allclose(energy[0] - energy, level * path, atol=1e-9)
+    assert energy[0] - energy[-1] > 0.01  # J: a balance of something, not of nothing
+
+
 def test_stick_slip_converges_with_substeps_where_smoothed_coulomb_does_not(arm):
     """The seed's y step with 0.2 N m of kinetic (0.25 N m static) friction on psi, the issue's chatter
     case: the final states for 2, 4 and 8 sub-steps agree with 16 to far below an encoder count with
@@ -111,6 +134,21 @@ def test_mujoco_takes_the_kinetic_level_and_ends_where_the_native_engine_does(ar
         errors[engine] = abs(run.coordinates["y"][-1] - 0.05)
     assert errors["native"] > 1e-6 and errors["mujoco"] > 1e-6  # friction leaves a visible error on both
     assert abs(errors["native"] - errors["mujoco"]) < 1e-6
+
+
+def test_a_coulomb_level_adds_to_both_levels_of_a_joints_stick_slip(arm):
+    """passive_coulomb on a joint that also has stick-slip friction is more dry friction, not
+    ignored: the plant is the one with both levels raised by it, on either engine."""
+    def run(plant):
+        controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=1e-3)
+        return simulate(plant, [Phase(1.0, controller, (False,))], seed_start(pa.TwoLinkArm()), supervision=None)
+
+    added = run(make_plant(arm, passive_coulomb=0.05, stick_slip={"psi": StickSlip(0.2, 0.15)}))
+    raised = run(make_plant(arm, stick_slip={"psi": StickSlip(0.25, 0.2)}))
+    np.testing.assert_array_equal(added.q, raised.q)
+    assert not np.array_equal(added.q, run(make_plant(arm, stick_slip={"psi": StickSlip(0.2, 0.15)})).q)
+    plant = make_plant(arm, engine="mujoco", passive_coulomb=0.05, stick_slip={"psi": StickSlip(0.2, 0.15)})
+    assert plant.model.dof_frictionloss[plant.model.joint("psi").dofadr[0]] == pytest.approx(0.2, abs=ARM_TOL)
 
 
 def _one_sample(actuator, tau, q0=(0.2, 1.0)):

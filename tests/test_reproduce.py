@@ -44,6 +44,20 @@ def test_metrics_json_has_the_contracted_keys(quick_run):
     assert metrics["robustness"]["max_final_error"] < 1e-5
     # The ideal model converges far below the hardware figures.
     assert metrics["step_y"]["ideal"]["final_error"] < 1e-6
+    # The calibrated hardware scenario (issue 14): per step the true median, the encoder-measured
+    # median and its 10-90 % range over the runs; the point-to-point study.
+    for key in paper:
+        hardware = metrics[key]["hardware"]
+        assert set(hardware) >= {"final_error", "measured_error", "p10", "p90", "runs"}
+        assert hardware["runs"] == 3
+        assert 0 <= hardware["p10"] <= hardware["measured_error"] <= hardware["p90"]
+        observer = metrics[key]["observer_spread"]
+        assert observer["runs"] == 3 and observer["measured_error"]["median"] >= 0
+    assert set(metrics["ptp"]["hardware"]) == {"passive_error", "repeatability_std", "runs"}
+    assert metrics["ptp"]["hardware"]["runs"] == 3
+    # Stick-slip on psi and its coarser encoder leave the passive joint further from its goal.
+    assert metrics["ptp"]["hardware"]["passive_error"] > metrics["ptp"]["realistic"]["passive_error"]
+    assert "passive encoder" in metrics["hardware_assumptions"]
 
 
 def test_every_figure_is_written(quick_run):

@@ -56,15 +56,18 @@ _CREATED: list = []
 
 def _variant_name(args) -> str:
     """The sensing variant a command's flags ask for: ideal, realistic, or realistic with the observer."""
-    if getattr(args, "observer", False):
-        return "observer"
-    return "realistic" if args.realistic else "ideal"
+    chosen = [name for name in ("hardware", "observer") if getattr(args, name, False)]
+    if len(chosen) > 1:
+        raise ConfigurationError("--hardware and --observer are different sensing chains; give one")
+    return chosen[0] if chosen else "realistic" if args.realistic else "ideal"
 
 
 def _sensing_options(p, realistic_help: str = "encoders, velocity by differences, torque noise and limit") -> None:
     p.add_argument("--realistic", action="store_true", help=realistic_help)
     p.add_argument("--observer", action="store_true",
                    help="realistic, with velocities from the model-based Kalman observer instead of differences")
+    p.add_argument("--hardware", action="store_true",
+                   help="the calibrated hardware scenario: stick-slip friction, coarser encoders, ripple, DAC, delay")
 
 
 def _out_dir(path: str) -> pathlib.Path:
@@ -581,7 +584,7 @@ def _sweep(args) -> int:
             raise ConfigurationError(f"{args.scenario}: --controlled takes x or y, got {' '.join(args.controlled)}")
     if args.scenario != "ptp" and args.goal is not None:
         raise ConfigurationError("--goal goes with the ptp scenario")
-    settings = {"controlled": (args.controlled or ["y"])[0], "realistic": args.realistic, "duration": args.duration,
+    settings = {"controlled": (args.controlled or ["y"])[0], "variant": _variant_name(args), "duration": args.duration,
                 "engine": args.engine, "lam": args.lam, "payload": args.payload,
                 "supervised": True if args.supervised else None}
     if args.target is not None:
@@ -789,7 +792,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=_positive, default=None, help="step/track: run length [s] (default 3)")
     p.add_argument("--lam", type=_positive, default=None, help="triple pole [1/s] (default 10; ptp 12)")
     p.add_argument("--payload", type=_nonnegative, default=None, help="unmodelled tip payload [kg] when not varied")
-    p.add_argument("--realistic", action="store_true", help="encoders, velocity by differences, torque noise and limit")
+    _sensing_options(p)
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
     p.add_argument("--supervised", action="store_true",
                    help="step/track/ptp: run the fault supervisor too (the Python loop; default unsupervised, compiled)")

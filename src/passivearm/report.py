@@ -28,31 +28,53 @@ def _format(value, unit: str) -> str:
     return f"{scaled:.3g} {unit}" if abs(scaled) >= 1e-3 or scaled == 0 else f"{scaled:.2e} {unit}"
 
 
-def _spread(entry: dict, field: str, unit: str) -> str:
-    """``median (p10-p90) unit`` of a realistic distribution, or the single realistic value."""
-    spread = (entry.get("realistic_spread") or {}).get(field)
+def _median_range(median, p10, p90, unit: str) -> str:
+    """``median (p10-p90) unit``."""
+    if median is None:
+        return "&mdash;"
+    return f"{_format(median, unit).split()[0]} ({_format(p10, unit).split()[0]}&ndash;{_format(p90, unit)})"
+
+
+def _spread(entry: dict, field: str, unit: str, key: str = "realistic_spread") -> str:
+    """``median (p10-p90) unit`` of a distribution (``key`` of the entry), or the single realistic value."""
+    spread = (entry.get(key) or {}).get(field)
     if spread is None:
+        if key != "realistic_spread":
+            return "&mdash;"
         return _format((entry.get("realistic") or {}).get(field), unit) if field == "final_error" or \
             "realistic_spread" not in entry else "&mdash;"
-    p10, p90 = _format(spread["p10"], unit).split()[0], _format(spread["p90"], unit)
-    return f"{_format(spread['median'], unit).split()[0]} ({p10}&ndash;{p90})"
+    return _median_range(spread["median"], spread["p10"], spread["p90"], unit)
+
+
+def _hardware(entry: dict, field: str, unit: str) -> str:
+    """The calibrated hardware scenario's figure: a step's encoder-measured median (10-90 %), the
+    point-to-point study's value."""
+    hardware = entry.get("hardware")
+    if not hardware:
+        return "&mdash;"
+    if field == "final_error":
+        return _median_range(hardware["measured_error"], hardware["p10"], hardware["p90"], unit)
+    return _format(hardware.get(field), unit)
 
 
 def _cells(entry: dict, field: str, unit: str) -> list[str]:
     realistic = (entry.get("realistic") or {}).get(field)
-    measured = "&mdash;"
+    measured, observed = "&mdash;", "&mdash;"
+    measured_field = "measured_rms_error" if field == "rms_error" else "measured_error"
     if "realistic_spread" in entry:
         realistic_text = _spread(entry, field, unit)
-        measured = _spread(entry, "measured_rms_error" if field == "rms_error" else "measured_error", unit)
+        measured = _spread(entry, measured_field, unit)
+        observed = _spread(entry, measured_field, unit, "observer_spread")
     else:
         realistic_text = _format(realistic, unit)
     return [_format(entry.get("paper", {}).get(field), unit), _format((entry.get("ideal") or {}).get(field), unit),
-            realistic_text, measured]
+            realistic_text, measured, observed, _hardware(entry, field, unit)]
 
 
 #: The table's columns after the experiment's name.
 _HEADER = ("seed (hardware)", "ours, ideal", "ours, realistic: median (10-90 %)",
-           "realistic, encoder-measured: median (10-90 %)")
+           "realistic, encoder-measured: median (10-90 %)", "realistic with the velocity observer, encoder-measured",
+           "calibrated hardware scenario, encoder-measured")
 
 
 def results_table(metrics: dict) -> str:
@@ -113,6 +135,13 @@ def write_report(path, metrics: dict, figures, folder) -> pathlib.Path:
             value = "; ".join(f"{k}: {v:g}" if isinstance(v, float) else f"{k}: {v}" for k, v in value.items())
         parts.append(f"<li><code>{html.escape(key)}</code>: {html.escape(str(value))}</li>")
     parts.append("</ul>")
+    hardware = metrics.get("hardware_assumptions")
+    if hardware:
+        parts.append("<h2>The calibrated hardware scenario</h2><p>One set of physically plausible values for the "
+                     "seed's arm, chosen from its parts, none fitted to the seed's figures (the last column of the "
+                     "table):</p><ul>")
+        parts.extend(f"<li><b>{html.escape(key)}</b>: {html.escape(value)}</li>" for key, value in hardware.items())
+        parts.append("</ul>")
     smap = metrics.get("singularity_map")
     if smap:
         parts.append(

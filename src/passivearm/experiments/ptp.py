@@ -12,7 +12,7 @@ from ..analysis.sweeps import Repeatability, repeatability
 from ..errors import ConfigurationError
 from ..models.two_link import TwoLinkArm
 from ..plan import PTPPlan, goal_from_tip, inverse_kinematics, plan_ptp, ptp_errors
-from ..sim import SimulationResult, make_plant, simulate
+from ..sim import SimulationResult, simulate
 from ..sim.loop import DEFAULT_SUPERVISION
 from .scenarios import DT, IDEAL, REALISTIC, Variant, seed_start, variant_for
 
@@ -154,7 +154,7 @@ def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, e
     """
     variant = variant_for(plan.arm, variant)
     arm = plan.arm.with_payload(payload) if payload else plan.arm
-    plant = make_plant(arm, engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
+    plant = variant.plant(arm, engine)
     result = simulate(plant, plan.phases(), plan.q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed,
                       faults=faults, supervision=supervision)
     errors = ptp_errors(plan, result)

@@ -3,9 +3,12 @@
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import json
 import math
+import multiprocessing
+import os
 import pathlib
 import time
 
@@ -26,7 +29,16 @@ from ..viz import (
     stick_diagram,
 )
 from .ptp import make_ptp_plan, ptp_repeatability, run_plan
-from .scenarios import IDEAL, REALISTIC, START_XY, ramp_scenario, step_scenario, track_scenario
+from .scenarios import (
+    HARDWARE,
+    HARDWARE_ASSUMPTIONS,
+    IDEAL,
+    REALISTIC,
+    START_XY,
+    ramp_scenario,
+    step_scenario,
+    track_scenario,
+)
 
 #: The seed's hardware figures (sections 2.2, 5.2 and 5.4) [m, rad].
 PAPER = {
@@ -55,21 +67,35 @@ class Config:
     spread_duration: float = 5.0
     spread_window: float = 2.0
     spread_offset: float = 2.5e-4
+    #: The calibrated hardware scenario and the velocity observer: runs of each step (same
+    #: duration, window and offsets as the realistic spread) and of the point-to-point move.
+    hardware_runs: int = 12
+    hardware_ptp_runs: int = 20
 
 
 FULL = Config()
 QUICK = Config(step_duration=2.5, track_duration=1.6, ptp_runs=4, map_resolution=101, quick=True, spread_runs=10,
-               spread_duration=2.5, spread_window=1.0)
+               spread_duration=2.5, spread_window=1.0, hardware_runs=3, hardware_ptp_runs=3)
 
 
-def _step_spread(controlled: str, target: float, payload: float, config: Config) -> dict:
-    """The realistic step as a distribution: ``spread_runs`` runs with their own noise seeds and
-    targets up to ``spread_offset`` beyond ``target``, errors over the last ``spread_window``."""
+def _step_spread(controlled: str, target: float, payload: float, config: Config, variant: str = "realistic",
+                 runs: int | None = None) -> dict:
+    """A step as a distribution: ``runs`` (default ``spread_runs``) runs of ``variant`` with their
+    own noise seeds and targets up to ``spread_offset`` beyond ``target``, errors over the last
+    ``spread_window``."""
     spread = _spread_of("step", {"target": (target, target + config.spread_offset)},
-                        {"controlled": controlled, "realistic": True, "duration": config.spread_duration,
-                         "payload": payload, "window": config.spread_window}, ("final_error", "measured_error"), config)
+                        {"controlled": controlled, "variant": variant, "duration": config.spread_duration,
+                         "payload": payload, "window": config.spread_window}, ("final_error", "measured_error"), config,
+                        runs, engine="threads" if variant == "realistic" else "serial")
     spread.update(duration=config.spread_duration, window=config.spread_window)
     return spread
+
+
+def _hardware_entry(spread: dict) -> dict:
+    """metrics.json's ``"hardware"`` entry of a step from its distribution (issue 14's keys)."""
+    true, seen = spread["final_error"] or {}, spread["measured_error"] or {}
+    return {"final_error": true.get("median"), "measured_error": seen.get("median"), "p10": seen.get("p10"),
+            "p90": seen.get("p90"), "runs": spread["finished"], "stopped_runs": spread["runs"] - spread["finished"]}
 
 
 def _track_spread(controlled: str, config: Config) -> dict:
@@ -80,12 +106,15 @@ def _track_spread(controlled: str, config: Config) -> dict:
                       ("rms_error", "measured_rms_error"), config)
 
 
-def _spread_of(scenario: str, vary: dict, settings: dict, columns, config: Config) -> dict:
-    """Median and 10th/90th percentiles of ``columns`` over ``config.spread_runs`` runs of a sweep."""
+def _spread_of(scenario: str, vary: dict, settings: dict, columns, config: Config, runs: int | None = None,
+               engine: str = "threads") -> dict:
+    """Median and 10th/90th percentiles of ``columns`` over ``runs`` (default ``config.spread_runs``)
+    runs of a sweep (threads over the compiled engine; runs on the Python loop go serially, in a
+    worker process of :func:`_beside`)."""
     from .sweep import SweepSpec, sweep
 
-    spec = SweepSpec(scenario, vary, runs=config.spread_runs, seed=2026, settings=settings)
-    table = sweep(spec, engine="threads")
+    spec = SweepSpec(scenario, vary, runs=runs or config.spread_runs, seed=2026, settings=settings)
+    table = sweep(spec, engine=engine)
     done = table[table["stopped"] == ""]
     (name, (low, high)), = vary.items()
     spread = {"runs": len(table), "finished": len(done), "varied": name, "offsets": [0.0, high - low], "seed": 2026}
@@ -94,6 +123,27 @@ def _spread_of(scenario: str, vary: dict, settings: dict, columns, config: Confi
         spread[column] = ({"median": float(np.median(values)), "p10": float(np.percentile(values, 10)),
                            "p90": float(np.percentile(values, 90))} if len(values) else None)
     return spread
+
+
+def _hardware_ptp(config: Config) -> dict:
+    """The calibrated hardware scenario's point-to-point study (the Python loop: stick-slip)."""
+    study = ptp_repeatability(make_ptp_plan(variant=HARDWARE), runs=config.hardware_ptp_runs, variant=HARDWARE)
+    return study.as_dict()
+
+
+def _beside(config: Config) -> dict:
+    """Start the studies that run on the Python loop (the observer's and the hardware scenario's)
+    on worker processes, while this one runs the rest: ``{key: future}``."""
+    context = multiprocessing.get_context("spawn")
+    pool = concurrent.futures.ProcessPoolExecutor(max_workers=min(2, os.cpu_count() or 1), mp_context=context)
+    futures = {}
+    for name, (controlled, target, payload) in STEP_CASES.items():
+        for variant in ("hardware", "observer"):
+            futures[(name, variant)] = pool.submit(_step_spread, controlled, target, payload, config, variant,
+                                                   config.hardware_runs)
+    futures["ptp"] = pool.submit(_hardware_ptp, config)
+    pool.shutdown(wait=False)  # the workers finish the queue; results are collected as they are needed
+    return futures
 
 
 def _finite(value):
@@ -144,9 +194,10 @@ def reproduce(out, *, config: Config = FULL, progress=None, extra=()) -> dict:
 
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    tick = _Progress(11 + len(extra), progress)
+    tick = _Progress(12 + len(extra), progress)
     metrics: dict = {"units": "SI: m, s, rad, N m", "config": dataclasses.asdict(config)}
     figures = []  # (file, caption)
+    beside = _beside(config)
 
     # Fig. 5 and section 5.4: step responses, ideal and realistic, with and without the payload.
     for name, (controlled, target, payload) in STEP_CASES.items():
@@ -250,6 +301,13 @@ def reproduce(out, *, config: Config = FULL, progress=None, extra=()) -> dict:
                                            "our count of eq. (14) as written, and the direct form we compute."))
     tick("operation count")
 
+    # The velocity observer and the calibrated hardware scenario, from the worker processes.
+    for name in STEP_CASES:
+        metrics[name]["observer_spread"] = beside[(name, "observer")].result()
+        metrics[name]["hardware"] = _hardware_entry(beside[(name, "hardware")].result())
+    metrics["ptp"]["hardware"] = beside["ptp"].result()
+    tick("observer and hardware scenario")
+
     for task in extra:
         key, entry, new_figures = task(out, config)
         metrics[key] = entry
@@ -257,6 +315,7 @@ def reproduce(out, *, config: Config = FULL, progress=None, extra=()) -> dict:
         tick(key)
 
     metrics["assumptions"] = assumptions()
+    metrics["hardware_assumptions"] = dict(HARDWARE_ASSUMPTIONS)
     _write_json(out / "metrics.json", _clean(metrics))
     write_report(out / "report.html", metrics, figures, out)
     return metrics

@@ -21,6 +21,7 @@ from ..sim import (
     Phase,
     SensorModel,
     SimulationResult,
+    StickSlip,
     make_plant,
     simulate,
 )
@@ -49,6 +50,8 @@ class Variant:
         Unmodelled Coulomb friction of the plant's passive joint [N m].
     effort : float
         The motor's torque limit in the plant [N m].
+    stick_slip : tuple of (str, StickSlip)
+        Friction that sticks, per joint name (:mod:`passivearm.sim.friction`); empty: none.
     """
 
     name: str
@@ -57,6 +60,23 @@ class Variant:
     passive_coulomb: float
     #: The seed arm's motor limit [N m] in this variant: unlimited in the ideal one.
     effort: float = math.inf
+    stick_slip: tuple = ()
+
+    def plant(self, arm, engine: str = "native"):
+        """This variant's plant of ``arm``: its unmodelled friction on the chosen engine.
+
+        Parameters
+        ----------
+        arm : Arm
+            The true arm.
+        engine : {"native", "mujoco"}
+
+        Returns
+        -------
+        Plant
+        """
+        stick = {name: model for name, model in self.stick_slip if name in arm.joints} or None
+        return make_plant(arm, engine=engine, dt=DT, passive_coulomb=self.passive_coulomb, stick_slip=stick)
 
     def seed_arm(self, payload: float = 0.0) -> TwoLinkArm:
         """The seed's arm (Table 1) with this variant's motor and a tip payload.
@@ -78,7 +98,34 @@ REALISTIC = Variant("realistic", REALISTIC_SENSORS, REALISTIC_ACTUATOR, REALISTI
                     REALISTIC_ACTUATOR.torque_limit)
 #: The realistic variant with velocities from the model-based observer (:mod:`passivearm.sim.observer`).
 OBSERVER = dataclasses.replace(REALISTIC, name="observer", sensors=OBSERVER_SENSORS)
-VARIANTS = {"ideal": IDEAL, "realistic": REALISTIC, "observer": OBSERVER}
+
+#: The calibrated hardware scenario of the seed's arm: one set of physically plausible values,
+#: each with its reasoning in :data:`HARDWARE_ASSUMPTIONS`. None of them was fitted to the
+#: seed's figures; they are the values a designer would guess from the arm's parts.
+HARDWARE_COUNTS = (200_000.0, 4000.0)
+HARDWARE_SENSORS = SensorModel(counts_per_rev=HARDWARE_COUNTS, velocity="difference", velocity_cutoff_hz=40.0)
+HARDWARE_ACTUATOR = ActuatorModel(torque_limit=20.0, torque_noise=0.02, dac_bits=12, ripple=0.05, ripple_cycles=400.0,
+                                  delay=0.5)
+HARDWARE_STICK_SLIP = (("phi", StickSlip(static=1.3, kinetic=1.0)), ("psi", StickSlip(static=0.015, kinetic=0.01)))
+HARDWARE = Variant("hardware", HARDWARE_SENSORS, HARDWARE_ACTUATOR, 0.0, 20.0, HARDWARE_STICK_SLIP)
+#: Each hardware value and why (the README and the report print these).
+HARDWARE_ASSUMPTIONS = {
+    "active encoder": "500 lines x 4 (quadrature) on the motor behind the 1:100 harmonic drive: 200 000 counts/rev at "
+                      "the joint (a typical incremental encoder of a 1990 servo motor; assumption)",
+    "passive encoder": "1000 lines x 4 = 4000 counts/rev on psi (assumption: the seed gives no resolution; one count "
+                       "moves the tip by about 0.47 mm)",
+    "velocity": "backward difference of the counts, low-passed at 40 Hz, as the realistic variant",
+    "active friction": "stick-slip on phi, breakaway 1.3 N m, sliding 1.0 N m, on top of the seed's viscous D1 = 2.2 "
+                       "N m s/rad (a ratio-100 harmonic drive with a brushed motor: a few percent of its rated torque; "
+                       "assumption)",
+    "passive friction": "stick-slip on psi, breakaway 0.015 N m, sliding 0.01 N m (bearing and released-brake drag; "
+                        "above 0.03 N m the x step meets a dynamic singular point, which bounds it)",
+    "torque ripple": "0.05 N m at 400 periods per joint revolution (an 8-pole brushed motor behind 1:100; assumption)",
+    "DAC": "12 bits over +-20 N m (steps of 0.0098 N m), the converters of the time",
+    "delay": "half a sample (1 ms): eq. (14) on the seed's i80386 + 80387 takes a good part of the 2 ms period",
+    "torque noise": "0.02 N m white per sample, as the realistic variant",
+}
+VARIANTS = {"ideal": IDEAL, "realistic": REALISTIC, "observer": OBSERVER, "hardware": HARDWARE}
 
 
 def variant_for(arm, variant: Variant) -> Variant:
@@ -174,7 +221,7 @@ def _run(controlled, reference, *, duration, lam, payload, variant, engine, elbo
     q0 = seed_start(model, elbow)
     controller = OperationalController(model, (controlled,), reference, triple_pole_gains(lam), dt=DT,
                                        torque_limit=variant.actuator.torque_limit, tol=SINGULARITY_GUARD)
-    plant = make_plant(plant_arm, engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
+    plant = variant.plant(plant_arm, engine)
     phase = Phase(duration, controller, (False,), f"{controlled} controlled")
     return simulate(plant, [phase], q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed,
                     faults=faults, progress=progress, supervision=supervision)
@@ -345,7 +392,7 @@ def ramp_scenario(*, speed: float = 0.1, accel_time: float = 0.3, track_time: fl
     accelerate = BrakeLockedController(model, ramp, gains, dt=DT, torque_limit=limit)
     track = OperationalController(model, ("y",), Ramp([y_release], [speed], t0=accel_time), gains, dt=DT,
                                   torque_limit=limit, tol=SINGULARITY_GUARD)
-    plant = make_plant(model, engine=engine, dt=DT, passive_coulomb=variant.passive_coulomb)
+    plant = variant.plant(model, engine)
     phases = [Phase(accel_time, accelerate, (True,), "psi braked: initial acceleration"),
               Phase(track_time, track, (False,), "released: y tracks the ramp")]
     result = simulate(plant, phases, q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed)

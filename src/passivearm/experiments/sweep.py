@@ -86,7 +86,9 @@ class SweepSpec:
         True: ``vary`` holds grid axes and every combination runs once.
     settings : dict
         Fixed settings of the scenario: ``controlled`` (``"x"`` or ``"y"``), ``target`` [m],
-        ``amplitude`` [m], ``duration`` [s], ``realistic`` (bool), ``engine``, ``lam`` [1/s],
+        ``amplitude`` [m], ``duration`` [s], ``realistic`` (bool), ``variant`` (a name of
+        :data:`~passivearm.experiments.scenarios.VARIANTS`, e.g. ``"hardware"``; instead of
+        ``realistic``), ``engine``, ``lam`` [1/s],
         ``payload`` [kg], ``window`` (step: the final window of the errors [s], default 0.5),
         ``goal`` (ptp: ``(phi, psi)`` [rad]); for ``"move"`` (a URDF arm):
         ``urdf`` (path), ``passive``, ``tip``, ``gravity``, ``lock``, ``friction``, ``coulomb``,
@@ -132,6 +134,9 @@ class SweepSpec:
         if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0:
             raise ConfigurationError(f"seed must be a non-negative whole number, got {self.seed!r}")
         object.__setattr__(self, "settings", dict(self.settings))
+        name = self.settings.get("variant")
+        if name is not None and name not in VARIANTS:
+            raise ConfigurationError(f"unknown variant {name!r}; valid ones are {list(VARIANTS)}")
 
     @property
     def total(self) -> int:
@@ -207,8 +212,23 @@ def run_one(spec: SweepSpec, index: int) -> dict:
     return {name: (math.nan if row.get(name) is None else row.get(name)) for name in spec.columns}
 
 
+def variant_name(settings: dict) -> str:
+    """The sensing variant a sweep's settings name: ``variant``, else realistic or ideal by ``realistic``.
+
+    Parameters
+    ----------
+    settings : dict
+
+    Returns
+    -------
+    str
+        A key of :data:`~passivearm.experiments.scenarios.VARIANTS`.
+    """
+    return settings.get("variant") or ("realistic" if settings.get("realistic") else "ideal")
+
+
 def _variant(settings: dict, params: dict):
-    variant = VARIANTS["realistic" if settings.get("realistic") else "ideal"]
+    variant = VARIANTS[variant_name(settings)]
     if "passive-friction" in params:
         variant = dataclasses.replace(variant, passive_coulomb=params["passive-friction"])
     return variant
@@ -596,7 +616,7 @@ def write_figure(table, spec: SweepSpec, path) -> None:
     what = {"step": f"step of {settings.get('controlled', 'y')}", "track": f"tracking of {settings.get('controlled', 'y')}",
             "ptp": "point-to-point, passive joint",
             "move": f"move of {', '.join(settings.get('controlled') or ())} on {pathlib.Path(str(settings.get('urdf'))).name}"}[spec.scenario]
-    variant = "realistic" if settings.get("realistic") else "ideal"
+    variant = variant_name(settings)
     title = f"{what} ({variant}): {spec.total} runs" + (f" over {', '.join(spec.vary)}" if spec.vary else "")
     labels = {name: f"{name} [{PARAMETERS[name][0]}]" for name in spec.vary}
     save(sweep_figure(table, metric, parameters=tuple(spec.vary), scale=scale, unit=unit, title=title, labels=labels),

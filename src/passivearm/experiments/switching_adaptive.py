@@ -149,7 +149,7 @@ def adaptive_scenario(controlled: str = "y", target: float | None = None, *, pay
     gains = triple_pole_gains(lam)
     reference = Step([target])
     limit = variant.actuator.torque_limit
-    plant = lambda: make_plant(model.with_payload(payload), dt=DT, passive_coulomb=variant.passive_coulomb)  # noqa: E731
+    plant = lambda: variant.plant(model.with_payload(payload))  # noqa: E731
 
     def run(controller, arm_plant, sensed=True):
         phases = [Phase(duration, controller, (False,), controller.__class__.__name__)]

@@ -19,6 +19,7 @@ hold) and the plant is integrated by ``substeps`` RK4 steps per sample.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import NamedTuple
 
@@ -108,8 +109,8 @@ class NativePlant(Plant):
     stick_slip : dict of str or int to StickSlip, optional
         Dry friction that sticks (:mod:`passivearm.sim.friction`), per joint: static and kinetic
         levels, exact sticking, event-driven integration. With it, every dry friction of the plant
-        is stick-slip: joints not named keep their Coulomb level (``arm.coulomb``, plus
-        ``passive_coulomb`` on passive joints) as both levels.
+        is stick-slip: a joint's Coulomb level (``arm.coulomb``, plus ``passive_coulomb`` on
+        passive joints) adds to both of its levels (a joint not named has it as both).
     drives : dict of str or int to Drive, optional
         Compliant harmonic drives on active joints (:mod:`passivearm.sim.drives`): motor inertia
         and friction, gear stiffness, damping and lost motion, the encoder on the motor.
@@ -141,9 +142,11 @@ class NativePlant(Plant):
         self._kernels = arm.kernels if not np.any(self._coulomb[self._active]) else None
         self._stick = stick_slip_of(arm, stick_slip)
         if self._stick:
-            for j in range(arm.n):  # every dry friction sticks: unnamed joints keep their Coulomb level
-                if j not in self._stick and self._coulomb[j] > 0:
-                    self._stick[j] = StickSlip(float(self._coulomb[j]), float(self._coulomb[j]))
+            for j in range(arm.n):  # every dry friction sticks: a Coulomb level adds to both of its levels
+                if self._coulomb[j] > 0:
+                    named = self._stick.get(j, StickSlip(0.0, 0.0))
+                    self._stick[j] = dataclasses.replace(named, static=named.static + float(self._coulomb[j]),
+                                                         kinetic=named.kinetic + float(self._coulomb[j]))
             self._coulomb = np.zeros(arm.n)
             self._has_coulomb = False
             self._kernels = None
@@ -393,7 +396,8 @@ class MujocoPlant(Plant):
         for j, friction in stick_slip_of(arm, stick_slip).items():
             # MuJoCo's dry friction has one level: the kinetic one (no breakaway above it, no
             # Stribeck curve), and it is a soft constraint: a joint held below that level creeps.
-            self.model.dof_frictionloss[self._dof[j]] = friction.kinetic
+            # A Coulomb level already there adds to it, as on the native engine.
+            self.model.dof_frictionloss[self._dof[j]] += friction.kinetic
         self._friction = [float(self.model.dof_frictionloss[self._dof[j]]) for j in self._passive]
         self.holding = [math.inf] * len(self._passive)
 
