@@ -166,3 +166,24 @@ def test_bad_observer_input_is_refused():
         run_loop(SimulatedArm(make_plant(TwoLinkArm(), dt=DT), seed_start(TwoLinkArm()), dt=DT), TwoLinkArm(),
                  [Phase(0.01, OperationalController(TwoLinkArm(), ("y",), Step([0.0]), triple_pole_gains(10.0), dt=DT),
                         (False,))], observer="kalman")
+
+
+def test_the_observer_on_the_stock_ur5(robots):
+    """A URDF arm as its maker ships it (example-robot-data's UR5, wrist 3 passive): the tool moves
+    0.1 m in y, tool axis held, under quantized encoders; the observer predicts through Pinocchio."""
+    import passivearm as pa
+    from passivearm.experiments import move_scenario
+
+    arm = pa.load_urdf(robots.urdf("ur5"), passive=["wrist_3_joint"], tip="tool0")
+    q0 = np.array([0.0, -1.2, 1.2, -np.pi / 2, -np.pi / 2, 0.0])
+    goal = arm.tip_position(q0) + np.array([0.0, 0.1, 0.0])
+    counts = tuple(800_000.0 if i in arm.active else 8192.0 for i in range(arm.n))
+    errors = {}
+    for velocity, cutoff in (("difference", 40.0), ("observer", None)):
+        sensors = SensorModel(counts_per_rev=counts, velocity=velocity, velocity_cutoff_hz=cutoff)
+        run = move_scenario(arm, ("x", "y", "z", "rx", "ry"), goal, start=q0, duration=1.0, hold=1.0, sensors=sensors,
+                            seed=0)
+        assert run.result.stopped is None
+        errors[velocity] = abs(run.result.coordinates["y"][-1] - goal[1])
+    assert errors["observer"] < 1e-5  # m
+    assert errors["observer"] < errors["difference"], errors

@@ -137,7 +137,7 @@ def check_move(arm: Arm, controlled, goal, *, start=None, orientation=None) -> N
 
 def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, duration: float = 1.0,
                   hold: float = 0.5, lam: float = 8.0, guard: float = 1e-3, payload: float = 0.0,
-                  engine: str = "native", torque_limit=None, faults=()) -> MoveRun:
+                  engine: str = "native", torque_limit=None, faults=(), sensors=None, seed=None) -> MoveRun:
     """Move ``controlled`` from rest at ``start`` to ``goal`` along a quintic, passive joints free.
 
     Controlled rotation rows (``"rx"``, ``"ry"``, ``"rz"``) follow the tip's orientation from the
@@ -180,6 +180,11 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, d
         Default the active joints' effort.
     faults : sequence of Fault or str
         Faults injected into the run on the plant (not into the pre-simulation).
+    sensors : SensorModel, optional
+        The sensing of the run on the plant (default exact), e.g. encoders with the velocity
+        observer (``SensorModel(counts_per_rev=..., velocity="observer")``).
+    seed : int, optional
+        Its noise seed.
 
     Returns
     -------
@@ -228,6 +233,7 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, d
     if saturated:
         raise ConfigurationError(f"refused: on the controller's model {saturated}")
     plant_arm = arm.with_payload(payload) if payload else arm
-    result = simulate(make_plant(plant_arm, engine=engine, dt=DT), phases, start, dt=DT, faults=faults)
+    sensing = {} if sensors is None else {"sensors": sensors, "seed": seed}
+    result = simulate(make_plant(plant_arm, engine=engine, dt=DT), phases, start, dt=DT, faults=faults, **sensing)
     return MoveRun(coords.names, tuple(values.tolist()), tuple(goal_values), predicted, result,
                    None if not rotations else R1)
