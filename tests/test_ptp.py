@@ -104,6 +104,11 @@ def test_repeatability_under_realistic_sensing_is_within_the_seeds_hardware_figu
     assert study.passive_error < 1.3e-3
     # Noise matters: the runs differ.
     assert len(set(np.round(study.errors[:, 0], 12))) > 1
+    # What the encoder reads is the true angle rounded to its count: within half a count of it.
+    quantum = 2 * math.pi / REALISTIC.sensors.counts_per_rev[1]
+    assert study.measured_errors.shape == (8, 1)
+    assert np.all(np.abs(study.measured_errors - study.errors) <= 0.5 * quantum + 1e-12)
+    assert study.as_dict()["measured_passive_error"] == pytest.approx(np.max(np.abs(study.measured_errors)))
 
 
 def test_ptp_command(tmp_path, capsys):

@@ -53,7 +53,8 @@ def test_metrics_json_has_the_contracted_keys(quick_run):
         assert 0 <= hardware["p10"] <= hardware["measured_error"] <= hardware["p90"]
         observer = metrics[key]["observer_spread"]
         assert observer["runs"] == 3 and observer["measured_error"]["median"] >= 0
-    assert set(metrics["ptp"]["hardware"]) == {"passive_error", "repeatability_std", "runs"}
+    assert set(metrics["ptp"]["hardware"]) >= {"passive_error", "repeatability_std", "runs", "measured_passive_error"}
+    assert set(metrics["ptp"]["realistic"]) >= {"measured_passive_error", "measured_repeatability_std"}
     assert metrics["ptp"]["hardware"]["runs"] == 3
     # Stick-slip on psi and its coarser encoder leave the passive joint further from its goal.
     assert metrics["ptp"]["hardware"]["passive_error"] > metrics["ptp"]["realistic"]["passive_error"]

@@ -368,6 +368,9 @@ def _ptp(args) -> int:
             bar.close()
         print(f"  {study.runs} runs: max |passive error| {study.passive_error:.3g} rad, "
               f"std {study.repeatability_std:.3g} rad (seed hardware: < 1.3e-3 rad, 1.7e-4 rad over 100 runs)")
+        if _variant_name(args) != "ideal":
+            print(f"  as the encoders read it: max |passive error| {study.measured_passive_error:.3g} rad, "
+                  f"std {study.measured_repeatability_std:.3g} rad")
         save(repeatability_figure(study.errors, paper_std=1.7e-4, paper_error=1.3e-3), out / "repeatability.png")
         written.append("repeatability.png")
     print(f"wrote {', '.join(str(out / name) for name in written)}")

@@ -54,14 +54,17 @@ def _hardware(entry: dict, field: str, unit: str) -> str:
         return "&mdash;"
     if field == "final_error":
         return _median_range(hardware["measured_error"], hardware["p10"], hardware["p90"], unit)
-    return _format(hardware.get(field), unit)
+    return _format(hardware.get(f"measured_{field}"), unit)
 
 
 def _cells(entry: dict, field: str, unit: str) -> list[str]:
     realistic = (entry.get("realistic") or {}).get(field)
     measured, observed = "&mdash;", "&mdash;"
     measured_field = "measured_rms_error" if field == "rms_error" else "measured_error"
-    if "realistic_spread" in entry:
+    if field in ("passive_error", "repeatability_std"):  # the point-to-point study
+        measured = _format((entry.get("realistic") or {}).get(f"measured_{field}"), unit)
+        realistic_text = _format(realistic, unit)
+    elif "realistic_spread" in entry:
         realistic_text = _spread(entry, field, unit)
         measured = _spread(entry, measured_field, unit)
         observed = _spread(entry, measured_field, unit, "observer_spread")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
+import math
 import os
 
 import numpy as np
@@ -25,12 +26,26 @@ class Repeatability:
         Standard deviation of the final passive joint angle over the runs [rad], largest over the
         passive joints (the seed's repetitive precision).
     runs : int
+    measured_errors : (N, n - r) ndarray or None
+        The same errors from the encoders' last readings [rad] (what the hardware reports), when
+        the runs give them.
     """
 
     errors: np.ndarray
     passive_error: float
     repeatability_std: float
     runs: int
+    measured_errors: np.ndarray | None = None
+
+    @property
+    def measured_passive_error(self) -> float:
+        """Largest |encoder-measured error| over all runs and passive joints [rad] (NaN without readings)."""
+        return math.nan if self.measured_errors is None else float(np.max(np.abs(self.measured_errors)))
+
+    @property
+    def measured_repeatability_std(self) -> float:
+        """Standard deviation of the encoder-read passive angle over the runs [rad] (NaN without readings)."""
+        return math.nan if self.measured_errors is None else float(np.max(np.std(self.measured_errors, axis=0)))
 
     def as_dict(self) -> dict:
         """The study as a plain dict (for JSON).
@@ -39,7 +54,11 @@ class Repeatability:
         -------
         dict
         """
-        return {"passive_error": self.passive_error, "repeatability_std": self.repeatability_std, "runs": self.runs}
+        out = {"passive_error": self.passive_error, "repeatability_std": self.repeatability_std, "runs": self.runs}
+        if self.measured_errors is not None:
+            out.update(measured_passive_error=self.measured_passive_error,
+                       measured_repeatability_std=self.measured_repeatability_std)
+        return out
 
 
 def _one_run(job):
@@ -70,7 +89,8 @@ def repeatability(run_function, runs: int, *, workers: int | None = None, first_
     Parameters
     ----------
     run_function : callable
-        ``run_function(seed) -> (k,) array`` of passive joint errors [rad].
+        ``run_function(seed) -> (k,) array`` of passive joint errors [rad], or a pair of such
+        arrays: the true errors and the encoder-measured ones.
     runs : int
         Number of runs (seeds ``first_seed`` ... ``first_seed + runs - 1``).
     workers : int, optional
@@ -108,7 +128,11 @@ def repeatability(run_function, runs: int, *, workers: int | None = None, first_
             errors.append(run_function(s))
             if progress is not None:
                 progress(len(errors), runs)
+    measured = None
+    if errors and isinstance(errors[0], tuple):  # (true errors, encoder-measured errors) per run
+        measured = np.array([m for _, m in errors], dtype=float).reshape(runs, -1)
+        errors = [e for e, _ in errors]
     errors = np.atleast_2d(np.array(errors, dtype=float))
     if errors.shape[0] != runs:
         errors = errors.T
-    return Repeatability(errors, float(np.max(np.abs(errors))), float(np.max(np.std(errors, axis=0))), runs)
+    return Repeatability(errors, float(np.max(np.abs(errors))), float(np.max(np.std(errors, axis=0))), runs, measured)

@@ -162,9 +162,11 @@ def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, e
                   errors["measured_passive_error"])
 
 
-def _passive_errors(plan: PTPPlan, variant: Variant, supervised: bool, seed: int) -> np.ndarray:
+def _passive_errors(plan: PTPPlan, variant: Variant, supervised: bool, seed: int) -> tuple:
+    """The final passive errors of one run: true, and from the encoders' last reading [rad]."""
     run = run_plan(plan, variant=variant, seed=seed, supervision=DEFAULT_SUPERVISION if supervised else None)
-    return np.array([math.remainder(run.result.q[-1, j] - plan.goal[j], 2 * math.pi) for j in plan.arm.passive])
+    final = run.result.q[-1], run.result.q_measured[-1]
+    return tuple(np.array([math.remainder(q[j] - plan.goal[j], 2 * math.pi) for j in plan.arm.passive]) for q in final)
 
 
 def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REALISTIC, workers: int | None = None,
