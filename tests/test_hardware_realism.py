@@ -120,20 +120,25 @@ def test_stick_slip_refuses_bad_levels_and_slipping_brakes(arm):
 
 
 def test_mujoco_takes_the_kinetic_level_and_ends_where_the_native_engine_does(arm):
-    """MuJoCo's dry friction has one level: the kinetic one becomes frictionloss. Over the y step
-    the two engines differ by millimetres in psi on the way (where sticking starts and ends), and
-    the tip ends within a micrometre of each other's error (README: the difference stated)."""
+    """MuJoCo's dry friction has one level: the kinetic one becomes frictionloss, with the friction
+    constraint as stiff as the brakes (solref twice the step). Over the y step the two engines
+    differ by half a milliradian in psi on the way (where sticking starts and ends; 7 mrad with
+    MuJoCo's default solref), and the tip ends within 0.1 micrometre of each other's error
+    (README: the difference stated)."""
     friction = StickSlip(0.25, 0.2)
     plant = make_plant(arm, engine="mujoco", stick_slip={"psi": friction})
-    assert plant.model.dof_frictionloss[plant.model.joint("psi").dofadr[0]] == friction.kinetic
-    errors = {}
+    dof = plant.model.joint("psi").dofadr[0]
+    assert plant.model.dof_frictionloss[dof] == friction.kinetic
+    assert plant.model.dof_solref[dof][0] == pytest.approx(2 * plant.model.opt.timestep)
+    runs = {}
     for engine in ("native", "mujoco"):
         controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=1e-3)
-        run = simulate(make_plant(arm, engine=engine, stick_slip={"psi": friction}), [Phase(1.5, controller, (False,))],
-                       seed_start(pa.TwoLinkArm()), supervision=None)
-        errors[engine] = abs(run.coordinates["y"][-1] - 0.05)
+        runs[engine] = simulate(make_plant(arm, engine=engine, stick_slip={"psi": friction}),
+                                [Phase(1.5, controller, (False,))], seed_start(pa.TwoLinkArm()), supervision=None)
+    errors = {engine: abs(run.coordinates["y"][-1] - 0.05) for engine, run in runs.items()}
     assert errors["native"] > 1e-6 and errors["mujoco"] > 1e-6  # friction leaves a visible error on both
-    assert abs(errors["native"] - errors["mujoco"]) < 1e-6
+    assert abs(errors["native"] - errors["mujoco"]) < 1e-7
+    assert np.max(np.abs(runs["native"].q[:, 1] - runs["mujoco"].q[:, 1])) < 1e-3  # rad
 
 
 def test_a_coulomb_level_adds_to_both_levels_of_a_joints_stick_slip(arm):

@@ -72,8 +72,28 @@ def _add_brakes(spec: mujoco.MjSpec, arm: Arm, timestep: float) -> None:
         brake.name = f"brake_{arm.joints[index]}"
         brake.name1 = arm.joints[index]
         brake.active = False
-        brake.solref = [2.0 * timestep, 1.0]  # as stiff as MuJoCo advises for this step
-        brake.solimp = [0.999, 0.9999, 0.001, 0.5, 2.0]  # impedance near 1: little static give
+        brake.solref = list(stiff_solref(timestep))
+        brake.solimp = list(STIFF_SOLIMP)
+
+
+#: Impedance near 1: little give for a constraint that should hold (brakes, dry friction).
+STIFF_SOLIMP = (0.999, 0.9999, 0.001, 0.5, 2.0)
+
+
+def stiff_solref(timestep: float) -> tuple:
+    """The stiffest reference MuJoCo advises for this step: time constant twice the step, critical damping.
+
+    Parameters
+    ----------
+    timestep : float
+        MuJoCo's integration step [s].
+
+    Returns
+    -------
+    tuple of float
+        ``(time constant [s], damping ratio)``.
+    """
+    return (2.0 * timestep, 1.0)
 
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}

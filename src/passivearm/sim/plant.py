@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import ConfigurationError
 from ..models.base import Arm
-from ..models.mujoco_model import mujoco_model
+from ..models.mujoco_model import STIFF_SOLIMP, mujoco_model, stiff_solref
 from .drives import advance_drives, drives_of
 from .friction import StickSlip, advance_stick_slip, stick_slip_of
 from .integrate import rk4_step
@@ -398,6 +398,15 @@ class MujocoPlant(Plant):
             # Stribeck curve), and it is a soft constraint: a joint held below that level creeps.
             # A Coulomb level already there adds to it, as on the native engine.
             self.model.dof_frictionloss[self._dof[j]] += friction.kinetic
+        # Dry friction as stiff as the brakes: MuJoCo's default friction constraint (solref 0.02 s)
+        # lets a joint creep below its level; at twice the step it sticks almost as the native
+        # engine's exact model does (on the seed's y step with 0.2 N m on psi: 0.49 mrad apart in
+        # psi instead of 7.1, tests/test_hardware_realism.py). Passive joints too: a slipping brake
+        # is dry friction at its holding torque.
+        dofs = set(np.flatnonzero(self.model.dof_frictionloss > 0).tolist()) | {self._dof[j] for j in self._passive}
+        for dof in sorted(dofs):
+            self.model.dof_solref[dof] = stiff_solref(self.model.opt.timestep)
+            self.model.dof_solimp[dof] = STIFF_SOLIMP
         self._friction = [float(self.model.dof_frictionloss[self._dof[j]]) for j in self._passive]
         self.holding = [math.inf] * len(self._passive)
 
