@@ -1,7 +1,8 @@
-"""URDF arms, in one process: the coupling law against the Pinocchio passes it needs, and the
+"""URDF arms, in one process: the coupling law against the Pinocchio passes it needs, the
 native plant's step with every brake holding (its streamlined RK4) against its general loop (the
 one that tracks slipping brakes) -- both integrate the same arithmetic, so the trajectories agree
-bit for bit. The arm is the 6-joint example with two passive joints (`spatial6.urdf`).
+bit for bit -- and the closed loop per sample against the Pinocchio calls it makes. The arm is
+the 6-joint example with two passive joints (`spatial6.urdf`).
 
 Run: ``.venv/bin/python benchmarks/bench_urdf.py``
 """
@@ -57,6 +58,50 @@ def main() -> None:
     print(f"native plant, one 2 ms sample ({calls} aba calls of {aba * 1e6:.2f} us): {t_fast * 1e6:.1f} us streamlined, "
           f"{t_general * 1e6:.1f} us general ({t_general / t_fast:.2f}x); {t_fast / (calls * aba):.1f}x its Pinocchio calls")
     assert math.isfinite(t_fast)
+
+    # The closed loop (issue 12's target: within 3x of the Pinocchio calls it makes), on the stock
+    # UR5 (example-robot-data, fetched and cached by examples/example_robots.py), wrist 3 passive:
+    # a 1 s move of the tip 0.1 m in y, wrists 1 and 2 held as joint coordinates, unsupervised,
+    # per sample; against one sample's Pinocchio calls: the law's passes, the controller's readout
+    # (placements and frame, the frame Jacobian) and the plant's 8 aba.
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "examples"))
+    import example_robots
+
+    from passivearm.control import OperationalController, triple_pole_gains
+    from passivearm.coordinates import coordinates
+    from passivearm.plan import Quintic
+    from passivearm.sim import Phase, simulate
+
+    ur5 = pa.load_urdf(example_robots.urdf("ur5"), passive=["wrist_3_joint"], tip="tool0")
+    start = np.array([0.0, -1.2, 1.2, -np.pi / 2, -np.pi / 2, 0.0])
+    task = ("x", "y", "z", "q:wrist_1_joint", "q:wrist_2_joint")
+    values = coordinates(ur5, task).value(ur5, start)
+    controller = OperationalController(ur5, task, Quintic(values.tolist(), (values + [0, 0.1, 0, 0, 0]).tolist(), 1.0),
+                                       triple_pole_gains(8.0), tol=1e-3)
+    phases = [Phase(1.0, controller, (False,))]
+    run = simulate(make_plant(ur5), phases, start, supervision=None)
+    assert run.stopped is None, run.stopped
+    loop = best(lambda: simulate(make_plant(ur5), phases, start, supervision=None), 5) / len(run.t)
+    model, data = ur5.pinocchio_model, ur5.pinocchio_model.createData()
+    frame, q, qd = model.getFrameId("tool0"), run.q[200], run.qd[200]
+
+    def calls():
+        pin.crba(model, data, q)
+        pin.nle(model, data, q, qd)
+        pin.forwardKinematics(model, data, q, qd, zero)
+        pin.getFrameClassicalAcceleration(model, data, frame, world)
+        pin.computeJointJacobians(model, data)
+        pin.getFrameJacobian(model, data, frame, world)
+        pin.framesForwardKinematics(model, data, q)
+        pin.computeFrameJacobian(model, data, q, frame, world)
+        for _ in range(8):
+            pin.aba(model, data, q, qd, zero)
+
+    floor = best(calls, 2000)
+    print(f"stock UR5 closed loop, one sample ({len(run.t)} samples, unsupervised): {loop * 1e6:.1f} us, the "
+          f"Pinocchio calls it makes {floor * 1e6:.1f} us -> {loop / floor:.1f}x (issue 12's target: <= 3x)")
 
 
 if __name__ == "__main__":

@@ -341,3 +341,32 @@ def test_a_run_reads_back_from_its_csv(tmp_path):
         np.testing.assert_array_equal(getattr(back, name), getattr(run.result, name))
     np.testing.assert_array_equal(back.reference["y"], run.result.reference["y"])
     assert back.dt == pytest.approx(DT)
+
+
+def test_the_loops_float_limit_check_agrees_with_the_array_one(rng, seed_urdf):
+    """The loop tests the limits on floats each sample and builds the message from the array
+    check only on a violation: the two must agree, at the slack's edge too."""
+    from passivearm.sim.loop import LIMIT_SLACK, _limit_violation, _within_limits
+    from passivearm.sim.plant import PlantState
+
+    arm = seed_urdf.with_limits({"phi": {"lower": -1.0, "upper": 2.0, "velocity": 3.0}})
+    limits = arm.limits
+    bounds = (limits.lower.tolist(), limits.upper.tolist(), limits.velocity.tolist())
+    checked = 0
+    edges = [-1.0, 2.0, -1.0 - 2.1 * LIMIT_SLACK, 2.0 + 2.1 * LIMIT_SLACK, -1.0 - 0.5 * LIMIT_SLACK, 2.0 * (1 + 0.5 * LIMIT_SLACK)]
+    for k in range(400):
+        q = rng.uniform(-1.5, 2.5, 2) if k >= len(edges) else np.array([edges[k], 0.0])
+        qd = rng.uniform(-4.0, 4.0, 2) if k % 3 else np.array([3.0 * (1 + 0.5 * LIMIT_SLACK), 0.0])
+        state = PlantState(q, qd, (False,))
+        assert _within_limits(q.tolist(), qd.tolist(), *bounds) == (_limit_violation(arm, state, 0.0, True, True) is None)
+        checked += 1
+    assert checked == 400
+
+
+def test_a_quintic_answers_each_instant_afresh():
+    """Quintic.at keeps the last instant (a loop asks twice a sample): asking other instants in
+    between gives each its own values."""
+    fresh = Quintic([0.0, 1.0], [2.0, -1.0], 1.5)
+    for t in (0.3, 0.7, 0.3, 0.3, 1.2, 0.7, 2.0, -1.0, 0.3):
+        expected = Quintic([0.0, 1.0], [2.0, -1.0], 1.5).at(t)
+        assert fresh.at(t) == expected

@@ -318,6 +318,7 @@ class Quintic:
         # p(1) = goal, p'(1) = p''(1) = 0.
         object.__setattr__(self, "_coefficients",
                            tuple(quintic_coefficients(a0, g, v, T) for a0, g, v in zip(self.start, self.goal, v0)))
+        object.__setattr__(self, "_last", None)  # (t, reference at t): a loop asks twice a sample
 
     def compiled_form(self):
         """``(2, (a0, a1, a3, a4, a5, T, t0, goal, start, v0))`` for the compiled engine (one
@@ -346,8 +347,13 @@ class Quintic:
             Desired coordinates [m or rad] and their first and second derivatives, one entry per
             coordinate.
         """
-        return _columns(quintic_of(*c, self.duration, self.t0, g, a, v, t)
-                        for c, g, a, v in zip(self._coefficients, self.goal, self.start, self.start_velocity))
+        last = self._last
+        if last is not None and last[0] == t:
+            return last[1]
+        columns = _columns(quintic_of(*c, self.duration, self.t0, g, a, v, t)
+                           for c, g, a, v in zip(self._coefficients, self.goal, self.start, self.start_velocity))
+        object.__setattr__(self, "_last", (t, columns))  # one tuple: a reader on another thread sees all or none
+        return columns
 
 
 @dataclasses.dataclass(frozen=True)

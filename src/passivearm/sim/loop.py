@@ -103,6 +103,19 @@ def _limit_violation(arm: Arm, state, t: float, position: bool, velocity: bool):
     return None
 
 
+def _within_limits(q: list, qd: list, lower: list, upper: list, velocity: list) -> bool:
+    """Whether positions and velocities are inside the limits with :data:`LIMIT_SLACK` (what
+    :func:`_limit_violation` checks, on floats: at n ~ 6 each NumPy call costs more than the test)."""
+    for x, lo, hi in zip(q, lower, upper):
+        slack = LIMIT_SLACK * (x if x > 1.0 else -x if x < -1.0 else 1.0)
+        if x < lo - slack or x > hi + slack:
+            return False
+    for v, top in zip(qd, velocity):
+        if v > top * (1.0 + LIMIT_SLACK) or -v > top * (1.0 + LIMIT_SLACK):
+            return False
+    return True
+
+
 def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: SensorModel = IDEAL_SENSORS,
              actuator: ActuatorModel = IDEAL_ACTUATOR, seed=None, faults=(),
              supervision: Supervision | None = DEFAULT_SUPERVISION, progress=None,
@@ -179,6 +192,9 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     clamp = bool(np.isfinite(effort).any())
     watch_position = bool(np.isfinite(limits.lower).any() or np.isfinite(limits.upper).any())
     watch_velocity = bool(np.isfinite(limits.velocity).any())
+    bounds = (limits.lower.tolist() if watch_position else [-math.inf] * arm.n,
+              limits.upper.tolist() if watch_position else [math.inf] * arm.n,
+              limits.velocity.tolist() if watch_velocity else [math.inf] * arm.n)
     plan = []
     for phase in phases:
         if len(phase.brakes) != len(arm.passive):
@@ -337,7 +353,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                 else:
                     after = plant.advance(state, applied, dt, actual)
                 previous = applied
-                finite = _isfinite(sum(after.q.tolist()) + sum(after.qd.tolist()))
+                q_list, qd_list = after.q.tolist(), after.qd.tolist()
+                finite = _isfinite(sum(q_list) + sum(qd_list))
             except (ValueError, OverflowError, ArithmeticError):  # math.cos(inf) and kin: the state blew up
                 finite = False
             if not finite:
@@ -352,7 +369,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
             t = k * dt
             if progress is not None and k % PROGRESS_EVERY == 0:
                 progress(k, total)
-            if watch_position or watch_velocity:
+            if (watch_position or watch_velocity) and not _within_limits(q_list, qd_list, *bounds):
                 stopped = _limit_violation(arm, state, t, watch_position, watch_velocity)
                 if stopped:
                     stop_kind = "limit"
