@@ -222,3 +222,19 @@ def test_threads_give_a_urdf_arms_serial_rows(robots):
                 "start": [0, -1.2, 1.2, -1.5707963, -1.5707963, 0], "duration": 0.6, "hold": 0.2}
     spec = SweepSpec("move", {"payload": (0.0, 0.3)}, runs=4, seed=1, settings=settings)
     pd.testing.assert_frame_equal(sweep(spec, engine="threads", workers=2, chunk_size=1), sweep(spec, engine="serial"), check_exact=True)
+
+
+def test_auto_picks_threads_for_compiled_runs_and_processes_for_the_python_loop():
+    """Threads only pay over the compiled kernel (it releases the GIL); the Python loop (the
+    hardware scenario's stick-slip, the supervisor, URDF moves) goes to processes or serially."""
+    from passivearm.experiments.sweep import auto_engine, compiled_runs
+
+    realistic = SweepSpec("step", {"payload": (0.0, 0.5)}, runs=100, settings={"realistic": True})
+    hardware = SweepSpec("step", {"payload": (0.0, 0.5)}, runs=100, settings={"variant": "hardware"})
+    supervised = SweepSpec("ptp", {}, runs=4, settings={"supervised": True})
+    assert compiled_runs(realistic) and not compiled_runs(hardware) and not compiled_runs(supervised)
+    assert auto_engine(realistic) == "threads"
+    assert auto_engine(hardware) == ("processes" if (os.cpu_count() or 1) > 1 else "serial")
+    assert auto_engine(supervised) == "serial"  # four runs: a pool's start-up would cost more
+    with pytest.raises(ConfigurationError, match="unknown variant"):
+        SweepSpec("step", {}, runs=2, settings={"variant": "hardwear"})

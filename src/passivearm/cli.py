@@ -563,7 +563,7 @@ def _vary(text: str):
 
 
 def _sweep(args) -> int:
-    from .experiments.sweep import PRIMARY, SweepSpec, SweepStopped, sweep, write_figure
+    from .experiments.sweep import PRIMARY, SweepSpec, SweepStopped, auto_engine, sweep, write_figure
 
     vary = dict(args.vary)
     if len(vary) != len(args.vary):
@@ -603,7 +603,7 @@ def _sweep(args) -> int:
     spec = SweepSpec(args.scenario, vary, runs=args.runs, seed=args.seed, grid=args.grid, settings=settings)
     out = _out_dir(args.out)
     executor = ("serial" if args.serial else "processes" if args.processes
-                else "dask" if args.workers or args.scheduler else "threads")
+                else "dask" if args.workers or args.scheduler else auto_engine(spec))
     print(f"{args.scenario} sweep: {spec.total} runs over {', '.join(spec.vary) or 'noise seeds only'} "
           f"({'grid' if spec.grid else 'random'}, seed {spec.seed}); "
           f"{'Dask at ' + args.scheduler if args.scheduler else executor}")
@@ -801,11 +801,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="step/track/ptp: run the fault supervisor too (the Python loop; default unsupervised, compiled)")
     runner = p.add_mutually_exclusive_group()
     runner.add_argument("--workers", type=_whole(1, 4096), default=None,
-                        help="start a Dask LocalCluster of N worker processes (default: threads over the CPUs)")
+                        help="start a Dask LocalCluster of N worker processes (default: threads over the compiled engine, "
+                             "else a process pool for 16 runs or more, else this process)")
     runner.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster: its scheduler's address")
     runner.add_argument("--serial", action="store_true", help="run in this process, one run after another")
     runner.add_argument("--processes", action="store_true",
-                        help="a local process pool (for runs the compiled engine does not take: ptp, --supervised)")
+                        help="a local process pool (for runs the compiled engine does not take: move, --supervised, --hardware)")
     p.add_argument("--chunk-size", type=_whole(1, 10**6), default=None, help="runs per task and per chunk file")
     p.add_argument("--resume", action="store_true", help="continue the interrupted sweep in --out")
     p.add_argument("--format", choices=("parquet", "csv"), default="parquet", help="table format (default parquet)")

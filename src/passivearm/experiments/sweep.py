@@ -12,9 +12,11 @@ Rows are computed in chunks; each finished chunk is written at once (atomically,
 without redoing a finished chunk. The table ``DIR/sweep.parquet`` (or ``.csv``) is written when
 every chunk is in.
 
-Engines: ``"threads"`` (threads of this process over the compiled kernel, which releases the GIL:
-the default), ``"serial"`` (this process), ``"processes"`` (a local process pool, for runs the
-compiled engine does not take) and ``"dask"`` (``dask.distributed``: ``scheduler=ADDRESS`` connects
+Engines: ``"threads"`` (threads of this process over the compiled kernel, which releases the GIL),
+``"serial"`` (this process), ``"processes"`` (a local process pool, for runs the compiled engine
+does not take), ``"auto"`` (the default: threads where the runs are compiled, a process pool for
+sixteen or more runs of the Python loop, else serial: threads over the Python loop only contend
+for the GIL) and ``"dask"`` (``dask.distributed``: ``scheduler=ADDRESS`` connects
 to a running cluster, otherwise a ``LocalCluster`` of ``workers`` processes on the loopback address
 is started for the sweep).
 """
@@ -52,7 +54,7 @@ PARAMETERS = {
 }
 SCENARIOS = ("step", "track", "ptp", "move")
 #: Where the runs of a sweep go (the rows are the same on each).
-ENGINES = ("serial", "threads", "processes", "dask")
+ENGINES = ("auto", "serial", "threads", "processes", "dask")
 _VALID = {"step": {"payload", "mass-scale", "passive-friction", "lam", "target"},
           "track": {"payload", "passive-friction", "lam", "amplitude"},
           "ptp": {"payload", "passive-friction", "lam"},
@@ -364,7 +366,40 @@ def _write_chunk(out: pathlib.Path, number: int, rows: list[dict], columns) -> N
         pd.DataFrame(rows, columns=list(columns)).to_parquet(tmp, index=False)
 
 
-def sweep(spec: SweepSpec, out=None, *, engine: str = "threads", workers: int | None = None,
+def compiled_runs(spec: SweepSpec) -> bool:
+    """Whether a sweep's runs go to the compiled engine (:mod:`passivearm.sim.compiled`): the seed
+    arm's step, track or point-to-point, ideal or realistic sensing, native engine, unsupervised.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+
+    Returns
+    -------
+    bool
+    """
+    settings = spec.settings
+    return (spec.scenario in ("step", "track", "ptp") and variant_name(settings) in ("ideal", "realistic")
+            and settings.get("engine", "native") == "native" and not settings.get("supervised"))
+
+
+def auto_engine(spec: SweepSpec) -> str:
+    """The engine ``"auto"`` stands for (module docstring).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+
+    Returns
+    -------
+    str
+    """
+    if compiled_runs(spec):
+        return "threads"
+    return "processes" if spec.total >= 16 and (os.cpu_count() or 1) > 1 else "serial"
+
+
+def sweep(spec: SweepSpec, out=None, *, engine: str = "auto", workers: int | None = None,
           scheduler: str | None = None, chunk_size: int | None = None, resume: bool = False, progress=None,
           table_format: str = "parquet"):
     """Run a sweep and collect its table.
@@ -376,10 +411,10 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "threads", workers: int | 
     out : str or pathlib.Path, optional
         Folder for the chunks, ``sweep.json`` and the table; without it nothing is written (and
         nothing can be resumed).
-    engine : {"serial", "threads", "processes", "dask"}
-        Where the runs go (results are identical on every engine): this process, threads of this
-        process (the compiled kernel releases the GIL; the Python around it does not), a local
-        process pool, or Dask.
+    engine : {"auto", "serial", "threads", "processes", "dask"}
+        Where the runs go (results are identical on every engine): chosen by :func:`auto_engine`,
+        this process, threads of this process (the compiled kernel releases the GIL; the Python
+        around it does not), a local process pool, or Dask.
     workers : int, optional
         Processes of the pool or of the ``LocalCluster`` (default: the CPUs).
     scheduler : str, optional
@@ -409,6 +444,8 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "threads", workers: int | 
 
     if engine not in ENGINES:
         raise ConfigurationError(f"unknown engine {engine!r}; valid ones are {list(ENGINES)}")
+    if engine == "auto":
+        engine = auto_engine(spec)
     if table_format not in ("parquet", "csv"):
         raise ConfigurationError(f"table_format must be 'parquet' or 'csv', got {table_format!r}")
     if workers is not None and (isinstance(workers, bool) or int(workers) != workers or workers < 1):
