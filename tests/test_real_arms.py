@@ -265,3 +265,22 @@ def test_cli_move_and_map_on_stock_arms_keep_to_their_limits(robots, tmp_path, c
         assert "resolution must be a whole number from 3 to 401" in capsys.readouterr().err
     assert main(["singularity-map", "--resolution", "5000", "--out", str(tmp_path)]) == 2
     assert "from 3 to 2001" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_realistic_ptp_on_a_stock_arm_uses_its_own_motors(robots, name):
+    """The realistic sensing on a URDF arm: its encoders, but its own motors. The seed's 20 N m
+    limit clipped a UR5 shoulder that needs far more against gravity, so the arm fell and left
+    its velocity limits; with the arm's efforts it reaches the goal, brakes on."""
+    from passivearm.experiments import REALISTIC, make_arm_ptp_plan
+
+    arm = load(robots, name)
+    case = CASES[name]
+    plan = make_arm_ptp_plan(arm, np.array(case["start"]), case["goal"], variant=REALISTIC)
+    run = run_plan(plan, variant=REALISTIC)
+    assert run.result.stopped is None and run.brakes_on
+    applied = np.abs(run.result.tau_applied)
+    effort = arm.limits.effort[list(arm.active)]
+    assert applied.max() > 20.0  # N m: more than the seed's motor gives
+    assert np.all(applied <= effort * (1 + 1e-9))
+    assert run.passive_error < 5e-3  # rad: a few counts of the 8192-count encoder

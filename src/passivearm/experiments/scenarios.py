@@ -130,7 +130,8 @@ VARIANTS = {"ideal": IDEAL, "realistic": REALISTIC, "observer": OBSERVER, "hardw
 
 def variant_for(arm, variant: Variant) -> Variant:
     """``variant`` sized for ``arm``: the realistic encoders per joint (active joints as the seed's
-    phi, passive joints as its psi); ideal stays ideal.
+    phi, passive joints as its psi), the motors limited by the arm's own efforts (not the seed's
+    20 N m), a DAC over the largest of them; ideal stays ideal.
 
     Parameters
     ----------
@@ -146,7 +147,16 @@ def variant_for(arm, variant: Variant) -> Variant:
         return variant
     active, passive = counts
     per_joint = tuple(passive if i in arm.passive else active for i in range(arm.n))
-    return dataclasses.replace(variant, sensors=dataclasses.replace(variant.sensors, counts_per_rev=per_joint))
+    # The variant's torque limit (and DAC scale) is the seed's 20 N m motor: another arm's motors
+    # are limited by its own efforts (the loop and the plant clamp there); a DAC spans the largest.
+    actuator = variant.actuator
+    efforts = [e for e in arm.limits.effort[list(arm.active)].tolist() if math.isfinite(e)]
+    dac = {"dac_bits": None, "dac_range": None}
+    if actuator.dac_bits is not None and efforts:
+        dac = {"dac_bits": actuator.dac_bits, "dac_range": max(efforts)}
+    actuator = dataclasses.replace(actuator, torque_limit=None, **dac)
+    return dataclasses.replace(variant, sensors=dataclasses.replace(variant.sensors, counts_per_rev=per_joint),
+                               actuator=actuator, effort=math.inf)
 
 
 @dataclasses.dataclass(frozen=True)
