@@ -64,7 +64,7 @@ def test_metrics_json_has_the_contracted_keys(quick_run):
 def test_every_figure_is_written(quick_run):
     names = ["step_y", "step_x", "step_y_payload", "step_x_payload", "tracking_y", "tracking_x", "fig7_ramp",
              "fig2_ptp_stick", "ptp_joints", "ptp_repeatability", "fig8_singularity", "operation_count",
-             "switching", "adaptive_y", "adaptive_x", "robustness"]
+             "switching", "adaptive_y", "adaptive_x", "robustness", "hardware"]
     for name in names:
         assert (quick_run / f"{name}.png").stat().st_size > 10_000, name
     assert not [p for p in quick_run.iterdir() if p.name.startswith(".") and p.name != ".passivearm-files"]  # no half-written files
@@ -145,8 +145,8 @@ def test_report_renders_in_headless_chromium(quick_run, tmp_path):
     # The report's own script counts the images that loaded (complete, naturalWidth > 0).
     marker = dom.split('data-images="')[1].split('"')[0]
     loaded, total = (int(v) for v in marker.split("/"))
-    assert total == len(list(quick_run.glob("*.png"))) == 16 and loaded == total
-    assert "0.14 mm" in dom and "1.3 mrad" in dom
+    assert total == len(list(quick_run.glob("*.png"))) == 17 and loaded == total
+    assert "0.14 mm" in dom and "1.3 mrad" in dom and "calibrated hardware scenario" in dom
 
 
 def test_joint_singularity_map_of_a_urdf_arm(planar3, tmp_path, capsys):

@@ -19,6 +19,7 @@ from .._atomic import atomic_path
 from ..analysis import direct_form_multiplications, eq14_multiplications, literal_eq14_multiplications, singularity_map
 from ..models.two_link import TwoLinkArm
 from ..viz import (
+    hardware_figure,
     operation_count_figure,
     plot_response,
     ptp_figure,
@@ -95,7 +96,8 @@ def _hardware_entry(spread: dict) -> dict:
     """metrics.json's ``"hardware"`` entry of a step from its distribution (issue 14's keys)."""
     true, seen = spread["final_error"] or {}, spread["measured_error"] or {}
     return {"final_error": true.get("median"), "measured_error": seen.get("median"), "p10": seen.get("p10"),
-            "p90": seen.get("p90"), "runs": spread["finished"], "stopped_runs": spread["runs"] - spread["finished"]}
+            "p90": seen.get("p90"), "runs": spread["finished"], "stopped_runs": spread["runs"] - spread["finished"],
+            "measured_errors": seen.get("values", [])}
 
 
 def _track_spread(controlled: str, config: Config) -> dict:
@@ -121,7 +123,8 @@ def _spread_of(scenario: str, vary: dict, settings: dict, columns, config: Confi
     for column in columns:
         values = done[column].to_numpy()
         spread[column] = ({"median": float(np.median(values)), "p10": float(np.percentile(values, 10)),
-                           "p90": float(np.percentile(values, 90))} if len(values) else None)
+                           "p90": float(np.percentile(values, 90)), "values": values.tolist()}
+                          if len(values) else None)
     return spread
 
 
@@ -306,6 +309,10 @@ def reproduce(out, *, config: Config = FULL, progress=None, extra=()) -> dict:
         metrics[name]["observer_spread"] = beside[(name, "observer")].result()
         metrics[name]["hardware"] = _hardware_entry(beside[(name, "hardware")].result())
     metrics["ptp"]["hardware"] = beside["ptp"].result()
+    save(hardware_figure({name: metrics[name] for name in STEP_CASES}, PAPER), out / "hardware.png")
+    figures.append(("hardware.png", "The four steps as the encoders see them, run by run: realistic, realistic "
+                                    "with the velocity observer, and the calibrated hardware scenario, against "
+                                    "the seed's hardware figure of each (red)."))
     tick("observer and hardware scenario")
 
     for task in extra:

@@ -412,6 +412,48 @@ def repeatability_figure(errors, *, paper_std: float | None = None, paper_error:
     return fig
 
 
+def hardware_figure(steps: dict, paper: dict, *, title: str = "step errors as the encoders see them"):
+    """Per step, the encoder-measured error of every run of each sensing chain, with the seed's
+    hardware figure: how far each prediction is from the hardware, at a glance.
+
+    Parameters
+    ----------
+    steps : dict
+        ``metrics.json``'s step entries by name (``step_y``, ...): their ``realistic_spread``,
+        ``observer_spread`` and ``hardware`` entries with the per-run values.
+    paper : dict
+        The seed's hardware figure per step name [m].
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    chains = (("realistic", "tab:blue", lambda e: (e.get("realistic_spread") or {}).get("measured_error")),
+              ("realistic + observer", "tab:green", lambda e: (e.get("observer_spread") or {}).get("measured_error")),
+              ("hardware scenario", "tab:purple", lambda e: {"values": (e.get("hardware") or {}).get("measured_errors")}))
+    labels = {"step_y": "y step", "step_x": "x step", "step_y_payload": "y step, 0.5 kg", "step_x_payload": "x step, 0.5 kg"}
+    fig, ax = plt.subplots(figsize=(8.4, 4.8), constrained_layout=True)
+    rng = np.random.default_rng(0)  # horizontal jitter only, so that equal values stay visible
+    for i, (name, entry) in enumerate(steps.items()):
+        for j, (chain, colour, pick) in enumerate(chains):
+            values = np.asarray((pick(entry) or {}).get("values") or [], dtype=float) * 1e3
+            x = i + (j - 1) * 0.22 + rng.uniform(-0.05, 0.05, values.size)
+            ax.scatter(x, np.maximum(values, 1e-5), s=14, color=colour, alpha=0.75, label=chain if i == 0 else None)
+            if values.size:
+                ax.hlines(np.median(values), i + (j - 1) * 0.22 - 0.09, i + (j - 1) * 0.22 + 0.09, color=colour, lw=2)
+        if name in paper:
+            ax.hlines(paper[name] * 1e3, i - 0.4, i + 0.4, color="tab:red", lw=2.2, ls="--",
+                      label="seed (hardware)" if i == 0 else None)
+    ax.set_xticks(range(len(steps)), [labels.get(name, name) for name in steps])
+    ax.set_yscale("log")
+    ax.set_ylabel("error after convergence, encoder-measured [mm]")
+    ax.set_title(title + " (dots: runs; bars: medians)")
+    ax.grid(True, axis="y", alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=4, frameon=False)
+    return fig
+
+
 def singularity_figure(smap, *, start=None, title: str = "dynamic singular points (seed Fig. 8)"):
     """|singularity measure| of y and x control over the workspace, singular curves in black;
     the other coordinate's singular curves dashed, to show that they alternate.
