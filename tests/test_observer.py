@@ -187,3 +187,26 @@ def test_the_observer_on_the_stock_ur5(robots):
         errors[velocity] = abs(run.result.coordinates["y"][-1] - goal[1])
     assert errors["observer"] < 1e-5  # m
     assert errors["observer"] < errors["difference"], errors
+
+
+def test_a_prismatic_encoder_counts_per_metre(tmp_path):
+    """SensorModel's counts are per revolution on a revolute joint and per metre on a prismatic
+    one: a 10 000 counts/m slider reads whole tenths of a millimetre, the observer's noise model
+    the same quantum."""
+    import passivearm as pa
+    from passivearm.sim.sensors import IDEAL_ACTUATOR, Sensing
+
+    path = tmp_path / "slider.urdf"
+    path.write_text("""<robot name="s">
+      <link name="base"/><link name="l1"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <link name="l2"><inertial><mass value="0.5"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="turn" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="5"/></joint>
+      <joint name="slide" type="prismatic"><parent link="l1"/><child link="l2"/><axis xyz="1 0 0"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint>
+    </robot>""")
+    arm = pa.load_urdf(path, passive=["slide"], tip="l2", gravity=(0, 0, 0))
+    sensing = Sensing(SensorModel(counts_per_rev=(4096.0, 10_000.0)), IDEAL_ACTUATOR, 2, DT, 0, arm)
+    np.testing.assert_allclose(sensing.quantum, [2 * math.pi / 4096, 1e-4])
+    q, _ = sensing.measure(np.array([0.1, 0.123456]), np.zeros(2))
+    assert q[1] == pytest.approx(0.1235, abs=1e-12)
+    np.testing.assert_allclose(measurement_std((4096.0, 10_000.0), revolute=arm.revolute),
+                               np.array([2 * math.pi / 4096, 1e-4]) / math.sqrt(12))

@@ -14,6 +14,7 @@ from ..models.two_link import TwoLinkArm
 from ..plan import PTPPlan, goal_from_tip, inverse_kinematics, plan_ptp, ptp_errors
 from ..sim import SimulationResult, simulate
 from ..sim.loop import DEFAULT_SUPERVISION
+from ..sim.sensors import encoder_quanta
 from .scenarios import DT, IDEAL, REALISTIC, Variant, seed_start, variant_for
 
 #: The default PTP goal [rad] (phi, psi) from the seed's start posture (the seed gives no numbers).
@@ -46,12 +47,12 @@ class PTPRun:
     measured_passive_error: float = math.nan
 
 
-def _tolerances(variant: Variant):
+def _tolerances(variant: Variant, arm):
     """Settling tests of the plan: tight for exact sensing, one encoder count for real encoders."""
     counts = variant.sensors.counts_per_rev
     if counts is None:
         return 1e-7, 1e-6
-    return tuple(1.01 * 2 * math.pi / c for c in counts), 0.02
+    return tuple(1.01 * q for q in encoder_quanta(counts, arm.revolute).tolist()), 0.02
 
 
 def make_ptp_plan(goal=None, *, goal_xy=None, elbow: str = "down", variant: Variant = IDEAL, lam: float = 12.0) -> PTPPlan:
@@ -79,7 +80,7 @@ def make_ptp_plan(goal=None, *, goal_xy=None, elbow: str = "down", variant: Vari
     if goal_xy is not None:
         goal = goal_from_tip(model, goal_xy, elbow=elbow)
     goal = PTP_GOAL if goal is None else goal
-    position_tol, velocity_tol = _tolerances(variant)
+    position_tol, velocity_tol = _tolerances(variant, model)
     return plan_ptp(model, q0, goal, lam=lam, dt=DT, torque_limit=PTP_TORQUE_LIMIT,
                     position_tol=position_tol, velocity_tol=velocity_tol)
 
@@ -125,7 +126,7 @@ def make_arm_ptp_plan(arm, q0, goal=None, *, goal_xy=None, variant: Variant = ID
     goal = np.asarray(goal, dtype=float)
     if goal.shape != (arm.n,):
         raise ConfigurationError(f"the goal needs {arm.n} joint values for {list(arm.joints)}, got {goal.size}")
-    position_tol, velocity_tol = _tolerances(variant_for(arm, variant))
+    position_tol, velocity_tol = _tolerances(variant_for(arm, variant), arm)
     return plan_ptp(arm, q0, goal, lam=lam, dt=DT, torque_limit=torque_limit, drive=drive,
                     position_tol=position_tol, velocity_tol=velocity_tol)
 

@@ -206,27 +206,30 @@ class VelocityObserver:
         return self.q.copy(), self.qd.copy()
 
 
-def measurement_std(counts_per_rev=None, position_noise=None, n: int | None = None) -> np.ndarray:
-    """Standard deviation of each joint's reading: quantization ``(2 pi / counts) / sqrt(12)`` and noise.
+def measurement_std(counts_per_rev=None, position_noise=None, n: int | None = None, revolute=None) -> np.ndarray:
+    """Standard deviation of each joint's reading: quantization ``quantum / sqrt(12)`` and noise.
 
     Parameters
     ----------
     counts_per_rev : sequence of float, optional
-        Encoder counts per revolution per joint (None: exact).
+        Encoder counts per revolution per joint, per metre on prismatic ones (None: exact).
     position_noise : sequence of float, optional
-        White noise per joint [rad].
+        White noise per joint [rad or m].
     n : int, optional
         Number of joints (when neither is given).
+    revolute : sequence of bool, optional
+        Which joints turn (default all): a count is ``2 pi / counts`` there, ``1 / counts`` elsewhere.
 
     Returns
     -------
     (n,) ndarray
-        [rad].
+        [rad or m].
     """
     size = len(counts_per_rev) if counts_per_rev is not None else len(position_noise) if position_noise is not None else n
     var = np.zeros(size)
     if counts_per_rev is not None:
-        quantum = np.array([2 * math.pi / c if c > 0 else 0.0 for c in counts_per_rev])
+        quantum = np.array([(2 * math.pi if turns else 1.0) / c if c > 0 else 0.0
+                            for c, turns in zip(counts_per_rev, revolute if revolute is not None else (True,) * size)])
         var += quantum ** 2 / 12.0
     if position_noise is not None:
         var += np.asarray(position_noise, dtype=float) ** 2

@@ -131,6 +131,23 @@ class ActuatorModel:
         return self.torque_limit is None and self.torque_noise == 0.0 and self.standard
 
 
+def encoder_quanta(counts, revolute) -> np.ndarray:
+    """One count of each encoder: ``2 pi / counts`` [rad] on a revolute joint, ``1 / counts`` [m]
+    on a prismatic one (counts per metre); 0 (exact) for a count of 0.
+
+    Parameters
+    ----------
+    counts : sequence of float
+        Counts per revolution (revolute) or per metre (prismatic), per joint.
+    revolute : sequence of bool
+
+    Returns
+    -------
+    (n,) ndarray
+    """
+    return np.array([(2 * math.pi if turns else 1.0) / c if c > 0 else 0.0 for c, turns in zip(counts, revolute)])
+
+
 class Sensing:
     """Runs a :class:`SensorModel` and an :class:`ActuatorModel` for one simulation (holds the rng)."""
 
@@ -143,8 +160,9 @@ class Sensing:
         if sensors.position_noise is not None and len(sensors.position_noise) != n:
             raise ConfigurationError(f"position_noise needs {n} entries (one per joint), got {len(sensors.position_noise)}")
         self.quantum = None
+        revolute = model.revolute if model is not None else (True,) * n
         if sensors.counts_per_rev is not None:
-            self.quantum = np.array([2 * math.pi / c if c > 0 else 0.0 for c in sensors.counts_per_rev])
+            self.quantum = encoder_quanta(sensors.counts_per_rev, revolute)
         self.alpha = None
         if sensors.velocity_cutoff_hz is not None:
             tau = 1.0 / (2 * math.pi * sensors.velocity_cutoff_hz)
@@ -155,7 +173,7 @@ class Sensing:
         if sensors.velocity == "observer":
             if model is None or model.n != n:
                 raise ConfigurationError("velocity='observer' needs the controller's model of the arm")
-            std = measurement_std(sensors.counts_per_rev, sensors.position_noise, n)
+            std = measurement_std(sensors.counts_per_rev, sensors.position_noise, n, revolute)
             self.observer = VelocityObserver(model, dt, std, sensors.observer or DEFAULT_OBSERVER)
 
     def hold(self, tau, brakes) -> None:
