@@ -253,3 +253,42 @@ def test_lost_motion_is_a_dead_band_of_the_gear():
         make_plant(pa.TwoLinkArm(), drives={"psi": drive})
     with pytest.raises(pa.ConfigurationError, match="native engine"):
         make_plant(pa.TwoLinkArm(), engine="mujoco", drives={"phi": drive})
+
+
+def test_drives_and_stick_slip_on_one_plant():
+    """Links and motors as one system under stick-slip friction (sim.drives.DrivenArm): without
+    friction it is the drive-only plant; a driven joint's friction acts on its motor, which stays
+    exactly still while the command is below its breakaway level and turns above it; and the
+    result converges with the sub-steps, as the rigid stick-slip does."""
+    from passivearm.sim import ARCMIN, Drive
+    from passivearm.sim.drives import DrivenArm
+
+    links = pa.TwoLinkArm(JM=0.0, D1=0.0)
+    drive = Drive(stiffness=2e4, motor_inertia=0.24, motor_damping=2.2, damping=3.0, lost_motion=2 * ARCMIN)
+    # (Compared without lost motion: entering and leaving the dead band is a kink the two
+    # integrators step across differently. psi starts at rest, so it starts stuck and breaks away
+    # a few nanoseconds in, as the gear's torque builds: the steps split there, hence RK4-sized
+    # differences, 1.4e-7 rad at 4 sub-steps and 8.5e-9 at 16.)
+    tight = Drive(stiffness=2e4, motor_inertia=0.24, motor_damping=2.2, damping=3.0)
+    plain = _step_with(make_plant(links, substeps=4, drives={"phi": tight}))
+    frictionless = _step_with(make_plant(links, substeps=4, drives={"phi": tight}, stick_slip={"psi": StickSlip(0, 0)}))
+    np.testing.assert_allclose(frictionless.q, plain.q, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(frictionless.q_measured, plain.q_measured, rtol=0, atol=1e-6)
+    # The stacked system's dynamics: M_x xdd + b_x = u_x with the held coordinates' reactions.
+    system = DrivenArm(links, {0: drive})
+    x, xd, u = np.array([0.3, 1.2, 0.31]), np.array([0.2, -0.4, 0.5]), np.array([0.0, 0.0, 1.5])
+    xdd = system.forward_dynamics(x, xd, u)
+    np.testing.assert_allclose(system.mass_matrix(x) @ xdd + system.bias(x, xd), u, rtol=0, atol=1e-12)
+    # Motor-side stick-slip: below breakaway the motor (and what its encoder reads) does not move.
+    plant = make_plant(links, drives={"phi": drive}, stick_slip={"phi": StickSlip(1.0, 0.8)})
+    state = plant.reset(np.array([0.3, 1.2]), np.zeros(2), (True,))
+    for _ in range(50):
+        state = plant.advance(state, [0.9], 0.002, (True,))
+    assert state.motor[0][0] == 0.3 and state.motor[1][0] == 0.0 and 2 in state.stuck
+    for _ in range(50):
+        state = plant.advance(state, [1.2], 0.002, (True,))
+    assert state.motor[0][0] > 0.3 and 2 not in state.stuck
+    # Converges with the sub-steps (events located by bisection, not by the step).
+    sticky = {"psi": StickSlip(0.02, 0.015), "phi": StickSlip(1.3, 1.0)}
+    ends = [_step_with(make_plant(links, substeps=s, drives={"phi": drive}, stick_slip=sticky)).q[-1] for s in (2, 4, 8)]
+    assert np.abs(ends[1] - ends[2]).max() < 1e-6

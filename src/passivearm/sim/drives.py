@@ -175,3 +175,101 @@ def advance_drives(arm, q, qd, phi, phid, u, dt: float, substeps: int, held, dri
             qd = qd.copy()
             qd[list(held)] = 0.0
     return q, qd, phi, phid
+
+
+class DrivenArm:
+    """The arm and its drives' motors as one mechanical system, for the stick-slip integrator.
+
+    Coordinates ``x = [q; phi]``: the ``n`` link joints, then one motor angle per drive (joint
+    units). The inertia is block-diagonal, ``diag(M(q), J_r)``; the gears' spring and damper and
+    the motors' viscous friction are state-dependent forces, so they sit in the bias:
+
+        b_x = [b(q, qd) - tau_s at the driven joints;  tau_s + D_m phid],
+
+    and ``M_x xdd + b_x = u_x`` with ``u_x`` the joint torques of joints without a drive and the
+    motor torques. Held coordinates (brakes, stuck friction, a stuck motor) have zero
+    acceleration; the others move by the reduced dynamics, as :meth:`Arm.forward_dynamics`.
+
+    Parameters
+    ----------
+    arm : Arm
+        The link side (without the motors' inertia and friction).
+    drives : dict of int to Drive
+    """
+
+    def __init__(self, arm, drives: dict):
+        self.arm = arm
+        self.joints = list(drives)
+        self.models = [drives[j] for j in self.joints]
+        self.n = arm.n + len(self.joints)
+        self.inertia = np.array([d.motor_inertia for d in self.models])
+
+    def split(self, x):
+        """``(q, phi)`` of a stacked vector."""
+        return x[:self.arm.n], x[self.arm.n:]
+
+    def _springs(self, x, xd) -> np.ndarray:
+        q, phi = self.split(x)
+        qd, phid = self.split(xd)
+        return np.array([d.spring(phi[i] - q[j], phid[i] - qd[j]) for i, (j, d) in enumerate(zip(self.joints, self.models))])
+
+    def mass_matrix(self, x) -> np.ndarray:
+        """``diag(M(q), J_r)``.
+
+        Parameters
+        ----------
+        x : (n + k,) ndarray
+
+        Returns
+        -------
+        (n + k, n + k) ndarray
+        """
+        n = self.arm.n
+        M = np.zeros((self.n, self.n))
+        M[:n, :n] = self.arm.mass_matrix(x[:n])
+        M[n:, n:] = np.diag(self.inertia)
+        return M
+
+    def bias(self, x, xd) -> np.ndarray:
+        """``b_x`` of the class docstring.
+
+        Parameters
+        ----------
+        x, xd : (n + k,) ndarray
+
+        Returns
+        -------
+        (n + k,) ndarray
+        """
+        n = self.arm.n
+        springs = self._springs(x, xd)
+        b = np.empty(self.n)
+        b[:n] = self.arm.bias(x[:n], xd[:n])
+        b[self.joints] -= springs
+        b[n:] = springs + np.array([d.motor_damping for d in self.models]) * xd[n:]
+        return b
+
+    def forward_dynamics(self, x, xd, u, held=()) -> np.ndarray:
+        """Accelerations of every coordinate, ``held`` ones still (see the class docstring).
+
+        Parameters
+        ----------
+        x, xd, u : (n + k,) ndarray
+        held : sequence of int
+
+        Returns
+        -------
+        (n + k,) ndarray
+        """
+        n = self.arm.n
+        springs = self._springs(x, xd)
+        link = np.array(u[:n], dtype=float)
+        link[self.joints] += springs
+        link_held = tuple(j for j in held if j < n)
+        xdd = np.empty(self.n)
+        xdd[:n] = self.arm.forward_dynamics(x[:n], xd[:n], link, link_held)
+        damping = np.array([d.motor_damping for d in self.models])
+        xdd[n:] = (np.asarray(u[n:], dtype=float) - springs - damping * xd[n:]) / self.inertia
+        for j in held:
+            xdd[j] = 0.0
+        return xdd

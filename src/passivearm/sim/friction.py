@@ -9,8 +9,9 @@ velocity reaches zero and the torque to hold it is within ``Fs``, else it slides
 
 The integration is event-driven (:func:`advance_stick_slip`): within a segment the friction's
 direction is fixed, so the right-hand side is smooth and RK4 keeps its order; the instant a sliding
-joint's velocity reaches zero is located by bisection (to 1e-12 of the step), the state is taken
-there and the stick-or-slip decision made anew. The result therefore does not depend on the number
+joint's velocity reaches zero, and the instant a stuck joint's holding torque passes its static
+level, are located by bisection (to 1e-12 of the step), the state is taken there and the
+stick-or-slip decision made anew. The result therefore does not depend on the number
 of sub-steps beyond RK4's own error (``tests/test_hardware_realism.py`` shows the convergence), unlike a
 smoothed Coulomb law ``tanh(v / v0)``, whose stiffness near ``v = 0`` needs the step to be guessed.
 """
@@ -130,6 +131,17 @@ def _rk4(arm, q, qd, u, h, held, friction, sliding, direction):
                     lambda qd_: _friction_torque(friction, sliding, direction, qd_, u))
 
 
+def _event(q, qd, arm, u, friction, held, sliding, direction, watched) -> bool:
+    """Whether a segment's state at its end has an event: a sliding joint reached zero velocity, or
+    a stuck one (``watched``) needs more than its static level to stay still."""
+    if any(qd[j] * direction[j] <= 0.0 for j in sliding):
+        return True
+    if not watched:
+        return False
+    reactions = _reactions(arm, q, qd, _friction_torque(friction, sliding, direction, qd, u), held)
+    return any(abs(reactions[held.index(j)]) > friction[j].static for j in watched)
+
+
 def advance_stick_slip(arm, q, qd, u, dt: float, substeps: int, braked, friction: dict, stuck: frozenset):
     """One sample of the arm under torques ``u`` with stick-slip friction (see the module docstring).
 
@@ -181,21 +193,20 @@ def advance_stick_slip(arm, q, qd, u, dt: float, substeps: int, braked, friction
                 direction[j] = -math.copysign(1.0, reactions[held.index(j)])
             held = braked | stuck
             sliding = [j for j in direction if j not in held]
+            segment = (arm, u, friction, sorted(held), sliding, direction, sorted(stuck))
             q_end, qd_end = _rk4(arm, q, qd, u, left, held, friction, sliding, direction)
-            crossed = [j for j in sliding if qd_end[j] * direction[j] <= 0.0]
-            if not crossed or events >= MAX_EVENTS:
+            if not _event(q_end, qd_end, *segment) or events >= MAX_EVENTS:
                 q, qd = q_end, qd_end
-                if crossed:  # too many decisions in one sub-step: the joints that reached zero stay still
-                    for j in crossed:
+                for j in sliding:  # too many decisions in one sub-step: the joints that reached zero stay still
+                    if qd[j] * direction[j] <= 0.0:
                         qd[j] = 0.0
                 left = 0.0
                 continue
-            # The earliest instant a sliding joint's velocity reaches zero, by bisection.
+            # The earliest event, by bisection: the state is taken there and the decisions made anew.
             lo, hi = 0.0, left
             for _ in range(_BISECTIONS):
                 mid = 0.5 * (lo + hi)
-                qd_mid = _rk4(arm, q, qd, u, mid, held, friction, sliding, direction)[1]
-                if any(qd_mid[j] * direction[j] <= 0.0 for j in sliding):
+                if _event(*_rk4(arm, q, qd, u, mid, held, friction, sliding, direction), *segment):
                     hi = mid
                 else:
                     lo = mid

@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import ConfigurationError
 from ..models.base import Arm
 from ..models.mujoco_model import STIFF_SOLIMP, mujoco_model, stiff_solref
-from .drives import advance_drives, drives_of
+from .drives import DrivenArm, advance_drives, drives_of
 from .friction import StickSlip, advance_stick_slip, stick_slip_of
 from .integrate import rk4_step
 from .protocols import Plant
@@ -113,7 +113,10 @@ class NativePlant(Plant):
         passive joints) adds to both of its levels (a joint not named has it as both).
     drives : dict of str or int to Drive, optional
         Compliant harmonic drives on active joints (:mod:`passivearm.sim.drives`): motor inertia
-        and friction, gear stiffness, damping and lost motion, the encoder on the motor.
+        and friction, gear stiffness, damping and lost motion, the encoder on the motor. With
+        stick-slip friction too, links and motors are integrated as one system
+        (:class:`~passivearm.sim.drives.DrivenArm`) and a driven joint's stick-slip acts on its
+        motor (where a harmonic drive's dry friction is).
     """
 
     engine = "native"
@@ -154,10 +157,15 @@ class NativePlant(Plant):
                 raise ConfigurationError("brakes that slip (a finite holding_torque) are not modelled with stick-slip "
                                          "friction; give one or the other")
         self._drives = drives_of(arm, drives)
+        self._driven = None
         if self._drives:
-            if self._stick or holding_torque != math.inf:
-                raise ConfigurationError("compliant drives are not combined with stick-slip friction or slipping brakes")
+            if holding_torque != math.inf:
+                raise ConfigurationError("compliant drives are not combined with slipping brakes")
             self._kernels = None
+            if self._stick:  # one system of links and motors; a driven joint's dry friction is its motor's
+                self._driven = DrivenArm(arm, self._drives)
+                motors = {j: arm.n + i for i, j in enumerate(self._drives)}
+                self._stick = {motors.get(j, j): friction for j, friction in self._stick.items()}
         self._scalar_arm = self._kernels is not None
         self._fast = self._scalar_arm and self.holding_torque == math.inf
 
@@ -275,6 +283,15 @@ class NativePlant(Plant):
             return self._advance_two_link(state, tau, dt)
         u = np.zeros(self.arm.n)
         u[self._active] = tau
+        if self._driven is not None:  # drives and stick-slip friction: the stacked system, event by event
+            n, joints = self.arm.n, list(self._drives)
+            x, xd = np.concatenate((state.q, state.motor[0])), np.concatenate((state.qd, state.motor[1]))
+            u_x = np.concatenate((u, u[joints]))
+            u_x[joints] = 0.0  # a driven joint's torque is its gear's; the motor gets the command
+            braked = [j for j, lock in zip(self._passive, state.locked) if lock]
+            x, xd, stuck = advance_stick_slip(self._driven, x, xd, u_x, dt, self.substeps, braked, self._stick,
+                                              state.stuck)
+            return PlantState(x[:n], xd[:n], state.locked, stuck, (x[n:], xd[n:]))
         if self._drives:
             held = tuple(j for j, lock in zip(self._passive, state.locked) if lock)
             q, qd, phi, phid = advance_drives(self.arm, state.q, state.qd, state.motor[0], state.motor[1], u, dt,
