@@ -70,7 +70,7 @@ class Config:
     spread_offset: float = 2.5e-4
     #: The calibrated hardware scenario and the velocity observer: runs of each step (same
     #: duration, window and offsets as the realistic spread) and of the point-to-point move.
-    hardware_runs: int = 12
+    hardware_runs: int = 10
     hardware_ptp_runs: int = 20
 
 

@@ -11,6 +11,7 @@ from ..errors import ConfigurationError, UnreachableError
 from ..models.two_link import TwoLinkArm
 from ..plan import Step, Triangle, inverse_kinematics
 from ..sim import (
+    ARCMIN,
     IDEAL_ACTUATOR,
     IDEAL_SENSORS,
     OBSERVER_SENSORS,
@@ -18,6 +19,7 @@ from ..sim import (
     REALISTIC_PASSIVE_COULOMB,
     REALISTIC_SENSORS,
     ActuatorModel,
+    Drive,
     Phase,
     SensorModel,
     SimulationResult,
@@ -52,6 +54,11 @@ class Variant:
         The motor's torque limit in the plant [N m].
     stick_slip : tuple of (str, StickSlip)
         Friction that sticks, per joint name (:mod:`passivearm.sim.friction`); empty: none.
+    drives : tuple of (str, float, float, float)
+        Compliant drives ``(joint, stiffness [N m/rad], damping [N m s/rad], lost motion [rad])``
+        (:mod:`passivearm.sim.drives`); the motor's inertia and friction are the arm's own for that
+        joint (:meth:`Arm.without_motor`), moved behind the gear. Arms that cannot say which part
+        is the motor keep the rigid joint.
     """
 
     name: str
@@ -61,6 +68,7 @@ class Variant:
     #: The seed arm's motor limit [N m] in this variant: unlimited in the ideal one.
     effort: float = math.inf
     stick_slip: tuple = ()
+    drives: tuple = ()
 
     def plant(self, arm, engine: str = "native"):
         """This variant's plant of ``arm``: its unmodelled friction on the chosen engine.
@@ -76,7 +84,15 @@ class Variant:
         Plant
         """
         stick = {name: model for name, model in self.stick_slip if name in arm.joints} or None
-        return make_plant(arm, engine=engine, dt=DT, passive_coulomb=self.passive_coulomb, stick_slip=stick)
+        drives = {}
+        for name, stiffness, damping, lost_motion in self.drives:
+            split = arm.without_motor(name) if name in arm.joints and engine == "native" else None
+            if split is not None:
+                arm, inertia, friction = split
+                drives[name] = Drive(stiffness=stiffness, motor_inertia=inertia, motor_damping=friction,
+                                     damping=damping, lost_motion=lost_motion)
+        return make_plant(arm, engine=engine, dt=DT, passive_coulomb=self.passive_coulomb, stick_slip=stick,
+                          drives=drives or None)
 
     def seed_arm(self, payload: float = 0.0) -> TwoLinkArm:
         """The seed's arm (Table 1) with this variant's motor and a tip payload.
@@ -107,7 +123,9 @@ HARDWARE_SENSORS = SensorModel(counts_per_rev=HARDWARE_COUNTS, velocity="differe
 HARDWARE_ACTUATOR = ActuatorModel(torque_limit=20.0, torque_noise=0.02, dac_bits=12, ripple=0.05, ripple_cycles=400.0,
                                   delay=0.5)
 HARDWARE_STICK_SLIP = (("phi", StickSlip(static=1.3, kinetic=1.0)), ("psi", StickSlip(static=0.015, kinetic=0.01)))
-HARDWARE = Variant("hardware", HARDWARE_SENSORS, HARDWARE_ACTUATOR, 0.0, 20.0, HARDWARE_STICK_SLIP)
+#: phi's harmonic drive: (joint, stiffness [N m/rad], damping [N m s/rad], lost motion [rad]).
+HARDWARE_DRIVES = (("phi", 2.5e4, 5.0, 1.0 * ARCMIN),)
+HARDWARE = Variant("hardware", HARDWARE_SENSORS, HARDWARE_ACTUATOR, 0.0, 20.0, HARDWARE_STICK_SLIP, HARDWARE_DRIVES)
 #: Each hardware value and why (the README and the report print these).
 HARDWARE_ASSUMPTIONS = {
     "active encoder": "500 lines x 4 (quadrature) on the motor behind the 1:100 harmonic drive: 200 000 counts/rev at "
@@ -115,9 +133,12 @@ HARDWARE_ASSUMPTIONS = {
     "passive encoder": "1000 lines x 4 = 4000 counts/rev on psi (assumption: the seed gives no resolution; one count "
                        "moves the tip by about 0.47 mm)",
     "velocity": "backward difference of the counts, low-passed at 40 Hz, as the realistic variant",
-    "active friction": "stick-slip on phi, breakaway 1.3 N m, sliding 1.0 N m, on top of the seed's viscous D1 = 2.2 "
-                       "N m s/rad (a ratio-100 harmonic drive with a brushed motor: a few percent of its rated torque; "
-                       "assumption)",
+    "harmonic drive": "phi's motor (the seed's J_M = 0.24 kg m^2 and D1 = 2.2 N m s/rad) behind a gear of stiffness "
+                      "2.5e4 N m/rad (a size-20 harmonic drive's low-torque stiffness; assumption), damping 5 N m s/rad "
+                      "(about 3 % of critical; assumption) and 1 arcminute of lost motion (the catalogue's hysteresis "
+                      "loss); the encoder reads the motor",
+    "active friction": "stick-slip on phi's motor, breakaway 1.3 N m, sliding 1.0 N m, on top of D1 (a ratio-100 "
+                       "harmonic drive with a brushed motor: a few percent of its rated torque; assumption)",
     "passive friction": "stick-slip on psi, breakaway 0.015 N m, sliding 0.01 N m (bearing and released-brake drag; "
                         "above 0.03 N m the x step meets a dynamic singular point, which bounds it)",
     "torque ripple": "0.05 N m at 400 periods per joint revolution (an 8-pole brushed motor behind 1:100; assumption)",

@@ -369,6 +369,23 @@ class Arm(abc.ABC):
             [J].
         """
 
+    def without_motor(self, joint: str):
+        """The arm with a joint's motor taken out (its reflected inertia and viscous friction), for
+        a plant that models the motor behind a compliant drive (:mod:`passivearm.sim.drives`).
+
+        Parameters
+        ----------
+        joint : str
+            An active joint.
+
+        Returns
+        -------
+        (Arm, float, float) or None
+            The arm without them, the motor's reflected inertia [kg m^2] and its viscous friction
+            [N m s/rad]; None where the arm cannot say which part of the joint is its motor.
+        """
+        return None
+
     @abc.abstractmethod
     def with_payload(self, mass: float) -> Arm:
         """A copy of the arm with an extra point mass at the tip (the arm itself is immutable).

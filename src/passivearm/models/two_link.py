@@ -540,6 +540,22 @@ class TwoLinkArm(Arm):
     def with_payload(self, mass: float) -> TwoLinkArm:
         return dataclasses.replace(self, payload=self.payload + float(mass))
 
+    def without_motor(self, joint: str):
+        """phi's motor is ``J_M`` and ``D1`` (Table 1): the arm without them, and the two.
+
+        Parameters
+        ----------
+        joint : str
+            ``"phi"`` (the active joint).
+
+        Returns
+        -------
+        (TwoLinkArm, float, float) or None
+        """
+        if joint != "phi":
+            return None
+        return dataclasses.replace(self, JM=0.0, D1=0.0), float(self.JM), float(self.D1)
+
     def scaled(self, factor: float) -> TwoLinkArm:
         """A copy with masses, inertia and friction multiplied by ``factor`` (a model-error study).
 

@@ -201,17 +201,14 @@ class DrivenArm:
         self.arm = arm
         self.joints = list(drives)
         self.models = [drives[j] for j in self.joints]
+        self.links = arm.n
         self.n = arm.n + len(self.joints)
         self.inertia = np.array([d.motor_inertia for d in self.models])
-
-    def split(self, x):
-        """``(q, phi)`` of a stacked vector."""
-        return x[:self.arm.n], x[self.arm.n:]
+        self.damping = np.array([d.motor_damping for d in self.models])
+        self._pairs = [(j, self.links + i, d) for i, (j, d) in enumerate(zip(self.joints, self.models))]
 
     def _springs(self, x, xd) -> np.ndarray:
-        q, phi = self.split(x)
-        qd, phid = self.split(xd)
-        return np.array([d.spring(phi[i] - q[j], phid[i] - qd[j]) for i, (j, d) in enumerate(zip(self.joints, self.models))])
+        return np.array([d.spring(float(x[m] - x[j]), float(xd[m] - xd[j])) for j, m, d in self._pairs])
 
     def mass_matrix(self, x) -> np.ndarray:
         """``diag(M(q), J_r)``.
@@ -224,7 +221,7 @@ class DrivenArm:
         -------
         (n + k, n + k) ndarray
         """
-        n = self.arm.n
+        n = self.links
         M = np.zeros((self.n, self.n))
         M[:n, :n] = self.arm.mass_matrix(x[:n])
         M[n:, n:] = np.diag(self.inertia)
@@ -241,12 +238,12 @@ class DrivenArm:
         -------
         (n + k,) ndarray
         """
-        n = self.arm.n
+        n = self.links
         springs = self._springs(x, xd)
         b = np.empty(self.n)
         b[:n] = self.arm.bias(x[:n], xd[:n])
         b[self.joints] -= springs
-        b[n:] = springs + np.array([d.motor_damping for d in self.models]) * xd[n:]
+        b[n:] = springs + self.damping * xd[n:]
         return b
 
     def forward_dynamics(self, x, xd, u, held=()) -> np.ndarray:
@@ -261,15 +258,13 @@ class DrivenArm:
         -------
         (n + k,) ndarray
         """
-        n = self.arm.n
+        n = self.links
         springs = self._springs(x, xd)
-        link = np.array(u[:n], dtype=float)
+        link = u[:n].copy()
         link[self.joints] += springs
-        link_held = tuple(j for j in held if j < n)
         xdd = np.empty(self.n)
-        xdd[:n] = self.arm.forward_dynamics(x[:n], xd[:n], link, link_held)
-        damping = np.array([d.motor_damping for d in self.models])
-        xdd[n:] = (np.asarray(u[n:], dtype=float) - springs - damping * xd[n:]) / self.inertia
+        xdd[:n] = self.arm.forward_dynamics(x[:n], xd[:n], link, tuple(j for j in held if j < n) if held else ())
+        xdd[n:] = (u[n:] - springs - self.damping * xd[n:]) / self.inertia
         for j in held:
             xdd[j] = 0.0
         return xdd
