@@ -552,13 +552,22 @@ class SweepStopped(RuntimeError):
         self.kept = kept
 
 
+def _quiet_worker() -> None:
+    """A pool worker's stderr goes nowhere: its errors come back through its futures, and a worker
+    cut off when a sibling dies must not print a traceback on the command's one-line stderr."""
+    import sys
+
+    sys.stderr = open(os.devnull, "w")  # for the worker's lifetime
+
+
 def _run_pool(spec, chunks, todo, workers, collect) -> None:
     import multiprocessing
 
     # spawn: the workers are this process's own children (with a fork server between, a killed
     # worker makes the server print a traceback of its own).
     context = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=context) as pool:
+    with concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=context,
+                                                initializer=_quiet_worker) as pool:
         futures = {pool.submit(run_chunk, spec, chunks[number]): number for number in todo}
         try:
             for future in concurrent.futures.as_completed(futures):
@@ -566,6 +575,8 @@ def _run_pool(spec, chunks, todo, workers, collect) -> None:
         except concurrent.futures.process.BrokenProcessPool as exc:
             for future in futures:
                 future.cancel()
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.kill()  # at once and silently: a worker left writing to a closed pipe would print a traceback
             raise SweepStopped(f"a worker process died ({exc})", 0) from None
         except BaseException:
             for future in futures:
