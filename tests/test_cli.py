@@ -268,3 +268,16 @@ def test_a_malformed_csv_names_the_file_and_the_problem(tmp_path, text, fragment
     with pytest.raises(ValueError) as info:
         SimulationResult.from_csv(path)
     assert str(path) in str(info.value) and fragment in str(info.value)
+
+
+def test_robustness_runs_on_the_hardware_scenario_and_refuses_a_modified_variant(tmp_path, capsys):
+    import dataclasses
+
+    from passivearm.experiments import REALISTIC, robustness_sweep
+
+    assert main(["robustness", "--controlled", "y", "--hardware", "--payloads", "0", "0.5", "--scales", "1.0",
+                 "--duration", "0.5", "--out", str(tmp_path)]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.strip().startswith("1.00")]
+    assert len(lines) == 2 and all(line.count("mm") == 4 for line in lines)
+    with pytest.raises(pa.ConfigurationError, match="named variants"):
+        robustness_sweep("y", payloads=(0.0,), scales=(1.0,), variant=dataclasses.replace(REALISTIC, passive_coulomb=0.1))

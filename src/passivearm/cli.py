@@ -512,7 +512,7 @@ def _robustness(args) -> int:
         bar.close()
     print(f"{'scale':>6} {'payload':>8} {'final error':>12} {'overshoot':>10} {'extra transient':>16} {'compensating':>13}")
     for r in rows:
-        state = "STOPPED" if r.stopped else f"{r.final_error:12.3g}"
+        state = "STOPPED" if r.stopped else f"{r.final_error * 1e3:10.4g}mm"
         print(f"{r.scale:6.2f} {r.payload:8.2f} {state:>12} {r.overshoot * 1e3:8.3f}mm {r.extra_transient * 1e3:14.3f}mm "
               f"{r.compensating_deviation * 1e3:11.3f}mm")
     write_robustness_csv(rows, out / "robustness.csv")

@@ -8,7 +8,7 @@ import pathlib
 
 from .._atomic import atomic_path
 from ..errors import ConfigurationError
-from .scenarios import IDEAL, REALISTIC
+from .scenarios import IDEAL, VARIANTS
 from .sweep import SweepSpec, sweep
 
 
@@ -62,7 +62,8 @@ def robustness_sweep(controlled: str = "y", target: float | None = None, *, payl
     duration : float
         [s].
     variant : Variant, optional
-        Default ideal.
+        One of :data:`~passivearm.experiments.scenarios.VARIANTS` (default ideal); the hardware
+        scenario and the observer take the Python loop (a process pool from 16 runs).
     lam : float
         [1/s].
     progress : callable, optional
@@ -74,13 +75,14 @@ def robustness_sweep(controlled: str = "y", target: float | None = None, *, payl
 
     target = (0.05 if controlled == "y" else 0.45) if target is None else target
     variant = variant or IDEAL
-    if variant not in (IDEAL, REALISTIC):
-        raise ConfigurationError("robustness_sweep runs the ideal or the realistic variant")
+    if VARIANTS.get(variant.name) is not variant:
+        raise ConfigurationError(f"robustness_sweep runs one of the named variants {list(VARIANTS)}, "
+                                 f"not a modified {variant.name!r}")
     # One grid sweep over (mass scale, payload): the sweep machinery's engines and rows.
     spec = SweepSpec("step", {"mass-scale": tuple(scales), "payload": tuple(payloads)}, grid=True,
                      settings={"controlled": controlled, "target": float(target), "duration": float(duration),
-                               "lam": float(lam), "realistic": variant is REALISTIC})
-    table = sweep(spec, engine="threads", progress=progress)
+                               "lam": float(lam), "variant": variant.name})
+    table = sweep(spec, progress=progress)
     nan = float("nan")
     return [RobustnessRow(float(r["payload"]), float(r["mass-scale"]), bool(r["stopped"]),
                           *(nan if r["stopped"] else float(r[k]) for k in ("final_error", "settling_time", "overshoot",

@@ -71,7 +71,8 @@ class Variant:
     drives: tuple = ()
 
     def plant(self, arm, engine: str = "native"):
-        """This variant's plant of ``arm``: its unmodelled friction on the chosen engine.
+        """This variant's plant of ``arm``: its unmodelled friction and compliant drives on the chosen engine
+        (drives on the native engine only).
 
         Parameters
         ----------
