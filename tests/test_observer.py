@@ -187,6 +187,14 @@ def test_the_observer_on_the_stock_ur5(robots):
         errors[velocity] = abs(run.result.coordinates["y"][-1] - goal[1])
     assert errors["observer"] < 1e-5  # m
     assert errors["observer"] < errors["difference"], errors
+    # The named variants on this arm (its own motors, the realistic encoders, passive friction and
+    # torque noise): with the observer the tip still ends within 0.01 mm.
+    from passivearm.experiments import OBSERVER
+
+    run = move_scenario(arm, ("x", "y", "z", "rx", "ry"), goal, start=q0, duration=1.0, hold=1.0, variant=OBSERVER)
+    assert run.result.stopped is None
+    assert abs(run.result.coordinates["y"][-1] - goal[1]) < 1e-5
+    assert np.abs(run.result.tau_applied).max() > 20.0  # N m: the UR5's motors, not the seed's
 
 
 def test_a_prismatic_encoder_counts_per_metre(tmp_path):

@@ -522,7 +522,7 @@ def _robustness(args) -> int:
 
 
 def _move(args) -> int:
-    from .experiments import move_scenario
+    from .experiments import VARIANTS, move_scenario
     from .models.rotations import rotation_from_quaternion, rotation_from_rpy
     from .viz import arm_figure, run_figure, save
 
@@ -534,9 +534,10 @@ def _move(args) -> int:
         orientation = rotation_from_rpy(*args.to_rpy, name="--to-rpy")
     elif args.to_quat is not None:
         orientation = rotation_from_quaternion(*args.to_quat, name="--to-quat")
+    name = _variant_name(args)
     run = move_scenario(arm, args.controlled, args.to or [], start=q0, orientation=orientation, duration=args.duration,
                         hold=args.hold, lam=args.lam, guard=args.guard, payload=args.payload, engine=args.engine,
-                        faults=args.fault)
+                        faults=args.fault, variant=None if name == "ideal" else VARIANTS[name], seed=args.seed)
     print(f"{arm.source}: {', '.join(run.controlled)} from {np.round(run.start, 5).tolist()} to {list(run.goal)} "
           f"in {args.duration:g} s, passive {', '.join(arm.joints[j] for j in arm.passive)} free ({args.engine})")
     result = run.result
@@ -757,6 +758,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lam", type=_positive, default=8.0, help="triple pole [1/s] (default 8)")
     p.add_argument("--guard", type=_positive, default=1e-3, help="stop below this |singularity measure| (default 1e-3)")
     p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
+    _sensing_options(p, "encoders (the seed's resolutions), velocity by differences, torque noise, passive friction")
+    p.add_argument("--seed", type=_seed, default=0, help="noise seed (0 to 2**32 - 1)")
     p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine")
     _fault_option(p)
     p.add_argument("--out", default="results/move", help="output folder")

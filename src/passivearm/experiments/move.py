@@ -15,6 +15,7 @@ from ..models.base import Arm
 from ..models.rotations import exp3, log3, rotation_matrix
 from ..plan import Quintic, RotationQuintic, TaskReference
 from ..sim import Phase, SimulationResult, make_plant, simulate
+from .scenarios import variant_for
 
 DT = 0.002
 
@@ -137,7 +138,8 @@ def check_move(arm: Arm, controlled, goal, *, start=None, orientation=None) -> N
 
 def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, duration: float = 1.0,
                   hold: float = 0.5, lam: float = 8.0, guard: float = 1e-3, payload: float = 0.0,
-                  engine: str = "native", torque_limit=None, faults=(), sensors=None, seed=None) -> MoveRun:
+                  engine: str = "native", torque_limit=None, faults=(), sensors=None, seed=None,
+                  variant=None) -> MoveRun:
     """Move ``controlled`` from rest at ``start`` to ``goal`` along a quintic, passive joints free.
 
     Controlled rotation rows (``"rx"``, ``"ry"``, ``"rz"``) follow the tip's orientation from the
@@ -181,10 +183,14 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, d
     faults : sequence of Fault or str
         Faults injected into the run on the plant (not into the pre-simulation).
     sensors : SensorModel, optional
-        The sensing of the run on the plant (default exact), e.g. encoders with the velocity
-        observer (``SensorModel(counts_per_rev=..., velocity="observer")``).
+        The sensing of the run on the plant (default exact, or the variant's), e.g. encoders with
+        the velocity observer (``SensorModel(counts_per_rev=..., velocity="observer")``).
     seed : int, optional
         Its noise seed.
+    variant : Variant, optional
+        Sensing, actuation and unmodelled friction of the run on the plant (``REALISTIC``,
+        ``OBSERVER``, ``HARDWARE``), sized for this arm (:func:`~passivearm.experiments.variant_for`:
+        its own motors, the realistic encoders); ``sensors`` replaces its sensing if given.
 
     Returns
     -------
@@ -233,7 +239,14 @@ def move_scenario(arm: Arm, controlled, goal, *, start=None, orientation=None, d
     if saturated:
         raise ConfigurationError(f"refused: on the controller's model {saturated}")
     plant_arm = arm.with_payload(payload) if payload else arm
-    sensing = {} if sensors is None else {"sensors": sensors, "seed": seed}
-    result = simulate(make_plant(plant_arm, engine=engine, dt=DT), phases, start, dt=DT, faults=faults, **sensing)
+    sensing = {}
+    plant = make_plant(plant_arm, engine=engine, dt=DT)
+    if variant is not None:
+        variant = variant_for(arm, variant)
+        plant = variant.plant(plant_arm, engine)
+        sensing = {"sensors": variant.sensors, "actuator": variant.actuator, "seed": seed}
+    if sensors is not None:
+        sensing.update(sensors=sensors, seed=seed)
+    result = simulate(plant, phases, start, dt=DT, faults=faults, **sensing)
     return MoveRun(coords.names, tuple(values.tolist()), tuple(goal_values), predicted, result,
                    None if not rotations else R1)
