@@ -107,14 +107,18 @@ def test_bench_command_prints_ratios(capsys):
     assert "x faster (target >= 25x)" in out and "x their cost (target <= 2x)" in out
 
 
-def test_move_command_on_a_urdf_arm(examples_dir, tmp_path, capsys):
+@pytest.mark.parametrize("sensing, tolerance", [([], 1e-5), (["--observer", "--seed", "3"], 1e-3)])
+def test_move_command_on_a_urdf_arm(examples_dir, tmp_path, capsys, sensing, tolerance):
+    """Exact sensing, and the realistic chain with the observer: 8192 counts/rev on the passive
+    elbow (a count moves the tip about 0.2 mm), its unmodelled friction, gravity in the plane; the
+    tip ends a few counts from its goal (0.48 mm in z; 0.63 mm with differenced velocities)."""
     argv = ["move", "--urdf", str(examples_dir / "planar3.urdf"), "--passive", "elbow", "--tip", "tool",
             "--controlled", "x", "z", "--to", "0.55", "-0.4", "--start", "0.3", "0.9", "-0.6",
-            "--gravity", "0", "-9.81", "0", "--out", str(tmp_path)]
+            "--gravity", "0", "-9.81", "0", *sensing, "--out", str(tmp_path)]
     assert main(argv) == 0
     out = capsys.readouterr().out
     errors = [float(line.split("final error ")[1].split()[0]) for line in out.splitlines() if "final error" in line]
-    assert len(errors) == 2 and max(errors) < 1e-5
+    assert len(errors) == 2 and max(errors) < tolerance
     assert (tmp_path / "move.png").exists() and (tmp_path / "trajectory.csv").exists()
 
 
