@@ -135,6 +135,19 @@ def test_a_move_sweep_of_a_stock_ur5_on_the_command_line(tmp_path, robots):
     assert (table["min_abs_singularity"] > 1e-3).all()
 
 
+def test_a_move_sweep_runs_its_variant(examples_dir):
+    """A move sweep under the observer variant reads encoders (each run its own noise seed): its
+    rows are not the exact-sensing ones, and they differ from run to run."""
+    arm = {"urdf": str(examples_dir / "planar3.urdf"), "passive": ["elbow"], "tip": "tool", "gravity": [0, -9.81, 0],
+           "controlled": ["x", "z"], "to": [0.55, -0.4], "start": [0.3, 0.9, -0.6]}
+    exact = sweep(SweepSpec("move", {}, runs=2, seed=1, settings=arm), engine="serial")
+    observed = sweep(SweepSpec("move", {}, runs=2, seed=1, settings={**arm, "variant": "observer"}), engine="serial")
+    assert (exact["stopped"] == "").all() and (observed["stopped"] == "").all()
+    assert exact["final_error"].iloc[0] == exact["final_error"].iloc[1] < 1e-5  # exact: no noise, same run
+    assert observed["final_error"].iloc[0] != observed["final_error"].iloc[1]
+    assert (observed["final_error"] > 10 * exact["final_error"]).all()
+
+
 def test_a_killed_worker_stops_the_sweep_with_its_reason_and_resume_finishes_it(tmp_path):
     out = tmp_path / "sweep"
     spec = SweepSpec("step", SPEC.vary, runs=120, seed=7, settings=SPEC.settings)

@@ -241,13 +241,16 @@ def _payload(settings: dict, params: dict) -> float:
 
 
 def _run_move(settings: dict, params: dict, noise_seed: int):
-    """A move of the sweep's URDF arm (exact sensing: the seed is not used)."""
+    """A move of the sweep's URDF arm under the sweep's variant (sized for the arm; exact sensing
+    for the ideal one, where the noise seed is not used)."""
     arm = _urdf_arm(settings)
+    variant = _variant(settings, params)
     run = move_scenario(arm, tuple(settings["controlled"]), list(settings.get("to") or ()),
                         start=settings.get("start"), duration=float(settings.get("duration", 1.0)),
                         hold=float(settings.get("hold", 0.5)), lam=params.get("lam", settings.get("lam", 8.0)),
                         guard=float(settings.get("guard", 1e-3)), payload=_payload(settings, params),
-                        engine=settings.get("engine", "native"))
+                        engine=settings.get("engine", "native"),
+                        variant=None if variant.name == "ideal" else variant, seed=noise_seed)
     return run.result, {"final_error": max(run.final_errors(arm).values())}
 
 
