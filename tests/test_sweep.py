@@ -110,6 +110,8 @@ def test_the_command_line_refuses_bad_input_in_one_line(tmp_path, examples_dir):
                           (planar + ["--to", "0.5"], "goal needs one value per controlled coordinate"),
                           (planar + ["--to", "0.5", "0.1", "--start", "0", "9", "0"], "outside its position limits"),
                           (["sweep", "ptp", "--vary", "mass-scale=0.9:1.1"], "cannot vary"),
+                          (["sweep", "step", "--hardware", "--engine", "mujoco", "--out", str(tmp_path / "mj")],
+                           "needs the native engine"),
                           (["sweep", "step", "--resume", "--out", str(tmp_path / "none")], "nothing to resume")]:
         done = subprocess.run(_cli(*args), capture_output=True, text=True, env={**os.environ, "MPLBACKEND": "Agg"})
         assert done.returncode == 2 and message in done.stderr, (args, done.stderr)

@@ -139,6 +139,11 @@ class SweepSpec:
         name = self.settings.get("variant")
         if name is not None and name not in VARIANTS:
             raise ConfigurationError(f"unknown variant {name!r}; valid ones are {list(VARIANTS)}")
+        engine = self.settings.get("engine", "native")
+        if engine != "native" and VARIANTS[variant_name(self.settings)].actuator.delay:
+            # every run would be refused: bad input, not a sweep of refusals
+            raise ConfigurationError(f"the {variant_name(self.settings)} variant's computation delay needs the native "
+                                     f"engine, not {engine}")
 
     @property
     def total(self) -> int:
