@@ -560,12 +560,28 @@ class SweepStopped(RuntimeError):
         self.kept = kept
 
 
-def _quiet_worker() -> None:
-    """A pool worker's stderr goes nowhere: its errors come back through its futures, and a worker
-    cut off when a sibling dies must not print a traceback on the command's one-line stderr."""
-    import sys
+def _ready() -> bool:
+    """A task that only makes a pool start its worker (see :func:`_start_quietly`)."""
+    return True
 
-    sys.stderr = open(os.devnull, "w")  # for the worker's lifetime
+
+def _start_quietly(pool, count: int) -> None:
+    """Start ``count`` workers of ``pool`` with ``/dev/null`` as their standard error.
+
+    A worker's errors come back through its futures; what a worker cut off when a sibling dies
+    might print (a broken pipe, as the process ends) must not reach the command's one-line stderr.
+    The workers inherit the file descriptor at their start, so it is swapped for that moment only.
+    """
+    saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 2)
+        started = [pool.submit(_ready) for _ in range(count)]  # spawn starts one worker per waiting task
+        for future in started:
+            future.result()
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(null)
 
 
 def _run_pool(spec, chunks, todo, workers, collect) -> None:
@@ -574,8 +590,9 @@ def _run_pool(spec, chunks, todo, workers, collect) -> None:
     # spawn: the workers are this process's own children (with a fork server between, a killed
     # worker makes the server print a traceback of its own).
     context = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=context,
-                                                initializer=_quiet_worker) as pool:
+    count = min(workers, len(todo))
+    with concurrent.futures.ProcessPoolExecutor(max_workers=count, mp_context=context) as pool:
+        _start_quietly(pool, count)
         futures = {pool.submit(run_chunk, spec, chunks[number]): number for number in todo}
         try:
             for future in concurrent.futures.as_completed(futures):
