@@ -561,27 +561,35 @@ class SweepStopped(RuntimeError):
 
 
 def _ready() -> bool:
-    """A task that only makes a pool start its worker (see :func:`_start_quietly`)."""
+    """A task that only makes a pool start its worker (see :func:`_quiet_pool`)."""
     return True
 
 
-def _start_quietly(pool, count: int) -> None:
-    """Start ``count`` workers of ``pool`` with ``/dev/null`` as their standard error.
+def _quiet_pool(context, count: int):
+    """A process pool of ``count`` started workers whose standard error is ``/dev/null``.
 
-    A worker's errors come back through its futures; what a worker cut off when a sibling dies
-    might print (a broken pipe, as the process ends) must not reach the command's one-line stderr.
-    The workers inherit the file descriptor at their start, so it is swapped for that moment only.
+    A worker's errors come back through its futures; what a worker (or multiprocessing's resource
+    tracker) cut off when a sibling dies might print as it ends must not reach the command's
+    one-line stderr. Child processes inherit the descriptor when they start, so it is swapped
+    while the pool, its tracker and its workers start, and restored at once.
     """
     saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
+    pool = None
     try:
         os.dup2(null, 2)
+        pool = concurrent.futures.ProcessPoolExecutor(max_workers=count, mp_context=context)
         started = [pool.submit(_ready) for _ in range(count)]  # spawn starts one worker per waiting task
         for future in started:
             future.result()
+    except BaseException:
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
+        raise
     finally:
         os.dup2(saved, 2)
         os.close(saved)
         os.close(null)
+    return pool
 
 
 def _run_pool(spec, chunks, todo, workers, collect) -> None:
@@ -590,9 +598,7 @@ def _run_pool(spec, chunks, todo, workers, collect) -> None:
     # spawn: the workers are this process's own children (with a fork server between, a killed
     # worker makes the server print a traceback of its own).
     context = multiprocessing.get_context("spawn")
-    count = min(workers, len(todo))
-    with concurrent.futures.ProcessPoolExecutor(max_workers=count, mp_context=context) as pool:
-        _start_quietly(pool, count)
+    with _quiet_pool(context, min(workers, len(todo))) as pool:
         futures = {pool.submit(run_chunk, spec, chunks[number]): number for number in todo}
         try:
             for future in concurrent.futures.as_completed(futures):
