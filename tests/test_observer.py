@@ -218,3 +218,21 @@ def test_a_prismatic_encoder_counts_per_metre(tmp_path):
     assert q[1] == pytest.approx(0.1235, abs=1e-12)
     np.testing.assert_allclose(measurement_std((4096.0, 10_000.0), revolute=arm.revolute),
                                np.array([2 * math.pi / 4096, 1e-4]) / math.sqrt(12))
+
+
+def test_a_lost_reading_is_that_joints_alone_and_the_run_ends_braked():
+    """A NaN from one encoder: the observer runs that joint on its prediction and reports its
+    velocity as NaN, the others as before; the supervisor names the joint and the run ends with
+    the brakes engaged (it once reported every velocity NaN and blamed the first joint)."""
+    arm = TwoLinkArm()
+    observer = VelocityObserver(arm, DT, measurement_std((800_000.0, 8192.0)))
+    observer.reset([0.3, 1.2], [0.1, -0.2])
+    observer.hold([0.5], (False,))
+    q, qd = observer.update([0.3002, math.nan])
+    assert math.isfinite(qd[0]) and math.isnan(qd[1]) and math.isfinite(q[1])
+    controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), dt=DT)
+    sensors = SensorModel(counts_per_rev=(800_000.0, 8192.0), velocity="observer")
+    result = simulate(make_plant(arm), [Phase(1.0, controller, (False,))], seed_start(arm), dt=DT, sensors=sensors,
+                      faults=["nan:psi@0.3"])
+    assert result.stop_kind == "fault" and "psi" in result.stopped and "phi" not in result.stopped
+    assert result.brakes_actual[-1].all() and result.t[-1] == pytest.approx(0.3)

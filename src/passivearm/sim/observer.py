@@ -192,10 +192,10 @@ class VelocityObserver:
         acceleration[held] = 0.0
         q_pred = self.q + dt * qd + 0.5 * dt * dt * acceleration
         qd_pred = qd + dt * acceleration
-        innovation = y - q_pred
-        if not np.all(np.isfinite(innovation)):  # a lost reading: keep the prediction, do not learn NaN
-            self.q, self.qd = q_pred, qd_pred
-            return y.copy(), np.full(self.model.n, math.nan)
+        # A lost reading (NaN, inf) corrects nothing: that joint runs on its prediction, and its
+        # velocity reads NaN so that whoever checks the readings sees which joint was lost.
+        lost = ~np.isfinite(y)
+        innovation = np.where(lost, 0.0, y - q_pred)
         self.q = q_pred + self.gains[:, 0] * innovation
         self.qd = qd_pred + self.gains[:, 1] * innovation
         if self.settings.disturbance:
@@ -203,7 +203,9 @@ class VelocityObserver:
             step[held] = 0.0
             self.disturbance = self.disturbance + step
         self.qd[held] = 0.0
-        return self.q.copy(), self.qd.copy()
+        velocity = self.qd.copy()
+        velocity[lost] = math.nan
+        return self.q.copy(), velocity
 
 
 def measurement_std(counts_per_rev=None, position_noise=None, n: int | None = None, revolute=None) -> np.ndarray:
