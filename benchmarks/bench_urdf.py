@@ -20,6 +20,17 @@ from passivearm.models import EXAMPLE_ARMS
 from passivearm.sim import make_plant
 
 
+def law_passes(model, data, frame: int, q, qd, zero) -> None:
+    """The Pinocchio passes the coupling law needs (what ``PinocchioArm.terms`` calls); ``zero``
+    is a zero acceleration vector, made once by the caller as ``terms`` does."""
+    pin.crba(model, data, q)
+    pin.nle(model, data, q, qd)
+    pin.forwardKinematics(model, data, q, qd, zero)
+    pin.getFrameClassicalAcceleration(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+    pin.computeJointJacobians(model, data)
+    pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+
+
 def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         path = pathlib.Path(folder) / "spatial6.urdf"
@@ -32,16 +43,8 @@ def main() -> None:
     q, qd, acc = rng.uniform(-1, 1, 6), rng.normal(size=6), rng.normal(size=4)
     names = ("x", "y", "z", "q:j4")
 
-    def passes():
-        pin.crba(model, data, q)
-        pin.nle(model, data, q, qd)
-        pin.forwardKinematics(model, data, q, qd, zero)
-        pin.getFrameClassicalAcceleration(model, data, frame, world)
-        pin.computeJointJacobians(model, data)
-        pin.getFrameJacobian(model, data, frame, world)
-
     law = best(lambda: pa.coupling_torque(arm, q, qd, acc, controlled=names), 5000)
-    floor = best(passes, 5000)
+    floor = best(lambda: law_passes(model, data, frame, q, qd, zero), 5000)
     print(f"6-joint arm: coupling_torque {law * 1e6:.2f} us, the Pinocchio passes it needs {floor * 1e6:.2f} us "
           f"-> {law / floor:.2f}x (issue 12's target: <= 1.5x)")
 
@@ -88,12 +91,7 @@ def main() -> None:
     frame, q, qd = model.getFrameId("tool0"), run.q[200], run.qd[200]
 
     def calls():
-        pin.crba(model, data, q)
-        pin.nle(model, data, q, qd)
-        pin.forwardKinematics(model, data, q, qd, zero)
-        pin.getFrameClassicalAcceleration(model, data, frame, world)
-        pin.computeJointJacobians(model, data)
-        pin.getFrameJacobian(model, data, frame, world)
+        law_passes(model, data, frame, q, qd, zero)
         pin.framesForwardKinematics(model, data, q)
         pin.computeFrameJacobian(model, data, q, frame, world)
         for _ in range(8):

@@ -14,7 +14,7 @@ from ..models.two_link import TwoLinkArm
 from ..plan import PTPPlan, goal_from_tip, inverse_kinematics, plan_ptp, ptp_errors
 from ..sim import SimulationResult, simulate
 from ..sim.loop import DEFAULT_SUPERVISION
-from ..sim.sensors import encoder_quanta
+from ..sim.observer import encoder_quanta
 from .scenarios import DT, IDEAL, REALISTIC, Variant, seed_start, variant_for
 
 #: The default PTP goal [rad] (phi, psi) from the seed's start posture (the seed gives no numbers).
@@ -164,10 +164,10 @@ def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, e
 
 
 def _passive_errors(plan: PTPPlan, variant: Variant, supervised: bool, seed: int) -> tuple:
-    """The final passive errors of one run: true, and from the encoders' last reading [rad]."""
+    """The final passive errors of one run: true, and from the encoders' last reading [rad or m]."""
     run = run_plan(plan, variant=variant, seed=seed, supervision=DEFAULT_SUPERVISION if supervised else None)
-    final = run.result.q[-1], run.result.q_measured[-1]
-    return tuple(np.array([math.remainder(q[j] - plan.goal[j], 2 * math.pi) for j in plan.arm.passive]) for q in final)
+    errors = ptp_errors(plan, run.result)
+    return errors["errors"][list(plan.arm.passive)], errors["measured_errors"]
 
 
 def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REALISTIC, workers: int | None = None,

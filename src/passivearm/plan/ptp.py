@@ -533,7 +533,8 @@ def ptp_errors(plan: PTPPlan, result) -> dict:
     dict
         ``passive_error`` and ``active_error``: largest |q - goal| over those joints at the end [rad
         or m, revolute ones wrapped]; ``measured_passive_error``: the same from the encoders' last
-        reading (NaN without one); ``brakes_on``: whether every brake is engaged at the end.
+        reading (NaN without one); ``errors`` (every joint) and ``measured_errors`` (the passive ones,
+        from the reading): the signed errors; ``brakes_on``: whether every brake is engaged at the end.
     """
     arm = plan.arm
 
@@ -549,6 +550,7 @@ def ptp_errors(plan: PTPPlan, result) -> dict:
         "measured_passive_error": float(np.max(np.abs(seen))) if np.isfinite(seen).all() else math.nan,
         "active_error": float(np.max(np.abs(error[list(arm.active)]))) if arm.active else 0.0,
         "errors": error,
+        "measured_errors": seen,
         "brakes_on": bool(result.brakes[-1].all()),
     }
 

@@ -208,6 +208,23 @@ class VelocityObserver:
         return self.q.copy(), velocity
 
 
+def encoder_quanta(counts, revolute) -> np.ndarray:
+    """One count of each encoder: ``2 pi / counts`` [rad] on a revolute joint, ``1 / counts`` [m]
+    on a prismatic one (counts per metre); 0 (exact) for a count of 0.
+
+    Parameters
+    ----------
+    counts : sequence of float
+        Counts per revolution (revolute) or per metre (prismatic), per joint.
+    revolute : sequence of bool
+
+    Returns
+    -------
+    (n,) ndarray
+    """
+    return np.array([(2 * math.pi if turns else 1.0) / c if c > 0 else 0.0 for c, turns in zip(counts, revolute)])
+
+
 def measurement_std(counts_per_rev=None, position_noise=None, n: int | None = None, revolute=None) -> np.ndarray:
     """Standard deviation of each joint's reading: quantization ``quantum / sqrt(12)`` and noise.
 
@@ -230,9 +247,7 @@ def measurement_std(counts_per_rev=None, position_noise=None, n: int | None = No
     size = len(counts_per_rev) if counts_per_rev is not None else len(position_noise) if position_noise is not None else n
     var = np.zeros(size)
     if counts_per_rev is not None:
-        quantum = np.array([(2 * math.pi if turns else 1.0) / c if c > 0 else 0.0
-                            for c, turns in zip(counts_per_rev, revolute if revolute is not None else (True,) * size)])
-        var += quantum ** 2 / 12.0
+        var += encoder_quanta(counts_per_rev, revolute if revolute is not None else (True,) * size) ** 2 / 12.0
     if position_noise is not None:
         var += np.asarray(position_noise, dtype=float) ** 2
     return np.sqrt(var)

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import ConfigurationError
 from ..models.base import Arm
-from .observer import DEFAULT_OBSERVER, ObserverSettings, VelocityObserver, measurement_std
+from .observer import DEFAULT_OBSERVER, ObserverSettings, VelocityObserver, encoder_quanta, measurement_std
 
 #: How :class:`SensorModel` gets velocities.
 VELOCITY_MODES = ("exact", "difference", "observer")
@@ -129,23 +129,6 @@ class ActuatorModel:
     def ideal(self) -> bool:
         """Whether the model changes nothing (the command is the torque)."""
         return self.torque_limit is None and self.torque_noise == 0.0 and self.standard
-
-
-def encoder_quanta(counts, revolute) -> np.ndarray:
-    """One count of each encoder: ``2 pi / counts`` [rad] on a revolute joint, ``1 / counts`` [m]
-    on a prismatic one (counts per metre); 0 (exact) for a count of 0.
-
-    Parameters
-    ----------
-    counts : sequence of float
-        Counts per revolution (revolute) or per metre (prismatic), per joint.
-    revolute : sequence of bool
-
-    Returns
-    -------
-    (n,) ndarray
-    """
-    return np.array([(2 * math.pi if turns else 1.0) / c if c > 0 else 0.0 for c, turns in zip(counts, revolute)])
 
 
 class Sensing:
