@@ -126,6 +126,12 @@ class Arm(abc.ABC):
         return None
 
     @property
+    def tree(self):
+        """The compiled tree dynamics the hot paths may call (:class:`~passivearm.models.tree.CompiledTree`),
+        or None (the default: they go through :meth:`terms`, :meth:`forward_dynamics` and NumPy)."""
+        return None
+
+    @property
     def r(self) -> int:
         """Number of actuators, which is also the number of controllable coordinates."""
         return self.n - len(self.passive)
@@ -277,6 +283,25 @@ class Arm(abc.ABC):
         (6,) ndarray
             Classical linear acceleration [m/s^2], then angular acceleration [rad/s^2].
         """
+
+    def tip_state(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Tip position, rotation and spatial Jacobian at ``q`` in one call (a control loop's readout).
+
+        Parameters
+        ----------
+        q : (n,) array_like
+            Joint positions [rad or m], in the order of ``joints``.
+
+        Returns
+        -------
+        position : (3,) ndarray
+            [m], as :meth:`tip_position`.
+        rotation : (3, 3) ndarray
+            As :meth:`tip_rotation`.
+        jacobian : (6, n) ndarray
+            As :meth:`tip_spatial_jacobian`.
+        """
+        return self.tip_position(q), self.tip_rotation(q), self.tip_spatial_jacobian(q)
 
     def tip_rotation_vector(self, q) -> np.ndarray:
         """The tip's orientation as a rotation vector ``log3(R)``, angle in [0, pi].

@@ -230,10 +230,15 @@ class PinocchioArm(Arm):
         Coulomb friction per joint [N m or N] (default: none).
     locked : dict, optional
         Joints locked out of the URDF's tree and their positions, for the record.
+    dynamics : {"compiled", "pinocchio"}
+        Where ``M``, ``b``, the tip's kinematics and the forward dynamics come from: the compiled
+        recursions of :mod:`passivearm.models.tree` (the default; models with joints they do not
+        know fall back to Pinocchio), or a Pinocchio call for each (the reference). Both agree to
+        round-off (``tests/test_tree.py``).
     """
 
     def __init__(self, model: pin.Model, *, passive, tip: str, friction, source: str = "<model>", payload: float = 0.0,
-                 limits: JointLimits | None = None, coulomb=None, locked=None):
+                 limits: JointLimits | None = None, coulomb=None, locked=None, dynamics: str = "compiled"):
         self.payload = float(payload)
         self._model = model
         self._data = model.createData()
@@ -253,6 +258,32 @@ class PinocchioArm(Arm):
         self._gravity = np.array(model.gravity.linear)
         M = pin.crba(model, self._data, pin.neutral(model) + 0.3)
         self._crba_full = bool(np.allclose(M, M.T))
+        if dynamics not in ("compiled", "pinocchio"):
+            raise ModelError(f"dynamics must be 'compiled' or 'pinocchio', got {dynamics!r}")
+        self._tree = None
+        if dynamics == "compiled":
+            from . import tree  # numba: imported when a compiled arm is first made
+
+            arrays = tree.tree_arrays(model, self._tip_id, self._friction)
+            if arrays is not None:
+                self._tree = tree.CompiledTree(*arrays)
+                self._kernels = tree
+                self._all_free = np.ones(model.nv, dtype=np.int64)
+
+    @property
+    def dynamics(self) -> str:
+        """``"compiled"`` or ``"pinocchio"``: where the dynamics come from (see the class)."""
+        return "pinocchio" if self._tree is None else "compiled"
+
+    @property
+    def tree(self):
+        return self._tree
+
+    def with_dynamics(self, dynamics: str) -> PinocchioArm:
+        """The same arm with its dynamics from ``"compiled"`` kernels or ``"pinocchio"`` (the model is shared)."""
+        return PinocchioArm(self._model, passive=self.passive, tip=self.tip, friction=self._friction, source=self.source,
+                            payload=self.payload, limits=self._limits, coulomb=self._coulomb, locked=self._locked,
+                            dynamics=dynamics)
 
     @property
     def revolute(self) -> tuple[bool, ...]:
@@ -298,31 +329,51 @@ class PinocchioArm(Arm):
         return upper + np.triu(upper, 1).T
 
     def mass_matrix(self, q) -> np.ndarray:
+        if self._tree is not None:
+            return self._kernels.mass_matrix(*self._tree.arrays, np.asarray(q, dtype=float))
         return self._full(pin.crba(self._model, self._data, np.asarray(q, dtype=float)))
 
     def bias(self, q, qd) -> np.ndarray:
         qd = np.asarray(qd, dtype=float)
+        if self._tree is not None:
+            return self._kernels.inverse_dynamics(*self._tree.arrays, np.asarray(q, dtype=float), qd, self._zero)
         return pin.nle(self._model, self._data, np.asarray(q, dtype=float), qd) + self._friction * qd
 
     def tip_position(self, q) -> np.ndarray:
+        if self._tree is not None:
+            return self.tip_state(q)[0]
         pin.framesForwardKinematics(self._model, self._data, np.asarray(q, dtype=float))
         return self._data.oMf[self._tip_id].translation.copy()
 
     def tip_rotation(self, q) -> np.ndarray:
+        if self._tree is not None:
+            return self.tip_state(q)[1]
         pin.framesForwardKinematics(self._model, self._data, np.asarray(q, dtype=float))
         return self._data.oMf[self._tip_id].rotation.copy()
 
     def tip_spatial_jacobian(self, q) -> np.ndarray:
+        if self._tree is not None:
+            return self.tip_state(q)[2]
         return pin.computeFrameJacobian(
             self._model, self._data, np.asarray(q, dtype=float), self._tip_id, pin.LOCAL_WORLD_ALIGNED
         ).copy()
 
+    def tip_state(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self._tree is None:
+            return super().tip_state(q)
+        P, I, R, V = self._tree.arrays[:4]
+        return self._kernels.tip_state(P, I, R, V, np.asarray(q, dtype=float))
+
     def tip_spatial_jdot_qd(self, q, qd) -> np.ndarray:
+        if self._tree is not None:
+            return self.terms(np.asarray(q, dtype=float), np.asarray(qd, dtype=float)).Jdqd
         pin.forwardKinematics(self._model, self._data, np.asarray(q, dtype=float), np.asarray(qd, dtype=float), self._zero)
         acc = pin.getFrameClassicalAcceleration(self._model, self._data, self._tip_id, pin.LOCAL_WORLD_ALIGNED)
         return np.concatenate([acc.linear, acc.angular])
 
     def terms(self, q, qd) -> Terms:
+        if self._tree is not None:
+            return Terms(*self._kernels.terms(*self._tree.arrays, q, qd))
         model, data = self._model, self._data
         # The passes the law needs and no more: crba and nle return fresh arrays (Pinocchio copies
         # out of Data); one forward kinematics with zero acceleration gives both the placements
@@ -387,6 +438,13 @@ class PinocchioArm(Arm):
         return float(pin.computePotentialEnergy(self._model, self._data, np.asarray(q, dtype=float)))
 
     def forward_dynamics(self, q, qd, u, held=()) -> np.ndarray:
+        if self._tree is not None:
+            free = self._all_free
+            if held:
+                free = free.copy()
+                free[list(held)] = 0
+            return self._kernels.forward_dynamics(*self._tree.arrays, np.asarray(q, dtype=float),
+                                                  np.asarray(qd, dtype=float), np.asarray(u, dtype=float), free)
         if held:
             return super().forward_dynamics(q, qd, u, held)
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
@@ -403,7 +461,7 @@ class PinocchioArm(Arm):
         model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
         return PinocchioArm(model, passive=self.passive, tip=self.tip, friction=self._friction, source=self.source,
                             payload=self.payload + mass, limits=self._limits, coulomb=self._coulomb,
-                            locked=self._locked)
+                            locked=self._locked, dynamics=self.dynamics)
 
     def with_limits(self, overrides) -> PinocchioArm:
         """The same arm with some limits replaced (the model itself is shared, not copied).
@@ -425,7 +483,7 @@ class PinocchioArm(Arm):
         """
         return PinocchioArm(self._model, passive=self.passive, tip=self.tip, friction=self._friction, source=self.source,
                             payload=self.payload, limits=self._limits.replace(self.joints, overrides),
-                            coulomb=self._coulomb, locked=self._locked)
+                            coulomb=self._coulomb, locked=self._locked, dynamics=self.dynamics)
 
     def __repr__(self) -> str:
         return f"PinocchioArm({self.source!r}, joints={self.joints}, passive={self.passive}, tip={self.tip!r})"
@@ -461,6 +519,7 @@ def load_urdf(
     lock=None,
     limits=None,
     allow_underactuated: bool = False,
+    dynamics: str = "compiled",
 ) -> PinocchioArm:
     """Load an arm from a URDF as its maker ships it, on Pinocchio.
 
@@ -501,6 +560,9 @@ def load_urdf(
     allow_underactuated : bool
         Accept more passive joints than actuators (r < n/2). Such an arm can only be moved by
         releasing brakes a group at a time (seed, end of section 2.2).
+    dynamics : {"compiled", "pinocchio"}
+        The compiled recursions of :mod:`passivearm.models.tree` (default) or Pinocchio's own
+        calls for ``M``, ``b``, the tip and the forward dynamics (see :class:`PinocchioArm`).
 
     Returns
     -------
@@ -592,4 +654,4 @@ def load_urdf(
         raise ModelError(f"gravity must be 3 finite numbers [m/s^2], got {gravity!r}")
     model.gravity = pin.Motion(np.concatenate([g, np.zeros(3)]))
     return PinocchioArm(model, passive=indices, tip=tip_frame, friction=viscous, source=path, limits=joint_limits,
-                        coulomb=dry, locked=locked)
+                        coulomb=dry, locked=locked, dynamics=dynamics)
