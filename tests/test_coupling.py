@@ -267,8 +267,6 @@ def test_bad_requests_on_urdf_arms(spatial6):
 def test_property_compiled_kernel_equals_numpy_path(tmp_path, spec, seed):
     from passivearm import coupling
 
-    if not coupling.HAVE_COMPILED:
-        pytest.skip("the optional C kernel was not built (no compiler at install time); the NumPy path serves")
     text, passive = spec
     path = tmp_path / "random.urdf"
     path.write_text(text)
@@ -292,7 +290,7 @@ def test_property_compiled_kernel_equals_numpy_path(tmp_path, spec, seed):
 
 
 def test_numpy_path_passes_the_physics_checks(planar3, spatial6, rng):
-    # The fallback used where the C kernel is not built: apply its torques, recover the accelerations.
+    # The NumPy path (compiled=False): apply its torques, recover the accelerations.
     from passivearm.coupling import CouplingLaw
 
     checked = 0

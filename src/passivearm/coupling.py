@@ -42,13 +42,20 @@ __all__ = [
 _ndarray = np.ndarray
 _array = np.array
 
-try:  # the optional compiled kernel of the direct form (src/passivearm/_direct.c)
-    from ._direct import direct_form as _compiled
-except ImportError:  # no C compiler at install time: the NumPy path below gives the same results
-    _compiled = None
+#: Whether the compiled kernel of the direct form (:mod:`passivearm._law`, numba) serves by
+#: default; ``CouplingLaw(compiled=False)`` takes the NumPy path (same results to round-off).
+HAVE_COMPILED = True
+_LAW = None
 
-#: Whether the optional C kernel of the direct form was built (else the NumPy path serves).
-HAVE_COMPILED = _compiled is not None
+
+def _law():
+    """:mod:`passivearm._law`, imported on first use (numba compiles or loads it then)."""
+    global _LAW
+    if _LAW is None:
+        from . import _law as law
+
+        _LAW = law
+    return _LAW
 
 #: Default threshold on the singularity measure under which the law refuses to compute.
 SINGULARITY_TOL = 1e-6
@@ -84,7 +91,8 @@ class _Layout(NamedTuple):
     zero_row: float  # a linear tip row of A shorter than this [m] is a coordinate that does not move
     B: np.ndarray  # scratch: [M; J_tip]
     w: np.ndarray  # scratch: [b; Jdot qd; acc]
-    spec: bytes  # the layout for the compiled kernel: n, k, r, passive, rows, active (int32)
+    spec: np.ndarray  # the layout for the compiled kernel: n, k, r, passive, rows, active (int64)
+    tree: object  # the arm's compiled tree dynamics (the law's terms fused into its kernel), or None
 
 
 def _make_layout(arm: Arm, names: tuple) -> _Layout:
@@ -116,10 +124,10 @@ def _make_layout(arm: Arm, names: tuple) -> _Layout:
     tip_rows = tuple((k + i, zero_row if linear[i] else _ZERO_ROW) for i in range(len(coords)) if coords.S[i].any())
     rows = [int(np.nonzero(coords.S[i])[0][0]) if coords.S[i].any() else 6 + int(np.nonzero(coords.E[i])[0][0])
             for i in range(len(coords))]
-    spec = np.array([n, k, len(coords), *arm.passive, *rows, *arm.active], dtype=np.int32).tobytes()
+    spec = np.array([n, k, len(coords), *arm.passive, *rows, *arm.active], dtype=np.int64)
     return _Layout(coords, np.array(arm.passive, dtype=int), np.array(arm.active, dtype=int), kernels,
                    G, E if E.any() else None, R, tip_rows, zero_row,
-                   np.empty((n + 6, n)), np.empty(n + 6 + len(coords)), spec)
+                   np.empty((n + 6, n)), np.empty(n + 6 + len(coords)), spec, arm.tree)
 
 
 #: Layouts of the one-call functions, per arm by ``id`` (a finalizer drops an arm's entry when the
@@ -158,14 +166,14 @@ class CouplingLaw:
     held : sequence of int
         Passive joints kept braked (sequential release).
     compiled : bool or None
-        Use the C kernel of the direct form on n-joint arms (default: where it was built).
+        Use the compiled kernel of the direct form (:mod:`passivearm._law`) on n-joint arms, fused
+        with the arm's terms where it has compiled tree dynamics (default: yes); False takes the
+        NumPy path.
 
     Raises
     ------
     CoordinateError
         Unknown names or the wrong number of them.
-    ConfigurationError
-        ``compiled=True`` where the kernel was not built.
 
     Examples
     --------
@@ -179,8 +187,6 @@ class CouplingLaw:
 
     def __init__(self, arm: Arm, controlled, *, held=(), compiled: bool | None = None):
         names = (controlled,) if isinstance(controlled, str) else tuple(controlled)
-        if compiled and not HAVE_COMPILED:
-            raise ConfigurationError("compiled=True, but the C kernel was not built (no compiler at install time)")
         self.arm = arm
         self.held = tuple(sorted(int(j) for j in held))
         self.compiled = HAVE_COMPILED if compiled is None else bool(compiled)
@@ -444,18 +450,23 @@ def _motion(arm: Arm, layout: _Layout, q, qd, acc, tol: float, compiled: bool) -
     r = len(w) - n - 6
     if not (compiled and _checks.fast_types(q, qd, acc, n, r)):
         q, qd, acc = _checks.fast_state(q, qd, acc, n, r)
-    M, b, J, Jdqd = arm.terms(q, qd)
     if compiled:
         # Float64 arrays of the right shapes here; their finiteness is checked on the way out: a
         # non-finite input makes the measure or tau non-finite, and only then are the inputs
         # examined (for the message).
         tau, qdd = np.empty(r), np.empty(n)
-        measure = _compiled(M, b, J, Jdqd, acc, layout.spec, tau, qdd, layout.zero_row, _ZERO_ROW)
+        law, tree = _LAW or _law(), layout.tree
+        if tree is not None:  # the arm's terms and the direct form in one compiled call
+            measure = law.tree_motion(*tree.arrays, q, qd, acc, layout.spec, layout.zero_row, _ZERO_ROW, tau, qdd)
+        else:
+            M, b, J, Jdqd = arm.terms(q, qd)
+            measure = law.direct_form(M, b, J, Jdqd, acc, layout.spec, layout.zero_row, _ZERO_ROW, tau, qdd)
         if not (abs(measure) >= tol and _isfinite(sum(tau.tolist()))):
             _checks.fast_state(q, qd, acc, n, r)  # raises for a non-finite input
             if not abs(measure) >= tol:
                 raise _singular(measure, q, layout.coords.names)
         return CoupledMotion(tau, qdd, measure)
+    M, b, J, Jdqd = arm.terms(q, qd)
     # Few NumPy calls into scratch buffers: at n ~ 6 each call costs more than its arithmetic.
     B[:n] = M
     B[n:] = J

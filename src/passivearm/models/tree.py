@@ -110,7 +110,7 @@ def tree_arrays(model: pin.Model, tip_frame: int, friction) -> tuple[np.ndarray,
 # results: every intermediate lives in a caller's workspace (``workspace(n)``), and 3-vectors and
 # 3x3 matrices are read from ``P`` by offset, so a call on a 6-joint arm is arithmetic.
 
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
 def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -280,7 +280,21 @@ class PinocchioArm(Arm):
         return self._tree
 
     def with_dynamics(self, dynamics: str) -> PinocchioArm:
-        """The same arm with its dynamics from ``"compiled"`` kernels or ``"pinocchio"`` (the model is shared)."""
+        """The same arm with its dynamics from the compiled kernels or from Pinocchio (the model is shared).
+
+        Parameters
+        ----------
+        dynamics : {"compiled", "pinocchio"}
+
+        Returns
+        -------
+        PinocchioArm
+
+        Raises
+        ------
+        ModelError
+            Another name.
+        """
         return PinocchioArm(self._model, passive=self.passive, tip=self.tip, friction=self._friction, source=self.source,
                             payload=self.payload, limits=self._limits, coulomb=self._coulomb, locked=self._locked,
                             dynamics=dynamics)
