@@ -49,7 +49,7 @@ def main() -> None:
           f"-> {law / floor:.2f}x (issue 12's target: <= 1.5x)")
 
     fast, general = make_plant(arm), make_plant(arm)
-    general.holding = [1e300] * len(arm.passive)  # finite: the general loop, which never slips at this torque
+    general.set_holding_torques({i: 1e300 for i in range(len(arm.passive))})  # finite: the general loop (never slips here)
     state = fast.reset(q, qd * 0.1, (False, False))
     tau = np.zeros(arm.r)
     a, b = fast.advance(state, tau, 0.002, (False, False)), general.advance(state, tau, 0.002, (False, False))

@@ -136,7 +136,8 @@ def test_the_compiled_rk4_sample_is_the_python_rk4_on_the_same_dynamics(arms, rn
         qd[list(held)] = 0.0
         free = np.ones(arm.n, dtype=np.int64)
         free[list(held)] = 0
-        got = tree.advance(*arm.tree.arrays, q, qd, u, coulomb, 1e-3, 0.001, 2, free)
+        active = np.arange(arm.n, dtype=np.int64)  # every joint takes its torque, none clamped
+        got = tree.advance(*arm.tree.arrays, q, qd, u, active, np.full(arm.n, np.inf), coulomb, 1e-3, 0.001, 2, free)
         want_q, want_qd = q, qd
         for _ in range(2):
             want_q, want_qd = rk4_step(reference, want_q, want_qd, 0.001, held,

@@ -44,11 +44,18 @@ def fast_types(q, qd, acc, n: int, r: int) -> bool:
             and q.shape == (n,) and qd.shape == (n,) and acc.shape == (r,))
 
 
+def _floats(value) -> np.ndarray:
+    return value if type(value) is np.ndarray and value.dtype == np.float64 else np.array(value, dtype=float)
+
+
 def fast_state(q, qd, acc, n: int, r: int):
-    """(q, qd, acc) checked with one finiteness test; falls back to :func:`vector` for the message."""
-    ok = (type(q) is np.ndarray and type(qd) is np.ndarray and type(acc) is np.ndarray
-          and q.dtype == np.float64 and qd.dtype == np.float64 and acc.dtype == np.float64
-          and q.shape == (n,) and qd.shape == (n,) and acc.shape == (r,))
-    if ok and math.isfinite(sum(q.tolist()) + sum(qd.tolist()) + sum(acc.tolist())):
-        return q, qd, acc
+    """(q, qd, acc) as float64 arrays (lists converted), checked with one finiteness test; falls
+    back to :func:`vector` for the message."""
+    try:
+        q_, qd_, acc_ = _floats(q), _floats(qd), _floats(acc)
+    except (TypeError, ValueError):
+        return vector(q, n, "q"), vector(qd, n, "qd"), vector(acc, r, "acc")
+    if (q_.shape == (n,) and qd_.shape == (n,) and acc_.shape == (r,)
+            and math.isfinite(sum(q_.tolist()) + sum(qd_.tolist()) + sum(acc_.tolist()))):
+        return q_, qd_, acc_
     return vector(q, n, "q"), vector(qd, n, "qd"), vector(acc, r, "acc")

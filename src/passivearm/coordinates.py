@@ -21,6 +21,7 @@ import numpy as np
 
 from .errors import CoordinateError
 from .models.base import Arm
+from .models.rotations import log3
 
 _TIP_AXES = {"x": 0, "y": 1, "z": 2, "rx": 3, "ry": 4, "rz": 5}
 #: The coordinate names of the tip's orientation.
@@ -178,7 +179,11 @@ def coordinate_state(arm: Arm, coords: CoordinateSet, q, qd) -> tuple[list, list
         return kernels.coordinate_state(coords.rows, phi, psi, dphi, dpsi)
     q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)
-    return coords.value(arm, q).tolist(), coords.velocity(arm, q, qd).tolist()
+    position, rotation, J = arm.tip_state(q)  # one readout of the tip (one compiled call on URDF arms)
+    value = coords._position @ position + coords.E @ q
+    if coords.rotation_rows:
+        value = value + coords._rotation @ log3(rotation)
+    return value.tolist(), (coords.jacobian(J) @ qd).tolist()
 
 
 @functools.lru_cache(maxsize=512)

@@ -119,12 +119,12 @@ def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     ``R`` (n, 3, 3): each joint's rotation. ``V`` (9, n + 4, 3): per joint its origin, axis,
     angular and linear velocity, angular and linear acceleration, force and moment (slots 0-7);
     slot 8 holds the tip's origin (row 0) and rotation (rows 1-3). ``X`` (n, 7, 6): each
-    composite spatial inertia (rows 0-5) and motion subspace (row 6). ``Y`` (2 n + 12, n): ``M``
+    composite spatial inertia (rows 0-5) and motion subspace (row 6). ``Y`` (2 n + 13, n): ``M``
     (rows 0 to n - 1), Cholesky's ``L`` (rows n to 2 n - 1), then n-vectors (zero, ``b``, ``y``,
-    RK4's stages and torques). Views into them are taken by integer index, not reshape (a
+    RK4's stages and torques, the applied torques). Views into them are taken by integer index, not reshape (a
     reshape costs numba about 60 ns).
     """
-    return np.empty((n, 3, 3)), np.empty((9, n + 4, 3)), np.empty((n, 7, 6)), np.empty((2 * n + 12, n))
+    return np.empty((n, 3, 3)), np.empty((9, n + 4, 3)), np.empty((n, 7, 6)), np.empty((2 * n + 13, n))
 
 
 @_jit
@@ -447,6 +447,17 @@ def tip_state(P, I, R, V, q):
 
 
 @_jit
+def tip_poses(P, I, R, V, Q):
+    """The tip's positions (N, 3) and rotations (N, 3, 3) at the rows of ``Q`` (N, n): a run's record."""
+    rows = Q.shape[0]
+    positions, rotations = np.empty((rows, 3)), np.empty((rows, 3, 3))
+    for row in range(rows):
+        _kinematics(P, I, Q[row], R, V[0], V[1])
+        _tip(P, I, R, V[0], positions[row], rotations[row])
+    return positions, rotations
+
+
+@_jit
 def _forward(P, I, R, V, X, Y, q, qd, u, free, qdd):
     n = I[0]
     zero, b = Y[2 * n], Y[2 * n + 1]
@@ -484,14 +495,24 @@ def inverse_dynamics(P, I, R, V, X, Y, q, qd, qdd):
 
 
 @_jit
-def advance(P, I, R, V, X, Y, q, qd, u, coulomb, smoothing, h, substeps, free):
+def advance(P, I, R, V, X, Y, q, qd, command, active, effort, coulomb, smoothing, h, substeps, free):
     """``substeps`` RK4 steps of length ``h``: the stages of :func:`passivearm.sim.integrate.rk4_step`
     with the torques ``u - coulomb tanh(qd / smoothing)``, held joints (``free[k] == 0``) still.
+    ``u`` is zero but at the joints ``active``, where it is ``command`` clamped at ``effort``.
     Returns fresh ``(q, qd)``."""
     n = I[0]
     q, qd = q.copy(), qd.copy()
     o = 2 * n + 3
     k1, k2, k3, k4, x, v2, v3, xd, tau = Y[o], Y[o + 1], Y[o + 2], Y[o + 3], Y[o + 4], Y[o + 5], Y[o + 6], Y[o + 7], Y[o + 8]
+    u = Y[o + 9]
+    u[:] = 0.0
+    for i in range(len(active)):
+        value, limit = command[i], effort[i]
+        if value > limit:  # comparisons, not min/max: a NaN command stays NaN
+            value = limit
+        elif value < -limit:
+            value = -limit
+        u[active[i]] = value
     half, sixth = 0.5 * h, h / 6.0
     for _ in range(substeps):
         _torques(u, coulomb, smoothing, qd, tau)

@@ -12,6 +12,7 @@ import pinocchio as pin
 from ..errors import ModelError
 from .base import Arm, Terms, check_passive_count
 from .limits import JointLimits
+from .rotations import log3
 
 _CHAIN_TYPES = {"revolute", "continuous", "prismatic", "fixed"}
 _ALL_TYPES = _CHAIN_TYPES | {"floating", "planar"}
@@ -377,6 +378,15 @@ class PinocchioArm(Arm):
             return super().tip_state(q)
         P, I, R, V = self._tree.arrays[:4]
         return self._kernels.tip_state(P, I, R, V, np.asarray(q, dtype=float))
+
+    def tip_series(self, q) -> tuple[dict, dict]:
+        if self._tree is None:
+            return super().tip_series(q)
+        P, I, R, V = self._tree.arrays[:4]
+        positions, rotations = self._kernels.tip_poses(P, I, R, V, np.ascontiguousarray(q, dtype=float).reshape(-1, self.n))
+        vectors = np.array([log3(rotation) for rotation in rotations]).reshape(-1, 3)
+        return ({"x": positions[:, 0], "y": positions[:, 1], "z": positions[:, 2]},
+                {"rx": vectors[:, 0], "ry": vectors[:, 1], "rz": vectors[:, 2]})
 
     def tip_spatial_jdot_qd(self, q, qd) -> np.ndarray:
         if self._tree is not None:

@@ -168,6 +168,15 @@ class NativePlant(Plant):
                 self._stick = {motors.get(j, j): friction for j, friction in self._stick.items()}
         self._scalar_arm = self._kernels is not None
         self._fast = self._scalar_arm and self.holding_torque == math.inf
+        # An arm with compiled tree dynamics (URDF arms) takes a sample with every brake holding in
+        # one compiled call (models.tree.advance: rk4_step's stages); free-joint masks per brake command.
+        self._tree, self._free = arm.tree, {}
+        self._tree_fast = self._tree is not None and not self._stick and not self._drives and holding_torque == math.inf
+        if self._tree is not None:
+            from ..models import tree
+
+            self._advance_tree = tree.advance
+            self._active_index = np.array(self._active, dtype=np.int64)
 
     def compiled_form(self):
         """What the compiled engine needs of this plant, or None where it cannot serve it.
@@ -202,6 +211,7 @@ class NativePlant(Plant):
         for index, value in holding.items():
             self.holding[index] = float(value)
         self._fast = self._scalar_arm and all(h == math.inf for h in self.holding)
+        self._tree_fast = self._tree_fast and all(h == math.inf for h in self.holding)
 
     def reset(self, q, qd, brakes) -> PlantState:
         q, qd = np.array(q, dtype=float), np.array(qd, dtype=float)
@@ -277,6 +287,18 @@ class NativePlant(Plant):
         -------
         PlantState
         """
+        if self._tree_fast:  # every brake holds, on compiled tree dynamics: clamp, scatter and RK4 in one call
+            try:
+                free, locked = self._free[brakes]
+            except (KeyError, TypeError):
+                locked = tuple(bool(b) for b in brakes)
+                free = np.ones(self.arm.n, dtype=np.int64)
+                free[[j for j, on in zip(self._passive, locked) if on]] = 0
+                self._free[locked] = (free, locked)
+            q, qd = self._advance_tree(*self._tree.arrays, state.q, state.qd, np.asarray(tau, dtype=float),
+                                       self._active_index, self.effort, self._coulomb, _COULOMB_SMOOTHING,
+                                       dt / self.substeps, self.substeps, free)
+            return PlantState(q, qd, locked, state.stuck, state.motor)
         if self._clamped:
             tau = np.clip(np.asarray(tau, dtype=float), -self.effort, self.effort)
         if self._fast:
@@ -306,10 +328,11 @@ class NativePlant(Plant):
         q, qd, locked = state.q, state.qd, list(state.locked)
         if all(value == math.inf for value in self.holding):
             # Every brake holds (the common case): the held set is the brakes' command, no slip to track.
+            brakes = tuple(bool(b) for b in brakes)
             held = tuple(j for j, on in zip(self._passive, brakes) if on)
             for _ in range(self.substeps):
                 q, qd = rk4_step(self.arm, q, qd, h, held, lambda qd_: self._torques(u, qd_))
-            return PlantState(q, qd, tuple(bool(b) for b in brakes), state.stuck, state.motor)
+            return PlantState(q, qd, brakes, state.stuck, state.motor)
         for _ in range(self.substeps):
             locked = self._update_grip(q, qd, u, brakes, locked)
             held = tuple(j for j, lock in zip(self._passive, locked) if lock)
