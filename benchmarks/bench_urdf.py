@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 import passivearm as pa
-from passivearm.bench import best
+from passivearm.bench import best, ratio
 from passivearm.models import EXAMPLE_ARMS
 from passivearm.sim import make_plant
 
@@ -43,10 +43,18 @@ def main() -> None:
     q, qd, acc = rng.uniform(-1, 1, 6), rng.normal(size=6), rng.normal(size=4)
     names = ("x", "y", "z", "q:j4")
 
-    law = best(lambda: pa.coupling_torque(arm, q, qd, acc, controlled=names), 5000)
-    floor = best(lambda: law_passes(model, data, frame, q, qd, zero), 5000)
-    print(f"6-joint arm: coupling_torque {law * 1e6:.2f} us, the Pinocchio passes it needs {floor * 1e6:.2f} us "
-          f"-> {law / floor:.2f}x (issue 12's target: <= 1.5x)")
+    def law():
+        return pa.coupling_torque(arm, q, qd, acc, controlled=names)
+
+    def passes():
+        return law_passes(model, data, frame, q, qd, zero)
+
+    assert np.allclose(law(), pa.coupling_torque(arm.with_dynamics("pinocchio"), q, qd, acc, controlled=names),
+                       rtol=1e-9, atol=1e-9)  # the compiled law and the Pinocchio law agree
+    middle, low, high = ratio(law, passes, 5000)
+    print(f"6-joint arm: coupling_torque {best(law, 5000) * 1e6:.2f} us, the Pinocchio passes it needs "
+          f"{best(passes, 5000) * 1e6:.2f} us -> {middle:.2f}x (range {low:.2f}-{high:.2f}x over 9 alternating "
+          f"rounds; issue 12's target: <= 1.5x)")
 
     fast, general = make_plant(arm), make_plant(arm)
     general.set_holding_torques({i: 1e300 for i in range(len(arm.passive))})  # finite: the general loop (never slips here)
@@ -81,12 +89,23 @@ def main() -> None:
     start = np.array([0.0, -1.2, 1.2, -np.pi / 2, -np.pi / 2, 0.0])
     task = ("x", "y", "z", "q:wrist_1_joint", "q:wrist_2_joint")
     values = coordinates(ur5, task).value(ur5, start)
-    controller = OperationalController(ur5, task, Quintic(values.tolist(), (values + [0, 0.1, 0, 0, 0]).tolist(), 1.0),
-                                       triple_pole_gains(8.0), tol=1e-3)
-    phases = [Phase(1.0, controller, (False,))]
-    run = simulate(make_plant(ur5), phases, start, supervision=None)
+
+    def phases(arm):
+        move = Quintic(values.tolist(), (values + [0, 0.1, 0, 0, 0]).tolist(), 1.0)
+        return [Phase(1.0, OperationalController(arm, task, move, triple_pole_gains(8.0), tol=1e-3), (False,))]
+
+    compiled, on_pinocchio = phases(ur5), phases(ur5.with_dynamics("pinocchio"))
+    run = simulate(make_plant(ur5), compiled, start, supervision=None)
     assert run.stopped is None, run.stopped
-    loop = best(lambda: simulate(make_plant(ur5), phases, start, supervision=None), 5) / len(run.t)
+    reference_run = simulate(make_plant(ur5.with_dynamics("pinocchio")), on_pinocchio, start, supervision=None)
+    assert np.allclose(run.q, reference_run.q, atol=1e-9)  # the compiled dynamics and Pinocchio's: the same run
+
+    def loop():
+        simulate(make_plant(ur5), compiled, start, supervision=None)
+
+    def loop_on_pinocchio():
+        simulate(make_plant(ur5.with_dynamics("pinocchio")), on_pinocchio, start, supervision=None)
+
     model, data = ur5.pinocchio_model, ur5.pinocchio_model.createData()
     frame, q, qd = model.getFrameId("tool0"), run.q[200], run.qd[200]
 
@@ -97,9 +116,18 @@ def main() -> None:
         for _ in range(8):
             pin.aba(model, data, q, qd, zero)
 
-    floor = best(calls, 2000)
-    print(f"stock UR5 closed loop, one sample ({len(run.t)} samples, unsupervised): {loop * 1e6:.1f} us, the "
-          f"Pinocchio calls it makes {floor * 1e6:.1f} us -> {loop / floor:.1f}x (issue 12's target: <= 3x)")
+    def reference():  # as many samples' worth of those calls as the run has samples
+        for _ in range(len(run.t)):
+            calls()
+
+    middle, low, high = ratio(loop, reference, 1, rounds=9)
+    per_sample = best(loop, 1, repeat=5) / len(run.t)
+    print(f"stock UR5 closed loop, one sample ({len(run.t)} samples, unsupervised): {per_sample * 1e6:.1f} us, "
+          f"the Pinocchio calls a loop on Pinocchio makes {best(calls, 2000) * 1e6:.1f} us -> {middle:.2f}x "
+          f"(range {low:.2f}-{high:.2f}x over 9 alternating rounds; issue 12's target: <= 3x)")
+    middle, low, high = ratio(loop_on_pinocchio, loop, 1, rounds=5)
+    print(f"the same loop with dynamics='pinocchio' (every quantity a Pinocchio call): {middle:.2f}x the compiled "
+          f"one (range {low:.2f}-{high:.2f}x)")
 
 
 if __name__ == "__main__":

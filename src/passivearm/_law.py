@@ -12,7 +12,10 @@ of the tip's spatial Jacobian (linear rows, then angular), ``rows[i] >= 6`` is j
 
 ``tree_motion`` is the same with ``M, b, J, Jdot qd`` computed first by
 :func:`passivearm.models.tree.terms_into`: the whole law as one call, which is what makes the law
-on a 6-joint URDF arm cost little more than the dynamics it needs (issue 12).
+on a 6-joint URDF arm cost little more than the dynamics it needs (issue 12). It is compiled for
+one signature only (contiguous float64 arrays), so that anything else -- a list, another dtype, a
+strided view -- raises TypeError at the call instead of compiling a new version, and the caller
+checks and converts only then; shapes and finiteness it checks itself (a NaN measure).
 """
 
 from __future__ import annotations
@@ -94,9 +97,24 @@ def direct_form(M, b, J, Jdqd, acc, spec, zero_row, zero_row_angular, tau, qdd):
     return measure
 
 
-@_jit
-def tree_motion(P, I, R, V, X, Y, q, qd, acc, spec, zero_row, zero_row_angular, tau, qdd):
+_VECTOR, _INTS = numba.float64[::1], numba.int64[::1]
+_ARRAY3 = numba.float64[:, :, ::1]
+_SIGNATURE = numba.float64(_VECTOR, _INTS, _ARRAY3, _ARRAY3, _ARRAY3, numba.float64[:, ::1], _INTS, numba.float64,
+                           numba.float64, _VECTOR, _VECTOR, _VECTOR, _VECTOR, _VECTOR)
+
+
+@numba.njit(_SIGNATURE, cache=True, nogil=True, error_model="numpy")
+def tree_motion(P, I, R, V, X, Y, spec, zero_row, zero_row_angular, q, qd, acc, tau, qdd):
     n = I[0]
+    if q.shape[0] != n or qd.shape[0] != n or acc.shape[0] != spec[2] or tau.shape[0] != spec[2] or qdd.shape[0] != n:
+        return np.nan
+    total = 0.0
+    for i in range(n):
+        total += q[i] + qd[i]
+    for i in range(acc.shape[0]):
+        total += acc[i]
+    if not np.isfinite(total):
+        return np.nan
     J, Jdqd = np.empty((6, n)), np.empty(6)
     tree.terms_into(P, I, R, V, X, Y, q, qd, J, Jdqd)
     return direct_form(Y[:n], Y[2 * n + 1], J, Jdqd, acc, spec, zero_row, zero_row_angular, tau, qdd)

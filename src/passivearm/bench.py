@@ -22,6 +22,33 @@ def best(function, number: int, repeat: int = 7) -> float:
     return min(timeit.repeat(function, number=number, repeat=repeat)) / number
 
 
+def ratio(function, reference, number: int, rounds: int = 9) -> tuple[float, float, float]:
+    """``function``'s time over ``reference``'s, timed in alternating batches of ``number`` calls
+    (so that a noisy neighbour slows both alike): ``(median, lowest, highest)`` over ``rounds``.
+
+    Parameters
+    ----------
+    function, reference : callable
+        Called with no arguments.
+    number : int
+        Calls per batch.
+    rounds : int
+        Pairs of batches.
+
+    Returns
+    -------
+    median, lowest, highest : float
+        Ratios of per-call times.
+    """
+    ratios = []
+    for _ in range(rounds):
+        ours = timeit.timeit(function, number=number)
+        theirs = timeit.timeit(reference, number=number)
+        ratios.append(ours / theirs)
+    ratios.sort()
+    return ratios[len(ratios) // 2], ratios[0], ratios[-1]
+
+
 def coupling_two_link() -> dict:
     """2-DOF seed arm: ``coupling_torque`` against a plain NumPy transcription of eq. (14)."""
     arm = TwoLinkArm()

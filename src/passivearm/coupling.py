@@ -92,7 +92,8 @@ class _Layout(NamedTuple):
     B: np.ndarray  # scratch: [M; J_tip]
     w: np.ndarray  # scratch: [b; Jdot qd; acc]
     spec: np.ndarray  # the layout for the compiled kernel: n, k, r, passive, rows, active (int64)
-    tree: object  # the arm's compiled tree dynamics (the law's terms fused into its kernel), or None
+    tree: tuple | None  # the fused kernel's leading arguments on an arm with compiled tree dynamics, else None
+    qdd: np.ndarray  # scratch: the fused kernel's accelerations
 
 
 def _make_layout(arm: Arm, names: tuple) -> _Layout:
@@ -125,9 +126,10 @@ def _make_layout(arm: Arm, names: tuple) -> _Layout:
     rows = [int(np.nonzero(coords.S[i])[0][0]) if coords.S[i].any() else 6 + int(np.nonzero(coords.E[i])[0][0])
             for i in range(len(coords))]
     spec = np.array([n, k, len(coords), *arm.passive, *rows, *arm.active], dtype=np.int64)
+    tree = None if arm.tree is None else (*arm.tree.arrays, spec, zero_row, _ZERO_ROW)
     return _Layout(coords, np.array(arm.passive, dtype=int), np.array(arm.active, dtype=int), kernels,
                    G, E if E.any() else None, R, tip_rows, zero_row,
-                   np.empty((n + 6, n)), np.empty(n + 6 + len(coords)), spec, arm.tree)
+                   np.empty((n + 6, n)), np.empty(n + 6 + len(coords)), spec, tree, np.empty(n))
 
 
 #: Layouts of the one-call functions, per arm by ``id`` (a finalizer drops an arm's entry when the
@@ -283,10 +285,33 @@ class CouplingLaw:
         return _torque_and_measure(self.arm, self.layout, self._names, self.held, q, qd, acc, tol, self.compiled)
 
 
+def _tree_law(layout: _Layout, q, qd, acc, tol: float, tau: np.ndarray) -> float:
+    """The fused kernel on a compiled tree arm: writes ``tau`` and ``layout.qdd``, returns the
+    measure; raises for bad input (checked only when the kernel refuses it) or a singular state."""
+    law = _LAW or _law()
+    if type(acc) is list:  # the control loop's accelerations (floats); anything odd fails below and is checked
+        acc = _array(acc)
+    try:
+        measure = law.tree_motion(*layout.tree, q, qd, acc, tau, layout.qdd)
+    except TypeError:  # not contiguous float64 arrays (lists, other dtypes, views): checked, converted, again
+        n = len(layout.qdd)
+        q, qd, acc = (np.ascontiguousarray(v) for v in _checks.fast_state(q, qd, acc, n, len(tau)))
+        measure = law.tree_motion(*layout.tree, q, qd, acc, tau, layout.qdd)
+    if not abs(measure) >= tol:
+        _checks.fast_state(q, qd, acc, len(layout.qdd), len(tau))  # raises for a wrong shape or a non-finite input
+        raise _singular(measure, q, layout.coords.names)
+    return measure
+
+
 def _torque(arm, layout, names, held, q, qd, acc, tol, compiled) -> np.ndarray:
-    """The torques by the cheapest form: the seed's arm in scalars, else the direct form."""
+    """The torques by the cheapest form: the seed's arm in scalars, the fused kernel on a compiled
+    tree arm, else the direct form."""
     if not held and layout.kernels is not None:
         return _array((_scalar(arm, q, qd, acc, layout, tol)[0],))
+    if not held and compiled and layout.tree is not None:
+        tau = np.empty(len(layout.active))
+        _tree_law(layout, q, qd, acc, tol, tau)
+        return tau
     if held:
         return _held_motion(arm, q, qd, acc, names, held, tol).tau
     return _motion(arm, layout, q, qd, acc, tol, compiled).tau
@@ -297,6 +322,10 @@ def _torque_and_measure(arm, layout, names, held, q, qd, acc, tol, compiled) -> 
     if not held and layout.kernels is not None:
         result = _scalar(arm, q, qd, acc, layout, tol)
         return [result[0]], result[3]
+    if not held and compiled and layout.tree is not None:
+        tau = np.empty(len(layout.active))
+        measure = _tree_law(layout, q, qd, acc, tol, tau)
+        return tau.tolist(), measure
     motion = _held_motion(arm, q, qd, acc, names, held, tol) if held else _motion(arm, layout, q, qd, acc, tol, compiled)
     return motion.tau.tolist(), motion.measure
 
@@ -445,6 +474,10 @@ def _motion(arm: Arm, layout: _Layout, q, qd, acc, tol: float, compiled: bool) -
     if layout.kernels is not None:
         tau, qdd0, qdd1, measure = _scalar(arm, q, qd, acc, layout, tol)
         return CoupledMotion(np.array([tau]), np.array([qdd0, qdd1]), measure)
+    if compiled and layout.tree is not None:
+        tau = np.empty(len(layout.active))
+        measure = _tree_law(layout, q, qd, acc, tol, tau)
+        return CoupledMotion(tau, layout.qdd.copy(), measure)
     B, w = layout.B, layout.w
     n = len(B) - 6
     r = len(w) - n - 6
@@ -455,12 +488,8 @@ def _motion(arm: Arm, layout: _Layout, q, qd, acc, tol: float, compiled: bool) -
         # non-finite input makes the measure or tau non-finite, and only then are the inputs
         # examined (for the message).
         tau, qdd = np.empty(r), np.empty(n)
-        law, tree = _LAW or _law(), layout.tree
-        if tree is not None:  # the arm's terms and the direct form in one compiled call
-            measure = law.tree_motion(*tree.arrays, q, qd, acc, layout.spec, layout.zero_row, _ZERO_ROW, tau, qdd)
-        else:
-            M, b, J, Jdqd = arm.terms(q, qd)
-            measure = law.direct_form(M, b, J, Jdqd, acc, layout.spec, layout.zero_row, _ZERO_ROW, tau, qdd)
+        M, b, J, Jdqd = arm.terms(q, qd)
+        measure = (_LAW or _law()).direct_form(M, b, J, Jdqd, acc, layout.spec, layout.zero_row, _ZERO_ROW, tau, qdd)
         if not (abs(measure) >= tol and _isfinite(sum(tau.tolist()))):
             _checks.fast_state(q, qd, acc, n, r)  # raises for a non-finite input
             if not abs(measure) >= tol:
