@@ -141,7 +141,7 @@ def test_the_compiled_rk4_sample_is_the_python_rk4_on_the_same_dynamics(arms, rn
         want_q, want_qd = q, qd
         for _ in range(2):
             want_q, want_qd = rk4_step(reference, want_q, want_qd, 0.001, held,
-                                       lambda v: u - coulomb * np.tanh(v / 1e-3))
+                                       lambda v, u=u, coulomb=coulomb: u - coulomb * np.tanh(v / 1e-3))
         np.testing.assert_allclose(got[0], want_q, atol=ROUND_OFF, err_msg=name)
         np.testing.assert_allclose(got[1], want_qd, atol=SOLVE, err_msg=name)
         assert got[1][held[0]] == 0.0
