@@ -179,11 +179,30 @@ def coordinate_state(arm: Arm, coords: CoordinateSet, q, qd) -> tuple[list, list
         return kernels.coordinate_state(coords.rows, phi, psi, dphi, dpsi)
     q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)
-    position, rotation, J = arm.tip_state(q)  # one readout of the tip (one compiled call on URDF arms)
+    tree = arm.tree
+    if tree is not None and not coords.rotation_rows:  # values and rates in one compiled call
+        out = np.empty((2, len(coords.names)))
+        P, I, R, V = tree.arrays[:4]
+        (_TREE or _tree_kernels()).coordinate_readout(P, I, R, V, coords.S, coords.E, q, qd, out)
+        return out[0].tolist(), out[1].tolist()
+    position, rotation, J = arm.tip_state(q)  # one readout of the tip
     value = coords._position @ position + coords.E @ q
     if coords.rotation_rows:
         value = value + coords._rotation @ log3(rotation)
     return value.tolist(), (coords.jacobian(J) @ qd).tolist()
+
+
+_TREE = None
+
+
+def _tree_kernels():
+    """:mod:`passivearm.models.tree` (numba), imported when a compiled arm is first read."""
+    global _TREE
+    if _TREE is None:
+        from .models import tree
+
+        _TREE = tree
+    return _TREE
 
 
 @functools.lru_cache(maxsize=512)

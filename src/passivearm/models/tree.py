@@ -14,7 +14,7 @@ call into Pinocchio from Python costs 0.3-0.9 us beyond its arithmetic, and a Nu
   centre of mass), plus the viscous friction;
 - the tip's spatial Jacobian and ``Jdot qd`` (classical acceleration) in Pinocchio's
   ``LOCAL_WORLD_ALIGNED`` convention: linear rows, then angular;
-- forward dynamics ``M_FF qdd_F = u_F - b_F`` with any joints held (Cholesky of ``M_FF``);
+- forward dynamics by articulated bodies with any joints held (what ``M_FF qdd_F = u_F - b_F`` gives);
 - the native plant's RK4 sub-steps with every brake holding, the same stages as
   :func:`passivearm.sim.integrate.rk4_step`.
 
@@ -118,13 +118,13 @@ def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 
     ``R`` (n, 3, 3): each joint's rotation. ``V`` (9, n + 4, 3): per joint its origin, axis,
     angular and linear velocity, angular and linear acceleration, force and moment (slots 0-7);
-    slot 8 holds the tip's origin (row 0) and rotation (rows 1-3). ``X`` (n, 7, 6): each
-    composite spatial inertia (rows 0-5) and motion subspace (row 6). ``Y`` (2 n + 13, n): ``M``
-    (rows 0 to n - 1), Cholesky's ``L`` (rows n to 2 n - 1), then n-vectors (zero, ``b``, ``y``,
+    slot 8 holds the tip's origin (row 0) and rotation (rows 1-3). ``X`` (n, 12, 6): each
+    link's spatial inertia (rows 0-5), motion subspace (row 6) and the recursions' 6-vectors (7-11). ``Y`` (2 n + 13, n): ``M``
+    (rows 0 to n - 1), the articulated-body scalars (rows n, n + 1), then n-vectors (zero, ``b``, spare,
     RK4's stages and torques, the applied torques). Views into them are taken by integer index, not reshape (a
     reshape costs numba about 60 ns).
     """
-    return np.empty((n, 3, 3)), np.empty((9, n + 4, 3)), np.empty((n, 7, 6)), np.empty((2 * n + 13, n))
+    return np.empty((n, 3, 3)), np.empty((9, n + 4, 3)), np.empty((n, 12, 6)), np.empty((2 * n + 13, n))
 
 
 @_jit
@@ -289,10 +289,9 @@ def _rnea(P, I, R, p, z, qd, qdd, w, alpha, a, F, N, tau):
 
 
 @_jit
-def _crba(P, I, R, p, z, X, M):
-    """``M`` by composite rigid bodies: 6x6 spatial inertias about the base origin (angular rows
-    first) in ``X[k, :6]``, summed from the leaves, motion subspaces in ``X[k, 6]``;
-    ``M[j, k] = S_j . (Ic_k S_k)`` for ``j`` on ``k``'s path, zero between branches."""
+def _bodies(P, I, R, p, z, X):
+    """Each link's 6x6 spatial inertia about the base origin (angular rows first) into ``X[k, :6]``
+    and its joint's motion subspace there into ``X[k, 6]``: ``[z; p x z]`` turning, ``[0; z]`` sliding."""
     n = I[0]
     for k in range(n):
         o = k * JOINT_SIZE
@@ -324,6 +323,22 @@ def _crba(P, I, R, p, z, X, M):
             for j in range(3):
                 X[k, 3 + j, i] = X[k, i, 3 + j]
             X[k, 3 + i, 3 + i] = m
+    for k in range(n):
+        if I[2 + n + k] == REVOLUTE:
+            pz = _cross(p[k, 0], p[k, 1], p[k, 2], z[k, 0], z[k, 1], z[k, 2])  # velocity at the base origin
+            for i in range(3):
+                X[k, 6, i], X[k, 6, 3 + i] = z[k, i], pz[i]
+        else:
+            for i in range(3):
+                X[k, 6, i], X[k, 6, 3 + i] = 0.0, z[k, i]
+
+
+@_jit
+def _crba(P, I, R, p, z, X, M):
+    """``M`` by composite rigid bodies: the links' spatial inertias (:func:`_bodies`) summed from
+    the leaves; ``M[j, k] = S_j . (Ic_k S_k)`` for ``j`` on ``k``'s path, zero between branches."""
+    n = I[0]
+    _bodies(P, I, R, p, z, X)
     for k in range(n - 1, -1, -1):
         parent = I[2 + k]
         if parent >= 0:
@@ -331,24 +346,17 @@ def _crba(P, I, R, p, z, X, M):
                 for j in range(6):
                     X[parent, i, j] += X[k, i, j]
     for k in range(n):
-        if I[2 + n + k] == REVOLUTE:
-            pz = _cross(p[k, 0], p[k, 1], p[k, 2], z[k, 0], z[k, 1], z[k, 2])  # velocity at the base origin
-            X[k, 6, 0], X[k, 6, 1], X[k, 6, 2], X[k, 6, 3], X[k, 6, 4], X[k, 6, 5] = z[k, 0], z[k, 1], z[k, 2], pz[0], pz[1], pz[2]
-        else:
-            X[k, 6, 0], X[k, 6, 1], X[k, 6, 2], X[k, 6, 3], X[k, 6, 4], X[k, 6, 5] = 0.0, 0.0, 0.0, z[k, 0], z[k, 1], z[k, 2]
-    for k in range(n):
         for j in range(n):
             M[k, j] = 0.0
     for k in range(n):
-        f0 = X[k, 0, 0] * X[k, 6, 0] + X[k, 0, 1] * X[k, 6, 1] + X[k, 0, 2] * X[k, 6, 2] + X[k, 0, 3] * X[k, 6, 3] + X[k, 0, 4] * X[k, 6, 4] + X[k, 0, 5] * X[k, 6, 5]
-        f1 = X[k, 1, 0] * X[k, 6, 0] + X[k, 1, 1] * X[k, 6, 1] + X[k, 1, 2] * X[k, 6, 2] + X[k, 1, 3] * X[k, 6, 3] + X[k, 1, 4] * X[k, 6, 4] + X[k, 1, 5] * X[k, 6, 5]
-        f2 = X[k, 2, 0] * X[k, 6, 0] + X[k, 2, 1] * X[k, 6, 1] + X[k, 2, 2] * X[k, 6, 2] + X[k, 2, 3] * X[k, 6, 3] + X[k, 2, 4] * X[k, 6, 4] + X[k, 2, 5] * X[k, 6, 5]
-        f3 = X[k, 3, 0] * X[k, 6, 0] + X[k, 3, 1] * X[k, 6, 1] + X[k, 3, 2] * X[k, 6, 2] + X[k, 3, 3] * X[k, 6, 3] + X[k, 3, 4] * X[k, 6, 4] + X[k, 3, 5] * X[k, 6, 5]
-        f4 = X[k, 4, 0] * X[k, 6, 0] + X[k, 4, 1] * X[k, 6, 1] + X[k, 4, 2] * X[k, 6, 2] + X[k, 4, 3] * X[k, 6, 3] + X[k, 4, 4] * X[k, 6, 4] + X[k, 4, 5] * X[k, 6, 5]
-        f5 = X[k, 5, 0] * X[k, 6, 0] + X[k, 5, 1] * X[k, 6, 1] + X[k, 5, 2] * X[k, 6, 2] + X[k, 5, 3] * X[k, 6, 3] + X[k, 5, 4] * X[k, 6, 4] + X[k, 5, 5] * X[k, 6, 5]
+        f = X[k, 7]  # Ic_k S_k
+        for i in range(6):
+            f[i] = (X[k, i, 0] * X[k, 6, 0] + X[k, i, 1] * X[k, 6, 1] + X[k, i, 2] * X[k, 6, 2]
+                    + X[k, i, 3] * X[k, 6, 3] + X[k, i, 4] * X[k, 6, 4] + X[k, i, 5] * X[k, 6, 5])
         j = k
         while j >= 0:
-            value = X[j, 6, 0] * f0 + X[j, 6, 1] * f1 + X[j, 6, 2] * f2 + X[j, 6, 3] * f3 + X[j, 6, 4] * f4 + X[j, 6, 5] * f5
+            value = (X[j, 6, 0] * f[0] + X[j, 6, 1] * f[1] + X[j, 6, 2] * f[2] + X[j, 6, 3] * f[3]
+                     + X[j, 6, 4] * f[4] + X[j, 6, 5] * f[5])
             M[j, k] = value
             M[k, j] = value
             j = I[2 + j]
@@ -356,36 +364,81 @@ def _crba(P, I, R, p, z, X, M):
 
 
 @_jit
-def _solve_free(M, rhs, free, qdd, L, y):
-    """``qdd_F = M_FF^-1 rhs_F`` by Cholesky (``L`` (n, n) and ``y`` scratch); held joints
-    (``free[k] == 0``) get zero."""
-    n = len(rhs)
-    for i in range(n):
-        qdd[i] = 0.0
-        if not free[i]:
+def _aba(P, I, R, p, z, X, qd, u, free, scalars, qdd):
+    """Forward dynamics by articulated bodies, in the base frame about its origin: ``qdd`` under the
+    joint torques ``u`` (viscous friction and armature from ``P``, gravity as the base's
+    acceleration), the joints where ``free`` is 0 held (their ``qdd`` zero, their articulated
+    inertia passed on whole). ``X[k]`` rows: 0-5 articulated inertia, 6 the subspace ``S``, 7 the
+    velocity ``v``, 8 the bias acceleration ``c = v x S qd``, 9 the bias force, 10 ``U = IA S``,
+    11 the acceleration; ``scalars`` (2, n): ``u - S . pA`` and ``D = S . U``."""
+    n = I[0]
+    g = n * JOINT_SIZE + GRAVITY
+    _bodies(P, I, R, p, z, X)
+    for k in range(n):
+        parent = I[2 + k]
+        S, v, c, pA = X[k, 6], X[k, 7], X[k, 8], X[k, 9]
+        for i in range(6):
+            v[i] = S[i] * qd[k] + (X[parent, 7, i] if parent >= 0 else 0.0)
+        # c = v x_m (S qd): (w x s_w, w x s_v + v0 x s_w) qd
+        t1 = _cross(v[0], v[1], v[2], S[0], S[1], S[2])
+        t2 = _cross(v[0], v[1], v[2], S[3], S[4], S[5])
+        t3 = _cross(v[3], v[4], v[5], S[0], S[1], S[2])
+        for i in range(3):
+            c[i] = t1[i] * qd[k]
+            c[3 + i] = (t2[i] + t3[i]) * qd[k]
+        # pA = v x_f (I v): (w x h_n + v0 x h_f, w x h_f) for h = I v
+        h0 = X[k, 0, 0] * v[0] + X[k, 0, 1] * v[1] + X[k, 0, 2] * v[2] + X[k, 0, 3] * v[3] + X[k, 0, 4] * v[4] + X[k, 0, 5] * v[5]
+        h1 = X[k, 1, 0] * v[0] + X[k, 1, 1] * v[1] + X[k, 1, 2] * v[2] + X[k, 1, 3] * v[3] + X[k, 1, 4] * v[4] + X[k, 1, 5] * v[5]
+        h2 = X[k, 2, 0] * v[0] + X[k, 2, 1] * v[1] + X[k, 2, 2] * v[2] + X[k, 2, 3] * v[3] + X[k, 2, 4] * v[4] + X[k, 2, 5] * v[5]
+        h3 = X[k, 3, 0] * v[0] + X[k, 3, 1] * v[1] + X[k, 3, 2] * v[2] + X[k, 3, 3] * v[3] + X[k, 3, 4] * v[4] + X[k, 3, 5] * v[5]
+        h4 = X[k, 4, 0] * v[0] + X[k, 4, 1] * v[1] + X[k, 4, 2] * v[2] + X[k, 4, 3] * v[3] + X[k, 4, 4] * v[4] + X[k, 4, 5] * v[5]
+        h5 = X[k, 5, 0] * v[0] + X[k, 5, 1] * v[1] + X[k, 5, 2] * v[2] + X[k, 5, 3] * v[3] + X[k, 5, 4] * v[4] + X[k, 5, 5] * v[5]
+        t1 = _cross(v[0], v[1], v[2], h0, h1, h2)
+        t2 = _cross(v[3], v[4], v[5], h3, h4, h5)
+        t3 = _cross(v[0], v[1], v[2], h3, h4, h5)
+        for i in range(3):
+            pA[i] = t1[i] + t2[i]
+            pA[3 + i] = t3[i]
+    for k in range(n - 1, -1, -1):
+        o = k * JOINT_SIZE
+        parent = I[2 + k]
+        S, c, pA, U = X[k, 6], X[k, 8], X[k, 9], X[k, 10]
+        for i in range(6):
+            U[i] = (X[k, i, 0] * S[0] + X[k, i, 1] * S[1] + X[k, i, 2] * S[2]
+                    + X[k, i, 3] * S[3] + X[k, i, 4] * S[4] + X[k, i, 5] * S[5])
+        if free[k]:
+            D = S[0] * U[0] + S[1] * U[1] + S[2] * U[2] + S[3] * U[3] + S[4] * U[4] + S[5] * U[5] + P[o + ARMATURE]
+            uk = (u[k] - P[o + FRICTION] * qd[k]
+                  - (S[0] * pA[0] + S[1] * pA[1] + S[2] * pA[2] + S[3] * pA[3] + S[4] * pA[4] + S[5] * pA[5]))
+            scalars[0, k], scalars[1, k] = uk, D
+            for i in range(6):  # the articulated inertia seen through the joint: IA - U U^T / D
+                for j in range(6):
+                    X[k, i, j] -= U[i] * U[j] / D
+        if parent < 0:
             continue
-        for j in range(i + 1):
-            if not free[j]:
-                continue
-            s = M[i, j]
-            for k in range(j):
-                if free[k]:
-                    s -= L[i, k] * L[j, k]
-            L[i, j] = np.sqrt(s) if i == j else s / L[j, j]
-    for i in range(n):
-        if free[i]:
-            s = rhs[i]
-            for j in range(i):
-                if free[j]:
-                    s -= L[i, j] * y[j]
-            y[i] = s / L[i, i]
-    for i in range(n - 1, -1, -1):
-        if free[i]:
-            s = y[i]
-            for j in range(i + 1, n):
-                if free[j]:
-                    s -= L[j, i] * qdd[j]
-            qdd[i] = s / L[i, i]
+        for i in range(6):  # what the parent feels: Ia, and pa = pA + Ia c (+ U u / D through a free joint)
+            total = pA[i] + (X[k, i, 0] * c[0] + X[k, i, 1] * c[1] + X[k, i, 2] * c[2]
+                             + X[k, i, 3] * c[3] + X[k, i, 4] * c[4] + X[k, i, 5] * c[5])
+            if free[k]:
+                total += U[i] * scalars[0, k] / scalars[1, k]
+            X[parent, 9, i] += total
+            for j in range(6):
+                X[parent, i, j] += X[k, i, j]
+    for k in range(n):
+        parent = I[2 + k]
+        S, c, U, acc = X[k, 6], X[k, 8], X[k, 10], X[k, 11]
+        for i in range(6):
+            acc[i] = c[i] + (X[parent, 11, i] if parent >= 0 else 0.0)
+        if parent < 0:  # gravity: the base accelerates up at -g
+            for i in range(3):
+                acc[3 + i] -= P[g + i]
+        if free[k]:
+            qdd[k] = (scalars[0, k] - (U[0] * acc[0] + U[1] * acc[1] + U[2] * acc[2]
+                                       + U[3] * acc[3] + U[4] * acc[4] + U[5] * acc[5])) / scalars[1, k]
+            for i in range(6):
+                acc[i] += S[i] * qdd[k]
+        else:
+            qdd[k] = 0.0
 
 
 @_jit
@@ -447,6 +500,32 @@ def tip_state(P, I, R, V, q):
 
 
 @_jit
+def coordinate_readout(P, I, R, V, S, E, q, qd, out):
+    """Values (``out[0]``) and rates (``out[1]``) of the coordinates ``S [tip position; 0] + E q``
+    and ``(S J + E) qd`` (:class:`~passivearm.coordinates.CoordinateSet`'s ``S`` (k, 6) and ``E``
+    (k, n)): a control loop's readout in one call. Rotation rows' values are the caller's (they
+    need ``log3``); their rates are the tip's angular velocity components."""
+    n, k = I[0], S.shape[0]
+    p, z = V[0], V[1]
+    _kinematics(P, I, q, R, p, z)
+    pt, Rt = V[8, 0], V[8, 1:4]
+    _tip(P, I, R, p, pt, Rt)
+    J = np.empty((6, n))
+    _jacobian(I, p, z, pt, J)
+    for i in range(k):
+        value = S[i, 0] * pt[0] + S[i, 1] * pt[1] + S[i, 2] * pt[2]
+        rate = 0.0
+        for j in range(n):
+            value += E[i, j] * q[j]
+            column = E[i, j]
+            for a in range(6):
+                column += S[i, a] * J[a, j]
+            rate += column * qd[j]
+        out[0, i] = value
+        out[1, i] = rate
+
+
+@_jit
 def tip_poses(P, I, R, V, Q):
     """The tip's positions (N, 3) and rotations (N, 3, 3) at the rows of ``Q`` (N, n): a run's record."""
     rows = Q.shape[0]
@@ -460,12 +539,8 @@ def tip_poses(P, I, R, V, Q):
 @_jit
 def _forward(P, I, R, V, X, Y, q, qd, u, free, qdd):
     n = I[0]
-    zero, b = Y[2 * n], Y[2 * n + 1]
-    zero[:] = 0.0
-    _dynamics_into(P, I, R, V, X, Y, q, qd, zero, b)
-    for k in range(n):
-        b[k] = u[k] - b[k]
-    _solve_free(Y[:n], b, free, qdd, Y[n:2 * n], Y[2 * n + 2])
+    _kinematics(P, I, q, R, V[0], V[1])
+    _aba(P, I, R, V[0], V[1], X, qd, u, free, Y[n:n + 2], qdd)
 
 
 @_jit
