@@ -116,13 +116,22 @@ _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Scratch space ``(R, V, X, Y)`` for the kernels of an ``n``-joint arm (one per thread).
 
-    ``R`` (n, 3, 3): each joint's rotation. ``V`` (9, n + 4, 3): per joint its origin, axis,
-    angular and linear velocity, angular and linear acceleration, force and moment (slots 0-7);
-    slot 8 holds the tip's origin (row 0) and rotation (rows 1-3). ``X`` (n, 12, 6): each
-    link's spatial inertia (rows 0-5), motion subspace (row 6) and the recursions' 6-vectors (7-11). ``Y`` (2 n + 13, n): ``M``
-    (rows 0 to n - 1), the articulated-body scalars (rows n, n + 1), then n-vectors (zero, ``b``, spare,
-    RK4's stages and torques, the applied torques). Views into them are taken by integer index, not reshape (a
-    reshape costs numba about 60 ns).
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+
+    Returns
+    -------
+    R, V, X, Y : ndarray
+        ``R`` (n, 3, 3): each joint's rotation. ``V`` (9, n + 4, 3): per joint its origin, axis,
+        angular and linear velocity, angular and linear acceleration, force and moment (slots
+        0-7); slot 8 holds the tip's origin (row 0) and rotation (rows 1-3). ``X`` (n, 12, 6): each
+        link's spatial inertia (rows 0-5), motion subspace (row 6) and the recursions' 6-vectors
+        (rows 7-11). ``Y`` (2 n + 13, n): ``M`` (rows 0 to n - 1), the articulated-body scalars
+        (rows n, n + 1), then n-vectors (zero, ``b``, spare, RK4's stages and torques, the applied
+        torques). The kernels take views into them by integer index, not by reshape (which costs
+        numba about 60 ns a view).
     """
     return np.empty((n, 3, 3)), np.empty((9, n + 4, 3)), np.empty((n, 12, 6)), np.empty((2 * n + 13, n))
 
