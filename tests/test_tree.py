@@ -163,3 +163,31 @@ def test_dynamics_must_be_named(tmp_path):
     path.write_text(EXAMPLE_ARMS["planar3.urdf"])
     with pytest.raises(pa.ModelError, match="dynamics must be 'compiled' or 'pinocchio'"):
         pa.load_urdf(path, passive=["elbow"], tip="tool", dynamics="fast")
+
+
+def test_a_closed_loop_on_the_stock_ur5_is_the_same_run_on_either_dynamics(robots):
+    """The operational controller moves the tip 5 cm in y with wrist 3 free, then holds with its
+    brake on while the motors keep the tip: the run on the compiled dynamics (plant, law, readout)
+    and the run with every quantity a Pinocchio call are the same run."""
+    from passivearm.control import OperationalController, triple_pole_gains
+    from passivearm.coordinates import coordinates
+    from passivearm.plan import Quintic
+    from passivearm.sim import Phase, make_plant, simulate
+
+    arm = pa.load_urdf(robots.urdf("ur5"), passive=["wrist_3_joint"], tip="tool0", coulomb={"shoulder_pan_joint": 0.5})
+    start = np.array([0.0, -1.2, 1.2, -np.pi / 2, -np.pi / 2, 0.0])
+    task = ("x", "y", "z", "q:wrist_1_joint", "q:wrist_2_joint")
+    values = coordinates(arm, task).value(arm, start)
+    runs = []
+    for model in (arm, arm.with_dynamics("pinocchio")):
+        move = Quintic(values.tolist(), (values + [0, 0.05, 0, 0, 0]).tolist(), 0.4)
+        phases = [Phase(0.4, OperationalController(model, task, move, triple_pole_gains(8.0), tol=1e-3), (False,)),
+                  Phase(0.2, OperationalController(model, task, move, triple_pole_gains(8.0), tol=1e-3), (True,))]
+        runs.append(simulate(make_plant(model), phases, start, supervision=None))
+    compiled, reference = runs
+    assert compiled.stopped is None and reference.stopped is None
+    np.testing.assert_allclose(compiled.q, reference.q, atol=1e-9)
+    np.testing.assert_allclose(compiled.tau, reference.tau, atol=1e-6)
+    assert abs(compiled.coordinates["y"][-1] - (values[1] + 0.05)) < 1e-3  # it got there
+    np.testing.assert_allclose(compiled.coordinates["y"], reference.coordinates["y"], atol=1e-9)
+    assert np.all(compiled.qd[compiled.t > 0.41][:, 5] == 0.0)  # wrist 3 held still by its brake
