@@ -126,3 +126,24 @@ def test_the_encoders_read_the_state_in_whole_counts_and_the_measured_tip_follow
             np.testing.assert_allclose(run.measured["x"], L * (np.cos(phi) + np.cos(phi + psi)), atol=ROUND_OFF)
             checked += 1
     assert checked == 4
+
+
+def test_a_cached_kernel_is_dropped_when_a_source_it_compiles_in_changes(tmp_path):
+    """numba keys its cache on the kernel's own file; passivearm._numba_cache also watches the
+    files whose functions are compiled in (the fused law compiles models/tree.py in)."""
+    from passivearm import _numba_cache
+
+    module, other = tmp_path / "kernel.py", tmp_path / "helpers.py"
+    module.write_text("# kernel\n")
+    other.write_text("# helpers, version 1\n")
+    cache = tmp_path / "__pycache__"
+    _numba_cache.drop_stale(str(module), (module, other))  # first use: a stamp, nothing to drop
+    (cache / "kernel.run-3.py311.nbi").write_text("index")
+    (cache / "kernel.run-3.py311.1.nbc").write_text("code")
+    (cache / "other.run-3.py311.nbi").write_text("another module's")
+    _numba_cache.drop_stale(str(module), (module, other))  # unchanged: the cache stays
+    assert sorted(p.name for p in cache.glob("*.nb[ic]")) == ["kernel.run-3.py311.1.nbc", "kernel.run-3.py311.nbi",
+                                                              "other.run-3.py311.nbi"]
+    other.write_text("# helpers, version 2\n")
+    _numba_cache.drop_stale(str(module), (module, other))  # a compiled-in source changed: this module's kernels go
+    assert sorted(p.name for p in cache.glob("*.nb[ic]")) == ["other.run-3.py311.nbi"]

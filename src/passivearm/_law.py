@@ -23,8 +23,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from . import _numba_cache
 from .models import tree
 
+# The fused kernel compiles models/tree.py's recursions in: its cache is stale when either file changes.
+_numba_cache.drop_stale(__file__, (__file__, tree.__file__))
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 TIP_ROWS = 6
 

@@ -23,7 +23,7 @@ import threading
 
 import numpy as np
 
-from .. import references
+from .. import _numba_cache, references
 from ..models import two_link
 
 RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING = 0, 1, 2, 3, 4
@@ -60,29 +60,9 @@ def _compile():
 
 
 def _drop_stale_cache() -> None:
-    """Remove numba's cached kernel when the equations it compiles in have changed.
-
-    numba keys its cache on this file alone; the float functions of ``models/two_link.py`` and
-    ``references.py`` are compiled into the kernel too, so a digest of the three sources decides
-    whether the cache is current.
-    """
-    import hashlib
-    import pathlib
-
-    here = pathlib.Path(__file__)
-    sources = (here, pathlib.Path(two_link.__file__), pathlib.Path(references.__file__))
-    digest = hashlib.sha256(b"".join(path.read_bytes() for path in sources)).hexdigest()
-    folder = here.parent / "__pycache__"
-    stamp = folder / "compiled.sources"
-    try:
-        if stamp.exists() and stamp.read_text() == digest:
-            return
-        for cached in folder.glob("compiled.*.nb[ic]"):
-            cached.unlink(missing_ok=True)
-        folder.mkdir(exist_ok=True)
-        stamp.write_text(digest)
-    except OSError:  # a read-only install: numba keeps its cache elsewhere (and the sources do not change)
-        pass
+    """Remove numba's cached kernel when the equations it compiles in (``models/two_link.py``,
+    ``references.py``) or this file have changed."""
+    _numba_cache.drop_stale(__file__, (__file__, two_link.__file__, references.__file__))
 
 
 #: Reference kinds of the kernel (a phase's reference in its compiled form).
