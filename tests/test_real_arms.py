@@ -49,10 +49,11 @@ def load(robots, name, passive=None, **kwargs):
     return pa.load_urdf(robots.urdf(name), passive=[passive or case["passive"]], tip=case["tip"], **kwargs)
 
 
-def test_every_stock_urdf_loads_or_is_refused_with_a_model_error(robots):
-    loaded, refused = [], {}
-    paths = robots.all_urdfs()
-    for path in paths:
+def load_every_stock_arm(robots) -> tuple[dict, dict]:
+    """Every URDF of example-robot-data as an arm (no passive joint), to its deepest link whose
+    chain loads: ``({file: arm}, {file: why it was refused})``."""
+    loaded, refused = {}, {}
+    for path in robots.all_urdfs():
         key = str(path.relative_to(robots.robots_dir()))
         try:
             model = pin.buildModelFromXML(pa.models.urdf._Tree(path.read_text(), key).text)
@@ -70,16 +71,22 @@ def test_every_stock_urdf_loads_or_is_refused_with_a_model_error(robots):
             except pa.ModelError as exc:
                 error = exc
                 continue
-            assert arm.n >= 1 and arm.limits.lower.shape == (arm.n,)
-            loaded.append(key)
+            loaded[key] = arm
             break
         else:
             refused[key] = str(error)
-    assert len(paths) == 69
+    return loaded, refused
+
+
+def test_every_stock_urdf_loads_or_is_refused_with_a_model_error(robots):
+    loaded, refused = load_every_stock_arm(robots)
+    for arm in loaded.values():
+        assert arm.n >= 1 and arm.limits.lower.shape == (arm.n,)
+    assert len(robots.all_urdfs()) == 69
     assert sorted(refused) == sorted(NOT_ARMS)
     for key, why in NOT_ARMS.items():
         assert why in refused[key]
-    assert len(loaded) == len(paths) - len(NOT_ARMS)
+    assert len(loaded) == 69 - len(NOT_ARMS)
 
 
 def test_stock_files_load_as_shipped_with_their_limits_and_friction(robots):

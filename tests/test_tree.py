@@ -147,6 +147,68 @@ def test_the_compiled_rk4_sample_is_the_python_rk4_on_the_same_dynamics(arms, rn
         assert got[1][held[0]] == 0.0
 
 
+def test_every_stock_arm_is_compiled_and_agrees_with_pinocchio(robots, rng):
+    """All 65 arms of example-robot-data (tests/test_real_arms.py), to their deepest link: the
+    compiled terms and forward dynamics against Pinocchio's at random states."""
+    from test_real_arms import load_every_stock_arm
+
+    loaded, _ = load_every_stock_arm(robots)
+    checked = 0
+    for key, arm in loaded.items():
+        assert arm.dynamics == "compiled", key
+        reference = arm.with_dynamics("pinocchio")
+        for _ in range(3):
+            q, qd, u = rng.uniform(-1.5, 1.5, arm.n), rng.normal(size=arm.n), rng.normal(size=arm.n)
+            mine, theirs = arm.terms(q, qd), reference.terms(q, qd)
+            for field, a, b in zip(mine._fields, mine, theirs):
+                np.testing.assert_allclose(a, b, atol=ROUND_OFF * 100 * max(1.0, np.abs(b).max()), rtol=0,
+                                           err_msg=f"{key}: {field}")
+            want = reference.forward_dynamics(q, qd, u)
+            np.testing.assert_allclose(arm.forward_dynamics(q, qd, u), want, atol=SOLVE * max(1.0, np.abs(want).max()),
+                                       err_msg=key)
+        checked += 1
+    assert checked == 65
+
+
+def test_a_branched_tree_with_unaligned_and_sliding_joints_agrees_with_pinocchio(rng):
+    """load_urdf gives chains; the recursions are written for trees. A model with two branches off
+    one joint, unaligned turning and sliding axes and random inertias, the tip on one branch."""
+    model = pin.Model()
+    model.gravity = pin.Motion(np.array([0.3, -0.2, -9.81, 0.0, 0.0, 0.0]))
+
+    def add(parent, joint, name):
+        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(0.0, 0.3, 3))
+        index = model.addJoint(parent, joint, placement, name)
+        model.appendBodyToJoint(index, pin.Inertia.Random(), pin.SE3.Identity())
+        return index
+
+    def axis():
+        a = rng.normal(size=3)
+        return a / np.linalg.norm(a)
+
+    # Depth first, as Pinocchio's own crba needs (its subtrees are ranges of joints).
+    trunk = add(0, pin.JointModelRZ(), "trunk")
+    left = add(trunk, pin.JointModelRevoluteUnaligned(axis()), "left")
+    tip_joint = add(left, pin.JointModelRX(), "left_wrist")
+    right = add(trunk, pin.JointModelPrismaticUnaligned(axis()), "right")
+    add(right, pin.JointModelPY(), "right_slide")
+    model.addFrame(pin.Frame("tip", tip_joint, pin.SE3(np.eye(3), np.array([0.1, 0.0, 0.05])), pin.FrameType.OP_FRAME))
+    model.armature = np.array([0.1, 0.0, 0.2, 0.0, 0.05])
+    arm = pa.PinocchioArm(model, passive=[4], tip="tip", friction=[0.1, 0.2, 0.0, 0.3, 0.0])
+    reference = arm.with_dynamics("pinocchio")
+    assert arm.dynamics == "compiled" and list(model.parents) == [0, 0, 1, 2, 1, 4]
+    for _ in range(10):
+        q, qd, u = rng.uniform(-2, 2, 5), rng.normal(size=5), rng.normal(size=5)
+        for a, b in zip(arm.terms(q, qd), reference.terms(q, qd)):
+            np.testing.assert_allclose(a, b, atol=ROUND_OFF * 100)
+        assert np.all(arm.mass_matrix(q)[np.ix_([1, 2], [3, 4])] == 0.0)  # the branches do not couple
+        np.testing.assert_allclose(arm.forward_dynamics(q, qd, u), reference.forward_dynamics(q, qd, u), atol=SOLVE)
+        still = qd.copy()
+        still[[1, 3]] = 0.0
+        np.testing.assert_allclose(arm.forward_dynamics(q, still, u, (1, 3)),
+                                   reference.forward_dynamics(q, still, u, (1, 3)), atol=SOLVE)
+
+
 def test_a_model_with_a_joint_the_kernels_do_not_know_falls_back_to_pinocchio():
     """A spherical joint (not something load_urdf gives, but a model a user may build): no tree."""
     model = pin.Model()

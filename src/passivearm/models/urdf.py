@@ -369,9 +369,9 @@ class PinocchioArm(Arm):
     def tip_spatial_jacobian(self, q) -> np.ndarray:
         if self._tree is not None:
             return self.tip_state(q)[2]
-        return pin.computeFrameJacobian(
-            self._model, self._data, np.asarray(q, dtype=float), self._tip_id, pin.LOCAL_WORLD_ALIGNED
-        ).copy()
+        J = pin.computeFrameJacobian(self._model, self._data, np.asarray(q, dtype=float), self._tip_id,
+                                     pin.LOCAL_WORLD_ALIGNED)
+        return np.array(J).reshape(6, self._model.nv)  # a copy; (6, 1) for a one-joint arm (eigenpy gives (6,))
 
     def tip_state(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._tree is None:
@@ -412,6 +412,8 @@ class PinocchioArm(Arm):
         Jdqd = pin.getFrameClassicalAcceleration(model, data, self._tip_id, pin.LOCAL_WORLD_ALIGNED).vector
         pin.computeJointJacobians(model, data)
         J = pin.getFrameJacobian(model, data, self._tip_id, pin.LOCAL_WORLD_ALIGNED)
+        if J.ndim == 1:  # eigenpy gives a one-joint arm's (6, 1) Jacobian as a (6,) vector
+            J = J.reshape(6, 1)
         return Terms(M, b, J, Jdqd)
 
     def joint_positions(self, q) -> np.ndarray:
