@@ -153,20 +153,24 @@ def run_plan(plan: PTPPlan, *, variant: Variant = IDEAL, payload: float = 0.0, e
     -------
     PTPRun
     """
-    variant = variant_for(plan.arm, variant)
-    arm = plan.arm.with_payload(payload) if payload else plan.arm
-    plant = variant.plant(arm, engine)
-    result = simulate(plant, plan.phases(), plan.q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed,
-                      faults=faults, supervision=supervision)
+    result = _simulate_plan(plan, variant, payload, engine, seed, faults, supervision)
     errors = ptp_errors(plan, result)
     return PTPRun(plan, result, errors["passive_error"], errors["active_error"], errors["brakes_on"],
                   errors["measured_passive_error"])
 
 
+def _simulate_plan(plan: PTPPlan, variant: Variant, payload: float, engine: str, seed: int, faults, supervision):
+    variant = variant_for(plan.arm, variant)
+    arm = plan.arm.with_payload(payload) if payload else plan.arm
+    plant = variant.plant(arm, engine)
+    return simulate(plant, plan.phases(), plan.q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed,
+                    faults=faults, supervision=supervision)
+
+
 def _passive_errors(plan: PTPPlan, variant: Variant, supervised: bool, seed: int) -> tuple:
     """The final passive errors of one run: true, and from the encoders' last reading [rad or m]."""
-    run = run_plan(plan, variant=variant, seed=seed, supervision=DEFAULT_SUPERVISION if supervised else None)
-    errors = ptp_errors(plan, run.result)
+    result = _simulate_plan(plan, variant, 0.0, "native", seed, (), DEFAULT_SUPERVISION if supervised else None)
+    errors = ptp_errors(plan, result)
     return errors["errors"][list(plan.arm.passive)], errors["measured_errors"]
 
 
