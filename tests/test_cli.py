@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import passivearm as pa
@@ -120,6 +121,27 @@ def test_move_command_on_a_urdf_arm(examples_dir, tmp_path, capsys, sensing, tol
     errors = [float(line.split("final error ")[1].split()[0]) for line in out.splitlines() if "final error" in line]
     assert len(errors) == 2 and max(errors) < tolerance
     assert (tmp_path / "move.png").exists() and (tmp_path / "trajectory.csv").exists()
+
+
+def test_dynamics_option_runs_the_pinocchio_reference_to_the_same_result(examples_dir, tmp_path, capsys):
+    """``--dynamics pinocchio`` makes every quantity a Pinocchio call: the same move, the same
+    trajectory to round-off; another name exits 2 in one line."""
+    import pandas as pd
+
+    argv = ["move", "--urdf", str(examples_dir / "planar3.urdf"), "--passive", "elbow", "--tip", "tool",
+            "--controlled", "x", "z", "--to", "0.55", "-0.4", "--start", "0.3", "0.9", "-0.6",
+            "--gravity", "0", "-9.81", "0"]
+    tables = []
+    for dynamics in ("compiled", "pinocchio"):
+        assert main(argv + ["--dynamics", dynamics, "--out", str(tmp_path / dynamics)]) == 0
+        tables.append(pd.read_csv(tmp_path / dynamics / "trajectory.csv"))
+    capsys.readouterr()
+    joints = [c for c in tables[0].columns if c.startswith("q_")]
+    assert joints and len(tables[0]) == len(tables[1])
+    np.testing.assert_allclose(tables[0][joints].to_numpy(), tables[1][joints].to_numpy(), atol=1e-9)
+    assert main(argv + ["--dynamics", "fast", "--out", str(tmp_path / "fast")]) == 2
+    err = capsys.readouterr().err
+    assert "--dynamics" in err and len(err.strip().splitlines()) == 1
 
 
 def test_torque_limit_one_value_binds_every_motor_and_a_pair_overrides_it(examples_dir, tmp_path, capsys):

@@ -176,6 +176,9 @@ def _urdf_options(*, required: bool) -> argparse.ArgumentParser:
                        help="reflected rotor inertia [kg m^2]")
     group.add_argument("--torque-limit", nargs="+", type=_limit_value, default=None, metavar="N_or_J=V",
                        help="motor torque limits [N m]: one value for all, or J=V (default the URDF's effort)")
+    group.add_argument("--dynamics", choices=("compiled", "pinocchio"), default="compiled",
+                       help="the arm's dynamics: compiled recursions (default) or a Pinocchio call for each "
+                            "quantity (the reference; slower, the same results to round-off)")
     return p
 
 
@@ -191,7 +194,7 @@ def _load_arm(args, *, allow_underactuated: bool = False):
         raise ConfigurationError(f"--torque-limit takes one value for all motors or J=V pairs, got {overall}")
     arm = load_urdf(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity, lock=dict(args.lock),
                     friction=dict(args.friction), coulomb=dict(args.coulomb), armature=dict(args.armature),
-                    limits=limits, allow_underactuated=allow_underactuated)
+                    limits=limits, allow_underactuated=allow_underactuated, dynamics=args.dynamics)
     if overall:  # one value for every motor a J=V pair does not name
         arm = arm.with_limits({arm.joints[j]: {"effort": overall[0]} for j in arm.active if arm.joints[j] not in limits})
     return arm
@@ -578,7 +581,7 @@ def _sweep(args) -> int:
         arm = _load_arm(args)  # checked here, in one line, before any worker starts
         arm_settings = {"urdf": str(pathlib.Path(args.urdf).resolve()), "passive": list(args.passive), "tip": args.tip,
                         "gravity": list(args.gravity), "lock": dict(args.lock), "friction": dict(args.friction),
-                        "coulomb": dict(args.coulomb), "armature": dict(args.armature),
+                        "coulomb": dict(args.coulomb), "armature": dict(args.armature), "dynamics": args.dynamics,
                         "controlled": list(args.controlled), "to": list(args.to or ()),
                         "start": [float(v) for v in _start(args, arm)], "hold": args.hold, "guard": args.guard}
     else:

@@ -94,7 +94,7 @@ class SweepSpec:
         ``payload`` [kg], ``window`` (step: the final window of the errors [s], default 0.5),
         ``goal`` (ptp: ``(phi, psi)`` [rad]); for ``"move"`` (a URDF arm):
         ``urdf`` (path), ``passive``, ``tip``, ``gravity``, ``lock``, ``friction``, ``coulomb``,
-        ``armature`` (as :func:`passivearm.load_urdf` takes them), ``controlled`` (list), ``to``
+        ``armature``, ``dynamics`` (as :func:`passivearm.load_urdf` takes them), ``controlled`` (list), ``to``
         (goals), ``start`` (joint positions), ``duration``, ``hold`` [s], ``guard``; ``supervised`` (bool, default False:
         step and track runs are unsupervised, which lets the compiled engine run them; the
         singularity guard, divergence and limit checks still stop a run).
@@ -324,13 +324,14 @@ def _urdf_arm(settings: dict):
     if not settings.get("urdf") or not settings.get("passive") or not settings.get("tip"):
         raise ConfigurationError("a move sweep needs the arm: urdf, passive and tip")
     key = json.dumps({k: settings.get(k) for k in ("urdf", "passive", "tip", "gravity", "lock", "friction", "coulomb",
-                                                     "armature")}, sort_keys=True)
+                                                     "armature", "dynamics")}, sort_keys=True)
     arms = _cache("arms")
     if key not in arms:
         arms[key] = load_urdf(settings["urdf"], passive=settings["passive"], tip=settings["tip"],
                                gravity=tuple(settings.get("gravity") or (0.0, 0.0, -9.81)),
                                lock=dict(settings.get("lock") or {}), friction=dict(settings.get("friction") or {}),
-                               coulomb=dict(settings.get("coulomb") or {}), armature=dict(settings.get("armature") or {}))
+                               coulomb=dict(settings.get("coulomb") or {}), armature=dict(settings.get("armature") or {}),
+                               dynamics=settings.get("dynamics") or "compiled")
     return arms[key]
 
 
