@@ -12,7 +12,7 @@ RANKS = {
     "models": 1, "coordinates": 2, "coupling": 3, "references": 3, "supervisor": 4,
     "sim": 5, "control": 6, "safety": 6, "plan": 7,
     "analysis": 8, "viz": 8, "report": 8,
-    "experiments": 9, "bench": 10, "cli": 11, "__main__": 12, "__init__": 12,
+    "experiments": 9, "bench": 10, "cli": 11, "_warm": 11, "__main__": 12, "__init__": 12,
 }
 
 
