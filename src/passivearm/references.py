@@ -454,6 +454,7 @@ class RotationQuintic:
         object.__setattr__(self, "duration", _checks.finite_scalar(self.duration, "duration", positive=True))
         object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
         object.__setattr__(self, "_w", log3(self.goal @ self.start.T))
+        object.__setattr__(self, "_last", None)  # (t, reference at t): a loop asks three times a sample
 
     def rotation_at(self, t: float):
         """The orientation reference at time ``t``, in the base frame.
@@ -473,9 +474,16 @@ class RotationQuintic:
             Angular acceleration [rad/s^2].
         """
 
+        last = self._last
+        if last is not None and last[0] == t:
+            return last[1]
         T = self.duration
         s, ds, dds = _smoothstep((t - self.t0) / T)
-        return exp3(s * self._w) @ self.start, self._w * (ds / T), self._w * (dds / (T * T))
+        result = (exp3(s * self._w) @ self.start, self._w * (ds / T), self._w * (dds / (T * T)))
+        for array in result:  # shared by the callers of this instant: read-only
+            array.flags.writeable = False
+        object.__setattr__(self, "_last", (t, result))  # one tuple: a reader on another thread sees all or none
+        return result
 
 
 class TaskReference:
