@@ -142,6 +142,18 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @_jit
+def _row_dot(X, k, i, v):
+    """Row ``i`` of the 6x6 block ``X[k, :6]`` times the 6-vector ``v``."""
+    return (X[k, i, 0] * v[0] + X[k, i, 1] * v[1] + X[k, i, 2] * v[2]
+            + X[k, i, 3] * v[3] + X[k, i, 4] * v[4] + X[k, i, 5] * v[5])
+
+
+@_jit
+def _dot6(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5]
+
+
+@_jit
 def _kinematics(P, I, q, R, p, z):
     """Each joint's rotation ``R[k]``, origin ``p[k]`` and axis ``z[k]`` in the base frame."""
     n = I[0]
@@ -155,9 +167,10 @@ def _kinematics(P, I, q, R, p, z):
                     R[k, i, j] = P[L + 3 * i + j]
                 p[k, i] = P[t + i]
             else:
+                r0, r1, r2 = R[parent, i, 0], R[parent, i, 1], R[parent, i, 2]
                 for j in range(3):
-                    R[k, i, j] = R[parent, i, 0] * P[L + j] + R[parent, i, 1] * P[L + 3 + j] + R[parent, i, 2] * P[L + 6 + j]
-                p[k, i] = p[parent, i] + R[parent, i, 0] * P[t] + R[parent, i, 1] * P[t + 1] + R[parent, i, 2] * P[t + 2]
+                    R[k, i, j] = r0 * P[L + j] + r1 * P[L + 3 + j] + r2 * P[L + 6 + j]
+                p[k, i] = p[parent, i] + r0 * P[t] + r1 * P[t + 1] + r2 * P[t + 2]
         a0, a1, a2 = P[ax], P[ax + 1], P[ax + 2]
         for i in range(3):
             z[k, i] = R[k, i, 0] * a0 + R[k, i, 1] * a1 + R[k, i, 2] * a2
@@ -360,12 +373,10 @@ def _crba(P, I, R, p, z, X, M):
     for k in range(n):
         f = X[k, 7]  # Ic_k S_k
         for i in range(6):
-            f[i] = (X[k, i, 0] * X[k, 6, 0] + X[k, i, 1] * X[k, 6, 1] + X[k, i, 2] * X[k, 6, 2]
-                    + X[k, i, 3] * X[k, 6, 3] + X[k, i, 4] * X[k, 6, 4] + X[k, i, 5] * X[k, 6, 5])
+            f[i] = _row_dot(X, k, i, X[k, 6])
         j = k
         while j >= 0:
-            value = (X[j, 6, 0] * f[0] + X[j, 6, 1] * f[1] + X[j, 6, 2] * f[2] + X[j, 6, 3] * f[3]
-                     + X[j, 6, 4] * f[4] + X[j, 6, 5] * f[5])
+            value = _dot6(X[j, 6], f)
             M[j, k] = value
             M[k, j] = value
             j = I[2 + j]
@@ -396,12 +407,12 @@ def _aba(P, I, R, p, z, X, qd, u, free, scalars, qdd):
             c[i] = t1[i] * qd[k]
             c[3 + i] = (t2[i] + t3[i]) * qd[k]
         # pA = v x_f (I v): (w x h_n + v0 x h_f, w x h_f) for h = I v
-        h0 = X[k, 0, 0] * v[0] + X[k, 0, 1] * v[1] + X[k, 0, 2] * v[2] + X[k, 0, 3] * v[3] + X[k, 0, 4] * v[4] + X[k, 0, 5] * v[5]
-        h1 = X[k, 1, 0] * v[0] + X[k, 1, 1] * v[1] + X[k, 1, 2] * v[2] + X[k, 1, 3] * v[3] + X[k, 1, 4] * v[4] + X[k, 1, 5] * v[5]
-        h2 = X[k, 2, 0] * v[0] + X[k, 2, 1] * v[1] + X[k, 2, 2] * v[2] + X[k, 2, 3] * v[3] + X[k, 2, 4] * v[4] + X[k, 2, 5] * v[5]
-        h3 = X[k, 3, 0] * v[0] + X[k, 3, 1] * v[1] + X[k, 3, 2] * v[2] + X[k, 3, 3] * v[3] + X[k, 3, 4] * v[4] + X[k, 3, 5] * v[5]
-        h4 = X[k, 4, 0] * v[0] + X[k, 4, 1] * v[1] + X[k, 4, 2] * v[2] + X[k, 4, 3] * v[3] + X[k, 4, 4] * v[4] + X[k, 4, 5] * v[5]
-        h5 = X[k, 5, 0] * v[0] + X[k, 5, 1] * v[1] + X[k, 5, 2] * v[2] + X[k, 5, 3] * v[3] + X[k, 5, 4] * v[4] + X[k, 5, 5] * v[5]
+        h0 = _row_dot(X, k, 0, v)
+        h1 = _row_dot(X, k, 1, v)
+        h2 = _row_dot(X, k, 2, v)
+        h3 = _row_dot(X, k, 3, v)
+        h4 = _row_dot(X, k, 4, v)
+        h5 = _row_dot(X, k, 5, v)
         t1 = _cross(v[0], v[1], v[2], h0, h1, h2)
         t2 = _cross(v[3], v[4], v[5], h3, h4, h5)
         t3 = _cross(v[0], v[1], v[2], h3, h4, h5)
@@ -413,12 +424,10 @@ def _aba(P, I, R, p, z, X, qd, u, free, scalars, qdd):
         parent = I[2 + k]
         S, c, pA, U = X[k, 6], X[k, 8], X[k, 9], X[k, 10]
         for i in range(6):
-            U[i] = (X[k, i, 0] * S[0] + X[k, i, 1] * S[1] + X[k, i, 2] * S[2]
-                    + X[k, i, 3] * S[3] + X[k, i, 4] * S[4] + X[k, i, 5] * S[5])
+            U[i] = _row_dot(X, k, i, S)
         if free[k]:
-            D = S[0] * U[0] + S[1] * U[1] + S[2] * U[2] + S[3] * U[3] + S[4] * U[4] + S[5] * U[5] + P[o + ARMATURE]
-            uk = (u[k] - P[o + FRICTION] * qd[k]
-                  - (S[0] * pA[0] + S[1] * pA[1] + S[2] * pA[2] + S[3] * pA[3] + S[4] * pA[4] + S[5] * pA[5]))
+            D = _dot6(S, U) + P[o + ARMATURE]
+            uk = u[k] - P[o + FRICTION] * qd[k] - _dot6(S, pA)
             scalars[0, k], scalars[1, k] = uk, D
             for i in range(6):  # the articulated inertia seen through the joint: IA - U U^T / D
                 for j in range(6):
@@ -426,8 +435,7 @@ def _aba(P, I, R, p, z, X, qd, u, free, scalars, qdd):
         if parent < 0:
             continue
         for i in range(6):  # what the parent feels: Ia, and pa = pA + Ia c (+ U u / D through a free joint)
-            total = pA[i] + (X[k, i, 0] * c[0] + X[k, i, 1] * c[1] + X[k, i, 2] * c[2]
-                             + X[k, i, 3] * c[3] + X[k, i, 4] * c[4] + X[k, i, 5] * c[5])
+            total = pA[i] + _row_dot(X, k, i, c)
             if free[k]:
                 total += U[i] * scalars[0, k] / scalars[1, k]
             X[parent, 9, i] += total
@@ -442,8 +450,7 @@ def _aba(P, I, R, p, z, X, qd, u, free, scalars, qdd):
             for i in range(3):
                 acc[3 + i] -= P[g + i]
         if free[k]:
-            qdd[k] = (scalars[0, k] - (U[0] * acc[0] + U[1] * acc[1] + U[2] * acc[2]
-                                       + U[3] * acc[3] + U[4] * acc[4] + U[5] * acc[5])) / scalars[1, k]
+            qdd[k] = (scalars[0, k] - _dot6(U, acc)) / scalars[1, k]
             for i in range(6):
                 acc[i] += S[i] * qdd[k]
         else:
@@ -587,8 +594,8 @@ def advance(P, I, R, V, X, Y, q, qd, command, active, effort, coulomb, smoothing
     n = I[0]
     q, qd = q.copy(), qd.copy()
     o = 2 * n + 3
-    k1, k2, k3, k4, x, v2, v3, xd, tau = Y[o], Y[o + 1], Y[o + 2], Y[o + 3], Y[o + 4], Y[o + 5], Y[o + 6], Y[o + 7], Y[o + 8]
-    u = Y[o + 9]
+    k1, k2, k3, k4, x = Y[o], Y[o + 1], Y[o + 2], Y[o + 3], Y[o + 4]
+    v2, v3, xd, tau, u = Y[o + 5], Y[o + 6], Y[o + 7], Y[o + 8], Y[o + 9]
     u[:] = 0.0
     for i in range(len(active)):
         value, limit = command[i], effort[i]
