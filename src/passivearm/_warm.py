@@ -33,7 +33,10 @@ def main() -> int:
         arm = load_urdf(path, passive=["elbow"], tip="tool", gravity=(0.0, -9.81, 0.0))
     q, still = np.array([0.3, 0.9, -0.6]), np.zeros(3)
     move_scenario(arm, ("x", "z"), [0.55, -0.4], start=q, duration=0.2, hold=0.05)
-    arm.terms(q, still), arm.mass_matrix(q), arm.bias(q, still), arm.forward_dynamics(q, still, still, (1,))
+    arm.terms(q, still)
+    arm.mass_matrix(q)
+    arm.bias(q, still)
+    arm.forward_dynamics(q, still, still, (1,))  # the elbow held
     seed_arm = TwoLinkArm()
     for variant in (IDEAL, REALISTIC):  # the seed arm's whole-run engine, exact and realistic sensing
         controller = OperationalController(seed_arm, ("y",), Step([0.05]), triple_pole_gains(10.0))

@@ -306,7 +306,7 @@ _RUNNERS = {"move": _run_move, "ptp": _run_ptp, "step": _run_step_or_track("step
             "track": _run_step_or_track("track")}
 
 
-#: Per thread (a PinocchioArm's Data is scratch space for one thread; threads are an engine): the
+#: Per thread (a PinocchioArm's Pinocchio data and compiled workspace serve one thread; threads are an engine): the
 #: sweep's URDF arm and point-to-point plans, built once per worker thread or process.
 _LOCAL = threading.local()
 

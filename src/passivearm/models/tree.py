@@ -125,7 +125,7 @@ def workspace(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     -------
     R, V, X, Y : ndarray
         ``R`` (n, 3, 3): each joint's rotation. ``V`` (9, n + 4, 3): per joint its origin, axis,
-        angular and linear velocity, angular and linear acceleration, force and moment (slots
+        angular velocity, a spare slot, angular and linear acceleration, force and moment (slots
         0-7); slot 8 holds the tip's origin (row 0) and rotation (rows 1-3). ``X`` (n, 12, 6): each
         link's spatial inertia (rows 0-5), motion subspace (row 6) and the recursions' 6-vectors
         (rows 7-11). ``Y`` (2 n + 13, n): ``M`` (rows 0 to n - 1), the articulated-body scalars
@@ -222,15 +222,16 @@ def _jacobian(I, p, z, pt, J):
 
 
 @_jit
-def _motion(I, p, z, qd, qdd, w, v, alpha, a):
-    """Angular velocity ``w``, origin velocity ``v``, angular acceleration ``alpha`` and origin
-    acceleration ``a`` of each joint's link in the base frame (no gravity)."""
+def _motion(I, p, z, qd, qdd, w, alpha, a):
+    """Angular velocity ``w``, angular acceleration ``alpha`` and origin acceleration ``a`` of each
+    joint's link in the base frame (no gravity). The origins' velocities are not needed: the
+    acceleration of a point fixed in a link follows from ``w`` and ``alpha`` alone."""
     n = I[0]
     for k in range(n):
         parent = I[2 + k]
         if parent < 0:
             for i in range(3):
-                w[k, i] = v[k, i] = alpha[k, i] = a[k, i] = 0.0
+                w[k, i] = alpha[k, i] = a[k, i] = 0.0
             zd = (0.0, 0.0, 0.0)
         else:
             r0, r1, r2 = p[k, 0] - p[parent, 0], p[k, 1] - p[parent, 1], p[k, 2] - p[parent, 2]
@@ -240,7 +241,6 @@ def _motion(I, p, z, qd, qdd, w, v, alpha, a):
             t3 = _cross(w0, w1, w2, t1[0], t1[1], t1[2])  # w_p x (w_p x r)
             for i in range(3):
                 w[k, i] = w[parent, i]
-                v[k, i] = v[parent, i] + t1[i]
                 alpha[k, i] = alpha[parent, i]
                 a[k, i] = a[parent, i] + t2[i] + t3[i]
             zd = _cross(w0, w1, w2, z[k, 0], z[k, 1], z[k, 2])  # the axis turns with the parent
@@ -249,8 +249,7 @@ def _motion(I, p, z, qd, qdd, w, v, alpha, a):
                 w[k, i] += z[k, i] * qd[k]
                 alpha[k, i] += zd[i] * qd[k] + z[k, i] * qdd[k]
         else:
-            for i in range(3):
-                v[k, i] += z[k, i] * qd[k]
+            for i in range(3):  # sliding: the Coriolis term of the slide, 2 w_p x z qd
                 a[k, i] += 2.0 * zd[i] * qd[k] + z[k, i] * qdd[k]
 
 
@@ -474,9 +473,9 @@ def _tip_acceleration(I, p, w, alpha, a, pt, out):
 def _dynamics_into(P, I, R, V, X, Y, q, qd, qdd, b):
     """Kinematics, motion at ``qdd``, ``M`` (into ``Y[:n]``) and the torques for ``qdd`` (into ``b``)."""
     n = I[0]
-    p, z, w, v, alpha, a, F, N = V[0], V[1], V[2], V[3], V[4], V[5], V[6], V[7]
+    p, z, w, alpha, a, F, N = V[0], V[1], V[2], V[4], V[5], V[6], V[7]
     _kinematics(P, I, q, R, p, z)
-    _motion(I, p, z, qd, qdd, w, v, alpha, a)
+    _motion(I, p, z, qd, qdd, w, alpha, a)
     _crba(P, I, R, p, z, X, Y[:n])
     _rnea(P, I, R, p, z, qd, qdd, w, alpha, a, F, N, b)
 
