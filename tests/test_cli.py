@@ -205,12 +205,12 @@ def test_a_refused_run_leaves_no_empty_output_folder(tmp_path, capsys):
 
 
 def test_ctrl_c_exits_130_with_one_line(monkeypatch, tmp_path, capsys):
-    import passivearm.experiments as experiments
+    import passivearm.cli.seed_arm as commands
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(experiments, "step_scenario", interrupted)
+    monkeypatch.setattr(commands, "step_scenario", interrupted)
     assert main(["step", "--controlled", "y", "--target", "0.05", "--out", str(tmp_path / "x")]) == 130
     err = capsys.readouterr().err
     assert err.strip() == "passivearm: interrupted; brakes engaged, motors off"
@@ -307,3 +307,15 @@ def test_robustness_runs_on_the_hardware_scenario_and_refuses_a_modified_variant
     assert len(lines) == 2 and all(line.count("mm") == 4 for line in lines)
     with pytest.raises(pa.ConfigurationError, match="named variants"):
         robustness_sweep("y", payloads=(0.0,), scales=(1.0,), variant=dataclasses.replace(REALISTIC, passive_coulomb=0.1))
+
+
+def test_options_of_ones_own_arm_without_urdf_are_refused_not_ignored(tmp_path, capsys):
+    cases = [(["singularity-map", "--lock", "j1=0.1"], "--lock goes with --urdf"),
+             (["sweep", "step", "--runs", "2", "--passive", "a", "--tip", "t"], "--passive, --tip go with --urdf"),
+             (["ptp", "--torque-limit", "5"], "--torque-limit goes with --urdf"),
+             (["ptp", "--drive", "phi"], "--drive goes with --urdf")]
+    for argv, said in cases:
+        assert main([*argv, "--out", str(tmp_path / "never")]) == 2, argv
+        err = capsys.readouterr().err
+        assert said in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "never").exists()

@@ -96,6 +96,7 @@ class Ctx:
         self.jmap = singularity.joint_singularity_map(self.seed, ("y",), ("phi", "psi"), resolution=5)
         self.estimator = adaptive.PayloadEstimator(self.seed)
         self.rows = robustness.robustness_sweep(payloads=(0.0,), scales=(1.0,), duration=0.1)
+        self.study = analysis_sweeps.repeatability(_passive_errors, 4, workers=1)
         self.tmp = tmp
         self.urdf_text = pa.serial_chain_urdf("c", [("j0", "0 0 1", "0 0 0", 0.3, 1.0), ("j1", "0 0 1", "0 0 0", 0.3, 1.0)])
         self.urdf_path = tmp / "c.urdf"
@@ -238,6 +239,13 @@ def calls(c: Ctx) -> dict:
         "experiments.robustness.robustness_table": (robustness.robustness_table, dict(rows=c.rows)),
         "experiments.robustness.write_robustness_csv": (robustness.write_robustness_csv, dict(rows=c.rows,
                                                                                                path=c.tmp / "r.csv")),
+        "experiments.robustness.write_robustness": (robustness.write_robustness, dict(rows=c.rows, out=c.tmp,
+                                                                                       controlled="y")),
+        "experiments.ptp.write_repeatability": (ptp.write_repeatability, dict(study=c.study, path=c.tmp / "rep.png",
+                                                                               title="four runs")),
+        "experiments.scenarios.coupling_summary": (scenarios.coupling_summary, dict(x=0.4, y=0.0, elbow="down",
+                                                                                     payload=0.0, acceleration=1.0)),
+        "models.load.ArmFile": (pa.ArmFile, dict(path=c.urdf_path, passive=["j1"], tip="tool", options={"effort": 5.0})),
         "experiments.sweep.spec.SweepSpec": (sweeps.SweepSpec, dict(scenario="step", vary={"payload": (0.0, 0.5)}, runs=2,
                                                                seed=0, settings={"controlled": "y", "duration": 0.1})),
         # analysis
@@ -353,6 +361,10 @@ ANSWERED = {
     ("experiments.switching_adaptive.switching_scenario", "torque_limit", "inf"): "no torque limit",
     ("experiments.switching_adaptive.switching_scenario", "torque_limit", "None"): "the arm's effort",
     ("experiments.robustness.write_robustness_csv", "path", "text"): "a file named abc in the current folder",
+    ("experiments.robustness.write_robustness", "out", "text"): "a folder named abc in the current folder",
+    ("experiments.ptp.write_repeatability", "path", "text"): "a file named abc in the current folder",
+    ("experiments.ptp.write_repeatability", "title", "None"): "the default title",
+    ("models.load.ArmFile", "path", "text"): "a file named abc: FileNotFoundError when loaded (the file-reader test)",
     ("models.urdf.load_urdf", "path", "text"): "a file named abc: FileNotFoundError if missing (the file-reader test)",
     ("models.load.load_arm", "path", "text"): "a file named abc: FileNotFoundError if missing (the file-reader test)",
     ("experiments.robustness.robustness_sweep", "payloads", "longer"): "a payload twice",

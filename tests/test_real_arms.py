@@ -296,3 +296,26 @@ def test_realistic_ptp_on_a_stock_arm_uses_its_own_motors(robots, name):
     assert applied.max() > 20.0  # N m: more than the seed's motor gives
     assert np.all(applied <= effort * (1 + 1e-9))
     assert run.passive_error < 5e-3  # rad: a few counts of the 8192-count encoder
+
+
+def test_an_arm_file_reloads_the_same_arm_from_its_settings_and_limits_every_other_motor(robots, monkeypatch):
+    """ArmFile: what a sweep's workers reload (absolute paths, plain data) is the arm the command
+    loaded; ``effort`` limits every motor that ``limits`` does not name."""
+    import json
+    import os
+
+    monkeypatch.chdir(robots.urdf("ur5").parent)  # a relative path, as a user types it
+    arm_file = pa.ArmFile(robots.urdf("ur5").name, ["wrist_2_joint"], "tool0",
+                          {"effort": 20.0, "limits": {"shoulder_lift_joint": {"effort": 90.0}}, "lock": {}})
+    settings, arm = json.loads(json.dumps(arm_file.settings())), arm_file.load()
+    monkeypatch.chdir("/")  # a worker elsewhere
+    assert os.path.isabs(settings["urdf"]) and settings["effort"] == 20.0
+    again = pa.ArmFile.from_settings({**settings, "guard": 1e-3}).load()
+    efforts = dict(zip(arm.joints, arm.limits.effort))
+    motors = [arm.joints[j] for j in arm.active]
+    assert len(motors) == 5 and all(efforts[m] == (90.0 if m == "shoulder_lift_joint" else 20.0) for m in motors)
+    q = np.array([0.3, -1.0, 1.2, 0.1, 0.4, -0.2])
+    np.testing.assert_allclose(again.mass_matrix(q), arm.mass_matrix(q), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(again.limits.effort, arm.limits.effort)
+    with pytest.raises(pa.ConfigurationError, match="unknown arm options"):
+        pa.ArmFile("ur5.urdf", ["wrist_2_joint"], "tool0", {"efort": 20.0})

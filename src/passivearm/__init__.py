@@ -23,7 +23,7 @@ from .errors import (
     PassiveArmError,
     UnreachableError,
 )
-from .models import Arm, PinocchioArm, Terms, TwoLinkArm, load_arm, load_urdf, serial_chain_urdf
+from .models import Arm, ArmFile, PinocchioArm, Terms, TwoLinkArm, load_arm, load_urdf, serial_chain_urdf
 from .plan import inverse_kinematics
 
 __version__ = "0.1.0"
@@ -52,6 +52,7 @@ __all__ = [
     "eq14_torque",
     "inverse_kinematics",
     "load_arm",
+    "ArmFile",
     "load_urdf",
     "serial_chain_urdf",
 ]

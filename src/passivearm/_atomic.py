@@ -63,6 +63,60 @@ def atomic_path(path):
             os.unlink(temporary)
 
 
+@contextlib.contextmanager
+def output_folder(path, name: str = "out"):
+    """The folder ``path`` for one writer: created if missing (an unwritable path fails here, before
+    any work), and locked for the block (two commands writing one folder would mix their files).
+    A folder the block created is removed again if the block fails before writing to it.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+    name : str
+        What the folder is called in messages (an option's name, say).
+
+    Yields
+    ------
+    pathlib.Path
+
+    Raises
+    ------
+    ConfigurationError
+        ``path`` is empty, or another process holds the folder.
+    OSError
+        The folder cannot be created or written.
+    """
+    import fcntl
+
+    from .errors import ConfigurationError
+
+    if not path or not str(path).strip():
+        raise ConfigurationError(f"{name} is empty (an unset shell variable?); name the output folder")
+    out = pathlib.Path(path)
+    created = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-").close()
+        lock = os.open(out, os.O_RDONLY | os.O_DIRECTORY)  # the folder itself is locked: no lock file in it
+    except OSError as exc:
+        raise OSError(f"cannot write to output folder {str(path)!r}: {exc.strerror or exc}") from None
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(lock)
+        raise ConfigurationError(f"another passivearm command is writing into {path}; wait for it or use another "
+                                 f"folder") from None
+    try:
+        yield out
+    except BaseException:
+        if created:
+            with contextlib.suppress(OSError):
+                out.rmdir()  # only if empty
+        raise
+    finally:
+        os.close(lock)  # closing releases the lock
+
+
 #: The file in an output folder that lists what the latest command wrote there.
 MANIFEST = ".passivearm-files"
 

@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from .coupling import coupling_torque, eq14_torque
+from .errors import ConfigurationError
 from .models.chain import EXAMPLE_ARMS
 from .models.two_link import TwoLinkArm
 from .models.urdf import load_urdf
@@ -197,5 +198,10 @@ SECTIONS = {"coupling": _coupling_lines, "loop": _loop_lines, "compiled": _compi
 
 
 def report(sections=tuple(SECTIONS)) -> list[str]:
-    """The measurements of ``sections`` (``coupling``, ``loop``, ``ptp``), one line each."""
-    return [line for name in sections for line in SECTIONS[name]()]
+    """The measurements of ``sections`` (``coupling``, ``loop``, ``ptp``; empty: all), one line each."""
+    if isinstance(sections, str):
+        raise ConfigurationError(f"sections must be a sequence of names, got {sections!r}")
+    unknown = [name for name in sections if name not in SECTIONS]
+    if unknown:
+        raise ConfigurationError(f"unknown bench section {unknown[0]!r}; valid sections are {list(SECTIONS)}")
+    return [line for name in sections or SECTIONS for line in SECTIONS[name]()]

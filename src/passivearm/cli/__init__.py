@@ -4,16 +4,16 @@ each command declared beside its handler)."""
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import sys
 import warnings
 
+from .. import _atomic
 from .._atomic import MANIFEST as MANIFEST
 from .._signals import TERMINATION_SIGNALS, Interrupted, exit_status, signals_raise
 from ..errors import PassiveArmError
-from . import own_arm, seed_arm, sweep
-from ._common import _CREATED, _LOCKS, _by, _Parser, _urdf_options, _UsageError
+from . import own_arm, seed_arm, sweep  # noqa: F401  (each declares its commands)
+from ._common import FOLDERS, _by, _Parser, _UsageError, declare
 
 #: The commands, in the order ``passivearm --help`` lists them.
 COMMANDS = ("coupling", "step", "track", "ptp", "reproduce", "move", "robustness", "sweep", "bench", "switch", "adapt", "singularity-map")
@@ -29,10 +29,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="passivearm", description="Control of manipulators with passive joints (Arai & Tachi).")
     parser.add_argument("--version", action="version", version=f"passivearm {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    optional_arm, required_arm = _urdf_options(required=False), _urdf_options(required=True)
-    declared = {**seed_arm.DECLARE, **own_arm.DECLARE, **sweep.DECLARE}
     for name in COMMANDS:
-        declared[name](commands, optional_arm, required_arm)
+        declare(commands, name)
     return parser
 
 
@@ -42,15 +40,11 @@ def main(argv=None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")  # the command line writes figures to files; the library leaves the backend alone
-    show = warnings.showwarning
-    warnings.showwarning = _one_line_warning
+    show, warnings.showwarning = warnings.showwarning, _one_line_warning
     try:
         status = _dispatch(argv)
     finally:
         warnings.showwarning = show
-        _CREATED.clear()
-        while _LOCKS:
-            os.close(_LOCKS.pop())  # closing releases the lock
     if argv is None and status > 128:  # the process ends now: a second Ctrl-C while it exits changes nothing
         for number in (signal.SIGINT, *TERMINATION_SIGNALS):
             signal.signal(number, signal.SIG_IGN)
@@ -63,34 +57,22 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 
 
 def _dispatch(argv) -> int:
-    from .. import _atomic
-
+    """The command's exit status; its output folders (locked while it runs) are removed again if it
+    fails before writing to them, and files not renamed into place were never complete."""
     try:
         args = build_parser().parse_args(argv)
-        with signals_raise(), _atomic.recording() as written:  # SIGTERM and SIGHUP end a command as Ctrl-C does
-            status = args.run(args)
-        _atomic.tidy(written)
+        with FOLDERS:
+            with signals_raise(), _atomic.recording() as written:  # SIGTERM and SIGHUP end a command as Ctrl-C does
+                status = args.run(args)
+            _atomic.tidy(written)
         return status
     except _UsageError as exc:
-        _remove_empty_outputs()
         print(exc, file=sys.stderr)
         return 2
     except (PassiveArmError, OSError) as exc:
-        _remove_empty_outputs()
         print(f"passivearm: error: {exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, Interrupted) as exc:
-        # Simulated runs hold no real brakes; a run over ArmIO (passivearm.safety.run_loop) has
-        # engaged them before this point. Files not renamed into place were never complete.
-        _remove_empty_outputs()
+        # Simulated runs hold no real brakes; a run over ArmIO (passivearm.safety.run_loop) has engaged them by now.
         print(f"passivearm: interrupted{_by(exc)}; brakes engaged, motors off", file=sys.stderr)
         return exit_status(exc)
-
-
-def _remove_empty_outputs() -> None:
-    """A command that failed leaves no empty output folder behind."""
-    for folder in reversed(_CREATED):
-        try:
-            folder.rmdir()  # only if empty
-        except OSError:
-            pass

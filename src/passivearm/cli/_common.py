@@ -1,23 +1,23 @@
-"""What every command shares: option types and groups, the arm a command loads, output folders, summaries."""
+"""What every command shares: how a command is declared, the option types and the options several
+commands take, the arm a command loads, its output folder, its progress bar and its exit status."""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
-import os
 import pathlib
 import sys
-import tempfile
 
 import numpy as np
 
+from .._atomic import output_folder
 from .._signals import Interrupted
 from ..errors import ConfigurationError, PassiveArmError
-from ..models.two_link import TwoLinkArm
+from ..experiments import VARIANTS
+from ..models.load import ArmFile
 from ..plan.ik import ELBOWS
-
-#: The seed's start posture for all Cartesian experiments (section 5.2) [m].
-START_XY = (0.4, 0.0)
+from ..sim.faults import FAULT_KINDS, parse_fault
 
 
 class _Parser(argparse.ArgumentParser):
@@ -36,197 +36,232 @@ class _UsageError(Exception):
     pass
 
 
-#: Output folders this process created (removed again if a command fails before writing to them).
-_CREATED: list = []
+class Arg:
+    """One argument as ``add_argument`` takes it; called, the same argument with other keywords."""
+
+    def __init__(self, *flags, **keywords):
+        self.flags, self.keywords = flags, keywords
+
+    def __call__(self, **keywords) -> Arg:
+        return Arg(*self.flags, **{**self.keywords, **keywords})
+
+    def add(self, parser) -> None:
+        parser.add_argument(*self.flags, **self.keywords)
 
 
-def _variant_name(args) -> str:
-    """The sensing variant a command's flags ask for: ideal, realistic, or realistic with the observer."""
-    chosen = [name for name in ("hardware", "observer") if getattr(args, name, False)]
-    if len(chosen) > 1:
-        raise ConfigurationError("--hardware and --observer are different sensing chains; give one")
-    return chosen[0] if chosen else "realistic" if args.realistic else "ideal"
+class OneOf:
+    """Arguments of which a command takes one at most (a mutually exclusive group)."""
+
+    def __init__(self, *args: Arg):
+        self.args = args
+
+    def add(self, parser) -> None:
+        group = parser.add_mutually_exclusive_group()
+        for arg in self.args:
+            arg.add(group)
 
 
-def _sensing_options(p, realistic_help: str = "encoders, velocity by differences, torque noise and limit") -> None:
-    p.add_argument("--realistic", action="store_true", help=realistic_help)
-    p.add_argument("--observer", action="store_true",
-                   help="realistic, with velocities from the model-based Kalman observer instead of differences")
-    p.add_argument("--hardware", action="store_true",
-                   help="the calibrated hardware scenario: stick-slip friction, coarser encoders, ripple, DAC, delay")
+#: Each command: its help line, its arguments, whether it takes ``--urdf`` (None, "optional" or
+#: "required") and its handler; filled by :func:`command` where each handler is written.
+DECLARED: dict = {}
 
 
-def _out_dir(path: str) -> pathlib.Path:
-    """Create the output folder up front, so an unwritable path fails before any work, and lock
-    it for this command (two commands writing one folder would mix their files)."""
-    import fcntl
+def command(name: str, help: str, *arguments, arm: str | None = None):
+    """Declare the command ``name`` with its ``arguments`` (Arg, OneOf, or tuples of them) on the
+    handler it decorates; the handler takes the parsed arguments and returns the exit status."""
+    def declare(handler):
+        DECLARED[name] = (help, arguments, arm, handler)
+        return handler
 
-    if not path or not str(path).strip():
-        raise ConfigurationError("--out is empty (an unset shell variable?); name the output folder")
-    out = pathlib.Path(path)
-    if not out.exists():
-        _CREATED.append(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-")
-        probe.close()
-        lock = os.open(out, os.O_RDONLY | os.O_DIRECTORY)  # the folder itself is locked: no lock file in it
-    except OSError as exc:
-        raise OSError(f"cannot write to output folder {path!r}: {exc.strerror or exc}") from None
-    try:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        os.close(lock)
-        raise ConfigurationError(f"another passivearm command is writing into {path}; wait for it or use another "
-                                 f"folder") from None
-    _LOCKS.append(lock)
-    return out
+    return declare
 
 
-#: The output folders this process has locked (descriptors; closing one releases its lock).
-_LOCKS: list = []
+def declare(commands, name: str) -> None:
+    """Add the declared command ``name`` to the sub-parsers ``commands``."""
+    help, arguments, arm, handler = DECLARED[name]
+    parser = commands.add_parser(name, help=help)
+    if arm is not None:
+        _urdf_group(parser, required=arm == "required")
+    _add(parser, arguments)
+    parser.set_defaults(run=_needs_urdf(handler) if arm == "optional" else handler)
 
 
-def _number(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+def _add(parser, arguments) -> None:
+    for argument in arguments:
+        _add(parser, argument) if isinstance(argument, tuple) else argument.add(parser)
 
 
-def _positive(text: str) -> float:
-    value = _number(text)
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
-    return value
+# -- option types --------------------------------------------------------------------------------
 
-
-#: The most repetitions one ``ptp --runs`` takes (100 realistic runs take seconds; this, hours).
-MAX_RUNS = 100_000
-
-
-def _whole(lowest: int, highest: int, shown: str | None = None):
-    """An argparse type: a whole number from ``lowest`` to ``highest`` (written ``shown`` in the message)."""
-    def parse(text: str) -> int:
+def _number(convert, accept, words: str):
+    """An argparse type: ``convert(text)`` (int or float) that ``accept`` takes, else "must be ``words``"."""
+    def parse(text: str):
         try:
-            value = int(text)
+            value = convert(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-        if not lowest <= value <= highest:
-            raise argparse.ArgumentTypeError(f"must be from {lowest} to {shown or highest}, got {value}")
+            raise argparse.ArgumentTypeError(f"must be a {'whole ' if convert is int else ''}number, got {text!r}") from None
+        if not accept(value):
+            raise argparse.ArgumentTypeError(f"must be {words}, got {value}")
         return value
 
     return parse
 
 
-_seed = _whole(0, 2**32 - 1, "2**32 - 1")
+def _whole(lowest: int, highest: int, shown: str | None = None):
+    """A whole number from ``lowest`` to ``highest`` (written ``shown`` in the message)."""
+    return _number(int, lambda v: lowest <= v <= highest, f"from {lowest} to {shown or highest}")
 
 
-def _finite(text: str) -> float:
-    value = _number(text)
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
-    return value
+_finite = _number(float, math.isfinite, "a finite number")
+_positive = _number(float, lambda v: math.isfinite(v) and v > 0, "a positive number")
+_nonnegative = _number(float, lambda v: math.isfinite(v) and v >= 0, "a non-negative number")
 
 
-def _nonnegative(text: str) -> float:
-    value = _number(text)
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"must be a non-negative number, got {text}")
-    return value
+def _named(separator: str, value, form: str):
+    """An argparse type: ``NAME<separator>VALUE``, the value converted by ``value``."""
+    def parse(text: str):
+        name, sep, rest = text.partition(separator)
+        try:
+            if sep and name:
+                return name, value(rest)
+        except (ValueError, argparse.ArgumentTypeError):
+            pass
+        raise argparse.ArgumentTypeError(f"expected {form}, got {text!r}")
+
+    return parse
 
 
-def _pair(text: str) -> tuple[str, float]:
-    """``JOINT=VALUE`` with a finite number."""
-    name, sep, value = text.partition("=")
-    if not sep or not name:
-        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE, got {text!r}")
-    try:
-        number = float(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE with a number, got {text!r}") from None
-    if not math.isfinite(number):
-        raise argparse.ArgumentTypeError(f"the value must be finite, got {text!r}")
-    return name, number
-
-
-def _assignment(text: str) -> tuple[str, str]:
-    """``NAME:=VALUE``, as on xacro's command line."""
-    name, sep, value = text.partition(":=")
-    if not sep or not name:
-        raise argparse.ArgumentTypeError(f"expected NAME:=VALUE, got {text!r}")
-    return name, value
+_pair = _named("=", _finite, "JOINT=VALUE with a finite number")
+_assignment = _named(":=", str, "NAME:=VALUE (as on xacro's command line)")
+_effort = _named("=", _positive, "a positive number or JOINT=VALUE with one")
 
 
 def _limit_value(text: str):
     """A torque limit: one positive number for every motor, or ``JOINT=VALUE``."""
-    if "=" in text:
-        name, value = _pair(text)
-        if value <= 0:
-            raise argparse.ArgumentTypeError(f"a torque limit must be positive, got {text!r}")
-        return name, value
-    return _positive(text)
+    return _effort(text) if "=" in text else _positive(text)
 
 
-def _urdf_options(*, required: bool) -> argparse.ArgumentParser:
-    """The options that describe one's own arm, shared by every command that takes ``--urdf``."""
-    p = _Parser(add_help=False)
-    group = p.add_argument_group("your own arm (URDF as its maker ships it)")
-    group.add_argument("--urdf", required=required,
-                       help="the arm's URDF, xacro (*.xacro) or MJCF file (MJCF: root <mujoco>)")
-    group.add_argument("--passive", nargs="+", metavar="JOINT", help="its passive joints")
-    group.add_argument("--tip", metavar="FRAME", help="its tip frame (a link, a fixed joint or a joint)")
-    group.add_argument("--gravity", nargs=3, type=_finite, default=None, metavar=("GX", "GY", "GZ"),
-                       help="gravity in the base frame [m/s^2] (default 0 0 -9.81; an MJCF file's own)")
-    group.add_argument("--lock", nargs="+", type=_pair, default=[], metavar="J=V",
-                       help="lock joints at positions [rad or m] (joints off the chain: URDF at 0, MJCF at their ref, by default)")
-    group.add_argument("--friction", nargs="+", type=_pair, default=[], metavar="J=V",
-                       help="viscous friction [N m s/rad] (default the URDF's <dynamics damping>)")
-    group.add_argument("--coulomb", nargs="+", type=_pair, default=[], metavar="J=V",
-                       help="Coulomb friction of the plant [N m] (default the URDF's <dynamics friction>)")
-    group.add_argument("--armature", nargs="+", type=_pair, default=[], metavar="J=V",
-                       help="reflected rotor inertia [kg m^2]")
-    group.add_argument("--torque-limit", nargs="+", type=_limit_value, default=None, metavar="N_or_J=V",
-                       help="motor torque limits [N m]: one value for all, or J=V (default the URDF's effort)")
-    group.add_argument("--xacro-arg", nargs="+", type=_assignment, default=[], metavar="NAME:=VALUE",
-                       help="a xacro file's arguments, as on xacro's command line")
-    group.add_argument("--package", nargs="+", type=_assignment, default=[], metavar="NAME:=FOLDER",
-                       help="folders of the ROS packages a xacro file's $(find NAME) names")
-    group.add_argument("--balance-inertia", action="store_true",
-                       help="apply MuJoCo's balanceinertia to links whose inertias break A + B >= C (MuJoCo refuses "
-                            "them), on both engines; each link changed is said")
-    group.add_argument("--dynamics", choices=("compiled", "pinocchio"), default="compiled",
-                       help="the arm's dynamics: compiled recursions (default) or a Pinocchio call for each "
-                            "quantity (the reference; slower, the same results to round-off)")
-    return p
+def _parsed(parse):
+    """An argparse type from a library parser (its error, one line, as argparse's)."""
+    def convert(text: str):
+        try:
+            return parse(text)
+        except PassiveArmError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return convert
+
+
+_fault = _parsed(parse_fault)
+
+
+# -- arguments several commands take ------------------------------------------------------------
+
+#: The most repetitions one ``ptp --runs`` takes (100 realistic runs take seconds; this, hours).
+MAX_RUNS = 100_000
+#: The seed's start posture for all Cartesian experiments (section 5.2) [m].
+START_XY = (0.4, 0.0)
+
+PAYLOAD = Arg("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
+SEED = Arg("--seed", type=_whole(0, 2**32 - 1, "2**32 - 1"), default=0, help="noise seed (0 to 2**32 - 1)")
+ENGINE = Arg("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
+ELBOW = Arg("--elbow", choices=ELBOWS, default="down", help="start posture (default down: psi > 0, elbow below the x axis)")
+GIF = Arg("--gif", action="store_true", help="also write an animation, motion.gif")
+START = Arg("--start", nargs="+", type=_finite, metavar="Q",
+            help="start joint positions, at rest [rad] (default zero where the limits allow, else mid-range)")
+CONTROLLED = Arg("--controlled", choices=("x", "y"), default="y", help="the controlled coordinate (default y)")
+DURATION = Arg("--duration", type=_positive, default=3.0, help="run length [s] (default %(default)s)")
+LAM = Arg("--lam", type=_positive, default=10.0, help="triple pole magnitude lambda [1/s] (default %(default)s)")
+TARGET = Arg("--target", type=_finite, default=None, help="target [m] (default 0.05 for y, 0.45 for x)")
+GUARD = Arg("--guard", type=_positive, default=1e-3, help="stop below this |singularity measure| (default 1e-3)")
+FAULT = Arg("--fault", action="append", type=_fault, default=[], metavar="KIND[=V][:JOINT]@T",
+            help=f"inject a fault at T seconds (repeatable); kinds: {', '.join(FAULT_KINDS)}")
+
+
+def SENSING(realistic: str = "encoders, velocity by differences, torque noise and limit") -> tuple:
+    """The sensing variant: ``--realistic`` (its help ``realistic``), ``--observer``, ``--hardware``."""
+    return (Arg("--realistic", action="store_true", help=realistic),
+            Arg("--observer", action="store_true", help="realistic, with velocities from the model-based Kalman "
+                "observer instead of differences"),
+            Arg("--hardware", action="store_true", help="the calibrated hardware scenario: stick-slip friction, "
+                "coarser encoders, ripple, DAC, delay"))
+
+
+def OUT(default: str) -> Arg:
+    return Arg("--out", default=default, help=f"output folder (default {default})")
+
+
+def _variant(args):
+    """The sensing variant the flags ask for (:data:`passivearm.experiments.VARIANTS`)."""
+    if args.hardware and args.observer:
+        raise ConfigurationError("--hardware and --observer are different sensing chains; give one")
+    return VARIANTS["hardware" if args.hardware else "observer" if args.observer else
+                    "realistic" if args.realistic else "ideal"]
+
+
+#: The options that describe one's own arm, shared by every command that takes ``--urdf``.
+URDF = (
+    Arg("--urdf", help="the arm's URDF, xacro (*.xacro) or MJCF file (MJCF: root <mujoco>)"),
+    Arg("--passive", nargs="+", metavar="JOINT", help="its passive joints"),
+    Arg("--tip", metavar="FRAME", help="its tip frame (a link, a fixed joint or a joint)"),
+    Arg("--gravity", nargs=3, type=_finite, default=None, metavar=("GX", "GY", "GZ"),
+        help="gravity in the base frame [m/s^2] (default 0 0 -9.81; an MJCF file's own)"),
+    Arg("--lock", nargs="+", type=_pair, default=[], metavar="J=V", help="lock joints at positions [rad or m] "
+        "(joints off the chain: URDF at 0, MJCF at their ref, by default)"),
+    Arg("--friction", nargs="+", type=_pair, default=[], metavar="J=V",
+        help="viscous friction [N m s/rad] (default the URDF's <dynamics damping>)"),
+    Arg("--coulomb", nargs="+", type=_pair, default=[], metavar="J=V",
+        help="Coulomb friction of the plant [N m] (default the URDF's <dynamics friction>)"),
+    Arg("--armature", nargs="+", type=_pair, default=[], metavar="J=V", help="reflected rotor inertia [kg m^2]"),
+    Arg("--torque-limit", nargs="+", type=_limit_value, default=None, metavar="N_or_J=V",
+        help="motor torque limits [N m]: one value for all, or J=V (default the URDF's effort)"),
+    Arg("--xacro-arg", nargs="+", type=_assignment, default=[], metavar="NAME:=VALUE", dest="xacro_args",
+        help="a xacro file's arguments, as on xacro's command line"),
+    Arg("--package", nargs="+", type=_assignment, default=[], metavar="NAME:=FOLDER", dest="packages",
+        help="folders of the ROS packages a xacro file's $(find NAME) names"),
+    Arg("--balance-inertia", action="store_true", default=False, help="apply MuJoCo's balanceinertia to links whose "
+        "inertias break A + B >= C (MuJoCo refuses them), on both engines; each link changed is said"),
+    Arg("--dynamics", choices=("compiled", "pinocchio"), default="compiled",
+        help="the arm's dynamics: compiled recursions (default) or a Pinocchio call for each quantity "
+             "(the reference; slower, the same results to round-off)"))
+
+
+def _urdf_group(parser, *, required: bool) -> None:
+    _add(parser.add_argument_group("your own arm (URDF as its maker ships it)"), (URDF[0](required=required), URDF[1:]))
+
+
+def _needs_urdf(handler):
+    """``handler``, refusing options of one's own arm given without ``--urdf`` (they would be ignored)."""
+    def run(args) -> int:
+        given = [arg.flags[0] for arg in URDF[1:] if getattr(args, arg.keywords.get("dest") or arg.flags[0][2:]
+                                                              .replace("-", "_")) != arg.keywords.get("default")]
+        if given and not args.urdf:
+            raise ConfigurationError(f"{', '.join(given)} {'goes' if len(given) == 1 else 'go'} with --urdf")
+        return handler(args)
+
+    return run
+
+
+def _arm_file(args) -> ArmFile:
+    """The arm file the URDF options describe (``--torque-limit``: one value for every motor, or J=V)."""
+    if not args.passive or not args.tip:
+        raise ConfigurationError("--urdf needs --passive JOINT [JOINT ...] and --tip FRAME")
+    given = args.torque_limit or ()
+    efforts = [item for item in given if not isinstance(item, tuple)]
+    if len(efforts) > 1:
+        raise ConfigurationError(f"--torque-limit takes one value for all motors or J=V pairs, got {efforts}")
+    options = {"gravity": args.gravity, "dynamics": args.dynamics, "balance_inertia": args.balance_inertia,
+               "limits": {item[0]: {"effort": item[1]} for item in given if isinstance(item, tuple)},
+               "effort": efforts[0] if efforts else None}
+    for key in ("lock", "friction", "coulomb", "armature", "xacro_args", "packages"):
+        options[key] = dict(getattr(args, key))
+        if len(options[key]) != len(getattr(args, key)):
+            raise ConfigurationError(f"--{key.removesuffix('s').replace('_', '-')} names a joint or value twice")
+    return ArmFile(args.urdf, args.passive, args.tip, options)
 
 
 def _load_arm(args, *, allow_underactuated: bool = False):
-    """The URDF arm the options describe (``--torque-limit J=V`` becomes an effort limit)."""
-    from ..models.load import load_arm
-
-    if not args.passive or not args.tip:
-        raise ConfigurationError("--urdf needs --passive JOINT [JOINT ...] and --tip FRAME")
-    limits = {item[0]: {"effort": item[1]} for item in args.torque_limit or () if isinstance(item, tuple)}
-    overall = [item for item in args.torque_limit or () if not isinstance(item, tuple)]
-    if len(overall) > 1:
-        raise ConfigurationError(f"--torque-limit takes one value for all motors or J=V pairs, got {overall}")
-    arm = load_arm(args.urdf, passive=args.passive, tip=args.tip, gravity=args.gravity, lock=dict(args.lock),
-                    friction=dict(args.friction), coulomb=dict(args.coulomb), armature=dict(args.armature),
-                    limits=limits, allow_underactuated=allow_underactuated, dynamics=args.dynamics,
-                    balance_inertia=args.balance_inertia, xacro_args=_named(args.xacro_arg, "--xacro-arg"),
-                    packages=_named(args.package, "--package"))
-    if overall:  # one value for every motor a J=V pair does not name
-        arm = arm.with_limits({arm.joints[j]: {"effort": overall[0]} for j in arm.active if arm.joints[j] not in limits})
-    return arm
-
-
-def _named(pairs, option: str) -> dict:
-    """``NAME:=VALUE`` pairs as a dict, a name given twice refused."""
-    named = dict(pairs)
-    if len(named) != len(pairs):
-        raise ConfigurationError(f"{option} names a value twice")
-    return named
+    return _arm_file(args).load(allow_underactuated=allow_underactuated)
 
 
 def _start(args, arm) -> np.ndarray:
@@ -241,81 +276,53 @@ def _start(args, arm) -> np.ndarray:
     return np.array(args.start)
 
 
-class _Bar:
-    """A progress bar on a terminal (tqdm), nothing when stderr is not one; ``bar(done, total)``."""
+# -- output ----------------------------------------------------------------------------------------
 
-    def __init__(self, label: str, unit: str = "run"):
-        self.label, self.unit, self.bar = label, unit, None
+#: The output folders of the running command, each locked until the command ends (``main`` closes it).
+FOLDERS = contextlib.ExitStack()
 
-    def __call__(self, done: int, total: int) -> None:
-        if not sys.stderr.isatty():
-            return
-        if self.bar is None:
-            from tqdm import tqdm
 
-            self.bar = tqdm(total=total, desc=self.label, unit=self.unit, file=sys.stderr, leave=False)
-        self.bar.update(done - self.bar.n)
+def _out_dir(path: str) -> pathlib.Path:
+    """The command's output folder, created and locked up front (:func:`passivearm._atomic.output_folder`)."""
+    return FOLDERS.enter_context(output_folder(path, "--out"))
 
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
+
+@contextlib.contextmanager
+def _bar(label: str, unit: str = "run"):
+    """``with _bar(label) as progress``: ``progress(done, total)`` draws a bar on a terminal (tqdm), nothing elsewhere."""
+    from tqdm import tqdm
+
+    with tqdm(desc=label, unit=unit, file=sys.stderr, leave=False, disable=None) as bar:  # None: off when not a tty
+        def progress(done: int, total: int) -> None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+        yield progress
+
+
+def _lines(lines) -> None:
+    print("\n".join(lines))
+
+
+def _wrote(paths) -> None:
+    print(f"wrote {', '.join(str(path) for path in paths)}")
+
+
+def _show(run, out, *args, **kwargs) -> None:
+    """Print ``run``'s summary, then write its files into ``out`` (``run.write``) and name them."""
+    _lines(run.summary())
+    _wrote(run.write(out, *args, **kwargs))
 
 
 def _stopped(result) -> int:
     """Exit status of a finished run: 0, or 3 with the reason on stderr when it stopped early."""
-    if result.stopped:
-        if result.faults:
-            print(f"  detected: {result.faults[0].kind} of {result.faults[0].joint or 'the arm'} at "
-                  f"t = {result.faults[0].t:.3f} s (value {result.faults[0].value:.4g})")
-        print(f"passivearm: stopped: {result.stopped}", file=sys.stderr)
-        return 3
-    return 0
-
-
-def _summary(run) -> None:
-    print("\n".join(run.summary()))
-
-
-def _write_run(run, out: pathlib.Path, figure_name: str, gif: bool = False) -> None:
-    from ..viz import animate, save, step_figure
-
-    run.result.to_csv(out / "trajectory.csv")
-    fig = step_figure(run.result, run.controlled, run.compensating, title=run.label)
-    save(fig, out / figure_name)
-    print(f"wrote {out / 'trajectory.csv'} and {out / figure_name}")
-    if gif:
-        animate(TwoLinkArm(), run.result, out / "motion.gif", title=run.label)
-        print(f"wrote {out / 'motion.gif'}")
-
-
-def _fault(text: str):
-    from ..sim.faults import parse_fault
-
-    try:
-        return parse_fault(text)
-    except PassiveArmError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-def _fault_option(p) -> None:
-    from ..sim.faults import FAULT_KINDS
-
-    p.add_argument("--fault", action="append", type=_fault, default=[], metavar="KIND[=V][:JOINT]@T",
-                   help=f"inject a fault at T seconds (repeatable); kinds: {', '.join(FAULT_KINDS)}")
-
-
-def _run_options(p, *, duration: float) -> None:
-    p.add_argument("--controlled", choices=("x", "y"), required=True, help="the controlled tip coordinate")
-    p.add_argument("--duration", type=_nonnegative, default=duration, help=f"run length [s] (default {duration:g})")
-    p.add_argument("--lam", type=_positive, default=10.0, help="triple pole magnitude lambda [1/s] (default 10)")
-    p.add_argument("--payload", type=_nonnegative, default=0.0, help="unmodelled tip payload of the plant [kg]")
-    _sensing_options(p)
-    p.add_argument("--engine", choices=("native", "mujoco"), default="native", help="physics engine (default native)")
-    p.add_argument("--elbow", choices=ELBOWS, default="down", help="start posture (default down: psi > 0, elbow below the x axis)")
-    p.add_argument("--seed", type=_seed, default=0, help="noise seed of the realistic variant (0 to 2**32 - 1)")
-    p.add_argument("--out", default="results/run", help="output folder (default results/run)")
-    p.add_argument("--gif", action="store_true", help="also write an animation, motion.gif")
-    _fault_option(p)
+    if not result.stopped:
+        return 0
+    if result.faults:
+        print(f"  detected: {result.faults[0].kind} of {result.faults[0].joint or 'the arm'} at "
+              f"t = {result.faults[0].t:.3f} s (value {result.faults[0].value:.4g})")
+    print(f"passivearm: stopped: {result.stopped}", file=sys.stderr)
+    return 3
 
 
 def _by(exc: BaseException) -> str:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pathlib
 
 import numpy as np
 
@@ -98,6 +99,33 @@ class MoveRun:
         lines.append(f"  min |singularity measure| {seen.min() if seen.size else math.nan:.3g}, "
                      f"max |tau| {np.max(np.abs(result.tau)):.3g} N m")
         return lines
+
+    def write(self, out, arm: Arm, *, guard: float | None = None) -> list:
+        """Write the move into the folder ``out``: ``trajectory.csv``, ``move.png`` (every joint,
+        coordinate and torque, the singularity measure against ``guard``) and ``arm.png`` (the arm
+        in 3D along the move).
+
+        Parameters
+        ----------
+        out : str or pathlib.Path
+            An existing folder.
+        arm : Arm
+            The arm the move ran on.
+        guard : float, optional
+            The controller's singularity guard, drawn on the measure.
+
+        Returns
+        -------
+        list of pathlib.Path
+            The files written.
+        """
+        from ..viz import arm_figure, run_figure, save
+
+        out = pathlib.Path(out)
+        title = f"{pathlib.Path(arm.source).name}: {', '.join(self.controlled)} controlled"
+        return [self.result.to_csv(out / "trajectory.csv"),
+                save(run_figure(self.result, arm, title=title, guard=guard), out / "move.png"),
+                save(arm_figure(arm, self.result, every=0.1, title=title), out / "arm.png")]
 
 
 def _saturation(arm: Arm, result: SimulationResult):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import pathlib
 
 import numpy as np
 
@@ -23,6 +24,8 @@ from .scenarios import DT, IDEAL, REALISTIC, Variant, seed_start, variant_for
 PTP_GOAL = (0.5, 0.9)
 #: Torque limit the planner respects [N m] (the realistic actuator's).
 PTP_TORQUE_LIMIT = REALISTIC.actuator.torque_limit
+#: The seed's point-to-point results on hardware (section 2.2) [rad]: largest passive error, repeatability (std).
+PAPER_PTP_ERROR, PAPER_PTP_STD = 1.3e-3, 1.7e-4
 
 
 @dataclasses.dataclass(frozen=True)
@@ -59,6 +62,67 @@ class PTPRun:
         lines.append(f"  passive error {self.passive_error:.3g} rad, active error {self.active_error:.3g} rad, "
                      f"brakes {'on' if self.brakes_on else 'OFF'} at the end, t = {self.result.t[-1]:.3f} s")
         return lines
+
+    def write(self, out, *, title: str = "point-to-point", spatial: bool = False, gif: bool = False) -> list:
+        """Write the run into the folder ``out``: ``trajectory.csv``, ``ptp.png`` (joints against
+        their goals, the periods marked), ``stick.png`` (the arm's motion), with ``spatial``
+        ``run.png`` too (every joint and torque), and with ``gif`` ``motion.gif``.
+
+        Parameters
+        ----------
+        out : str or pathlib.Path
+            An existing folder.
+        title : str
+            The figures' title.
+        spatial : bool
+            Draw the arm in 3D and every joint (an arm of a file), not the planar stick diagram of
+            the seed's Fig. 2.
+        gif : bool
+            Also write the animation.
+
+        Returns
+        -------
+        list of pathlib.Path
+            The files written.
+        """
+        import matplotlib.pyplot as plt
+
+        from ..viz import animate, arm_figure, ptp_figure, run_figure, save, stick_diagram
+
+        out, arm = pathlib.Path(out), self.plan.arm
+        written = [self.result.to_csv(out / "trajectory.csv"), save(ptp_figure(self.result, self.plan, title=title),
+                                                                    out / "ptp.png")]
+        if spatial:
+            written += [save(run_figure(self.result, arm, title=title), out / "run.png"),
+                        save(arm_figure(arm, self.result, every=0.1, title=title), out / "stick.png")]
+        else:
+            fig, ax = plt.subplots(figsize=(5.8, 5.6), constrained_layout=True)
+            stick_diagram(arm, self.result, every=0.08, ax=ax, title=f"{title} (seed Fig. 2)")
+            written.append(save(fig, out / "stick.png"))
+        if gif:
+            written.append(animate(arm, self.result, out / "motion.gif", title=title))
+        return written
+
+
+def write_repeatability(study: Repeatability, path, *, title: str | None = None) -> pathlib.Path:
+    """The repeatability study's figure, against the seed's hardware accuracy and spread (section 2.2).
+
+    Parameters
+    ----------
+    study : Repeatability
+    path : str or pathlib.Path
+    title : str, optional
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    from ..viz import repeatability_figure, save
+
+    _checks.instance(study, Repeatability, "study")
+    title = f"final passive joint error over {study.runs} runs" if title is None else title
+    return save(repeatability_figure(study.errors, paper_std=PAPER_PTP_STD, paper_error=PAPER_PTP_ERROR, title=title),
+                path)
 
 
 def _tolerances(variant: Variant, arm):

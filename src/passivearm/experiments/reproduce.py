@@ -23,13 +23,12 @@ from ..viz import (
     operation_count_figure,
     plot_response,
     ptp_figure,
-    repeatability_figure,
     save,
     singularity_figure,
     step_figure,
     stick_diagram,
 )
-from .ptp import make_ptp_plan, ptp_repeatability, run_plan
+from .ptp import PAPER_PTP_ERROR, PAPER_PTP_STD, make_ptp_plan, ptp_repeatability, run_plan, write_repeatability
 from .scenarios import (
     HARDWARE,
     HARDWARE_ASSUMPTIONS,
@@ -44,7 +43,7 @@ from .scenarios import (
 #: The seed's hardware figures (sections 2.2, 5.2 and 5.4) [m, rad].
 PAPER = {
     "step_y": 0.14e-3, "step_x": 0.08e-3, "step_y_payload": 0.24e-3, "step_x_payload": 0.18e-3,
-    "ptp_passive_error": 1.3e-3, "ptp_repeatability_std": 1.7e-4,
+    "ptp_passive_error": PAPER_PTP_ERROR, "ptp_repeatability_std": PAPER_PTP_STD,
 }
 STEP_CASES = {  # name: (controlled, target [m], payload [kg])
     "step_y": ("y", STEP_TARGETS["y"], 0.0), "step_x": ("x", STEP_TARGETS["x"], 0.0),
@@ -275,10 +274,8 @@ def _reproduce(out: pathlib.Path, config: Config, progress, extra, pool: WorkerP
         else:
             study = ptp_repeatability(plan, runs=config.ptp_runs, variant=variant)
             ptp_metrics["realistic"] = study.as_dict()
-            save(repeatability_figure(study.errors, paper_std=PAPER["ptp_repeatability_std"],
-                                      paper_error=PAPER["ptp_passive_error"],
-                                      title=f"final passive joint error over {study.runs} realistic runs"),
-                 out / "ptp_repeatability.png")
+            write_repeatability(study, out / "ptp_repeatability.png",
+                                title=f"final passive joint error over {study.runs} realistic runs")
             figures.append(("ptp_repeatability.png", f"{study.runs} runs with different noise seeds against the "
                                                      "seed's hardware accuracy and repeatability."))
             tick(f"PTP repeatability ({study.runs} runs)")

@@ -149,3 +149,26 @@ def write_robustness_csv(rows, path) -> pathlib.Path:
             for row in rows:
                 writer.writerow([getattr(row, f) for f in fields])
     return path
+
+
+def write_robustness(rows, out, *, controlled: str) -> list:
+    """Write the sweep into the folder ``out``: ``robustness.csv`` and ``robustness.png``.
+
+    Parameters
+    ----------
+    rows : sequence of RobustnessRow
+    out : str or pathlib.Path
+        An existing folder.
+    controlled : str
+        The controlled coordinate, for the figure.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+    """
+    from ..viz import robustness_figure, save
+
+    out = pathlib.Path(out)
+    return [write_robustness_csv(rows, out / "robustness.csv"),
+            save(robustness_figure(rows, controlled=controlled), out / "robustness.png")]

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pathlib
+
+import numpy as np
 
 from .. import _checks
 from .._defaults import DEFAULT_DT
@@ -264,6 +267,33 @@ class ScenarioRun:
                          f"{self.compensating_deviation * 1e3:.3f} mm (the unmodelled payload, seed section 5.4)")
         return lines
 
+    def write(self, out, figure: str = "run.png", *, gif: bool = False) -> list:
+        """Write the run into the folder ``out``: ``trajectory.csv``, the response as ``figure`` and
+        with ``gif`` an animation, ``motion.gif``.
+
+        Parameters
+        ----------
+        out : str or pathlib.Path
+            An existing folder.
+        figure : str
+            The response figure's file name.
+        gif : bool
+            Also write the animation.
+
+        Returns
+        -------
+        list of pathlib.Path
+            The files written.
+        """
+        from ..viz import animate, save, step_figure
+
+        out = pathlib.Path(out)
+        written = [self.result.to_csv(out / "trajectory.csv"),
+                   save(step_figure(self.result, self.controlled, self.compensating, title=self.label), out / figure)]
+        if gif:
+            written.append(animate(TwoLinkArm(), self.result, out / "motion.gif", title=self.label))
+        return written
+
 
 #: Units of the step and tracking metrics, for people.
 METRIC_UNITS = {"final_error": "m", "settling_time": "s", "overshoot": "m", "max_abs_torque": "N m", "rms_error": "m",
@@ -488,3 +518,38 @@ def ramp_scenario(*, speed: float = 0.1, accel_time: float = 0.3, track_time: fl
     result = simulate(plant, phases, q0, dt=DT, sensors=variant.sensors, actuator=variant.actuator, seed=seed)
     metrics = tracking_metrics(result, "y", start_time=accel_time) if "y" in result.reference else None
     return ScenarioRun(f"constant-velocity y, {speed:g} m/s", "y", "x", result, metrics)
+
+
+def coupling_summary(x: float = START_XY[0], y: float = START_XY[1], *, elbow: str = "down", payload: float = 0.0,
+                     acceleration: float = 1.0) -> list[str]:
+    """The seed arm at rest with its tip at (``x``, ``y``), in lines for people: its posture, and for
+    y and x controlled the coupling torque that gives the controlled coordinate ``acceleration``
+    [m/s^2] (the seed's eq. 14) and the singularity measure (det M2 H1, section 4).
+
+    Parameters
+    ----------
+    x, y : float
+        The tip [m] (default the seed's start, x = 0.4 m, y = 0).
+    elbow : {"down", "up"}
+        The posture's elbow.
+    payload : float
+        Tip payload [kg].
+    acceleration : float
+        The controlled coordinate's desired acceleration [m/s^2].
+
+    Returns
+    -------
+    list of str
+    """
+    from ..coupling import coupling_torque, dynamic_singularity
+
+    arm = TwoLinkArm(payload=payload)
+    q = inverse_kinematics(arm, (x, y), elbow=elbow)
+    acceleration = _checks.finite_scalar(acceleration, "acceleration")
+    lines = [f"seed arm (Table 1), payload {arm.payload:g} kg, at x = {x:g} m, y = {y:g} m, at rest",
+             f"elbow {elbow}: phi = {q[0]:+.6f} rad, psi = {q[1]:+.6f} rad",
+             f"{'controlled':>10}  {f'tau for {acceleration:g} m/s^2 [N m]':>22}  {'singularity measure':>20}"]
+    for name in ("y", "x"):
+        tau = coupling_torque(arm, q, np.zeros(2), [acceleration], controlled=(name,))[0]
+        lines.append(f"{name:>10}  {tau:>22.6f}  {dynamic_singularity(arm, q, controlled=(name,)):>20.6f}")
+    return lines

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pathlib
 
 import numpy as np
 
@@ -13,8 +14,8 @@ from ..control import AdaptiveController, OperationalController, PayloadEstimato
 from ..models.two_link import TwoLinkArm
 from ..plan import Quintic, Step, plan_switching
 from ..sim import Phase, SimulationResult, make_plant, simulate
-from ..viz import adaptive_figure, robustness_figure, save, switching_figure
-from .robustness import robustness_sweep, write_robustness_csv
+from ..viz import adaptive_figure, save, switching_figure
+from .robustness import robustness_sweep, write_robustness
 from .scenarios import (
     DEFAULT_LAMBDA,
     DT,
@@ -79,6 +80,18 @@ class SwitchingRun:
                 f"switching: final |y - goal| = {metrics['switching_final_error']:.3g} m, "
                 f"min |singularity measure| {metrics['min_singularity_switching']:.3f}"]
 
+    def write(self, out) -> list:
+        """Write ``trajectory.csv`` (the switching run) and ``switching.png`` (both runs) into the folder ``out``.
+
+        Returns
+        -------
+        list of pathlib.Path
+            The files written.
+        """
+        out = pathlib.Path(out)
+        return [self.switching.to_csv(out / "trajectory.csv"),
+                save(switching_figure(self, guard=SINGULARITY_GUARD), out / "switching.png")]
+
 
 def switching_scenario(goal: float = SWITCH_GOAL_Y, *, candidates=SWITCH_CANDIDATES, lam: float = DEFAULT_LAMBDA,
                        torque_limit: float = SWITCH_TORQUE_LIMIT, hold: float = 0.5) -> SwitchingRun:
@@ -140,6 +153,27 @@ class AdaptiveRun:
             "compensating_deviation_adaptive": deviation_adaptive,
             "compensating_deviation_ratio": deviation_adaptive / deviation_fixed if deviation_fixed else math.nan,
         }
+
+    def summary(self) -> list[str]:
+        """The identification in lines for people: each metric, ``not converged`` where it has no value.
+
+        Returns
+        -------
+        list of str
+        """
+        return [f"  {key:>32}: {value:.6g}" if value is not None else f"  {key:>32}: not converged"
+                for key, value in self.metrics().items()]
+
+    def write(self, out) -> list:
+        """Write ``trajectory.csv`` (the adaptive run) and ``adaptive.png`` into the folder ``out``.
+
+        Returns
+        -------
+        list of pathlib.Path
+            The files written.
+        """
+        out = pathlib.Path(out)
+        return [self.adaptive.to_csv(out / "trajectory.csv"), save(adaptive_figure(self), out / "adaptive.png")]
 
 
 def adaptive_scenario(controlled: str = "y", target: float | None = None, *, payload: float = 0.5,
@@ -226,8 +260,7 @@ def _adaptive_task(out, config):
 def _robustness_task(out, config):
     rows = robustness_sweep("y", payloads=(0.0, 0.5, 1.0) if config.quick else (0.0, 0.25, 0.5, 1.0),
                             scales=(0.8, 1.0, 1.2), duration=2.5 if config.quick else 3.0)
-    write_robustness_csv(rows, out / "robustness.csv")
-    save(robustness_figure(rows, controlled="y"), out / "robustness.png")
+    write_robustness(rows, out, controlled="y")
     entry = {"rows": [dataclasses.asdict(r) for r in rows],
              "max_final_error": max(r.final_error for r in rows),
              "max_extra_transient": max(r.extra_transient for r in rows)}

@@ -2,8 +2,8 @@
 
 from .base import Arm, Terms
 from .chain import EXAMPLE_ARMS, serial_chain_urdf
-from .load import load_arm
+from .load import ArmFile, load_arm
 from .two_link import TwoLinkArm
 from .urdf import PinocchioArm, load_urdf
 
-__all__ = ["Arm", "EXAMPLE_ARMS", "Terms", "TwoLinkArm", "PinocchioArm", "load_arm", "load_urdf", "serial_chain_urdf"]
+__all__ = ["Arm", "ArmFile", "EXAMPLE_ARMS", "Terms", "TwoLinkArm", "PinocchioArm", "load_arm", "load_urdf", "serial_chain_urdf"]

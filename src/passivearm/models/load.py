@@ -3,11 +3,13 @@ name and root element."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
+import pathlib
 import warnings
 
 from .. import _checks
-from ..errors import ModelError
+from ..errors import ConfigurationError, ModelError
 from .mjcf import is_mjcf, load_mjcf
 from .urdf import PinocchioArm, load_urdf, urdf_arm
 from .xacro_files import expand_xacro, is_xacro
@@ -82,3 +84,96 @@ def load_arm(path, passive, tip: str, *, friction=None, coulomb=None, armature=N
                       f"({', '.join(f'{v:.3g}' for v in before)}) to ({', '.join(f'{v:.3g}' for v in after)}) kg m^2 "
                       f"(MuJoCo's balanceinertia)", stacklevel=2)
     return arm
+
+
+#: What an :class:`ArmFile` may say besides its path, passive joints and tip: :func:`load_arm`'s
+#: keywords, and ``effort``, one torque limit [N m] for every motor that ``limits`` does not name.
+ARM_OPTIONS = ("gravity", "lock", "friction", "coulomb", "armature", "limits", "effort", "dynamics", "balance_inertia",
+               "xacro_args", "packages")
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmFile:
+    """An arm file and how to load it, as data: the command line builds one from its options, a
+    sweep's workers reload the arm from its :meth:`settings`.
+
+    Attributes
+    ----------
+    path : str
+        The URDF, xacro or MJCF file.
+    passive : tuple of str
+        The joints without an actuator.
+    tip : str
+        The tip frame.
+    options : dict
+        Keys of :data:`ARM_OPTIONS` (None values are dropped).
+
+    Examples
+    --------
+    >>> ArmFile("ur5.urdf", ["elbow_joint"], "tool0", {"effort": 50.0}).load()  # doctest: +SKIP
+    """
+
+    path: str
+    passive: tuple
+    tip: str
+    options: dict = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        if not isinstance(self.path, (str, os.PathLike)) or not str(self.path):
+            raise ConfigurationError(f"path must name the arm's file, got {self.path!r}")
+        if not isinstance(self.tip, str) or not self.tip:
+            raise ConfigurationError(f"tip must name a frame, got {self.tip!r}")
+        if not isinstance(self.options, dict):
+            raise ConfigurationError(f"options must be a dict of {list(ARM_OPTIONS)}, got {self.options!r}")
+        if isinstance(self.passive, str) or not all(isinstance(j, str) for j in self.passive):
+            raise ConfigurationError(f"passive must be a sequence of joint names, got {self.passive!r}")
+        unknown = sorted(set(self.options) - set(ARM_OPTIONS))
+        if unknown:
+            raise ConfigurationError(f"unknown arm options {unknown}; they are {list(ARM_OPTIONS)}")
+        object.__setattr__(self, "path", os.fspath(self.path))
+        object.__setattr__(self, "passive", tuple(self.passive))
+        object.__setattr__(self, "options", {k: v for k, v in self.options.items() if v is not None})
+
+    def load(self, *, allow_underactuated: bool = False) -> PinocchioArm:
+        """The arm (:func:`load_arm`), with ``effort`` on every motor ``limits`` does not name.
+
+        Parameters
+        ----------
+        allow_underactuated : bool
+            Take an arm with more passive joints than motors (point-to-point by sequential release).
+
+        Returns
+        -------
+        PinocchioArm
+        """
+        options = dict(self.options)
+        effort = options.pop("effort", None)
+        arm = load_arm(self.path, self.passive, self.tip, allow_underactuated=allow_underactuated, **options)
+        if effort is None:
+            return arm
+        effort = _checks.finite_scalar(effort, "effort", positive=True)
+        named = set(options.get("limits") or ())
+        return arm.with_limits({arm.joints[j]: {"effort": effort} for j in arm.active if arm.joints[j] not in named})
+
+    def settings(self) -> dict:
+        """The arm as plain data with absolute paths (the file's, the packages' folders), for
+        workers that reload it; :meth:`from_settings` reads it back.
+
+        Returns
+        -------
+        dict
+        """
+        options = dict(self.options)
+        if "packages" in options:
+            options["packages"] = {name: str(pathlib.Path(folder).resolve()) for name, folder in options["packages"].items()}
+        if "gravity" in options:
+            options["gravity"] = [float(g) for g in options["gravity"]]
+        return {"urdf": str(pathlib.Path(self.path).resolve()), "passive": list(self.passive), "tip": self.tip, **options}
+
+    @classmethod
+    def from_settings(cls, settings: dict) -> ArmFile:
+        """The arm file :meth:`settings` describes (other keys of ``settings`` are ignored)."""
+        if not settings.get("urdf") or not settings.get("passive") or not settings.get("tip"):
+            raise ConfigurationError("an arm needs its file, passive joints and tip (urdf, passive and tip)")
+        return cls(settings["urdf"], settings["passive"], settings["tip"],
+                   {key: settings.get(key) for key in ARM_OPTIONS})

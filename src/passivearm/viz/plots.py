@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pathlib
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -352,7 +354,7 @@ def run_figure(result, arm, *, title: str = "", guard: float | None = None):
     return fig
 
 
-def save(fig, path) -> None:
+def save(fig, path) -> pathlib.Path:
     """Write a figure atomically (temporary name, then rename) and close it.
 
     Parameters
@@ -360,12 +362,18 @@ def save(fig, path) -> None:
     fig : matplotlib.figure.Figure
     path : str or pathlib.Path
         PNG (or any format matplotlib writes, by suffix).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
     """
     try:
         with atomic_path(path) as temporary:
             fig.savefig(temporary, dpi=110)
     finally:
         plt.close(fig)
+    return pathlib.Path(path)
 
 
 def ptp_figure(result, plan, *, title: str = "point-to-point positioning"):
@@ -602,7 +610,7 @@ def joint_singularity_figure(jmap, *, title: str = ""):
     return fig
 
 
-def animate(arm, result, path, *, fps: int = 15, title: str = "") -> None:
+def animate(arm, result, path, *, fps: int = 15, title: str = "") -> pathlib.Path:
     """An animated GIF of the arm's motion (x-y plane), the passive joints red while braked.
 
     Written atomically; frames every 1/fps s of the run.
@@ -618,6 +626,11 @@ def animate(arm, result, path, *, fps: int = 15, title: str = "") -> None:
         Frames per second.
     title : str
         Figure title.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
     """
     _inputs(arm=arm, result=result, title=title)
     fps = _checks.integer(fps, "fps", low=1)
@@ -657,6 +670,7 @@ def animate(arm, result, path, *, fps: int = 15, title: str = "") -> None:
             animation.save(temporary, writer=PillowWriter(fps=fps))
     finally:
         plt.close(fig)
+    return pathlib.Path(path)
 
 
 def robustness_figure(rows, *, controlled: str):

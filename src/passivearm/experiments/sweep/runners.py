@@ -11,8 +11,8 @@ import warnings
 import numpy as np
 
 from ..._defaults import PTP_LAMBDA, STEP_TARGETS
-from ...errors import ConfigurationError, PassiveArmError
-from ...models.load import load_arm
+from ...errors import PassiveArmError
+from ...models.load import ArmFile
 from ...sim.loop import DEFAULT_SUPERVISION
 from ..move import move_scenario
 from ..ptp import make_ptp_plan, run_plan
@@ -140,23 +140,13 @@ def _cache(name: str) -> dict:
 
 def _urdf_arm(settings: dict):
     """The sweep's URDF arm, loaded once per worker."""
-    if not settings.get("urdf") or not settings.get("passive") or not settings.get("tip"):
-        raise ConfigurationError("a move sweep needs the arm: urdf, passive and tip")
-    key = json.dumps({k: settings.get(k) for k in ("urdf", "passive", "tip", "gravity", "lock", "friction", "coulomb",
-                                                     "armature", "dynamics", "balance_inertia", "xacro_args",
-                                                     "packages")}, sort_keys=True)
+    arm_file = ArmFile.from_settings(settings)
+    key = json.dumps(arm_file.settings(), sort_keys=True)
     arms = _cache("arms")
     if key not in arms:
         with warnings.catch_warnings():  # what balance_inertia changed was said once, by the command
             warnings.simplefilter("ignore")
-            arms[key] = load_arm(settings["urdf"], passive=settings["passive"], tip=settings["tip"],
-                                   gravity=settings.get("gravity"),
-                                   lock=dict(settings.get("lock") or {}), friction=dict(settings.get("friction") or {}),
-                                   coulomb=dict(settings.get("coulomb") or {}), armature=dict(settings.get("armature") or {}),
-                                   dynamics=settings.get("dynamics") or "compiled",
-                                   balance_inertia=bool(settings.get("balance_inertia")),
-                                   xacro_args=settings.get("xacro_args") or None,
-                                   packages=settings.get("packages") or None)
+            arms[key] = arm_file.load()
     return arms[key]
 
 
