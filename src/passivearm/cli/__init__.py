@@ -26,7 +26,8 @@ def build_parser() -> argparse.ArgumentParser:
         __version__ = version("passivearm")
     except PackageNotFoundError:  # run from a source tree that was not installed
         __version__ = "unknown"
-    parser = _Parser(prog="passivearm", description="Control of manipulators with passive joints (Arai & Tachi).")
+    parser = _Parser(prog="passivearm", description="Control of manipulators with passive joints (Arai & Tachi).",
+                     allow_abbrev=False)
     parser.add_argument("--version", action="version", version=f"passivearm {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMANDS:

@@ -21,12 +21,7 @@ from ..sim.faults import FAULT_KINDS, parse_fault
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports a bad argument in one line and exits with status 2, and takes no
-    abbreviated options (``--dur`` is not ``--duration``)."""
-
-    def __init__(self, *args, **kwargs):
-        kwargs.setdefault("allow_abbrev", False)
-        super().__init__(*args, **kwargs)
+    """argparse that reports a bad argument in one line and exits with status 2."""
 
     def error(self, message):
         raise _UsageError(f"{self.prog}: {message}")
@@ -49,16 +44,11 @@ class Arg:
         parser.add_argument(*self.flags, **self.keywords)
 
 
-class OneOf:
+class OneOf(tuple):
     """Arguments of which a command takes one at most (a mutually exclusive group)."""
 
-    def __init__(self, *args: Arg):
-        self.args = args
-
-    def add(self, parser) -> None:
-        group = parser.add_mutually_exclusive_group()
-        for arg in self.args:
-            arg.add(group)
+    def __new__(cls, *args: Arg):
+        return super().__new__(cls, args)
 
 
 #: Each command: its help line, its arguments, whether it takes ``--urdf`` (None, "optional" or
@@ -77,9 +67,10 @@ def command(name: str, help: str, *arguments, arm: str | None = None):
 
 
 def declare(commands, name: str) -> None:
-    """Add the declared command ``name`` to the sub-parsers ``commands``."""
+    """Add the declared command ``name`` to the sub-parsers ``commands`` (no abbreviated options:
+    ``--dur`` is not ``--duration``)."""
     help, arguments, arm, handler = DECLARED[name]
-    parser = commands.add_parser(name, help=help)
+    parser = commands.add_parser(name, help=help, allow_abbrev=False)
     if arm is not None:
         _urdf_group(parser, required=arm == "required")
     _add(parser, arguments)
@@ -88,7 +79,10 @@ def declare(commands, name: str) -> None:
 
 def _add(parser, arguments) -> None:
     for argument in arguments:
-        _add(parser, argument) if isinstance(argument, tuple) else argument.add(parser)
+        if isinstance(argument, OneOf):
+            _add(parser.add_mutually_exclusive_group(), argument)
+        else:
+            _add(parser, argument) if isinstance(argument, tuple) else argument.add(parser)
 
 
 # -- option types --------------------------------------------------------------------------------

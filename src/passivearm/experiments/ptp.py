@@ -163,15 +163,16 @@ def make_ptp_plan(goal=None, *, goal_xy=None, elbow: str = "down", variant: Vari
                     position_tol=position_tol, velocity_tol=velocity_tol)
 
 
-def make_arm_ptp_plan(arm, q0, goal=None, *, goal_xy=None, variant: Variant = IDEAL, lam: float = PTP_LAMBDA,
+def make_arm_ptp_plan(arm, q0=None, goal=None, *, goal_xy=None, variant: Variant = IDEAL, lam: float = PTP_LAMBDA,
                       torque_limit=None, drive=None, planner: str = "auto") -> PTPPlan:
     """Plan a point-to-point move of any arm (a URDF arm, say) from rest at ``q0`` to ``goal``.
 
     Parameters
     ----------
     arm : Arm
-    q0 : (n,) array_like
-        Start at rest [rad or m].
+    q0 : (n,) array_like, optional
+        Start at rest [rad or m]; default ``arm.limits.home()`` (zero where the limits allow, else
+        mid-range).
     goal : (n,) array_like, optional
         Goal joint positions; or
     goal_xy : (2,) array_like, optional
@@ -201,6 +202,7 @@ def make_arm_ptp_plan(arm, q0, goal=None, *, goal_xy=None, variant: Variant = ID
         A move the arm cannot make (the reason in numbers).
     """
     _checks.arm(arm)
+    q0 = arm.limits.home() if q0 is None else _checks.vector(q0, arm.n, "q0")
     if (goal is None) == (goal_xy is None):
         raise ConfigurationError("give the goal as joint positions (goal) or as the tip's x, y (goal_xy), one of them")
     if goal_xy is not None:

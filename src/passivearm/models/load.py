@@ -110,7 +110,9 @@ class ArmFile:
 
     Examples
     --------
-    >>> ArmFile("ur5.urdf", ["elbow_joint"], "tool0", {"effort": 50.0}).load()  # doctest: +SKIP
+    >>> arm_file = ArmFile("ur5.urdf", ["elbow_joint"], "tool0", {"effort": 50.0, "lock": None})
+    >>> sorted(arm_file.settings())  # what a worker reloads, arm_file.load() the arm
+    ['effort', 'passive', 'tip', 'urdf']
     """
 
     path: str
