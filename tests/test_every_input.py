@@ -183,6 +183,7 @@ def calls(c: Ctx) -> dict:
                                                                              dt=0.002, seed=1)),
         "safety.run_loop": (lambda **kw: safety.run_loop(simulated_arm.SimulatedArm(c.plant, q2, dt=kw.pop("dt")), **kw),
                             dict(arm=seed, phases=[c.phase], dt=0.002)),
+        "sim.plant.model_step": (plant.model_step, dict(arm=urdf, dt=0.002)),
         "sim.plant.make_plant": (plant.make_plant, dict(arm=seed, engine="native", dt=0.002, substeps=2,
                                                          passive_coulomb=0.0, holding_torque=math.inf)),
         "sim.plant.NativePlant": (plant.NativePlant, dict(arm=seed, substeps=2, passive_coulomb=0.0)),

@@ -232,3 +232,21 @@ def test_the_users_mjcf_holds_its_locks_and_brakes_where_the_native_engine_does(
     swing = native.t <= 0.5
     assert np.max(np.abs(native.q[swing] - mj.q[swing])) < 1e-8  # the free swing: the integrators' round-off
     assert np.max(np.abs(native.q - mj.q)) < 2e-3  # after the impact
+
+
+def test_an_optimal_swing_of_the_ur5e_with_its_files_dry_friction_is_not_refused_as_a_model_mismatch(mjcf_robots):
+    """robosuite's UR5e carries frictionloss 0.01 N m on every joint, wrists of about 1e-4 kg m^2.
+    The elbow's minimum-time swing drives wrist 3 bang-bang; its pre-simulation was stopped at
+    0.072 s by the supervisor ("wrist_3_joint reads 0.0017 rad where the model predicts -0.038"),
+    a prediction that carried the friction through whole samples. With the plant's own stick-slip
+    step the plan is made and runs with its brakes on at the end. The optimal motion does not model
+    dry friction: the elbow ends 1.04 mrad from its goal (the default engage_tol, 1 mrad, refuses
+    that plan in numbers)."""
+    from passivearm.experiments import run_plan
+    from passivearm.plan.optimal import plan_optimal_ptp
+
+    arm = pa.load_arm(mjcf_robots.path("ur5e"), passive=["elbow_joint"], tip="right_hand")
+    plan = plan_optimal_ptp(arm, [0.0, -1.2, 1.2, 0.0, 0.0, 0.0], [0.3, -1.0, 1.0, 0.0, 0.8, 0.0], engage_tol=2e-3)
+    run = run_plan(plan)
+    assert run.result.stopped is None and run.brakes_on
+    assert run.passive_error < 2e-3

@@ -16,7 +16,7 @@ import dataclasses
 from ._signals import Interrupted, signals_raise
 from .errors import ConfigurationError
 from .models.base import Arm
-from .sim.cycle import ControlCycle, drive, interrupted, plan_of, safe_stop
+from .sim.cycle import ControlCycle, drive, interrupted, plan_of, safe_stop, supervisor_for
 from .sim.loop import DEFAULT_DT, DEFAULT_SUPERVISION
 from .sim.observer import VelocityObserver
 from .sim.protocols import ArmIO
@@ -81,7 +81,7 @@ def run_loop(io: ArmIO, arm: Arm, phases, *, dt: float = DEFAULT_DT,
         if not isinstance(observer, VelocityObserver):
             raise ConfigurationError(f"observer must be a VelocityObserver, got {type(observer).__name__}")
         observer.restart()
-    supervisor = None if supervision is None else Supervisor(arm, dt, supervision)
+    supervisor = supervisor_for(arm, dt, supervision)
     cycle = ControlCycle(arm, dt, supervisor, observer, None if supervision is None else supervision.period_tolerance)
     record = RunRecord(arm, dt, plan)
     stop, failures = None, []

@@ -260,9 +260,17 @@ class Supervisor:
         Sample period [s].
     supervision : Supervision
         Thresholds.
+    step : callable, optional
+        ``step(q, qd, tau, brakes) -> (q, qd)``: one sample of the model from a reading, as the
+        plant integrates it (:func:`passivearm.sim.model_step`). Without it the prediction takes
+        the model's forward dynamics at the reading for the whole sample, which does not resolve
+        dry friction that sticks within a sample on a light joint.
     """
 
-    def __init__(self, arm: Arm, dt: float, supervision: Supervision | None = None):
+    def __init__(self, arm: Arm, dt: float, supervision: Supervision | None = None, *, step=None):
+        if step is not None and not callable(step):
+            raise ConfigurationError(f"step must be callable, step(q, qd, tau, brakes) -> (q, qd); got {step!r}")
+        self._step = step
         supervision = Supervision() if supervision is None else supervision
         _checks.arm(arm)
         _checks.instance(supervision, Supervision, "supervision")
@@ -388,10 +396,13 @@ class Supervisor:
     def advance_model(self, tau, brakes) -> None:
         """Move the model's predictions one sample on with the torques commanded (call after the step).
 
-        One forward-dynamics evaluation a sample, at the latest reading: the one-sample check uses
-        it as is, the window's prediction integrates it (semi-implicit Euler; a check, good to a
-        fraction of a window). A reading that stays where the commanded torques would move the
-        model, or that moves where they would not, separates from the prediction.
+        One model evaluation a sample, at the latest reading: the forward dynamics there, or with
+        ``step`` the sample as the plant integrates it. The one-sample check uses it as is; the
+        window's prediction integrates it (semi-implicit Euler on the forward dynamics, a check
+        good to a fraction of a window; with ``step``, the step's change of velocity and its
+        displacement beyond the reading's velocity, exact while the readings are the model's).
+        A reading that stays where the commanded torques would move the model, or that moves
+        where they would not, separates from the prediction.
 
         Parameters
         ----------
@@ -402,26 +413,50 @@ class Supervisor:
         """
         if self.previous is None:
             return
-        u = np.zeros(self.arm.n)
-        u[self._active_list] = tau
         held = tuple(j for j, on in zip(self._passive, brakes) if on)
-        qdd = self._acceleration(*self.previous, u, held)
-        if qdd is None:
+        dt = self.dt
+        if self._step is None:
+            u = np.zeros(self.arm.n)
+            u[self._active_list] = tau
+            qdd = self._acceleration(*self.previous, u, held)
+            change = None if qdd is None else (qdd, qdd * dt)
+        else:
+            change = self._sample(tau, brakes)
+            if change is not None:  # the one-sample check's q + dt qd + dt^2/2 a is then the step's q
+                change = (change[0] * (2.0 / (dt * dt)), change[1])
+        if change is None:
             self._step_qdd = np.zeros(self.arm.n)
             self._step_qdd_list = [0.0] * self.arm.n
             self._prediction = None
             return
-        self._step_qdd = qdd
-        self._step_qdd_list = qdd.tolist()
+        self._step_qdd, gained = change  # the sample's acceleration (for the check), its change of velocity
+        self._step_qdd_list = self._step_qdd.tolist()
         if self._prediction is None or self._window is None:
             return
         q, qd = self._prediction
-        dt = self.dt
-        qd = [w + dt * a for w, a in zip(qd, self._step_qdd_list)]
-        for j in held:
-            qd[j] = 0.0
-        self._prediction = ([v + dt * w for v, w in zip(q, qd)], qd)
+        if self._step is None:  # semi-implicit Euler
+            qd = [w + g for w, g in zip(qd, gained.tolist())]
+            for j in held:
+                qd[j] = 0.0
+            self._prediction = ([v + dt * w for v, w in zip(q, qd)], qd)
+        else:
+            half = 0.5 * dt * dt
+            self._prediction = ([v + dt * w + half * a for v, w, a in zip(q, qd, self._step_qdd_list)],
+                                [0.0 if j in held else w + g for j, (w, g) in enumerate(zip(qd, gained.tolist()))])
         self._since += 1
+
+    def _sample(self, tau, brakes):
+        """One sample of the model from the latest reading as ``step`` (the native plant's own
+        integration: stick-slip friction exact, stiff damping implicit) takes it: its displacement
+        beyond the reading's velocity and its change of velocity, or None if it fails."""
+        q, qd = self.previous
+        try:
+            q1, qd1 = self._step(q, qd, np.asarray(tau, dtype=float), tuple(bool(b) for b in brakes))
+            beyond = np.asarray(q1, dtype=float) - q - self.dt * qd
+            gained = np.asarray(qd1, dtype=float) - qd
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+            return None
+        return (beyond, gained) if np.all(np.isfinite(beyond)) and np.all(np.isfinite(gained)) else None
 
     def _acceleration(self, q, qd, u, held):
         """The model's joint accelerations (its Coulomb friction included), or None if it fails.

@@ -5,7 +5,7 @@ from .drives import ARCMIN, Drive
 from .friction import StickSlip
 from .loop import DEFAULT_DT, simulate
 from .observer import ObserverSettings, VelocityObserver
-from .plant import MujocoPlant, NativePlant, PlantState, impact_velocities, make_plant
+from .plant import MujocoPlant, NativePlant, PlantState, impact_velocities, make_plant, model_step
 from .result import SimulationResult, read_csv
 from .sensors import (
     IDEAL_ACTUATOR,
@@ -23,5 +23,5 @@ from .stops import ArmStopped, StopKind
 __all__ = [
     "ARCMIN", "DEFAULT_DT", "Drive", "IDEAL_ACTUATOR", "IDEAL_SENSORS", "OBSERVER_SENSORS", "REALISTIC_ACTUATOR", "REALISTIC_PASSIVE_COULOMB",
     "REALISTIC_SENSORS", "ActuatorModel", "MujocoPlant", "NativePlant", "ObserverSettings", "Phase", "PlantState", "SensorModel",
-    "SimulatedArm", "SimulationResult", "StickSlip", "ArmStopped", "StopKind", "VelocityObserver", "impact_velocities", "make_plant", "read_csv", "simulate", "whole_steps",
+    "SimulatedArm", "SimulationResult", "StickSlip", "ArmStopped", "StopKind", "VelocityObserver", "impact_velocities", "make_plant", "model_step", "read_csv", "simulate", "whole_steps",
 ]

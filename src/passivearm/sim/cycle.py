@@ -27,6 +27,7 @@ from .._signals import Interrupted
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
 from ..supervisor import FaultRecord, Supervisor
+from .plant import model_step
 from .protocols import ArmIO, BasicController, Controller
 from .stops import ArmStopped, Stop, StopKind, stop_reason
 
@@ -454,3 +455,12 @@ def safe_stop(io: ArmIO, arm: Arm) -> list:
                 if attempt:
                     failures.append(f"{call.__name__} failed in the stop ({type(exc).__name__}: {exc})")
     return failures
+
+
+def supervisor_for(arm: Arm, dt: float, supervision) -> Supervisor | None:
+    """The supervisor of a run on ``arm`` (the controller's model), None without ``supervision``:
+    where the arm has dry friction its prediction steps the model as the native plant does
+    (:func:`~passivearm.sim.plant.model_step`), so friction that sticks is not a model mismatch."""
+    if supervision is None:
+        return None
+    return Supervisor(arm, dt, supervision, step=model_step(arm, dt) if np.any(arm.coulomb) else None)

@@ -8,9 +8,9 @@ import numpy as np
 
 from .._defaults import DEFAULT_DT
 from ..errors import ConfigurationError, DynamicSingularityError
-from ..supervisor import Supervision, Supervisor
+from ..supervisor import Supervision
 from .compiled import DIVERGED, NONFINITE_TORQUE, RUNNING, SINGULAR, compiled_run, run_compiled
-from .cycle import ControlCycle, Phase, drive, plan_of, safe_stop, whole_steps
+from .cycle import ControlCycle, Phase, drive, plan_of, safe_stop, supervisor_for, whole_steps
 from .plant import PlantState
 from .protocols import Plant
 from .record import RunRecord, result_of
@@ -91,7 +91,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     model = plan[0][1].controller.arm or arm  # the supervisor and an observer predict with the controller's model
     io = SimulatedArm(plant, q0, qd0, dt=dt, sensors=sensors, actuator=actuator, seed=seed, faults=faults,
                       brakes=plan[0][1].brakes, model=model)
-    supervisor = None if supervision is None else Supervisor(model, dt, supervision)
+    supervisor = supervisor_for(model, dt, supervision)
     fast = None
     if compiled is not False:
         fast = compiled_run(plant, plan, io.state.q, io.state.qd, dt, sensors, actuator, io.sensing, io.faults,

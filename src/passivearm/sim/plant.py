@@ -623,6 +623,39 @@ class MujocoPlant(Plant):
         return PlantState(q, qd, state.locked)
 
 
+def model_step(arm: Arm, dt: float = DEFAULT_DT):
+    """One sample of ``arm`` as the native plant takes it, from a reading: what the supervisor's
+    model predicts with (:class:`passivearm.supervisor.Supervisor`'s ``step``), so that dry friction
+    sticks and breaks away in the prediction exactly as in the simulation (a joint with a file's
+    ``frictionloss`` on a light link sticks within a sample; the forward dynamics at the reading
+    would carry its friction through the whole sample). A joint with dry friction that reads
+    exactly still is taken as stuck.
+
+    Parameters
+    ----------
+    arm : Arm
+        The controller's model.
+    dt : float
+        Sample period [s].
+
+    Returns
+    -------
+    callable
+        ``step(q, qd, tau, brakes) -> (q, qd)``.
+    """
+    plant = NativePlant(arm)
+    dt = _checks.period(dt)
+    friction = sorted(plant._stick)
+
+    def step(q, qd, tau, brakes):
+        stuck = frozenset(j for j in friction if qd[j] == 0.0)
+        after = plant.advance(PlantState(np.asarray(q, dtype=float), np.asarray(qd, dtype=float), tuple(brakes), stuck),
+                              tau, dt, brakes)
+        return after.q, after.qd
+
+    return step
+
+
 def make_plant(arm: Arm, *, engine: str = "native", dt: float = DEFAULT_DT, substeps: int | None = None,
                integration_step: float | None = None, passive_coulomb: float = 0.0, holding_torque: float = math.inf,
                stick_slip=None, drives=None):
