@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from . import _checks
+from ._forms import ReferenceForm, ReferenceKind
 from .coordinates import ROTATION_NAMES
 from .errors import ConfigurationError
 from .models.rotations import exp3, log3, rotation_matrix
@@ -160,13 +161,13 @@ class Step:
         object.__setattr__(self, "target", _values(self.target, "target"))
 
     def compiled_form(self):
-        """``(0, (target,))`` for the compiled engine (one coordinate), else None.
+        """The compiled engine's form (one coordinate), else None.
 
         Returns
         -------
-        tuple or None
+        ReferenceForm or None
         """
-        return (0, (float(self.target[0]),)) if len(self.target) == 1 else None
+        return ReferenceForm(ReferenceKind.STEP, (float(self.target[0]),)) if len(self.target) == 1 else None
 
     def at(self, t: float):
         """The reference at time ``t``.
@@ -219,15 +220,16 @@ class Triangle:
         object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
 
     def compiled_form(self):
-        """``(1, (start, speed, rise, t0))`` for the compiled engine (one coordinate), else None.
+        """The compiled engine's form, ``(start, speed, rise, t0)`` (one coordinate), else None.
 
         Returns
         -------
-        tuple or None
+        ReferenceForm or None
         """
         if len(self.start) != 1:
             return None
-        return (1, (float(self.start[0]), float(self.speed[0]), float(self.rise), float(self.t0)))
+        return ReferenceForm(ReferenceKind.TRIANGLE, (float(self.start[0]), float(self.speed[0]), float(self.rise),
+                                                      float(self.t0)))
 
     def at(self, t: float):
         """The reference at time ``t``.
@@ -332,17 +334,18 @@ class Quintic:
         object.__setattr__(self, "_last", None)  # (t, reference at t): a loop asks twice a sample
 
     def compiled_form(self):
-        """``(2, (a0, a1, a3, a4, a5, T, t0, goal, start, v0))`` for the compiled engine (one
+        """The compiled engine's form, ``(a0, a1, a3, a4, a5, T, t0, goal, start, v0)`` (one
         coordinate), else None.
 
         Returns
         -------
-        tuple or None
+        ReferenceForm or None
         """
         if len(self.start) != 1:
             return None
-        return (2, tuple(float(v) for v in self._coefficients[0]) + (float(self.duration), float(self.t0),
-                float(self.goal[0]), float(self.start[0]), float(self.start_velocity[0])))
+        return ReferenceForm(ReferenceKind.QUINTIC, tuple(float(v) for v in self._coefficients[0]) + (
+            float(self.duration), float(self.t0), float(self.goal[0]), float(self.start[0]),
+            float(self.start_velocity[0])))
 
     def at(self, t: float):
         """The reference at time ``t``.
@@ -399,15 +402,16 @@ class VelocityRamp:
         object.__setattr__(self, "t0", _checks.finite_scalar(self.t0, "t0"))
 
     def compiled_form(self):
-        """``(3, (start, velocity, T, t0))`` for the compiled engine (one coordinate), else None.
+        """The compiled engine's form, ``(start, velocity, T, t0)`` (one coordinate), else None.
 
         Returns
         -------
-        tuple or None
+        ReferenceForm or None
         """
         if len(self.start) != 1:
             return None
-        return (3, (float(self.start[0]), float(self.velocity[0]), float(self.duration), float(self.t0)))
+        return ReferenceForm(ReferenceKind.VELOCITY_RAMP, (float(self.start[0]), float(self.velocity[0]),
+                                                           float(self.duration), float(self.t0)))
 
     def at(self, t: float):
         """The reference at time ``t``.

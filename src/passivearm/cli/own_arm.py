@@ -11,7 +11,6 @@ from ..experiments import write_repeatability
 from ..models.rotations import rotation_from_quaternion, rotation_from_rpy
 from ..models.two_link import TwoLinkArm
 from ..plan.planners import PLANNERS
-from ..viz import joint_singularity_figure, save, singularity_figure
 from ._common import (
     ELBOW, ENGINE, FAULT, GIF, GUARD, MAX_RUNS, OUT, PAYLOAD, SEED, SENSING, START, START_XY, Arg, OneOf, _bar, _finite,
     _lines, _load_arm, _nonnegative, _out_dir, _positive, _start, _stopped, _variant, _whole, _wrote, command,
@@ -116,6 +115,8 @@ def _move(args) -> int:
              help="posture of the other joints [rad] (default zero where the limits allow, else mid-range)"),
          arm="optional")
 def _singularity_map(args) -> int:
+    from ..viz import joint_singularity_figure, save, singularity_figure  # matplotlib: imported when run
+
     out = _out_dir(args.out)
     if not args.urdf:
         smap = singularity_map(TwoLinkArm(payload=args.payload), resolution=args.resolution or 501, elbow=args.elbow)

@@ -7,8 +7,6 @@ import time
 from ..bench import report
 from ..experiments import coupling_summary, robustness_sweep, robustness_table, step_scenario, track_scenario
 from ..experiments import write_robustness
-from ..experiments.reproduce import FULL, QUICK, reproduce
-from ..experiments.switching_adaptive import TASKS, adaptive_scenario, switching_scenario
 from ..report import markdown_table
 from ._common import (
     CONTROLLED, DURATION, ELBOW, ENGINE, FAULT, GIF, LAM, OUT, PAYLOAD, SEED, SENSING, START_XY, TARGET, Arg, _bar,
@@ -60,6 +58,9 @@ def _scenario(args, name: str, scenario) -> int:
          Arg("--quick", action="store_true", help="a short configuration (fewer runs, shorter, coarser)"),
          Arg("--quiet", action="store_true", help="no progress lines"))
 def _reproduce(args) -> int:
+    from ..experiments.reproduce import FULL, QUICK, reproduce  # these three bring matplotlib: imported when run
+    from ..experiments.switching_adaptive import TASKS
+
     out, start = _out_dir(args.out), time.perf_counter()
     with _bar("reproduce", unit="task") as bar:  # a progress bar on a terminal only
         metrics = reproduce(out, config=QUICK if args.quick else FULL, progress=None if args.quiet else bar,
@@ -96,6 +97,8 @@ def _bench(args) -> int:
          Arg("--candidates", nargs="+", default=["q:psi", "q:phi", "x"],
              help="coordinates the planner may switch to (default q:psi q:phi x)"), OUT("results/switch"))
 def _switch(args) -> int:
+    from ..experiments.switching_adaptive import switching_scenario
+
     out = _out_dir(args.out)
     run = switching_scenario(args.goal_y, candidates=tuple((name,) for name in args.candidates))
     _show(run, out)
@@ -106,6 +109,8 @@ def _switch(args) -> int:
          PAYLOAD(default=0.5, help="true, unmodelled payload [kg] (default 0.5)"), DURATION, SENSING(), SEED,
          OUT("results/adapt"))
 def _adapt(args) -> int:
+    from ..experiments.switching_adaptive import adaptive_scenario
+
     out = _out_dir(args.out)
     run = adaptive_scenario(args.controlled, payload=args.payload, duration=args.duration, variant=_variant(args),
                             seed=args.seed)

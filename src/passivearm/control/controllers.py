@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import _checks
 from .._defaults import DEFAULT_DT
+from .._forms import ControllerForm, ControllerKind, ReferenceForm, ReferenceKind
 from ..coordinates import coordinate_state, coordinates
 from ..coupling import SINGULARITY_TOL, CouplingLaw, torque_and_measure
 from ..errors import ConfigurationError
@@ -189,11 +190,9 @@ class OperationalController(Controller):
 
         Returns
         -------
-        dict or None
-            The model's eq. (17) constants, the controlled row's weights, the gains, the law's
-            threshold and zero-row length, the torque limit and the reference's compiled form;
+        ControllerForm or None
             None unless the model has closed-form kernels, one coordinate is controlled with no
-            joint held, and the reference has a compiled form (a step or a triangle).
+            joint held, and the reference has a compiled form (a step, a triangle, a quintic).
         """
         kernels = self.arm.kernels
         form = getattr(self.reference, "compiled_form", None)  # an optional capability of references
@@ -201,9 +200,10 @@ class OperationalController(Controller):
         if kernels is None or self.held or len(self.controlled) != 1 or reference is None:
             return None
         limit = math.inf if self.torque_limit is None else float(self.torque_limit[0])
-        return {"kind": 0, "constants": (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2),
-                "row": tuple(self.coords.rows[0]), "gains": (self.gains.Kp, self.gains.Kv, self.gains.Ki),
-                "tol": float(self.tol), "limit": limit, "reference": reference, "zero_row": self.law.layout.zero_row}
+        return ControllerForm(ControllerKind.OPERATIONAL, (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1,
+                                                           kernels.D2), tuple(self.coords.rows[0]),
+                              (self.gains.Kp, self.gains.Kv, self.gains.Ki), float(self.tol), limit, reference,
+                              self.law.layout.zero_row)
 
     def measure(self, state) -> float:  # documented by Controller.measure
         return state.measure
@@ -298,26 +298,26 @@ class BrakeLockedController(Controller):
 
         Returns
         -------
-        dict or None
+        ControllerForm or None
             As :meth:`OperationalController.compiled_form`; the reference is its compiled form (a
-            velocity ramp, say) or ``(4, (goal, duration))`` for a quintic to ``goal`` from where
-            the joint is when the phase starts. None unless the model has closed-form kernels (one
-            active joint) and the reference has a compiled form.
+            velocity ramp, say) or ``QUINTIC_TO_GOAL`` ``(goal, duration)`` for a quintic to
+            ``goal`` from where the joint is when the phase starts. None unless the model has
+            closed-form kernels (one active joint) and the reference has a compiled form.
         """
         kernels = self.arm.kernels
         if kernels is None or len(self._active) != 1:
             return None
         if self.reference is None:
-            reference = (4, (float(self.goal[0]), float(self.duration)))
+            reference = ReferenceForm(ReferenceKind.QUINTIC_TO_GOAL, (float(self.goal[0]), float(self.duration)))
         else:
             form = getattr(self.reference, "compiled_form", None)  # an optional capability of references
             reference = form() if form is not None else None
             if reference is None:
                 return None
         limit = math.inf if self.torque_limit is None else float(self.torque_limit[0])
-        return {"kind": 1, "constants": (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2),
-                "row": (0.0, 0.0, 0.0, 1.0, 0.0), "gains": (self.gains.Kp, self.gains.Kv, self.gains.Ki),
-                "tol": 0.0, "limit": limit, "reference": reference, "zero_row": 0.0}
+        return ControllerForm(ControllerKind.BRAKE_LOCKED, (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1,
+                                                            kernels.D2), (0.0, 0.0, 0.0, 1.0, 0.0),
+                              (self.gains.Kp, self.gains.Kv, self.gains.Ki), 0.0, limit, reference, 0.0)
 
     def desired(self, state: BrakeLockedState, t: float) -> list:
         return state.reference.at(t)[0]

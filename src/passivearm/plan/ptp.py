@@ -25,6 +25,7 @@ import numpy as np
 
 from .. import _checks
 from .._defaults import DEFAULT_DT, PTP_LAMBDA
+from .._forms import SettledForm
 from ..control import BrakeLockedController, OperationalController, triple_pole_gains
 from ..control.controllers import torque_limits
 from ..coupling import coupled_motion
@@ -164,16 +165,16 @@ class Settled:
     velocity_tol: float
 
     def compiled_form(self):
-        """``(1, joint, goal, t_end, position_tol, velocity_tol)`` for the compiled engine (one joint), else None.
+        """The compiled engine's form of this test (one joint), else None.
 
         Returns
         -------
-        tuple or None
+        SettledForm or None
         """
         if len(self.joints) != 1:
             return None
         j = self.joints[0]
-        return (1.0, float(j), float(self.goal[0]), float(self.t_end), float(self.position_tol[j]), float(self.velocity_tol))
+        return SettledForm(j, float(self.goal[0]), float(self.t_end), float(self.position_tol[j]), float(self.velocity_tol))
 
     def __call__(self, elapsed, q, qd) -> bool:
         if elapsed < self.t_end:

@@ -23,7 +23,8 @@ import threading
 
 import numpy as np
 
-from .. import _numba_cache, references
+from .. import _forms, _numba_cache, references
+from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerKind, ReferenceKind
 from ..models import two_link
 
 RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING = 0, 1, 2, 3, 4
@@ -62,13 +63,13 @@ def _compile():
 def _drop_stale_cache() -> None:
     """Remove numba's cached kernel when the equations it compiles in (``models/two_link.py``,
     ``references.py``) or this file have changed."""
-    _numba_cache.drop_stale(__file__, (__file__, two_link.__file__, references.__file__))
+    _numba_cache.drop_stale(__file__, (__file__, two_link.__file__, references.__file__, _forms.__file__))
 
 
-#: Reference kinds of the kernel (a phase's reference in its compiled form).
-STEP, TRIANGLE, QUINTIC, VELOCITY_RAMP, QUINTIC_TO_GOAL = 0, 1, 2, 3, 4
-#: Controller kinds.
-OPERATIONAL, BRAKE_LOCKED = 0, 1
+#: The kernel's codes, plain integers numba compiles in (named in :mod:`passivearm._forms`).
+STEP, TRIANGLE, QUINTIC = int(ReferenceKind.STEP), int(ReferenceKind.TRIANGLE), int(ReferenceKind.QUINTIC)
+VELOCITY_RAMP, QUINTIC_TO_GOAL = int(ReferenceKind.VELOCITY_RAMP), int(ReferenceKind.QUINTIC_TO_GOAL)
+OPERATIONAL, BRAKE_LOCKED = int(ControllerKind.OPERATIONAL), int(ControllerKind.BRAKE_LOCKED)
 
 
 def _reference(kind, r, t):
@@ -270,8 +271,8 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
         if controller is None or len(phase.brakes) != 1:
             return None
         forms.append(controller)
-        untils.append(until or (0.0,) * 6)
-    if len({f["constants"] for f in forms}) != 1:
+        untils.append(NO_END_TEST if until is None else until.row())
+    if len({f.constants for f in forms}) != 1:
         return None  # one model for the whole run (the supervisor-free loop would allow more; the kernel does not)
     if sensors.ideal:
         velocity_mode, quantum, alpha = -1, (0.0, 0.0), math.nan
@@ -284,23 +285,22 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     if not actuator.ideal and actuator.torque_noise > 0:
         # The Python loop draws rng.normal(0, sigma, (1,)) once a sample: the same stream, drawn ahead.
         noise = sensing.rng.normal(0.0, actuator.torque_noise, (max(1, total), 1))[:, 0].copy()
-    refs = np.zeros((len(forms), 10))
+    refs = np.zeros((len(forms), REFERENCE_PARAMETERS))
     for p, form in enumerate(forms):
-        params = form["reference"][1]
-        refs[p, :len(params)] = params
+        refs[p, :len(form.reference.parameters)] = form.reference.parameters
     return dict(
-        model=np.array(forms[0]["constants"]), plant=np.array(plant_form["constants"]),
-        kinds=np.array([f["kind"] for f in forms], dtype=np.int64),
+        model=np.array(forms[0].constants), plant=np.array(plant_form.constants),
+        kinds=np.array([int(f.kind) for f in forms], dtype=np.int64),
         phase_steps=np.array([steps for steps, _ in plan], dtype=np.int64),
         brakes=np.array([int(bool(phase.brakes[0])) for _, phase in plan], dtype=np.int64),
-        ref_kinds=np.array([f["reference"][0] for f in forms], dtype=np.int64), refs=refs,
-        rows=np.array([f["row"] for f in forms], dtype=float), gains=np.array([f["gains"] for f in forms], dtype=float),
-        tols=np.array([f["tol"] for f in forms], dtype=float), limits=np.array([f["limit"] for f in forms], dtype=float),
+        ref_kinds=np.array([int(f.reference.kind) for f in forms], dtype=np.int64), refs=refs,
+        rows=np.array([f.row for f in forms], dtype=float), gains=np.array([f.gains for f in forms], dtype=float),
+        tols=np.array([f.tol for f in forms], dtype=float), limits=np.array([f.limit for f in forms], dtype=float),
         untils=np.array(untils, dtype=float), q0=np.array(q0, dtype=float), qd0=np.array(qd0, dtype=float),
-        dt=float(dt), substeps=int(plant_form["substeps"]), quantum=np.array(quantum), velocity_mode=velocity_mode,
+        dt=float(dt), substeps=int(plant_form.substeps), quantum=np.array(quantum), velocity_mode=velocity_mode,
         alpha=alpha, noise=noise, act_limit=math.inf if actuator.torque_limit is None else float(actuator.torque_limit),
-        effort=plant_form["effort"], coulomb=plant_form["coulomb"], smoothing=plant_form["smoothing"],
-        zero_rows=np.array([f["zero_row"] for f in forms], dtype=float), total=total)
+        effort=plant_form.effort, coulomb=plant_form.coulomb, smoothing=plant_form.smoothing,
+        zero_rows=np.array([f.zero_row for f in forms], dtype=float), total=total)
 
 
 def run_compiled(inputs: dict) -> tuple:

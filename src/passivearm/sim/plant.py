@@ -39,6 +39,7 @@ import numpy as np
 
 from .. import _checks
 from .._defaults import DEFAULT_DT
+from .._forms import PlantForm
 from ..errors import ConfigurationError
 from ..models.base import Arm, implicit_damping_step
 from ..models.mujoco_model import STIFF_SOLIMP, file_model, mujoco_model, stiff_damping, stiff_solref
@@ -268,18 +269,15 @@ class NativePlant(Plant):
 
         Returns
         -------
-        dict or None
-            ``constants`` (the true arm's ``(A, B, k, L, D1, D2)`` of eq. 17), ``substeps``,
-            ``coulomb`` (passive joint [N m]), ``smoothing`` [rad/s], ``effort`` (the motor's [N m]);
+        PlantForm or None
             None unless the plant runs on its closed-form fast path (the seed's arm, brakes that
             never slip).
         """
         if not self._fast:
             return None
         kernels = self._kernels
-        return {"constants": (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2),
-                "substeps": self.substeps, "coulomb": float(self._coulomb[1]), "smoothing": _COULOMB_SMOOTHING,
-                "effort": float(self.effort[0])}
+        return PlantForm((kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2), self.substeps,
+                         float(self._coulomb[1]), _COULOMB_SMOOTHING, float(self.effort[0]))
 
     def set_holding_torques(self, holding: dict) -> None:
         """Brakes that hold at most ``holding[position]`` [N m] from now on (a brake-slip fault).

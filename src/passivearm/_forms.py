@@ -1,0 +1,122 @@
+"""The compiled engine's vocabulary: what a reference, a controller, a phase's end test and a plant
+hand to the whole-run kernel (:mod:`passivearm.sim.compiled`), as named records. The kernel's
+integer codes are written here once; references, controllers, the point-to-point plan and the
+native plant build these records (their ``compiled_form()``), the kernel's input assembly reads them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+
+
+class ReferenceKind(enum.IntEnum):
+    """The references the kernel computes, each by the reference's own float function."""
+
+    STEP = 0
+    TRIANGLE = 1
+    QUINTIC = 2
+    VELOCITY_RAMP = 3
+    #: A quintic to a goal from where the joint is when its phase starts (brake-locked, no reference given).
+    QUINTIC_TO_GOAL = 4
+
+
+class ControllerKind(enum.IntEnum):
+    """The controllers the kernel runs."""
+
+    OPERATIONAL = 0
+    BRAKE_LOCKED = 1
+
+
+#: The most parameters a compiled reference has (a quintic's a0, a1, a3, a4, a5, T, t0, goal, start, v0).
+REFERENCE_PARAMETERS = 10
+
+
+@dataclasses.dataclass(frozen=True)
+class ReferenceForm:
+    """A one-coordinate reference as the kernel computes it: its kind and float parameters."""
+
+    kind: ReferenceKind
+    parameters: tuple
+
+    def __post_init__(self):
+        if len(self.parameters) > REFERENCE_PARAMETERS:
+            raise ValueError(f"a compiled reference has at most {REFERENCE_PARAMETERS} parameters, "
+                             f"got {len(self.parameters)}")
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerForm:
+    """A controller as the kernel runs it.
+
+    Attributes
+    ----------
+    kind : ControllerKind
+    constants : tuple of float
+        The model's ``(A, B, k, L, D1, D2)`` (the seed's eq. 17).
+    row : tuple of float
+        The controlled coordinate's weights.
+    gains : tuple of float
+        ``(Kp, Kv, Ki)``.
+    tol : float
+        The law's singularity threshold.
+    limit : float
+        The motor's torque limit [N m] (inf: none).
+    reference : ReferenceForm
+    zero_row : float
+        The law's zero-row length.
+    """
+
+    kind: ControllerKind
+    constants: tuple
+    row: tuple
+    gains: tuple
+    tol: float
+    limit: float
+    reference: ReferenceForm
+    zero_row: float
+
+
+@dataclasses.dataclass(frozen=True)
+class SettledForm:
+    """A phase that ends once ``joint`` is within ``position_tol`` of ``goal`` and slower than
+    ``velocity_tol`` after ``t_end`` (the point-to-point planner's test)."""
+
+    joint: int
+    goal: float
+    t_end: float
+    position_tol: float
+    velocity_tol: float
+
+    def row(self) -> tuple:
+        """The kernel's row: ``(1, joint, goal, t_end, position_tol, velocity_tol)``."""
+        return (1.0, float(self.joint), self.goal, self.t_end, self.position_tol, self.velocity_tol)
+
+
+#: The kernel's row of a phase without an end test.
+NO_END_TEST = (0.0,) * 6
+
+
+@dataclasses.dataclass(frozen=True)
+class PlantForm:
+    """The native plant on its closed-form path, as the kernel integrates it.
+
+    Attributes
+    ----------
+    constants : tuple of float
+        The true arm's ``(A, B, k, L, D1, D2)``.
+    substeps : int
+        RK4 steps per sample.
+    coulomb : float
+        The passive joint's Coulomb friction [N m].
+    smoothing : float
+        Its smoothing velocity [rad/s].
+    effort : float
+        The motor's limit [N m].
+    """
+
+    constants: tuple
+    substeps: int
+    coulomb: float
+    smoothing: float
+    effort: float
