@@ -1,6 +1,7 @@
 """Sweeps (issue 12): the same rows whatever the engine, workers and chunking (a real Dask
 LocalCluster on the loopback address included), failed runs as rows, resume after a kill."""
 
+import json
 import os
 import signal
 import subprocess
@@ -11,6 +12,7 @@ import pandas as pd
 import pytest
 from tolerances import ROUND_OFF
 
+from passivearm.cli import main
 from passivearm.errors import ConfigurationError
 from passivearm.experiments import PTP_GOAL
 from passivearm.experiments.sweep import SweepSpec, parse_vary, sweep
@@ -103,7 +105,7 @@ def test_a_killed_sweep_resumes_without_redoing_finished_chunks_and_ends_with_th
     assert (out / "sweep.png").stat().st_size > 10_000
 
 
-def test_the_command_line_refuses_bad_input_in_one_line(tmp_path, examples_dir):
+def test_the_command_line_refuses_bad_input_in_one_line(tmp_path, examples_dir, capsys):
     planar = ["sweep", "move", "--urdf", str(examples_dir / "planar3.urdf"), "--passive", "elbow", "--tip", "tool",
               "--controlled", "x", "z", "--serial", "--runs", "2", "--out", str(tmp_path / "move")]
     for args, message in [(["sweep", "step", "--vary", "weight=1:2"], "NAME=LOW:HIGH"),
@@ -113,25 +115,25 @@ def test_the_command_line_refuses_bad_input_in_one_line(tmp_path, examples_dir):
                           (["sweep", "step", "--hardware", "--engine", "mujoco", "--out", str(tmp_path / "mj")],
                            "needs the native engine"),
                           (["sweep", "step", "--resume", "--out", str(tmp_path / "none")], "nothing to resume")]:
-        done = subprocess.run(_cli(*args), capture_output=True, text=True, env={**os.environ, "MPLBACKEND": "Agg"})
-        assert done.returncode == 2 and message in done.stderr, (args, done.stderr)
-        assert len(done.stderr.strip().split("\n")) == 1
+        status, err = main(args), capsys.readouterr().err  # in this process: the same main a shell runs
+        assert status == 2 and message in err, (args, err)
+        assert len(err.strip().split("\n")) == 1
 
 
-def test_a_move_sweep_of_a_stock_ur5_on_the_command_line(tmp_path, robots):
+def test_a_move_sweep_of_a_stock_ur5_on_the_command_line(tmp_path, robots, capsys):
     """A user's own arm from its maker's URDF: the UR5 of example-robot-data, wrist 3 passive, the tip
     moved 10 cm with the tool axis kept, under a payload and gains drawn per run."""
     ur5 = robots.urdf("ur5")
     out = tmp_path / "ur5"
-    done = subprocess.run(_cli("sweep", "move", "--urdf", str(ur5), "--passive", "wrist_3_joint", "--tip", "tool0",
-                               "--start", "0", "-1.2", "1.2", "-1.5707963", "-1.5707963", "0",
-                               "--controlled", "x", "y", "z", "rx", "ry", "--to", "0.6409", "0.2091", "0.4030",
-                               "--runs", "3", "--vary", "payload=0:0.3", "--vary", "lam=6:10", "--serial",
-                               "--out", str(out)),
-                          capture_output=True, text=True, env={**os.environ, "MPLBACKEND": "Agg"})
-    assert done.returncode == 0, done.stderr
+    status = main(["sweep", "move", "--urdf", str(ur5), "--passive", "wrist_3_joint", "--tip", "tool0",
+                   "--start", "0", "-1.2", "1.2", "-1.5707963", "-1.5707963", "0",
+                   "--controlled", "x", "y", "z", "rx", "ry", "--to", "0.6409", "0.2091", "0.4030",
+                   "--runs", "3", "--vary", "payload=0:0.3", "--vary", "lam=6:10", "--serial", "--out", str(out),
+                   "--torque-limit", "100"])  # one limit for every motor, reloaded by every worker
+    assert status == 0, capsys.readouterr().err
     table = pd.read_parquet(out / "sweep.parquet")
     assert len(table) == 3 and (table["stopped"] == "").all()
+    assert json.loads((out / "sweep.json").read_text())["spec"]["settings"]["effort"] == 100.0
     assert table["payload"].between(0, 0.3).all() and table["lam"].between(6, 10).all()
     assert (table["final_error"] < 1e-3).all()  # within a millimetre (or milliradian) of the goal
     assert (table["min_abs_singularity"] > 1e-3).all()
