@@ -205,7 +205,7 @@ def test_a_refused_run_leaves_no_empty_output_folder(tmp_path, capsys):
 
 
 def test_ctrl_c_exits_130_with_one_line(monkeypatch, tmp_path, capsys):
-    import passivearm.cli.seed_arm as commands
+    import passivearm.cli.commands as commands
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt

@@ -53,7 +53,7 @@ RECORDS = {
     "plan.optimal.JointTrajectory", "plan.optimal.OptimalSearch", "plan.switch_planner.SwitchPlan",
     "plan.ptp.PTPPeriod", "plan.ptp.PTPPlan", "sim.plant.PlantState", "sim.protocols.ArmIO",
     "sim.result.SimulationResult", "sim.stops.StopKind", "supervisor.FaultRecord", "coordinates.CoordinateSet",
-    "models.urdf.PinocchioArm", "control.switching.Segment",
+    "models.urdf.PinocchioArm", "control.switching.Segment", "experiments.maps.MapRun",
 }
 #: Public names whose bad input other tests sweep with their own strategies (a slow solver).
 ELSEWHERE = {
@@ -246,6 +246,9 @@ def calls(c: Ctx) -> dict:
                                                                                title="four runs")),
         "experiments.scenarios.coupling_summary": (scenarios.coupling_summary, dict(x=0.4, y=0.0, elbow="down",
                                                                                      payload=0.0, acceleration=1.0)),
+        "experiments.maps.map_study": (importlib.import_module("passivearm.experiments.maps").map_study, dict(
+            arm=seed, controlled=("y",), joints=("phi", "psi"), resolution=5, elbow="down", payload=0.1)),
+        "progress.progress_bar": (pa.progress_bar, dict(label="runs", unit="run")),
         "models.load.ArmFile": (pa.ArmFile, dict(path=c.urdf_path, passive=["j1"], tip="tool", options={"effort": 5.0})),
         "experiments.sweep.spec.SweepSpec": (sweeps.SweepSpec, dict(scenario="step", vary={"payload": (0.0, 0.5)}, runs=2,
                                                                seed=0, settings={"controlled": "y", "duration": 0.1})),

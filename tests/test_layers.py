@@ -8,7 +8,7 @@ SRC = pathlib.Path(__file__).resolve().parents[1] / "src" / "passivearm"
 
 #: Rank of each room: a module may import rooms of a lower or equal rank only.
 RANKS = {
-    "errors": 0, "_checks": 0, "_atomic": 0, "_numba_cache": 0, "_defaults": 0, "_signals": 0, "_pool": 0, "_forms": 0,
+    "errors": 0, "_checks": 0, "_atomic": 0, "_numba_cache": 0, "_defaults": 0, "_signals": 0, "_pool": 0, "_forms": 0, "_version": 0, "progress": 0,
     "_law": 2,
     "models": 1, "coordinates": 2, "coupling": 3, "references": 3, "supervisor": 4,
     "sim": 5, "control": 6, "safety": 6, "plan": 7,

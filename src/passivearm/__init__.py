@@ -4,6 +4,7 @@ The method is Arai & Tachi's: r actuators drive r controlled operational coordin
 passive joints follow through the arm's dynamic coupling, and brakes hold them otherwise.
 """
 
+from ._version import __version__ as __version__
 from .coordinates import CoordinateSet, coordinate_names, coordinates
 from .coupling import (
     SINGULARITY_TOL,
@@ -25,8 +26,7 @@ from .errors import (
 )
 from .models import Arm, ArmFile, PinocchioArm, Terms, TwoLinkArm, load_arm, load_urdf, serial_chain_urdf
 from .plan import inverse_kinematics
-
-__version__ = "0.1.0"
+from .progress import progress_bar
 
 __all__ = [
     "Arm",
@@ -54,5 +54,6 @@ __all__ = [
     "load_arm",
     "ArmFile",
     "load_urdf",
+    "progress_bar",
     "serial_chain_urdf",
 ]

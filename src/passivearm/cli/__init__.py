@@ -1,37 +1,32 @@
-"""The ``passivearm`` command: a thin shell over the library (one module per group of commands,
-each command declared beside its handler)."""
+"""The ``passivearm`` command: a thin shell over the library (``commands``: each command declared
+beside its handler; ``_common``: what they share)."""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import signal
 import sys
 import warnings
 
 from .. import _atomic
 from .._atomic import MANIFEST as MANIFEST
+from .._atomic import output_folder
 from .._signals import TERMINATION_SIGNALS, Interrupted, exit_status, signals_raise
+from .._version import __version__
 from ..errors import PassiveArmError
-from . import own_arm, seed_arm, sweep  # noqa: F401  (each declares its commands)
-from ._common import FOLDERS, _by, _Parser, _UsageError, declare
-
-#: The commands, in the order ``passivearm --help`` lists them.
-COMMANDS = ("coupling", "step", "track", "ptp", "reproduce", "move", "robustness", "sweep", "bench", "switch", "adapt", "singularity-map")
+from ..experiments.sweep import SweepStopped
+from . import commands  # noqa: F401  (declares the commands)
+from ._common import DECLARED, _fail, _Parser, _UsageError, declare
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        __version__ = version("passivearm")
-    except PackageNotFoundError:  # run from a source tree that was not installed
-        __version__ = "unknown"
     parser = _Parser(prog="passivearm", description="Control of manipulators with passive joints (Arai & Tachi).",
                      allow_abbrev=False)
     parser.add_argument("--version", action="version", version=f"passivearm {__version__}")
-    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for name in COMMANDS:
-        declare(commands, name)
+    subparsers = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for name in DECLARED:  # as commands.py declares them
+        declare(subparsers, name)
     return parser
 
 
@@ -41,11 +36,9 @@ def main(argv=None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")  # the command line writes figures to files; the library leaves the backend alone
-    show, warnings.showwarning = warnings.showwarning, _one_line_warning
-    try:
+    with warnings.catch_warnings():  # restores showwarning
+        warnings.showwarning = _one_line_warning
         status = _dispatch(argv)
-    finally:
-        warnings.showwarning = show
     if argv is None and status > 128:  # the process ends now: a second Ctrl-C while it exits changes nothing
         for number in (signal.SIGINT, *TERMINATION_SIGNALS):
             signal.signal(number, signal.SIG_IGN)
@@ -58,22 +51,26 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 
 
 def _dispatch(argv) -> int:
-    """The command's exit status; its output folders (locked while it runs) are removed again if it
-    fails before writing to them, and files not renamed into place were never complete."""
+    """The command's exit status. Its output folder ``--out`` is created and locked before it runs
+    (``args.out`` is then its path) and removed again if it fails before writing to it; files not
+    renamed into place were never complete."""
     try:
         args = build_parser().parse_args(argv)
-        with FOLDERS:
+        with contextlib.ExitStack() as folder:
+            if "out" in vars(args):
+                args.out = folder.enter_context(output_folder(args.out, "--out"))
             with signals_raise(), _atomic.recording() as written:  # SIGTERM and SIGHUP end a command as Ctrl-C does
                 status = args.run(args)
             _atomic.tidy(written)
         return status
     except _UsageError as exc:
-        print(exc, file=sys.stderr)
-        return 2
+        return _fail(str(exc), 2)
     except (PassiveArmError, OSError) as exc:
-        print(f"passivearm: error: {exc}", file=sys.stderr)
-        return 2
+        return _fail(f"passivearm: error: {exc}", 2)
+    except SweepStopped as exc:
+        return _fail(f"passivearm: stopped: {exc}", 3)
     except (KeyboardInterrupt, Interrupted) as exc:
-        # Simulated runs hold no real brakes; a run over ArmIO (passivearm.safety.run_loop) has engaged them by now.
-        print(f"passivearm: interrupted{_by(exc)}; brakes engaged, motors off", file=sys.stderr)
-        return exit_status(exc)
+        # A run over ArmIO (passivearm.safety.run_loop) has engaged its brakes by now; a sweep's note says what it kept.
+        said = (getattr(exc, "__notes__", None) or ["brakes engaged, motors off"])[-1]
+        by = f" by {exc.name}" if isinstance(exc, Interrupted) else ""
+        return _fail(f"passivearm: interrupted{by}; {said}", exit_status(exc))

@@ -157,6 +157,8 @@ def make_ptp_plan(goal=None, *, goal_xy=None, elbow: str = "down", variant: Vari
     q0 = seed_start(model)
     if goal_xy is not None:
         goal = goal_from_tip(model, goal_xy, elbow=elbow)
+    if isinstance(goal, (list, tuple, np.ndarray)) and len(goal) != 2:
+        raise ConfigurationError(f"the seed arm's goal needs PHI PSI, got {len(goal)} values")
     goal = PTP_GOAL if goal is None else goal
     position_tol, velocity_tol = _tolerances(variant, model)
     return plan_ptp(model, q0, goal, lam=lam, dt=DT, torque_limit=PTP_TORQUE_LIMIT,

@@ -90,6 +90,28 @@ def load_arm(path, passive, tip: str, *, friction=None, coulomb=None, armature=N
 #: keywords, and ``effort``, one torque limit [N m] for every motor that ``limits`` does not name.
 ARM_OPTIONS = ("gravity", "lock", "friction", "coulomb", "armature", "limits", "effort", "dynamics", "balance_inertia",
                "xacro_args", "packages")
+#: The options :meth:`ArmFile.from_pairs` takes as ``(name, value)`` pairs.
+_PAIRED = {"lock", "friction", "coulomb", "armature", "xacro_args", "packages"}
+
+
+def parse_named(text: str, separator: str = "=") -> tuple[str, str]:
+    """``"NAME<separator>VALUE"`` as ``(name, value text)``: a joint's value as the command line
+    writes it (``wrist_3_joint=0.2``), or a xacro argument (``name:=value``, ``separator=":="``).
+
+    Raises
+    ------
+    ConfigurationError
+        Text without the separator or without a name.
+
+    Examples
+    --------
+    >>> parse_named("wrist_3_joint=0.2"), parse_named("arm_id:=fr3", ":=")
+    (('wrist_3_joint', '0.2'), ('arm_id', 'fr3'))
+    """
+    name, sep, value = str(text).partition(separator)
+    if not (sep and name):
+        raise ConfigurationError(f"expected NAME{separator}VALUE, got {text!r}")
+    return name, value
 
 
 @dataclasses.dataclass(frozen=True)
@@ -171,6 +193,35 @@ class ArmFile:
         if "gravity" in options:
             options["gravity"] = [float(g) for g in options["gravity"]]
         return {"urdf": str(pathlib.Path(self.path).resolve()), "passive": list(self.passive), "tip": self.tip, **options}
+
+    @classmethod
+    def from_pairs(cls, path, passive, tip: str, *, torque_limit=(), **options) -> ArmFile:
+        """The arm file as a command line states it: the per-joint options (``lock``, ``friction``,
+        ``coulomb``, ``armature``, ``xacro_args``, ``packages``) as ``(name, value)`` pairs, each name
+        once; ``torque_limit`` one number for every motor or ``(joint, effort)`` pairs, or both.
+
+        Raises
+        ------
+        ConfigurationError
+            A name given twice, or more than one torque limit for every motor.
+
+        Examples
+        --------
+        >>> ArmFile.from_pairs("ur5.urdf", ["elbow_joint"], "tool0", torque_limit=[50.0, ("shoulder_pan_joint", 80.0)],
+        ...                    lock=[("wrist_3_joint", 0.2)]).options["limits"]
+        {'shoulder_pan_joint': {'effort': 80.0}}
+        """
+        for key in _PAIRED & set(options):
+            pairs = list(options[key] or ())
+            options[key] = dict(pairs)
+            if len(options[key]) != len(pairs):
+                raise ConfigurationError(f"--{key.removesuffix('s').replace('_', '-')} names a joint or value twice")
+        given = list(torque_limit or ())
+        efforts = [item for item in given if not isinstance(item, tuple)]
+        if len(efforts) > 1:
+            raise ConfigurationError(f"--torque-limit takes one value for all motors or J=V pairs, got {efforts}")
+        limits = {joint: {"effort": effort} for joint, effort in (item for item in given if isinstance(item, tuple))}
+        return cls(path, passive, tip, {**options, "limits": limits or None, "effort": efforts[0] if efforts else None})
 
     @classmethod
     def from_settings(cls, settings: dict) -> ArmFile:

@@ -34,6 +34,7 @@ import numpy as np
 
 from ... import _atomic, _checks
 from ..._atomic import atomic_path
+from ..._signals import Interrupted
 from ...errors import ConfigurationError
 from ..move import check_move
 from .executors import SweepStopped, _run_dask, _run_pool, _run_threads, auto_engine
@@ -90,6 +91,8 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "auto", workers: int | Non
         A bad engine, a resume without ``out`` or of a different sweep, a folder that holds another sweep.
     SweepStopped
         A worker process died; the finished chunks are on disk.
+    KeyboardInterrupt, passivearm.Interrupted
+        Ctrl-C or a termination signal; with ``out``, a note says how many finished chunks are kept.
     """
     import pandas as pd
 
@@ -114,6 +117,10 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "auto", workers: int | Non
 
     try:
         _execute(spec, chunks, todo, engine, workers, scheduler, collect)
+    except (KeyboardInterrupt, Interrupted) as exc:
+        if out is not None:
+            exc.add_note(f"{len(done)} finished chunks kept in {out / 'chunks'}; resume=True (--resume) continues")
+        raise
     except SweepStopped as exc:
         raise SweepStopped(f"{exc}; {finished} of {total} runs kept" + (f" in {out / 'chunks'}; resume=True "
                            "(--resume) continues" if out is not None else ""), finished) from None
@@ -178,7 +185,7 @@ def _execute(spec, chunks, todo, engine, workers, scheduler, collect) -> None:
         _run_dask(spec, chunks, todo, workers, scheduler, collect)
 
 
-def write_figure(table, spec: SweepSpec, path) -> None:
+def write_figure(table, spec: SweepSpec, path) -> pathlib.Path:
     """``sweep_figure`` of the scenario's main metric, saved atomically to ``path``.
 
     Parameters
@@ -187,6 +194,11 @@ def write_figure(table, spec: SweepSpec, path) -> None:
         The sweep's table.
     spec : SweepSpec
     path : str or pathlib.Path
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
     """
     from ...viz import save, sweep_figure
 
@@ -198,8 +210,8 @@ def write_figure(table, spec: SweepSpec, path) -> None:
     variant = variant_name(settings)
     title = f"{what} ({variant}): {spec.total} runs" + (f" over {', '.join(spec.vary)}" if spec.vary else "")
     labels = {name: f"{name} [{PARAMETERS[name][0]}]" for name in spec.vary}
-    save(sweep_figure(table, metric, parameters=tuple(spec.vary), scale=scale, unit=unit, title=title, labels=labels),
-         path)
+    return save(sweep_figure(table, metric, parameters=tuple(spec.vary), scale=scale, unit=unit, title=title,
+                             labels=labels), path)
 
 
 #: The reading-side column of each primary metric (what the encoders see).

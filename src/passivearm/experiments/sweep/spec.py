@@ -58,7 +58,7 @@ class SweepSpec:
         The seed arm's scenario.
     vary : dict of str to (float, float) or sequence of float
         Per parameter of :data:`PARAMETERS`: a range ``(low, high)`` drawn uniformly (random
-        sweeps), or the list of values of a grid axis.
+        sweeps), or the list of values of a grid axis; or ``(name, values)`` pairs, each name once.
     runs : int
         Number of runs of a random sweep (a grid sweep runs every combination).
     seed : int
@@ -94,8 +94,10 @@ class SweepSpec:
     def __post_init__(self):
         if self.scenario not in SCENARIOS:
             raise ConfigurationError(f"unknown sweep scenario {self.scenario!r}; valid ones are {list(SCENARIOS)}")
-        vary = {}
-        for name, value in dict(self.vary).items():
+        vary, given = {}, self.vary if isinstance(self.vary, dict) else list(self.vary)
+        if len(dict(given)) != len(given):
+            raise ConfigurationError("--vary names a parameter twice")
+        for name, value in dict(given).items():
             if name not in _VALID[self.scenario]:
                 raise ConfigurationError(f"a {self.scenario} sweep cannot vary {name!r}; it can vary "
                                          f"{sorted(_VALID[self.scenario])}")
@@ -274,3 +276,47 @@ def scenario_settings(scenario: str, *, controlled=None, variant: str = "ideal",
                 "goal": None if goal is None else list(goal)}
     settings.update(move or {})
     return {k: v for k, v in settings.items() if v is not None}
+
+
+def sweep_spec(scenario: str, vary=(), *, runs: int = 100, seed: int = 0, grid: bool = False, arm_file=None,
+               start=None, controlled=None, to=None, hold=None, guard=None, **options) -> SweepSpec:
+    """The sweep a user asks for, as the command line states it.
+
+    Parameters
+    ----------
+    scenario : str
+        One of :data:`SCENARIOS`.
+    vary : sequence of (str, values) or dict
+        The parameters that vary (see :class:`SweepSpec`).
+    runs, seed, grid
+        As :class:`SweepSpec` takes them.
+    arm_file : passivearm.ArmFile, optional
+        A move sweep's arm (its settings go to every worker, which reloads it).
+    start : (n,) array_like, optional
+        A move's start [rad or m] (default the arm's home posture).
+    controlled : sequence of str, optional
+        The seed's scenarios: ``x`` or ``y``; a move: its r coordinates.
+    to, hold, guard : optional
+        A move's goals, time held at the goal [s] and singularity guard.
+    **options
+        :func:`scenario_settings`'s other keywords (``variant``, ``duration``, ``lam``, ...).
+
+    Returns
+    -------
+    SweepSpec
+
+    Raises
+    ------
+    ConfigurationError
+        A move sweep without its arm or coordinates; an option that does not go with ``scenario``.
+    """
+    if scenario != "move":  # refused by scenario_settings when given
+        move = {"urdf": arm_file, "to": to, "start": start} if arm_file or to or start is not None else None
+    elif arm_file is None or not controlled:
+        raise ConfigurationError("a move sweep needs --urdf, --passive, --tip and --controlled")
+    else:
+        start = arm_file.load().limits.home() if start is None else start
+        move = {**arm_file.settings(), "controlled": list(controlled), "to": list(to or ()),
+                "start": [float(v) for v in start], "hold": hold, "guard": guard}
+    settings = scenario_settings(scenario, controlled=None if scenario == "move" else controlled, move=move, **options)
+    return SweepSpec(scenario, vary, runs=runs, seed=seed, grid=grid, settings=settings)
