@@ -249,216 +249,214 @@ class SingularCrossing:
         self.measure = math.nan
 
 
-class Supervisor:
-    """Watches one run sample by sample (see the module docstring). Not thread-safe: one per run.
+class ReadingChecks:
+    """Monitor: readings no sound encoder gives. Not finite; a jump further than the joint can move
+    in one sample (or, with ``step_tolerance``, a step that the previous reading's velocity and the
+    model's acceleration do not explain); outside the position or the velocity limits.
 
     Parameters
     ----------
     arm : Arm
-        The controller's model (limits, dynamics for the prediction).
+        Its limits.
     dt : float
-        Sample period [s].
+        [s].
     supervision : Supervision
-        Thresholds.
-    step : callable, optional
-        ``step(q, qd, tau, brakes) -> (q, qd)``: one sample of the model from a reading, as the
-        plant integrates it (:func:`passivearm.sim.model_step`). Without it the prediction takes
-        the model's forward dynamics at the reading for the whole sample, which does not resolve
-        dry friction that sticks within a sample on a light joint.
     """
 
-    def __init__(self, arm: Arm, dt: float, supervision: Supervision | None = None, *, step=None):
-        if step is not None and not callable(step):
-            raise ConfigurationError(f"step must be callable, step(q, qd, tau, brakes) -> (q, qd); got {step!r}")
-        self._step = step
-        supervision = Supervision() if supervision is None else supervision
-        _checks.arm(arm)
-        _checks.instance(supervision, Supervision, "supervision")
-        dt = _checks.period(dt)
-        self.arm, self.dt, self.config = arm, dt, supervision
+    def __init__(self, arm: Arm, dt: float, supervision: Supervision):
+        self.arm, self.dt, self.tolerance = arm, dt, supervision.step_tolerance
         limits = arm.limits
         speed = np.where(np.isfinite(limits.velocity), limits.velocity, supervision.max_speed)
-        self._max_step = supervision.jump_factor * speed * self.dt
-        self._lower, self._upper = limits.lower - supervision.limit_margin, limits.upper + supervision.limit_margin
-        self._velocity = limits.velocity * (1.0 + 0.05)  # a differenced reading overshoots a little
-        self._effort = limits.effort[list(arm.active)]
-        self._watch_position = bool(np.isfinite(self._lower).any() or np.isfinite(self._upper).any())
-        self._watch_velocity = bool(np.isfinite(self._velocity).any())
-        self._lower_list, self._upper_list = self._lower.tolist(), self._upper.tolist()
-        self._velocity_list = self._velocity.tolist()
-        self._effort_list = self._effort.tolist()
-        self._coulomb = arm.coulomb if np.any(arm.coulomb) else None
-        # Damping stiffer than a sample (a light link behind a file's damping) is predicted
-        # implicitly over the sample, as the native plant integrates it; else explicitly.
-        self._damping = stiff_damping(arm, self.dt)
-        self._active_list = list(arm.active)
-        self._passive = list(arm.passive)
-        self._window = None if supervision.model_window is None else max(1, round(supervision.model_window / self.dt))
-        self.previous = None
-        self.brake_creep = BrakeCreep(self._passive, supervision.brake_creep)
-        self.saturation = Saturation(self._effort_list, self.dt, supervision.saturation_time)
-        self.crossing = SingularCrossing(supervision.crossing)
-        self._prediction = None    # (q, qd) of the model, and samples since it was synchronised
-        self._synced = None        # the reading the prediction started from
-        self._since = 0
-        self._step_qdd = np.zeros(arm.n)
-        self._step_qdd_list = [0.0] * arm.n
-        self._previous_lists = None
+        self.max_step = supervision.jump_factor * speed * dt
+        self.lower, self.upper = limits.lower - supervision.limit_margin, limits.upper + supervision.limit_margin
+        self.velocity = limits.velocity * (1.0 + 0.05)  # a differenced reading overshoots a little
+        self._watch_position = bool(np.isfinite(self.lower).any() or np.isfinite(self.upper).any())
+        self._watch_velocity = bool(np.isfinite(self.velocity).any())
+        self._lower_list, self._upper_list = self.lower.tolist(), self.upper.tolist()
+        self._velocity_list = self.velocity.tolist()
 
-    def _fault(self, t, kind, joint, value, detail) -> FaultRecord:
-        return FaultRecord(float(t), kind, None if joint is None else self.arm.joints[joint], float(value), detail)
-
-    def check_reading(self, t: float, q, qd, brakes) -> FaultRecord | None:
-        """Checks of the readings at ``t`` (before the controller runs).
+    def check(self, q, qd, previous=None, acceleration=None):
+        """``(kind, joint, value, detail)`` of the first implausible reading, else None.
 
         Parameters
         ----------
-        t : float
-            [s].
-        q, qd : (n,) array_like
-            Readings [rad or m] and velocities.
-        brakes : sequence of bool
-            The brakes commanded.
+        q, qd : (n,) ndarray
+            The reading [rad or m] and its velocity.
+        previous : ((n,) ndarray, (n,) ndarray), optional
+            The previous sample's reading and velocity.
+        acceleration : (n,) array_like, optional
+            The model's acceleration over the last sample (the step check; default zero).
 
         Returns
         -------
-        FaultRecord or None
+        tuple or None
         """
-        q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        joints = self.arm.joints
         if not math.isfinite(sum(q.tolist()) + sum(qd.tolist())):  # cheap for a few joints
             j = int(np.flatnonzero(~(np.isfinite(q) & np.isfinite(qd)))[0])
-            return self._fault(t, "non-finite reading", j, q[j] if not np.isfinite(q[j]) else qd[j],
-                               f"the encoder of {self.arm.joints[j]} reads {q[j]} rad, velocity {qd[j]}")
-        if self.previous is not None and self.config.step_tolerance is None:
-            jump = np.abs(q - self.previous[0])
-            over = np.flatnonzero(jump > self._max_step)
+            return ("non-finite reading", j, q[j] if not np.isfinite(q[j]) else qd[j],
+                    f"the encoder of {joints[j]} reads {q[j]} rad, velocity {qd[j]}")
+        if previous is not None and self.tolerance is None:
+            jump = np.abs(q - previous[0])
+            over = np.flatnonzero(jump > self.max_step)
             if over.size:
                 j = int(over[0])
-                return self._fault(t, "jump", j, jump[j], f"the reading of {self.arm.joints[j]} jumped {jump[j]:.4g} rad "
-                                   f"in one sample (at most {self._max_step[j]:.3g} possible): dropout or glitch")
+                return ("jump", j, jump[j], f"the reading of {joints[j]} jumped {jump[j]:.4g} rad in one sample "
+                        f"(at most {self.max_step[j]:.3g} possible): dropout or glitch")
         ql = q.tolist()
-        if self.previous is not None and self.config.step_tolerance is not None:
+        if previous is not None and self.tolerance is not None:
             # One sample on from the previous reading with the model's acceleration under the
             # torque commanded then: what a sound encoder can read now. (Floats: a few joints.)
-            pq, pqd = self._previous_lists
-            dt, half, tolerance = self.dt, 0.5 * self.dt * self.dt, self.config.step_tolerance
+            acceleration = [0.0] * len(ql) if acceleration is None else list(acceleration)
+            dt, half, tolerance = self.dt, 0.5 * self.dt * self.dt, self.tolerance
             if any(abs(v - (p + dt * w + half * a)) > tolerance
-                   for v, p, w, a in zip(ql, pq, pqd, self._step_qdd_list)):
-                expected = self.previous[0] + self.dt * self.previous[1] + half * self._step_qdd
+                   for v, p, w, a in zip(ql, previous[0].tolist(), previous[1].tolist(), acceleration)):
+                expected = previous[0] + dt * previous[1] + half * np.asarray(acceleration)
                 unexplained = np.abs(q - expected)
                 j = int(np.argmax(unexplained > tolerance))
-                return self._fault(t, "jump", j, unexplained[j],
-                                   f"the reading of {self.arm.joints[j]} moved {q[j] - self.previous[0][j]:+.4g} rad "
-                                   f"in one sample, {unexplained[j]:.4g} rad more than its velocity and the model's "
-                                   f"acceleration explain: a step in the reading (bias, dropout, glitch)")
-        outside = self._watch_position and any(v < lo or v > hi for v, lo, hi in zip(ql, self._lower_list, self._upper_list))
-        if outside:
-            j = int(np.argmax((q < self._lower) | (q > self._upper)))
-            return self._fault(t, "position limit", j, q[j], f"{self.arm.joints[j]} reads {q[j]:.4g}, outside "
-                               f"[{self.arm.limits.lower[j]:.4g}, {self.arm.limits.upper[j]:.4g}]")
-        fast = self._watch_velocity and any(abs(v) > top for v, top in zip(qd.tolist(), self._velocity_list))
-        if fast:
-            j = int(np.argmax(np.abs(qd) > self._velocity))
-            return self._fault(t, "velocity limit", j, qd[j], f"{self.arm.joints[j]} moves at {qd[j]:.4g}, beyond "
-                               f"its limit {self.arm.limits.velocity[j]:.4g}")
-        fault = self._check_brakes(t, q, brakes) or self._check_model(t, q, qd, brakes)
-        self.previous = (q.copy(), qd.copy())
-        self._previous_lists = (ql, qd.tolist())
-        return fault
-
-    def _check_brakes(self, t, q, brakes):
-        moved = self.brake_creep.check(q, brakes)
-        if moved is None:
-            return None
-        j, distance = moved
-        return self._fault(t, "braked joint moved", j, distance,
-                           f"{self.arm.joints[j]} moved {distance:+.4g} rad with its brake engaged "
-                           f"(more than {self.config.brake_creep:g}): brake slipping or not engaged")
-
-    def _check_model(self, t, q, qd, brakes):
-        tolerance = self.config.model_tolerance
-        if self._window is None or tolerance is None:
-            return None
-        ql = q.tolist()
-        if self._prediction is None or self._since >= self._window:
-            self._prediction, self._since, self._synced = (ql, qd.tolist()), 0, ql
-            return None
-        relative = self.config.model_relative
-        predicted = self._prediction[0]
-        for j, (v, p, start) in enumerate(zip(ql, predicted, self._synced)):
-            if abs(v - p) > tolerance + relative * abs(p - start):
-                return self._fault(t, "model mismatch", j, v - p,
-                                   f"{self.arm.joints[j]} reads {v:.4g} rad where the model, driven by the applied "
-                                   f"torques for {self._since * self.dt:.3f} s, predicts {p:.4g}: a frozen or biased "
-                                   f"encoder, a brake that does not release or hold, or a motor weaker than assumed")
+                return ("jump", j, unexplained[j], f"the reading of {joints[j]} moved {q[j] - previous[0][j]:+.4g} rad "
+                        f"in one sample, {unexplained[j]:.4g} rad more than its velocity and the model's "
+                        f"acceleration explain: a step in the reading (bias, dropout, glitch)")
+        if self._watch_position and any(v < lo or v > hi for v, lo, hi in zip(ql, self._lower_list, self._upper_list)):
+            j = int(np.argmax((q < self.lower) | (q > self.upper)))
+            return ("position limit", j, q[j], f"{joints[j]} reads {q[j]:.4g}, outside "
+                    f"[{self.arm.limits.lower[j]:.4g}, {self.arm.limits.upper[j]:.4g}]")
+        if self._watch_velocity and any(abs(v) > top for v, top in zip(qd.tolist(), self._velocity_list)):
+            j = int(np.argmax(np.abs(qd) > self.velocity))
+            return ("velocity limit", j, qd[j], f"{joints[j]} moves at {qd[j]:.4g}, beyond its limit "
+                    f"{self.arm.limits.velocity[j]:.4g}")
         return None
 
-    def advance_model(self, tau, brakes) -> None:
-        """Move the model's predictions one sample on with the torques commanded (call after the step).
 
-        One model evaluation a sample, at the latest reading: the forward dynamics there, or with
-        ``step`` the sample as the plant integrates it. The one-sample check uses it as is; the
-        window's prediction integrates it (semi-implicit Euler on the forward dynamics, a check
-        good to a fraction of a window; with ``step``, the step's change of velocity and its
-        displacement beyond the reading's velocity, exact while the readings are the model's).
-        A reading that stays where the commanded torques would move the model, or that moves
-        where they would not, separates from the prediction.
+class ModelPrediction:
+    """Monitor: the motion against the controller's model. From the reading of a window ago, the
+    model driven by the torques applied since predicts where every joint is now; a joint further
+    from its prediction than ``model_tolerance`` (plus ``model_relative`` of how far the
+    prediction moved) is a frozen or biased encoder, a brake that does not release or hold, or a
+    motor weaker than assumed. It also gives the sample's model acceleration (:attr:`acceleration`)
+    to :class:`ReadingChecks`' step check.
+
+    One model evaluation a sample, at the latest reading: the forward dynamics there (Coulomb
+    friction with stiction, stiff damping implicit over the sample), or with ``step`` the sample as
+    the plant integrates it. The window's prediction integrates it (semi-implicit Euler on the
+    forward dynamics, good to a fraction of a window; with ``step``, the step's change of velocity
+    and its displacement beyond the reading's velocity, exact while the readings are the model's).
+
+    Parameters
+    ----------
+    arm : Arm
+        The controller's model.
+    dt : float
+        [s].
+    supervision : Supervision
+    step : callable, optional
+        ``step(q, qd, tau, brakes) -> (q, qd)`` (:func:`passivearm.sim.model_step`).
+
+    Attributes
+    ----------
+    prediction : (list, list) or None
+        The positions and velocities the model predicts for the next reading.
+    since : int
+        Samples the prediction has run since it started from a reading.
+    acceleration : (n,) ndarray
+        The model's acceleration over the last sample.
+    """
+
+    def __init__(self, arm: Arm, dt: float, supervision: Supervision, step=None):
+        self.arm, self.dt, self.step = arm, dt, step
+        self.tolerance, self.relative = supervision.model_tolerance, supervision.model_relative
+        self.window = None if supervision.model_window is None else max(1, round(supervision.model_window / dt))
+        self._coulomb = arm.coulomb if np.any(arm.coulomb) else None
+        # Damping stiffer than a sample (a light link behind a file's damping) is predicted
+        # implicitly over the sample, as the native plant integrates it; else explicitly.
+        self._damping = stiff_damping(arm, dt)
+        self._active, self._passive = list(arm.active), list(arm.passive)
+        self.acceleration = np.zeros(arm.n)  # the last sample's, for the step check
+        self.acceleration_list = [0.0] * arm.n
+        self.prediction = None  # (q, qd) of the model now, as lists
+        self._synced = None     # the reading the prediction started from
+        self.since = 0          # samples since then
+
+    def check(self, q, qd):
+        """``(joint, reading - prediction, seconds predicted, prediction)`` of the first joint off
+        its prediction, else None; a new window starts from ``q, qd`` when the last one is over.
 
         Parameters
         ----------
-        tau : (r,) array_like
-            The torques commanded [N m or N].
-        brakes : sequence of bool
-            The brake command.
+        q, qd : (n,) ndarray
+            The reading.
+
+        Returns
+        -------
+        tuple or None
         """
-        if self.previous is None:
-            return
+        if self.window is None or self.tolerance is None:
+            return None
+        ql = q.tolist()
+        if self.prediction is None or self.since >= self.window:
+            self.prediction, self.since, self._synced = (ql, qd.tolist()), 0, ql
+            return None
+        for j, (v, p, start) in enumerate(zip(ql, self.prediction[0], self._synced)):
+            if abs(v - p) > self.tolerance + self.relative * abs(p - start):
+                return j, v - p, self.since * self.dt, p
+        return None
+
+    def advance(self, previous, tau, brakes) -> None:
+        """The model one sample on from the reading ``previous`` (``(q, qd)``) under the torques
+        ``tau`` commanded with the brakes ``brakes`` (call after the step).
+
+        Parameters
+        ----------
+        previous : ((n,) ndarray, (n,) ndarray)
+        tau : (r,) array_like
+            [N m or N].
+        brakes : sequence of bool
+        """
         held = tuple(j for j, on in zip(self._passive, brakes) if on)
         dt = self.dt
-        if self._step is None:
+        if self.step is None:
             u = np.zeros(self.arm.n)
-            u[self._active_list] = tau
-            qdd = self._acceleration(*self.previous, u, held)
+            u[self._active] = tau
+            qdd = self._accelerations(*previous, u, held)
             change = None if qdd is None else (qdd, qdd * dt)
         else:
-            change = self._sample(tau, brakes)
-            if change is not None:  # the one-sample check's q + dt qd + dt^2/2 a is then the step's q
+            change = self._sample(previous, tau, brakes)
+            if change is not None:  # the step check's q + dt qd + dt^2/2 a is then the step's q
                 change = (change[0] * (2.0 / (dt * dt)), change[1])
         if change is None:
-            self._step_qdd = np.zeros(self.arm.n)
-            self._step_qdd_list = [0.0] * self.arm.n
-            self._prediction = None
+            self.acceleration, self.acceleration_list = np.zeros(self.arm.n), [0.0] * self.arm.n
+            self.prediction = None
             return
-        self._step_qdd, gained = change  # the sample's acceleration (for the check), its change of velocity
-        self._step_qdd_list = self._step_qdd.tolist()
-        if self._prediction is None or self._window is None:
+        self.acceleration, gained = change  # the sample's acceleration, its change of velocity
+        self.acceleration_list = self.acceleration.tolist()
+        if self.prediction is None or self.window is None:
             return
-        q, qd = self._prediction
-        if self._step is None:  # semi-implicit Euler
+        q, qd = self.prediction
+        if self.step is None:  # semi-implicit Euler
             qd = [w + g for w, g in zip(qd, gained.tolist())]
             for j in held:
                 qd[j] = 0.0
-            self._prediction = ([v + dt * w for v, w in zip(q, qd)], qd)
+            self.prediction = ([v + dt * w for v, w in zip(q, qd)], qd)
         else:
             half = 0.5 * dt * dt
-            self._prediction = ([v + dt * w + half * a for v, w, a in zip(q, qd, self._step_qdd_list)],
+            self.prediction = ([v + dt * w + half * a for v, w, a in zip(q, qd, self.acceleration_list)],
                                 [0.0 if j in held else w + g for j, (w, g) in enumerate(zip(qd, gained.tolist()))])
-        self._since += 1
+        self.since += 1
 
-    def _sample(self, tau, brakes):
-        """One sample of the model from the latest reading as ``step`` (the native plant's own
-        integration: stick-slip friction exact, stiff damping implicit) takes it: its displacement
-        beyond the reading's velocity and its change of velocity, or None if it fails."""
-        q, qd = self.previous
+    def _sample(self, previous, tau, brakes):
+        """One sample of the model from ``previous`` as ``step`` takes it (the native plant's own
+        integration: stick-slip friction exact, stiff damping implicit): its displacement beyond
+        the reading's velocity and its change of velocity, or None if it fails."""
+        q, qd = previous
         try:
-            q1, qd1 = self._step(q, qd, np.asarray(tau, dtype=float), tuple(bool(b) for b in brakes))
+            q1, qd1 = self.step(q, qd, np.asarray(tau, dtype=float), tuple(bool(b) for b in brakes))
             beyond = np.asarray(q1, dtype=float) - q - self.dt * qd
             gained = np.asarray(qd1, dtype=float) - qd
         except (ValueError, ArithmeticError, np.linalg.LinAlgError):
             return None
         return (beyond, gained) if np.all(np.isfinite(beyond)) and np.all(np.isfinite(gained)) else None
 
-    def _acceleration(self, q, qd, u, held):
+    def _accelerations(self, q, qd, u, held):
         """The model's joint accelerations (its Coulomb friction included), or None if it fails.
 
         Coulomb friction with stiction: a joint nearly still (below ``STICK_SPEED``) whose
@@ -495,6 +493,104 @@ class Supervisor:
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
         _, after = implicit_damping_step(self.arm, q, qd, self.dt, held, lambda _: u, self._damping)
         return (after - qd) / self.dt
+
+
+class Supervisor:
+    """Watches one run sample by sample (see the module docstring) through its monitors:
+    :class:`ReadingChecks`, :class:`BrakeCreep`, :class:`ModelPrediction`, :class:`Saturation`
+    and :class:`SingularCrossing`. Not thread-safe: one per run.
+
+    Parameters
+    ----------
+    arm : Arm
+        The controller's model (limits, dynamics for the prediction).
+    dt : float
+        Sample period [s].
+    supervision : Supervision
+        Thresholds.
+    step : callable, optional
+        ``step(q, qd, tau, brakes) -> (q, qd)``: one sample of the model from a reading, as the
+        plant integrates it (:func:`passivearm.sim.model_step`). Without it the prediction takes
+        the model's forward dynamics at the reading for the whole sample, which does not resolve
+        dry friction that sticks within a sample on a light joint.
+    """
+
+    def __init__(self, arm: Arm, dt: float, supervision: Supervision | None = None, *, step=None):
+        if step is not None and not callable(step):
+            raise ConfigurationError(f"step must be callable, step(q, qd, tau, brakes) -> (q, qd); got {step!r}")
+        supervision = Supervision() if supervision is None else supervision
+        _checks.arm(arm)
+        _checks.instance(supervision, Supervision, "supervision")
+        dt = _checks.period(dt)
+        self.arm, self.dt, self.config = arm, dt, supervision
+        self._effort = arm.limits.effort[list(arm.active)]
+        self.previous = None  # the last reading and velocity
+        self.readings = ReadingChecks(arm, dt, supervision)
+        self.brake_creep = BrakeCreep(arm.passive, supervision.brake_creep)
+        self.model = ModelPrediction(arm, dt, supervision, step)
+        self.saturation = Saturation(self._effort.tolist(), dt, supervision.saturation_time)
+        self.crossing = SingularCrossing(supervision.crossing)
+
+    def _fault(self, t, kind, joint, value, detail) -> FaultRecord:
+        return FaultRecord(float(t), kind, None if joint is None else self.arm.joints[joint], float(value), detail)
+
+    def check_reading(self, t: float, q, qd, brakes) -> FaultRecord | None:
+        """Checks of the readings at ``t`` (before the controller runs).
+
+        Parameters
+        ----------
+        t : float
+            [s].
+        q, qd : (n,) array_like
+            Readings [rad or m] and velocities.
+        brakes : sequence of bool
+            The brakes commanded.
+
+        Returns
+        -------
+        FaultRecord or None
+        """
+        q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+        found = self.readings.check(q, qd, self.previous, self.model.acceleration_list)
+        if found is not None:
+            return self._fault(t, *found)
+        fault = self._check_brakes(t, q, brakes) or self._check_model(t, q, qd)
+        self.previous = (q.copy(), qd.copy())
+        return fault
+
+    def _check_brakes(self, t, q, brakes):
+        moved = self.brake_creep.check(q, brakes)
+        if moved is None:
+            return None
+        j, distance = moved
+        return self._fault(t, "braked joint moved", j, distance,
+                           f"{self.arm.joints[j]} moved {distance:+.4g} rad with its brake engaged "
+                           f"(more than {self.config.brake_creep:g}): brake slipping or not engaged")
+
+    def _check_model(self, t, q, qd):
+        off = self.model.check(q, qd)
+        if off is None:
+            return None
+        j, distance, seconds, predicted = off
+        return self._fault(t, "model mismatch", j, distance,
+                           f"{self.arm.joints[j]} reads {q[j]:.4g} rad where the model, driven by the applied "
+                           f"torques for {seconds:.3f} s, predicts {predicted:.4g}: a frozen or biased "
+                           f"encoder, a brake that does not release or hold, or a motor weaker than assumed")
+
+    def advance_model(self, tau, brakes) -> None:
+        """Move the model's predictions one sample on with the torques commanded (call after the
+        step; :meth:`ModelPrediction.advance`). A reading that stays where the commanded torques
+        would move the model, or that moves where they would not, separates from the prediction.
+
+        Parameters
+        ----------
+        tau : (r,) array_like
+            The torques commanded [N m or N].
+        brakes : sequence of bool
+            The brake command.
+        """
+        if self.previous is not None:
+            self.model.advance(self.previous, tau, brakes)
 
     def check_command(self, t: float, tau, measure: float) -> FaultRecord | None:
         """Checks of the controller's output at ``t``: torques and the singularity measure.
