@@ -224,8 +224,8 @@ def test_a_killed_repeatability_study_leaves_no_worker(tmp_path):
     import sys
     import time
 
-    # --supervised: the Python loop on a process pool (unsupervised, the seed's arm runs in-process, compiled)
-    parent = subprocess.Popen([sys.executable, "-m", "passivearm", "ptp", "--realistic", "--runs", "2000", "--supervised",
+    # --hardware: the Python loop on a process pool (ideal or realistic, the seed's arm runs in-process, compiled)
+    parent = subprocess.Popen([sys.executable, "-m", "passivearm", "ptp", "--hardware", "--runs", "2000",
                                "--out", str(tmp_path)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
     def children():

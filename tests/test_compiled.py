@@ -60,8 +60,8 @@ def test_the_engine_takes_only_runs_it_can_serve():
     phase = Phase(0.1, controller, (False,))
     noisy = SensorModel(counts_per_rev=(8192.0, 8192.0), position_noise=(1e-4, 1e-4))
     refused = 0
-    for kwargs, phases in [({}, [phase]),  # supervised (the default)
-                           ({"supervision": None, "faults": ["nan:psi@0.05"]}, [phase]),
+    simulate(make_plant(arm), [phase], seed_start(arm), compiled=True)  # supervised (the default): compiled
+    for kwargs, phases in [({"supervision": None, "faults": ["nan:psi@0.05"]}, [phase]),
                            ({"supervision": None, "sensors": noisy}, [phase]),
                            ({"supervision": None}, [Phase(0.1, OperationalController(
                                arm, ("y",), Ramp([0.0], [0.01]), triple_pole_gains(10.0)), (False,))])]:
@@ -69,7 +69,7 @@ def test_the_engine_takes_only_runs_it_can_serve():
             simulate(make_plant(arm), phases, seed_start(arm), compiled=True, **kwargs)
         simulate(make_plant(arm), phases, seed_start(arm), **kwargs)  # the Python loop serves it
         refused += 1
-    assert refused == 4
+    assert refused == 3
     urdf = pa.load_urdf(_two_link_urdf(), passive=["psi"], tip="tool", friction={"phi": 2.2}, armature={"phi": 0.24},
                         gravity=(0, 0, 0))
     on_urdf = OperationalController(urdf, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
@@ -147,3 +147,69 @@ def test_a_cached_kernel_is_dropped_when_a_source_it_compiles_in_changes(tmp_pat
     other.write_text("# helpers, version 2\n")
     _numba_cache.drop_stale(str(module), (module, other))  # a compiled-in source changed: this module's kernels go
     assert sorted(p.name for p in cache.glob("*.nb[ic]")) == ["other.run-3.py311.nbi"]
+
+
+def _supervised_pair(plant_arm, reference, duration, supervision, *, controlled="y", realistic=True, tol=0.02,
+                     model=MODEL):
+    """The same supervised run on the Python loop and on the compiled engine."""
+    from passivearm.supervisor import Supervision
+
+    sensors, actuator = (REALISTIC.sensors, REALISTIC.actuator) if realistic else (IDEAL_SENSORS, IDEAL_ACTUATOR)
+    runs = []
+    for compiled in (False, True):
+        controller = OperationalController(model, (controlled,), reference, triple_pole_gains(10.0), tol=tol)
+        runs.append(simulate(make_plant(plant_arm), [Phase(duration, controller, (False,), "run")], seed_start(MODEL),
+                             sensors=sensors, actuator=actuator, seed=5, compiled=compiled,
+                             supervision=Supervision(**supervision)))
+    return runs
+
+
+#: Supervised runs of the seed's arm, each ending as its name says (or not at all): the compiled
+#: supervisor's monitors against the Python supervisor's (issue 20).
+SUPERVISED = {
+    "clean, realistic, 0.2 kg unmodelled": (MODEL.with_payload(0.2), Step([0.05]), 3.0, {}, {}, None),
+    "a singular point crossed between samples": (MODEL, Step([0.2]), 1.5, {}, dict(tol=1e-12, realistic=False),
+                                                 "singular point crossed"),
+    "a torque held at its limit": (MODEL, Step([0.05]), 1.0, dict(saturation_time=0.02),
+                                   dict(model=pa.TwoLinkArm(effort=3.0)), "torque saturated"),
+    "a plant the model does not predict": (MODEL.with_payload(2.0), Step([0.05]), 2.0,
+                                           dict(model_tolerance=2e-3, model_relative=0.0), {}, "model mismatch"),
+    "a reading step the model does not explain": (MODEL, Step([0.05]), 1.0, dict(step_tolerance=2e-4), {}, "jump"),
+    "jumps without a step tolerance": (MODEL.with_payload(0.2), Step([0.05]), 1.0,
+                                       dict(step_tolerance=None, max_speed=0.1, jump_factor=1.0), {}, "jump"),
+}
+
+
+@pytest.mark.parametrize("case", list(SUPERVISED))
+def test_the_compiled_supervisor_is_the_python_supervisor(case):
+    plant_arm, reference, duration, supervision, options, kind = SUPERVISED[case]
+    python, compiled = _supervised_pair(plant_arm, reference, duration, supervision, **options)
+    assert python.q.shape == compiled.q.shape
+    for field in ("q", "qd", "tau", "tau_applied"):
+        np.testing.assert_allclose(getattr(compiled, field), getattr(python, field), rtol=0, atol=ROUND_OFF, err_msg=field)
+    np.testing.assert_allclose(compiled.singularity, python.singularity, rtol=0, atol=ROUND_OFF, equal_nan=True)
+    np.testing.assert_allclose(compiled.q_measured, python.q_measured, rtol=0, atol=ROUND_OFF, equal_nan=True)
+    np.testing.assert_array_equal(compiled.brakes, python.brakes)
+    assert (compiled.stopped, compiled.stop_kind) == (python.stopped, python.stop_kind)
+    assert compiled.faults == python.faults
+    if kind is None:
+        assert python.stopped is None and not python.faults
+    else:
+        assert python.faults[0].kind == kind and python.brakes[-1].all() and len(python.t) < round(duration / 0.002) + 1
+
+
+def test_a_supervised_point_to_point_move_is_compiled_and_the_python_one():
+    """The seed's three periods, supervised (the default): brakes switch, the braked joint is
+    watched for creep, the model predicts across the impact of period (iii)."""
+    from passivearm.experiments import make_ptp_plan
+
+    plan = make_ptp_plan(variant=REALISTIC)
+    runs = []
+    for compiled in (False, True):
+        plant = make_plant(plan.arm.with_payload(0.3), passive_coulomb=REALISTIC.passive_coulomb)
+        runs.append(simulate(plant, plan.phases(), plan.q0, sensors=REALISTIC.sensors, actuator=REALISTIC.actuator,
+                             seed=11, compiled=compiled))
+    python, compiled = runs
+    assert python.stopped is None and len(python.phases) == 3 and compiled.phases == python.phases
+    for field in ("q", "qd", "tau", "tau_applied"):
+        np.testing.assert_allclose(getattr(compiled, field), getattr(python, field), rtol=0, atol=ROUND_OFF, err_msg=field)

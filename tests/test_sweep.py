@@ -74,16 +74,25 @@ def test_bad_specs_are_refused_with_the_reason():
         parse_vary("weight=1:2")
 
 
+def test_a_supervised_sweep_gives_the_unsupervised_rows_on_the_compiled_engine(serial):
+    """No run of SPEC meets a fault, so supervising changes no row; the seed arm's supervised runs
+    take the compiled engine (threads) as the unsupervised ones do."""
+    from passivearm.experiments.sweep import auto_engine
+
+    spec = SweepSpec("step", SPEC.vary, runs=12, seed=7, settings={**SPEC.settings, "supervised": True})
+    assert auto_engine(spec) == "threads"
+    pd.testing.assert_frame_equal(sweep(spec, engine="threads"), serial, check_exact=False, rtol=0, atol=ROUND_OFF)
+
+
 def _cli(*args):
     return [sys.executable, "-m", "passivearm", *args]
 
 
 def test_a_killed_sweep_resumes_without_redoing_finished_chunks_and_ends_with_the_serial_table(tmp_path, serial):
     out = tmp_path / "sweep"
-    args = ["sweep", "step", "--controlled", "y", "--realistic", "--duration", "0.3", "--runs", "12", "--seed", "7",
+    args = ["sweep", "step", "--controlled", "y", "--hardware", "--duration", "0.3", "--runs", "12", "--seed", "7",
             "--vary", "payload=0:0.5", "--vary", "mass-scale=0.9:1.1", "--serial", "--chunk-size", "2",
-            "--supervised",  # the Python loop: slow enough to be killed half-way (its rows are the same)
-            "--out", str(out)]
+            "--out", str(out)]  # the hardware scenario: the Python loop, slow enough to be killed half-way
     env = {**os.environ, "MPLBACKEND": "Agg"}
     process = subprocess.Popen(_cli(*args), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                start_new_session=True)
@@ -100,8 +109,10 @@ def test_a_killed_sweep_resumes_without_redoing_finished_chunks_and_ends_with_th
     finished = subprocess.run(_cli(*args, "--resume"), env=env, capture_output=True, text=True)
     assert finished.returncode == 0, finished.stderr
     assert {p.name: p.stat().st_mtime_ns for p in kept} == stamps  # the finished chunks were not run again
-    # supervised (the Python loop) against the compiled engine: equal to round-off (the measure's hypot)
-    pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), serial, check_exact=False, rtol=0, atol=ROUND_OFF)
+    uninterrupted = sweep(SweepSpec("step", SPEC.vary, runs=12, seed=7, settings={**SPEC.settings, "realistic": None,
+                                                                                  "variant": "hardware"}),
+                          engine="serial")
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), uninterrupted, check_exact=True)
     assert (out / "sweep.png").stat().st_size > 10_000
 
 
@@ -154,10 +165,12 @@ def test_a_move_sweep_runs_its_variant(examples_dir):
 
 def test_a_killed_worker_stops_the_sweep_with_its_reason_and_resume_finishes_it(tmp_path):
     out = tmp_path / "sweep"
-    spec = SweepSpec("step", SPEC.vary, runs=120, seed=7, settings=SPEC.settings)
-    args = ["sweep", "step", "--controlled", "y", "--realistic", "--duration", "0.3", "--runs", "120", "--seed", "7",
+    # The hardware scenario (the Python loop): runs slow enough that the pool is at work when killed.
+    spec = SweepSpec("step", SPEC.vary, runs=40, seed=7, settings={"controlled": "y", "variant": "hardware",
+                                                                   "duration": 0.1})
+    args = ["sweep", "step", "--controlled", "y", "--hardware", "--duration", "0.1", "--runs", "40", "--seed", "7",
             "--vary", "payload=0:0.5", "--vary", "mass-scale=0.9:1.1", "--processes",
-            "--chunk-size", "1", "--supervised", "--out", str(out)]
+            "--chunk-size", "1", "--out", str(out)]
     env = {**os.environ, "MPLBACKEND": "Agg"}
     process = subprocess.Popen(_cli(*args), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
@@ -177,11 +190,10 @@ def test_a_killed_worker_stops_the_sweep_with_its_reason_and_resume_finishes_it(
     # One line of ours; a worker killed mid-run may leave multiprocessing's resource tracker a warning.
     assert len(ours) == 1 and all("resource_tracker" in line or "warnings.warn" in line for line in others), stderr
     kept = len(list((out / "chunks").glob("chunk-*.parquet")))
-    assert 1 <= kept < 120
+    assert 1 <= kept < 40
     finished = subprocess.run(_cli(*args, "--resume"), env=env, capture_output=True, text=True)
     assert finished.returncode == 0, finished.stderr
-    # supervised (the Python loop) against the compiled engine: equal to round-off (the measure's hypot)
-    pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), sweep(spec, engine="serial"), check_exact=False, rtol=0, atol=ROUND_OFF)
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), sweep(spec, engine="serial"), check_exact=True)
 
 
 def _processes():
@@ -242,17 +254,19 @@ def test_threads_give_a_urdf_arms_serial_rows(robots):
 
 
 def test_auto_picks_threads_for_compiled_runs_and_processes_for_the_python_loop():
-    """Threads only pay over the compiled kernel (it releases the GIL); the Python loop (the
-    hardware scenario's stick-slip, the supervisor, URDF moves) goes to processes or serially."""
+    """Threads only pay over the compiled kernel (it releases the GIL; supervised runs of the seed's
+    arm are compiled too); the Python loop (the hardware scenario's stick-slip, URDF moves) goes to
+    processes or serially."""
     from passivearm.experiments.sweep import auto_engine, compiled_runs
 
     realistic = SweepSpec("step", {"payload": (0.0, 0.5)}, runs=100, settings={"realistic": True})
     hardware = SweepSpec("step", {"payload": (0.0, 0.5)}, runs=100, settings={"variant": "hardware"})
     supervised = SweepSpec("ptp", {}, runs=4, settings={"supervised": True})
-    assert compiled_runs(realistic) and not compiled_runs(hardware) and not compiled_runs(supervised)
-    assert auto_engine(realistic) == "threads"
+    few = SweepSpec("step", {}, runs=4, settings={"variant": "hardware"})
+    assert compiled_runs(realistic) and compiled_runs(supervised) and not compiled_runs(hardware)
+    assert auto_engine(realistic) == auto_engine(supervised) == "threads"
     assert auto_engine(hardware) == ("processes" if (os.cpu_count() or 1) > 1 else "serial")
-    assert auto_engine(supervised) == "serial"  # four runs: a pool's start-up would cost more
+    assert auto_engine(few) == "serial"  # four runs: a pool's start-up would cost more
     with pytest.raises(ConfigurationError, match="unknown variant"):
         SweepSpec("step", {}, runs=2, settings={"variant": "hardwear"})
 

@@ -20,10 +20,11 @@ from passivearm.experiments.sweep import SweepSpec, sweep
 
 #: How long a signalled sweep may take to end, and its processes to be gone [s].
 ENDS_WITHIN, GONE_WITHIN = 10.0, 5.0
-ARGS = ["sweep", "step", "--controlled", "y", "--realistic", "--duration", "0.3", "--runs", "60", "--seed", "5",
-        "--vary", "payload=0:0.5", "--processes", "--chunk-size", "1", "--supervised"]
+#: The hardware scenario (the Python loop, about 0.1 s a run here): the pool is at work when signalled.
+ARGS = ["sweep", "step", "--controlled", "y", "--hardware", "--duration", "0.1", "--runs", "60", "--seed", "5",
+        "--vary", "payload=0:0.5", "--processes", "--chunk-size", "1"]
 SPEC = SweepSpec("step", {"payload": (0.0, 0.5)}, runs=60, seed=5,
-                 settings={"controlled": "y", "realistic": True, "duration": 0.3, "supervised": True})
+                 settings={"controlled": "y", "variant": "hardware", "duration": 0.1})
 
 
 def _start(out, *extra):
@@ -105,7 +106,7 @@ def test_a_signal_ends_a_process_pool_sweep_at_once_and_keeps_its_chunks(tmp_pat
         finished = subprocess.run([sys.executable, "-m", "passivearm", *ARGS, "--resume", "--out", str(out)],
                                   env={**os.environ, "MPLBACKEND": "Agg"}, capture_output=True, text=True)
         assert finished.returncode == 0, finished.stderr
-        pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), sweep(SPEC, engine="threads"))
+        pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), sweep(SPEC, engine="processes"))
 
 
 def test_after_sigkill_the_workers_exit_by_themselves(tmp_path):

@@ -90,9 +90,9 @@ def coupling_six_joint() -> dict:
     return {"coupling_torque_s": ours, "unavoidable_s": floor, "ratio": ours / floor, "target": "<= 2"}
 
 
-def closed_loop(engine: str, supervised: bool = True) -> float:
+def closed_loop(engine: str, supervised: bool = True, compiled: bool = False) -> float:
     """Seconds for a 10 s closed loop at 2 ms (5000 control steps) on the seed's arm, with the
-    default supervisor or without one."""
+    default supervisor or without one, on the Python loop (or with ``compiled`` the compiled engine)."""
     from .control import OperationalController, triple_pole_gains
     from .experiments.scenarios import seed_start
     from .plan import Step
@@ -102,7 +102,7 @@ def closed_loop(engine: str, supervised: bool = True) -> float:
     controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0))
     plant = make_plant(arm, engine=engine)
     start = time.perf_counter()
-    options = {} if supervised else {"supervision": None, "compiled": False}
+    options = {"compiled": compiled} if supervised else {"supervision": None, "compiled": compiled}
     result = simulate(plant, [Phase(10.0, controller, (False,), "y controlled")], seed_start(arm), **options)
     elapsed = time.perf_counter() - start
     assert len(result.t) == 5001
@@ -191,7 +191,7 @@ def _compiled_lines() -> list[str]:
 def _ptp_lines() -> list[str]:
     ptp = ptp_repeatability_time()
     return [f"{ptp['runs']} realistic PTP runs (passivearm ptp --runs; compiled, unsupervised): {ptp['total_s']:.2f} s "
-            f"(target < 30 s); one supervised run on the Python loop {ptp['single_s']:.3f} s; std {ptp['std_rad']:.2e} rad"]
+            f"(target < 30 s); one supervised run (compiled too) {ptp['single_s']:.3f} s; std {ptp['std_rad']:.2e} rad"]
 
 
 SECTIONS = {"coupling": _coupling_lines, "loop": _loop_lines, "compiled": _compiled_lines, "ptp": _ptp_lines}

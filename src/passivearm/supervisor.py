@@ -128,6 +128,62 @@ class Supervision:
             raise ConfigurationError("Supervision.max_speed and jump_factor must be positive")
 
 
+def fault_detail(kind: str, arm: Arm, supervision: Supervision, j, value: float, *numbers: float) -> str:
+    """The sentence for people of a fault the monitors found (written once: the Python monitors and
+    the compiled engine's supervisor both word their faults here).
+
+    Parameters
+    ----------
+    kind : str
+        A :class:`FaultRecord` kind.
+    arm : Arm
+        The supervised arm (its joint names and limits).
+    supervision : Supervision
+    j : int or None
+        The joint's index.
+    value : float
+        The record's value.
+    *numbers : float
+        What the sentence also says, by kind: a non-finite reading its position and velocity; a
+        jump the most one sample allows (without ``step_tolerance``) or how far the reading moved
+        (with it); a model mismatch the reading, the seconds predicted and the prediction; a
+        saturated torque its limit; a crossing the previous measure.
+
+    Returns
+    -------
+    str
+    """
+    name = "" if j is None else arm.joints[j]
+    if kind == "non-finite reading":
+        return f"the encoder of {name} reads {numbers[0]} rad, velocity {numbers[1]}"
+    if kind == "jump" and supervision.step_tolerance is None:
+        return f"the reading of {name} jumped {value:.4g} rad in one sample (at most {numbers[0]:.3g} possible): " \
+               f"dropout or glitch"
+    if kind == "jump":
+        return (f"the reading of {name} moved {numbers[0]:+.4g} rad in one sample, {value:.4g} rad more than its "
+                f"velocity and the model's acceleration explain: a step in the reading (bias, dropout, glitch)")
+    if kind == "position limit":
+        return f"{name} reads {value:.4g}, outside [{arm.limits.lower[j]:.4g}, {arm.limits.upper[j]:.4g}]"
+    if kind == "velocity limit":
+        return f"{name} moves at {value:.4g}, beyond its limit {arm.limits.velocity[j]:.4g}"
+    if kind == "braked joint moved":
+        return (f"{name} moved {value:+.4g} rad with its brake engaged (more than {supervision.brake_creep:g}): "
+                f"brake slipping or not engaged")
+    if kind == "model mismatch":
+        return (f"{name} reads {numbers[0]:.4g} rad where the model, driven by the applied torques for "
+                f"{numbers[1]:.3f} s, predicts {numbers[2]:.4g}: a frozen or biased encoder, a brake that does not "
+                f"release or hold, or a motor weaker than assumed")
+    if kind == "non-finite torque":
+        return f"the controller asked {value} N m of {name}"
+    if kind == "torque saturated":
+        return (f"{name} has been at its torque limit {numbers[0]:.4g} N m for {value:.3f} s (more than "
+                f"{supervision.saturation_time:g})")
+    if kind == "singular point crossed":
+        return (f"the singularity measure changed sign between samples ({numbers[0]:.3g} to {value:.3g}): a dynamic "
+                f"singular point was crossed")
+    raise ConfigurationError(f"no monitor finds a fault of kind {kind!r}")
+
+
 class BrakeCreep:
     """Monitor: a braked joint that moves more than ``creep`` from where its brake engaged.
 
@@ -264,7 +320,7 @@ class ReadingChecks:
     """
 
     def __init__(self, arm: Arm, dt: float, supervision: Supervision):
-        self.arm, self.dt, self.tolerance = arm, dt, supervision.step_tolerance
+        self.arm, self.dt, self.supervision, self.tolerance = arm, dt, supervision, supervision.step_tolerance
         limits = arm.limits
         speed = np.where(np.isfinite(limits.velocity), limits.velocity, supervision.max_speed)
         self.max_step = supervision.jump_factor * speed * dt
@@ -291,18 +347,22 @@ class ReadingChecks:
         -------
         tuple or None
         """
-        joints = self.arm.joints
+        found = self._find(q, qd, previous, acceleration)
+        if found is None:
+            return None
+        kind, j, value, *numbers = found
+        return kind, j, value, fault_detail(kind, self.arm, self.supervision, j, value, *numbers)
+
+    def _find(self, q, qd, previous, acceleration):
         if not math.isfinite(sum(q.tolist()) + sum(qd.tolist())):  # cheap for a few joints
             j = int(np.flatnonzero(~(np.isfinite(q) & np.isfinite(qd)))[0])
-            return ("non-finite reading", j, q[j] if not np.isfinite(q[j]) else qd[j],
-                    f"the encoder of {joints[j]} reads {q[j]} rad, velocity {qd[j]}")
+            return "non-finite reading", j, q[j] if not np.isfinite(q[j]) else qd[j], q[j], qd[j]
         if previous is not None and self.tolerance is None:
             jump = np.abs(q - previous[0])
             over = np.flatnonzero(jump > self.max_step)
             if over.size:
                 j = int(over[0])
-                return ("jump", j, jump[j], f"the reading of {joints[j]} jumped {jump[j]:.4g} rad in one sample "
-                        f"(at most {self.max_step[j]:.3g} possible): dropout or glitch")
+                return "jump", j, jump[j], self.max_step[j]
         ql = q.tolist()
         if previous is not None and self.tolerance is not None:
             # One sample on from the previous reading with the model's acceleration under the
@@ -314,17 +374,13 @@ class ReadingChecks:
                 expected = previous[0] + dt * previous[1] + half * np.asarray(acceleration)
                 unexplained = np.abs(q - expected)
                 j = int(np.argmax(unexplained > tolerance))
-                return ("jump", j, unexplained[j], f"the reading of {joints[j]} moved {q[j] - previous[0][j]:+.4g} rad "
-                        f"in one sample, {unexplained[j]:.4g} rad more than its velocity and the model's "
-                        f"acceleration explain: a step in the reading (bias, dropout, glitch)")
+                return "jump", j, unexplained[j], q[j] - previous[0][j]
         if self._watch_position and any(v < lo or v > hi for v, lo, hi in zip(ql, self._lower_list, self._upper_list)):
             j = int(np.argmax((q < self.lower) | (q > self.upper)))
-            return ("position limit", j, q[j], f"{joints[j]} reads {q[j]:.4g}, outside "
-                    f"[{self.arm.limits.lower[j]:.4g}, {self.arm.limits.upper[j]:.4g}]")
+            return "position limit", j, q[j]
         if self._watch_velocity and any(abs(v) > top for v, top in zip(qd.tolist(), self._velocity_list)):
             j = int(np.argmax(np.abs(qd) > self.velocity))
-            return ("velocity limit", j, qd[j], f"{joints[j]} moves at {qd[j]:.4g}, beyond its limit "
-                    f"{self.arm.limits.velocity[j]:.4g}")
+            return "velocity limit", j, qd[j]
         return None
 
 
@@ -360,16 +416,20 @@ class ModelPrediction:
         Samples the prediction has run since it started from a reading.
     acceleration : (n,) ndarray
         The model's acceleration over the last sample.
+    coulomb : (n,) ndarray or None
+        The model's dry friction [N m], None without any.
+    damping : optional
+        The stiff damping predicted implicitly over a sample (``stiff_damping``), None if none.
     """
 
     def __init__(self, arm: Arm, dt: float, supervision: Supervision, step=None):
         self.arm, self.dt, self.step = arm, dt, step
         self.tolerance, self.relative = supervision.model_tolerance, supervision.model_relative
         self.window = None if supervision.model_window is None else max(1, round(supervision.model_window / dt))
-        self._coulomb = arm.coulomb if np.any(arm.coulomb) else None
+        self.coulomb = arm.coulomb if np.any(arm.coulomb) else None
         # Damping stiffer than a sample (a light link behind a file's damping) is predicted
         # implicitly over the sample, as the native plant integrates it; else explicitly.
-        self._damping = stiff_damping(arm, dt)
+        self.damping = stiff_damping(arm, dt)
         self._active, self._passive = list(arm.active), list(arm.passive)
         self.acceleration = np.zeros(arm.n)  # the last sample's, for the step check
         self.acceleration_list = [0.0] * arm.n
@@ -467,19 +527,19 @@ class ModelPrediction:
             qd = qd.copy()
             qd[list(held)] = 0.0
         try:
-            if self._coulomb is None:
+            if self.coulomb is None:
                 return self._forward(q, qd, u, held)
             moving = np.abs(qd) > STICK_SPEED
-            friction = np.where(moving, -self._coulomb * np.sign(qd), 0.0)
-            candidates = [j for j in range(self.arm.n) if self._coulomb[j] > 0 and not moving[j] and j not in held]
+            friction = np.where(moving, -self.coulomb * np.sign(qd), 0.0)
+            candidates = [j for j in range(self.arm.n) if self.coulomb[j] > 0 and not moving[j] and j not in held]
             if candidates:
                 trial = tuple(sorted(set(held) | set(candidates)))
                 qdd = self._forward(q, qd, u + friction, trial)
                 reaction = self.arm.mass_matrix(q) @ qdd + self.arm.bias(q, qd) - (u + friction)
-                stuck = [j for j in candidates if abs(reaction[j]) <= self._coulomb[j]]
+                stuck = [j for j in candidates if abs(reaction[j]) <= self.coulomb[j]]
                 for j in candidates:
                     if j not in stuck:  # breaks away: friction against the force that moves it
-                        friction[j] = self._coulomb[j] * np.sign(reaction[j])
+                        friction[j] = self.coulomb[j] * np.sign(reaction[j])
                 held = tuple(sorted(set(held) | set(stuck)))
             return self._forward(q, qd, u + friction, held)
         except (ValueError, ArithmeticError, np.linalg.LinAlgError):
@@ -488,10 +548,10 @@ class ModelPrediction:
     def _forward(self, q, qd, u, held):
         """The model's accelerations over the next sample: the arm's forward dynamics, or with stiff
         damping the mean acceleration of one step implicit in it (``implicit_damping_step``)."""
-        if self._damping is None:
+        if self.damping is None:
             return self.arm.forward_dynamics(q, qd, u, held)
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
-        _, after = implicit_damping_step(self.arm, q, qd, self.dt, held, lambda _: u, self._damping)
+        _, after = implicit_damping_step(self.arm, q, qd, self.dt, held, lambda _: u, self.damping)
         return (after - qd) / self.dt
 
 
@@ -531,7 +591,9 @@ class Supervisor:
         self.saturation = Saturation(self._effort.tolist(), dt, supervision.saturation_time)
         self.crossing = SingularCrossing(supervision.crossing)
 
-    def _fault(self, t, kind, joint, value, detail) -> FaultRecord:
+    def _fault(self, t, kind, joint, value, *numbers) -> FaultRecord:
+        """The record of a fault the monitors found, worded by :func:`fault_detail`."""
+        detail = fault_detail(kind, self.arm, self.config, joint, value, *numbers)
         return FaultRecord(float(t), kind, None if joint is None else self.arm.joints[joint], float(value), detail)
 
     def check_reading(self, t: float, q, qd, brakes) -> FaultRecord | None:
@@ -551,7 +613,7 @@ class Supervisor:
         FaultRecord or None
         """
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
-        found = self.readings.check(q, qd, self.previous, self.model.acceleration_list)
+        found = self.readings._find(q, qd, self.previous, self.model.acceleration_list)
         if found is not None:
             return self._fault(t, *found)
         fault = self._check_brakes(t, q, brakes) or self._check_model(t, q, qd)
@@ -562,20 +624,14 @@ class Supervisor:
         moved = self.brake_creep.check(q, brakes)
         if moved is None:
             return None
-        j, distance = moved
-        return self._fault(t, "braked joint moved", j, distance,
-                           f"{self.arm.joints[j]} moved {distance:+.4g} rad with its brake engaged "
-                           f"(more than {self.config.brake_creep:g}): brake slipping or not engaged")
+        return self._fault(t, "braked joint moved", *moved)
 
     def _check_model(self, t, q, qd):
         off = self.model.check(q, qd)
         if off is None:
             return None
         j, distance, seconds, predicted = off
-        return self._fault(t, "model mismatch", j, distance,
-                           f"{self.arm.joints[j]} reads {q[j]:.4g} rad where the model, driven by the applied "
-                           f"torques for {seconds:.3f} s, predicts {predicted:.4g}: a frozen or biased "
-                           f"encoder, a brake that does not release or hold, or a motor weaker than assumed")
+        return self._fault(t, "model mismatch", j, distance, q[j], seconds, predicted)
 
     def advance_model(self, tau, brakes) -> None:
         """Move the model's predictions one sample on with the torques commanded (call after the
@@ -612,20 +668,13 @@ class Supervisor:
         if not math.isfinite(sum(values)):
             tau = np.asarray(values)
             bad = np.flatnonzero(~np.isfinite(tau))
-            j = self.arm.active[int(bad[0])]
-            return self._fault(t, "non-finite torque", j, tau[bad[0]], f"the controller asked {tau[bad[0]]} N m of "
-                               f"{self.arm.joints[j]}")
+            return self._fault(t, "non-finite torque", self.arm.active[int(bad[0])], tau[bad[0]])
         k = self.saturation.check(values)
         if k is not None:
-            j = self.arm.active[k]
-            return self._fault(t, "torque saturated", j, self.saturation.saturated,
-                               f"{self.arm.joints[j]} has been at its torque limit {self._effort[k]:.4g} N m "
-                               f"for {self.saturation.saturated:.3f} s (more than {self.config.saturation_time:g})")
+            return self._fault(t, "torque saturated", self.arm.active[k], self.saturation.saturated, self._effort[k])
         previous = self.crossing.check(measure)
         if previous is not None:
-            return self._fault(t, "singular point crossed", None, measure,
-                               f"the singularity measure changed sign between samples ({previous:.3g} to "
-                               f"{measure:.3g}): a dynamic singular point was crossed")
+            return self._fault(t, "singular point crossed", None, measure, previous)
         return None
 
     def reset_phase(self) -> None:

@@ -16,6 +16,7 @@ from .._signals import TERMINATION_SIGNALS, Interrupted, exit_status, signals_ra
 from .._version import __version__
 from ..errors import PassiveArmError
 from ..experiments.sweep import SweepStopped
+from ..sim.stops import SAFE_STATE
 from . import commands  # noqa: F401  (declares the commands)
 from ._common import DECLARED, _fail, _Parser, _UsageError, declare
 
@@ -71,6 +72,6 @@ def _dispatch(argv) -> int:
         return _fail(f"passivearm: stopped: {exc}", 3)
     except (KeyboardInterrupt, Interrupted) as exc:
         # A run over ArmIO (passivearm.safety.run_loop) has engaged its brakes by now; a sweep's note says what it kept.
-        said = (getattr(exc, "__notes__", None) or ["brakes engaged, motors off"])[-1]
+        said = (getattr(exc, "__notes__", None) or [SAFE_STATE])[-1]
         by = f" by {exc.name}" if isinstance(exc, Interrupted) else ""
         return _fail(f"passivearm: interrupted{by}; {said}", exit_status(exc))

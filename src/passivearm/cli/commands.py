@@ -133,7 +133,7 @@ def _adapt(args) -> int:
          Arg("--runs", type=_whole(1, 100_000), default=1, help="repeat N times with other noise seeds, 1 to 100000 "
              "(100 realistic runs take seconds; the most, hours)"),
          PAYLOAD, ENGINE, SEED(help="noise seed of the first run (0 to 2**32 - 1)"),
-         Arg("--supervised", action="store_true", help="with --runs: supervise the repeated runs too (slower)"),
+         Arg("--supervised", action="store_true", help="with --runs: supervise the repeated runs too"),
          OUT("results/ptp"), GIF, START(help="the URDF arm's start [rad] (default its home: zero or mid-range)"),
          Arg("--drive", nargs="+", metavar="JOINT", help="active joints that drive the passive ones (default: by margin)"),
          Arg("--planner", choices=PLANNERS, default="auto", help="periods: the seed's three periods; optimal: the "
@@ -233,7 +233,7 @@ def _singularity_map(args) -> int:
          Arg("--duration", type=_positive, default=None, help="step/track: run length [s] (default 3)"),
          Arg("--lam", type=_positive, default=None, help="triple pole [1/s] (default 10; ptp 12)"),
          PAYLOAD(default=None, help="unmodelled tip payload [kg] when not varied"), SENSING(), ENGINE,
-         Arg("--supervised", action="store_true", help="step/track/ptp: run the fault supervisor too (slower)"),
+         Arg("--supervised", action="store_true", help="step/track/ptp: run the fault supervisor too"),
          OneOf((Arg("--workers", type=_whole(1, 4096), default=None, help="a Dask LocalCluster of N worker processes "
                    "(default: compiled runs on threads, else a process pool from 16 runs, else this process)"),
                Arg("--scheduler", metavar="ADDRESS", help="run on a Dask cluster: its scheduler's address"),

@@ -267,10 +267,11 @@ def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REAL
     """Run ``plan`` ``runs`` times with different noise seeds (the seed: 100 runs, std 1.7e-4 rad);
     ``progress(done, total)`` after each.
 
-    The runs are fault-free, so by default they run unsupervised: on the seed's arm that is the
-    compiled engine (:mod:`passivearm.sim.compiled`, about a millisecond a run), in this process;
-    other arms take the Python loop on ``workers`` processes. The trajectories are the supervised
-    ones wherever the supervisor would not have stopped a run.
+    The runs are fault-free, so by default they run unsupervised (the trajectories are the
+    supervised ones wherever the supervisor would not have stopped a run). On the seed's arm with
+    ideal or realistic sensing, supervised or not, they take the compiled engine
+    (:mod:`passivearm.sim.compiled`, milliseconds a run) in this process; other arms and variants
+    take the Python loop on ``workers`` processes.
 
     Parameters
     ----------
@@ -281,7 +282,7 @@ def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REAL
         Processes for the Python loop (default the CPUs).
     progress : callable, optional
     supervised : bool
-        Run the fault supervisor too (the Python loop).
+        Run the fault supervisor too.
 
     Returns
     -------
@@ -289,7 +290,7 @@ def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REAL
     """
     _checks.instance(plan, PTPPlan, "plan")
     workers = workers if workers is None else _checks.integer(workers, "workers", low=1)
-    if plan.arm.kernels is not None and not supervised:
+    if plan.arm.kernels is not None and variant.name in ("ideal", "realistic"):
         workers = 1  # the compiled engine: a pool's start-up would cost more than the runs
     return repeatability(functools.partial(_passive_errors, plan, variant, supervised), runs, workers=workers,
                          progress=progress)

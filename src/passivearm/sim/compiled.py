@@ -7,7 +7,8 @@ model with closed-form kernels (:attr:`~passivearm.models.Arm.kernels`), optiona
 joint has settled (the point-to-point planner's test); the native plant on its closed-form path
 (brakes that hold, engaging a moving joint an impact); the standard sensor and actuator models
 (encoder quantization, velocity by backward difference and a first-order low-pass, torque noise
-and saturation); no injected faults, no supervisor (``supervision=None``). The run is then the
+and saturation); no injected faults; the supervisor's monitors (:mod:`passivearm.supervisor`) on a
+model without dry friction or stiff damping, or none (``supervision=None``). The run is then the
 same sequence of floating-point operations as the Python loop (which stays the reference:
 ``tests/test_compiled.py`` compares the two), the seed arm's equations being the very functions of
 :mod:`passivearm.models.two_link` the Python path calls, and the torque noise drawn from the run's
@@ -26,8 +27,14 @@ import numpy as np
 from .. import _forms, _numba_cache, references
 from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerKind, ReferenceKind
 from ..models import two_link
+from ..supervisor import FaultRecord, fault_detail
 
-RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING = 0, 1, 2, 3, 4
+RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING, FAULT = 0, 1, 2, 3, 4, 5
+#: The faults the compiled supervisor finds, by the code ``FAULT_INFO[0]`` holds, with how many of
+#: ``FAULT_INFO[3:]`` their sentence takes (:func:`passivearm.supervisor.fault_detail`).
+FAULT_KINDS = (("non-finite reading", 2), ("jump", 1), ("braked joint moved", 0), ("model mismatch", 3),
+               ("non-finite torque", 0), ("torque saturated", 1), ("singular point crossed", 1))
+F_READING, F_JUMP, F_CREEP, F_MODEL, F_TORQUE, F_SATURATED, F_CROSSED = range(7)
 
 _KERNEL = None
 _KERNEL_LOCK = threading.Lock()
@@ -87,7 +94,7 @@ def _reference(kind, r, t):
 
 def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains, tols, limits, untils, q0, qd0, dt,
          substeps, quantum, velocity_mode, alpha, noise, act_limit, effort, coulomb, smoothing, zero_rows,
-         Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM):
+         sup, sup_step, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, FAULT_INFO):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
 
     ``untils[p]`` is ``(on, joint, goal, t_end, position_tol, velocity_tol)`` of phase ``p``'s
@@ -111,6 +118,18 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
     ref = np.zeros(10)
     integral = 0.0
     phase_start = 0.0
+    # -- the supervisor's state (passivearm.supervisor: its monitors) --
+    supervised = sup[0] != 0.0
+    step_tol, creep, window, model_tol, model_rel = sup[1], sup[2], int(sup[3]), sup[4], sup[5]
+    sat_time, crossing_on, sat_effort = sup[6], sup[7] != 0.0, sup[8]
+    half = 0.5 * dt * dt
+    s_prev = False  # the previous reading (ReadingChecks, ModelPrediction.advance)
+    sp0, sp1, spd0, spd1 = 0.0, 0.0, 0.0, 0.0
+    sa0, sa1 = 0.0, 0.0  # the model's acceleration over the last sample
+    anchor_on, anchor = False, 0.0  # BrakeCreep
+    pred_on, since = False, 0  # ModelPrediction
+    pr0, pr1, prd0, prd1, sy0, sy1 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    saturated, cross = 0.0, nan  # Saturation, SingularCrossing
     for p in range(len(kinds) + 1):
         final = p == len(kinds)
         if final:
@@ -153,7 +172,48 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                     prev0, prev1, vel0, vel1 = qm0, qm1, v0, v1
                     have_previous, have_velocity = True, True
                     qdm0, qdm1 = v0, v1
+            if supervised and not final:  # -- Supervisor.check_reading --
+                fk, fj, fv, fx1, fx2, fx3 = -1, -1, nan, nan, nan, nan
+                if not math.isfinite(((0.0 + qm0) + qm1) + ((0.0 + qdm0) + qdm1)):
+                    fk, fj, fx1, fx2 = F_READING, 0, qm0, qdm0
+                    if math.isfinite(qm0) and math.isfinite(qdm0):
+                        fj, fx1, fx2 = 1, qm1, qdm1
+                    fv = fx1 if not math.isfinite(fx1) else fx2
+                elif s_prev and step_tol != step_tol:  # no step tolerance: the jump a joint cannot make
+                    if abs(qm0 - sp0) > sup_step[0]:
+                        fk, fj, fv, fx1 = F_JUMP, 0, abs(qm0 - sp0), sup_step[0]
+                    elif abs(qm1 - sp1) > sup_step[1]:
+                        fk, fj, fv, fx1 = F_JUMP, 1, abs(qm1 - sp1), sup_step[1]
+                elif s_prev:  # the step the previous reading, its velocity and the model's acceleration explain
+                    u0 = abs(qm0 - (sp0 + dt * spd0 + half * sa0))
+                    u1 = abs(qm1 - (sp1 + dt * spd1 + half * sa1))
+                    if u0 > step_tol:
+                        fk, fj, fv, fx1 = F_JUMP, 0, u0, qm0 - sp0
+                    elif u1 > step_tol:
+                        fk, fj, fv, fx1 = F_JUMP, 1, u1, qm1 - sp1
+                if fk < 0:  # (the seed arm states no position or velocity limits: those checks watch nothing)
+                    if not held:
+                        anchor_on = False
+                    else:
+                        if not anchor_on:
+                            anchor, anchor_on = qm1, True
+                        if creep == creep and abs(qm1 - anchor) > creep:
+                            fk, fj, fv = F_CREEP, 1, qm1 - anchor
+                    if fk < 0 and window > 0 and model_tol == model_tol:
+                        if not pred_on or since >= window:
+                            pr0, pr1, prd0, prd1, sy0, sy1, since, pred_on = qm0, qm1, qdm0, qdm1, qm0, qm1, 0, True
+                        elif abs(qm0 - pr0) > model_tol + model_rel * abs(pr0 - sy0):
+                            fk, fj, fv, fx1, fx2, fx3 = F_MODEL, 0, qm0 - pr0, qm0, since * dt, pr0
+                        elif abs(qm1 - pr1) > model_tol + model_rel * abs(pr1 - sy1):
+                            fk, fj, fv, fx1, fx2, fx3 = F_MODEL, 1, qm1 - pr1, qm1, since * dt, pr1
+                    s_prev, sp0, sp1, spd0, spd1 = True, qm0, qm1, qdm0, qdm1
+                if fk >= 0:
+                    Q[k, 0], Q[k, 1], QD[k, 0], QD[k, 1], PHASE[k] = phi, psi, dphi, dpsi, p
+                    FAULT_INFO[0], FAULT_INFO[1], FAULT_INFO[2] = fk, fj, fv
+                    FAULT_INFO[3], FAULT_INFO[4], FAULT_INFO[5] = fx1, fx2, fx3
+                    return k, FAULT, t, nan
             if step == 0 and not final:
+                saturated, cross = 0.0, nan  # Supervisor.reset_phase: a new controlled set
                 # -- the controller's initial state (phase start) --
                 integral = 0.0
                 for i in range(10):
@@ -207,6 +267,32 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
             if final:
                 APPLIED[k] = tau
                 return k, RUNNING, t, measure
+            if supervised:  # -- Supervisor.check_command --
+                fk, fv, fx1 = -1, nan, nan
+                if not math.isfinite(tau):
+                    fk, fv = F_TORQUE, tau
+                elif sat_time == sat_time and math.isfinite(sat_effort):
+                    if abs(tau) >= sat_effort * (1.0 - 1e-9):
+                        saturated += dt
+                        if saturated > sat_time:
+                            fk, fv, fx1 = F_SATURATED, saturated, sat_effort
+                    else:
+                        saturated = 0.0
+                if fk < 0 and crossing_on and math.isfinite(measure):
+                    previous, cross = cross, measure
+                    if math.isfinite(previous) and previous * measure < 0.0:
+                        fk, fv, fx1 = F_CROSSED, measure, previous
+                elif fk < 0 and not math.isfinite(measure):
+                    cross = nan
+                if fk >= 0:
+                    FAULT_INFO[0], FAULT_INFO[1], FAULT_INFO[2], FAULT_INFO[3] = fk, -1 if fk == F_CROSSED else 0, fv, fx1
+                    return k, FAULT, t, measure
+                # -- Supervisor.advance_model: the model one sample on under the command at its effort --
+                sa0, sa1 = two_link.accelerations_of(A, B, kk, D1, D2, qm1, qdm0, 0.0 if held else qdm1,
+                                                     min(max(tau, -sat_effort), sat_effort), 0.0, held)
+                if pred_on:  # semi-implicit Euler
+                    prd0, prd1 = prd0 + sa0 * dt, 0.0 if held else prd1 + sa1 * dt
+                    pr0, pr1, since = pr0 + dt * prd0, pr1 + dt * prd1, since + 1
             if not math.isfinite(tau):
                 return k, NONFINITE_TORQUE, t, measure
             # -- the actuator (Sensing.actuate), the motor's effort (loop and plant clamp alike) --
@@ -250,8 +336,7 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     -------
     dict or None
     """
-    if (supervisor is not None or schedule or sensors.position_noise is not None or not actuator.standard
-            or sensors.velocity == "observer"):
+    if schedule or sensors.position_noise is not None or not actuator.standard or sensors.velocity == "observer":
         return None
     plant_form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
     if plant_form is None:
@@ -274,6 +359,9 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
         untils.append(NO_END_TEST if until is None else until.row())
     if len({f.constants for f in forms}) != 1:
         return None  # one model for the whole run (the supervisor-free loop would allow more; the kernel does not)
+    sup = _supervision(supervisor, forms[0].constants)
+    if sup is None:
+        return None
     if sensors.ideal:
         velocity_mode, quantum, alpha = -1, (0.0, 0.0), math.nan
     else:
@@ -300,7 +388,30 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
         dt=float(dt), substeps=int(plant_form.substeps), quantum=np.array(quantum), velocity_mode=velocity_mode,
         alpha=alpha, noise=noise, act_limit=math.inf if actuator.torque_limit is None else float(actuator.torque_limit),
         effort=plant_form.effort, coulomb=plant_form.coulomb, smoothing=plant_form.smoothing,
-        zero_rows=np.array([f.zero_row for f in forms], dtype=float), total=total)
+        zero_rows=np.array([f.zero_row for f in forms], dtype=float), total=total, **sup)
+
+
+def _supervision(supervisor, constants) -> dict | None:
+    """The kernel's form of the run's supervisor (its monitors' thresholds and the model), or None
+    where the kernel's supervisor is not the same: a model other than the seed arm the controllers
+    use, or one whose prediction needs dry friction or stiff damping (the Python loop then runs)."""
+    nan, inf = math.nan, math.inf
+    if supervisor is None:
+        off = np.array([0.0, nan, nan, 0.0, nan, 0.0, nan, 0.0, inf])
+        return dict(sup=off, sup_step=np.full(2, inf), supervisor=None)
+    arm, model, config = supervisor.arm, supervisor.model, supervisor.config
+    checks = supervisor.readings
+    kernels = arm.kernels
+    if (not isinstance(kernels, two_link.TwoLinkKernels) or model.step is not None or model.coulomb is not None
+            or (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2) != constants
+            or model.damping is not None
+            or np.isfinite(np.concatenate((checks.lower, checks.upper, checks.velocity))).any()):
+        return None
+    optional = [nan if v is None else float(v) for v in (config.step_tolerance, config.brake_creep,
+                                                        config.model_tolerance, config.saturation_time)]
+    sup = np.array([1.0, optional[0], optional[1], float(model.window or 0), optional[2], float(config.model_relative),
+                    optional[3], float(bool(config.crossing)), float(arm.limits.effort[arm.active[0]])])
+    return dict(sup=sup, sup_step=np.array(checks.max_step, dtype=float), supervisor=supervisor)
 
 
 def run_compiled(inputs: dict) -> tuple:
@@ -323,16 +434,28 @@ def run_compiled(inputs: dict) -> tuple:
     rows : tuple of ndarray
         ``Q``, ``QD`` (N + 1, 2), ``TAU``, ``APPLIED``, ``MEASURE``, ``REF`` (N + 1,), ``PHASE``
         (N + 1,) the phase of each row, ``STARTS`` the start time of each phase (NaN if not begun),
-        ``QM`` (N + 1, 2) the encoders' readings.
+        ``QM`` (N + 1, 2) the encoders' readings, ``FAULT_INFO`` (6,) a fault found (:func:`fault_of`).
     """
     n = inputs["total"] + 1
     Q, QD = np.zeros((n, 2)), np.zeros((n, 2))
     TAU, APPLIED, MEASURE, REF = np.zeros(n), np.zeros(n), np.full(n, math.nan), np.full(n, math.nan)
     PHASE, STARTS = np.zeros(n, dtype=np.int64), np.full(len(inputs["kinds"]), math.nan)
-    QM = np.full((n, 2), math.nan)
+    QM, FAULT_INFO = np.full((n, 2), math.nan), np.full(6, math.nan)
     names = ("model", "plant", "kinds", "phase_steps", "brakes", "ref_kinds", "refs", "rows", "gains", "tols",
              "limits", "untils", "q0", "qd0", "dt", "substeps", "quantum", "velocity_mode", "alpha", "noise",
-             "act_limit", "effort", "coulomb", "smoothing", "zero_rows")
+             "act_limit", "effort", "coulomb", "smoothing", "zero_rows", "sup", "sup_step")
     k, code, t, measure = _kernel()(*(inputs[name] for name in names), Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS,
-                                    QM)
-    return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM)
+                                    QM, FAULT_INFO)
+    return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM,
+                                                         FAULT_INFO)
+
+
+def fault_of(inputs: dict, t: float, info) -> FaultRecord:
+    """The supervisor's record of the fault the kernel found (``FAULT_INFO``), worded as the Python
+    supervisor words it (:func:`passivearm.supervisor.fault_detail`)."""
+    supervisor = inputs["supervisor"]
+    kind, count = FAULT_KINDS[int(info[0])]
+    j = None if info[1] < 0 else int(info[1])
+    value, numbers = float(info[2]), [float(v) for v in info[3:3 + count]]
+    detail = fault_detail(kind, supervisor.arm, supervisor.config, j, value, *numbers)
+    return FaultRecord(float(t), kind, None if j is None else supervisor.arm.joints[j], value, detail)

@@ -9,7 +9,7 @@ import numpy as np
 from .._defaults import DEFAULT_DT
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..supervisor import Supervision
-from .compiled import DIVERGED, NONFINITE_TORQUE, RUNNING, SINGULAR, compiled_run, run_compiled
+from .compiled import DIVERGED, FAULT, NONFINITE_TORQUE, RUNNING, SINGULAR, compiled_run, fault_of, run_compiled
 from .cycle import ControlCycle, Phase, drive, plan_of, safe_stop, supervisor_for, whole_steps
 from .plant import PlantState
 from .protocols import Plant
@@ -97,9 +97,8 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
         fast = compiled_run(plant, plan, io.state.q, io.state.qd, dt, sensors, actuator, io.sensing, io.faults,
                             supervisor)
         if fast is None and compiled:
-            raise ConfigurationError("compiled=True, but a part of this run has no compiled form (one phase with "
-                                     "the brakes released, an operational controller on the seed's arm with a step or "
-                                     "triangle reference, the native plant, no supervisor, no faults)")
+            raise ConfigurationError("compiled=True, but a part of this run has no compiled form (the seed's arm, its "
+                                     "controllers and references, the native plant, no faults; passivearm.sim.compiled)")
     if fast is not None:  # every part has a compiled form: the whole run in one kernel
         return _compiled_result(plant, plan, fast, dt, progress)
     record = _SimulationRecord(io, plan, progress, total)
@@ -145,7 +144,7 @@ def _compiled_result(plant, plan, fast: dict, dt: float, progress) -> Simulation
     """Run the compiled engine and record its run as the Python loop would."""
     arm = plant.arm
     ref_names = list(dict.fromkeys(name for _, phase in plan for name in phase.controller.reference_names))
-    k, code, t, measure, (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM) = run_compiled(fast)
+    k, code, t, measure, (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, FAULT_INFO) = run_compiled(fast)
     rows = k + 1
     Q, QD, TAU, APPLIED, MEASURE, PHASE = Q[:rows], QD[:rows], TAU[:rows], APPLIED[:rows], MEASURE[:rows], PHASE[:rows]
     QM = QM[:rows]
@@ -159,10 +158,14 @@ def _compiled_result(plant, plan, fast: dict, dt: float, progress) -> Simulation
         mine = PHASE == p
         for name in phase_names:
             REFS[name][mine] = REF[:rows][mine]
-    stopped, stop_kind = None, None
-    if code != RUNNING:
-        q = Q[k].copy()
+    stopped, stop_kind, detected = None, None, ()
+    if code == FAULT:  # the supervisor's, as ControlCycle words it
+        detected = (fault_of(fast, t, FAULT_INFO),)
+        stopped = stop_reason(str(detected[0]))
+        stop_kind = (StopKind.SINGULAR if detected[0].kind == "singular point crossed" else StopKind.FAULT).value
+    elif code != RUNNING:
         stop_kind = {SINGULAR: StopKind.SINGULAR, DIVERGED: StopKind.DIVERGED}.get(code, StopKind.CONTROLLER).value
+        q = Q[k]
         stopped = stop_reason({
             SINGULAR: (f"at a dynamic singular point at t = {t:.3f} s, q = {np.round(q, 4).tolist()} rad "
                        f"(singularity measure {measure:.2g})"),
@@ -170,6 +173,8 @@ def _compiled_result(plant, plan, fast: dict, dt: float, progress) -> Simulation
             DIVERGED: (f"the motion diverged after t = {t:.3f} s from q = {np.round(q, 4).tolist()} rad "
                        f"(no torque limit?)"),
         }.get(code, f"the controller failed at t = {t:.3f} s (a reading or an acceleration that is not finite)"))
+    if code != RUNNING:
+        q = Q[k].copy()
         engaged = tuple(True for _ in arm.passive)
         was = tuple(bool(v) for v in BRAKES[k])
         state = plant.switch_brakes(PlantState(q, QD[k].copy(), was), engaged)
@@ -182,4 +187,4 @@ def _compiled_result(plant, plan, fast: dict, dt: float, progress) -> Simulation
         progress(total, total)
     marks = tuple((float(start), phase.label) for start, (_, phase) in zip(STARTS, plan) if math.isfinite(start))
     return result_of(arm, dt, Q, QD, TAU[:, None], APPLIED[:, None], BRAKES, BRAKES, MEASURE, REFS, marks, stopped,
-                     stop_kind, (), QM)
+                     stop_kind, detected, QM)

@@ -183,7 +183,7 @@ def run_chunk(spec: SweepSpec, indices, stop=None) -> list[dict]:
 
 def compiled_runs(spec: SweepSpec) -> bool:
     """Whether a sweep's runs go to the compiled engine (:mod:`passivearm.sim.compiled`): the seed
-    arm's step, track or point-to-point, ideal or realistic sensing, native engine, unsupervised.
+    arm's step, track or point-to-point, ideal or realistic sensing, native engine, supervised or not.
 
     Parameters
     ----------
@@ -195,4 +195,4 @@ def compiled_runs(spec: SweepSpec) -> bool:
     """
     settings = spec.settings
     return (spec.scenario in ("step", "track", "ptp") and variant_name(settings) in ("ideal", "realistic")
-            and settings.get("engine", "native") == "native" and not settings.get("supervised"))
+            and settings.get("engine", "native") == "native")
