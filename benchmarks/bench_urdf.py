@@ -129,6 +129,44 @@ def main() -> None:
     print(f"the same loop with dynamics='pinocchio' (every quantity a Pinocchio call): {middle:.2f}x the compiled "
           f"one (range {low:.2f}-{high:.2f}x)")
 
+    def supervised():  # the default supervisor: its model prediction, one forward dynamics a sample
+        assert simulate(make_plant(ur5), compiled, start).stopped is None
+
+    middle, low, high = ratio(supervised, reference, 1, rounds=5)
+    print(f"the same loop supervised: {best(supervised, 1, repeat=3) / len(run.t) * 1e6:.1f} us a sample -> "
+          f"{middle:.2f}x the Pinocchio calls (range {low:.2f}-{high:.2f}x; issue 20's target: <= 1.5x)")
+
+    # A 200-run move sweep of that UR5 (the tip 10 cm, the tool axis kept, payload and gains drawn
+    # per run) on a process pool, against one run of it in this process.
+    import os
+    import time
+
+    from passivearm.experiments.sweep import run_one, sweep
+    from passivearm.experiments.sweep.spec import sweep_spec
+
+    to = (coordinates(ur5, ("x", "y", "z")).value(ur5, start) + [0.0, 0.1, 0.0]).tolist()
+    spec = sweep_spec("move", [("payload", (0.0, 0.3)), ("lam", (6.0, 10.0))], runs=200, seed=1,
+                      arm_file=pa.ArmFile(example_robots.urdf("ur5"), ["wrist_3_joint"], "tool0", {"effort": 100.0}),
+                      start=start, controlled=["x", "y", "z", "rx", "ry"], to=to)
+    run_one(spec, 0)  # load the arm in this process once
+    one = min(_seconds(lambda: run_one(spec, 0)) for _ in range(3))
+    workers = os.cpu_count() or 1
+    start_time = time.perf_counter()
+    table = sweep(spec, engine="processes", workers=workers)
+    total = time.perf_counter() - start_time
+    assert len(table) == 200 and (table["stopped"] == "").all(), table["stopped"].unique()
+    print(f"200-run UR5 move sweep on {workers} processes: {total:.1f} s, {total / 200 * 1e3:.0f} ms a run "
+          f"against one run alone {one * 1e3:.0f} ms ({total / 200 / one:.2f}x; {workers} workers would make it "
+          f"{1 / workers:.2f}x at best)")
+
+
+def _seconds(function) -> float:
+    import time
+
+    start = time.perf_counter()
+    function()
+    return time.perf_counter() - start
+
 
 if __name__ == "__main__":
     main()
