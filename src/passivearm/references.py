@@ -137,12 +137,8 @@ def quintic_of(a0, a1, a3, a4, a5, T, t0, goal, start, v0, t):
 
 def _columns(rows):
     """Per-coordinate ``(value, velocity, acceleration)`` triples as three lists."""
-    values, rates, accelerations = [], [], []
-    for value, rate, acceleration in rows:
-        values.append(value)
-        rates.append(rate)
-        accelerations.append(acceleration)
-    return values, rates, accelerations
+    columns = tuple(zip(*rows))
+    return (list(columns[0]), list(columns[1]), list(columns[2])) if columns else ([], [], [])
 
 
 @dataclasses.dataclass(frozen=True)

@@ -38,11 +38,14 @@ def exp3(w) -> np.ndarray:
 
 
 def _orthonormal(R: np.ndarray) -> bool:
-    error = np.abs(R.T @ R - _EYE).max()
-    return bool(error <= ORTHONORMAL_TOL) and np.linalg.det(R) > 0.0
+    """``R^T R = I`` to :data:`ORTHONORMAL_TOL` and ``det R > 0``, on floats (a control loop asks each sample)."""
+    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    products = (a * a + d * d + g * g - 1.0, b * b + e * e + h * h - 1.0, c * c + f * f + i * i - 1.0,
+                a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i)
+    return (all(abs(p) <= ORTHONORMAL_TOL for p in products)  # NaN fails
+            and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0.0)
 
 
-_EYE = np.eye(3)
 
 
 def _checked(value, name: str) -> np.ndarray:

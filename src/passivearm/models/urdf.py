@@ -14,7 +14,6 @@ from .._checks import shaped
 from ..errors import ConfigurationError, ModelError
 from .base import Arm, Terms, check_passive_count
 from .limits import JointLimits
-from .rotations import log3
 
 _CHAIN_TYPES = {"revolute", "continuous", "prismatic", "fixed"}
 _ALL_TYPES = _CHAIN_TYPES | {"floating", "planar"}
@@ -395,7 +394,7 @@ class PinocchioArm(Arm):
         if q.ndim != 2 or q.shape[1] != self.n:
             raise ConfigurationError(f"q must have shape (N, {self.n}), got shape {q.shape}")
         positions, rotations = self._kernels.tip_poses(P, I, R, V, q)
-        vectors = np.array([log3(rotation) for rotation in rotations]).reshape(-1, 3)
+        vectors = np.array([pin.log3(rotation) for rotation in rotations]).reshape(-1, 3)  # rotations of the FK
         return ({"x": positions[:, 0], "y": positions[:, 1], "z": positions[:, 2]},
                 {"rx": vectors[:, 0], "ry": vectors[:, 1], "rz": vectors[:, 2]})
 

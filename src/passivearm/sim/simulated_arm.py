@@ -89,6 +89,7 @@ class SimulatedArm(ArmIO):
         self._ripple = actuator.ripple > 0.0  # the motors' angles are read for the ripple only
         self._delay = float(actuator.delay) * self.dt
         self._lower, self._upper, self._velocity = limits.lower.tolist(), limits.upper.tolist(), limits.velocity.tolist()
+        self._fastest = [top * (1.0 + LIMIT_SLACK) for top in self._velocity]
         self._watch = any(math.isfinite(v) for v in self._lower + self._upper + self._velocity)
         self.command = tuple(True for _ in arm.passive) if brakes is None else tuple(bool(b) for b in brakes)
         self.brakes = self.faults.brakes(0.0, self.command)
@@ -202,6 +203,9 @@ class SimulatedArm(ArmIO):
                                                 f"{np.round(self._before.q, 4).tolist()} rad ({stiff})") from stop
 
     def _check_bounds(self, q: list, qd: list) -> None:
+        if not (any(x < lo or x > hi for x, lo, hi in zip(q, self._lower, self._upper))
+                or any(abs(v) > top for v, top in zip(qd, self._fastest))):
+            return  # inside every limit (the slack below only lets more through); NaN is the plant's to find
         t, names = self.clock, self.arm.joints
         for j, (x, lo, hi) in enumerate(zip(q, self._lower, self._upper)):
             slack = LIMIT_SLACK * max(1.0, abs(x))
