@@ -128,6 +128,54 @@ class Supervision:
             raise ConfigurationError("Supervision.max_speed and jump_factor must be positive")
 
 
+#: The monitors' arithmetic on floats, one joint at a time: the Python monitors below call these and
+#: the compiled engine compiles them in as they are (numba's ``register_jitable``), so both
+#: supervise with the same floating-point operations.
+FLOAT_MONITORS = ("unexplained_of", "creep_of", "off_prediction_of", "predicted_of", "stepped_of", "at_limit_of",
+                  "crossed_of")
+
+
+def unexplained_of(v, p, w, a, dt):
+    """How far the reading ``v`` is from where the previous reading ``p`` with velocity ``w`` and the
+    model's acceleration ``a`` puts it one sample ``dt`` later (the step check) [rad or m]."""
+    return abs(v - (p + dt * w + 0.5 * dt * dt * a))
+
+
+def creep_of(v, anchor, creep):
+    """Whether a braked joint reading ``v`` has moved more than ``creep`` from ``anchor``, where its
+    brake engaged (``creep`` NaN: never)."""
+    return abs(v - anchor) > creep
+
+
+def off_prediction_of(v, p, start, tolerance, relative):
+    """Whether the reading ``v`` is further from the model's prediction ``p`` than ``tolerance`` plus
+    ``relative`` times the prediction's travel from ``start``, the reading it began from."""
+    return abs(v - p) > tolerance + relative * abs(p - start)
+
+
+def predicted_of(p, w, gained, dt, held):
+    """The prediction one sample on by semi-implicit Euler: ``(position, velocity)`` from ``(p, w)``
+    with the change of velocity ``gained``; a held joint stops."""
+    w = 0.0 if held else w + gained
+    return p + dt * w, w
+
+
+def stepped_of(p, w, a, gained, dt, held):
+    """The prediction one sample on as the plant's step took it: the displacement ``dt w + dt^2/2 a``
+    and the change of velocity ``gained``; a held joint stops."""
+    return p + dt * w + 0.5 * dt * dt * a, 0.0 if held else w + gained
+
+
+def at_limit_of(value, effort):
+    """Whether the torque ``value`` is at the motor's limit ``effort`` (to 1e-9 of it)."""
+    return abs(value) >= effort * (1.0 - 1e-9)
+
+
+def crossed_of(previous, measure):
+    """Whether the singularity measure changed sign from ``previous`` to ``measure`` (NaN: no)."""
+    return math.isfinite(previous) and previous * measure < 0.0
+
+
 def fault_detail(kind: str, arm: Arm, supervision: Supervision, j, value: float, *numbers: float) -> str:
     """The sentence for people of a fault the monitors found (written once: the Python monitors and
     the compiled engine's supervisor both word their faults here).
@@ -218,7 +266,7 @@ class BrakeCreep:
                 self.anchor.pop(index, None)
                 continue
             anchor = self.anchor.setdefault(index, q[j])
-            if self.creep is not None and abs(q[j] - anchor) > self.creep:
+            if creep_of(q[j], anchor, math.nan if self.creep is None else self.creep):
                 return j, q[j] - anchor
         return None
 
@@ -256,7 +304,7 @@ class Saturation:
         """
         if not self.active:
             return None
-        if any(abs(v) >= e * (1.0 - 1e-9) for v, e in zip(values, self.effort)):
+        if any(at_limit_of(v, e) for v, e in zip(values, self.effort)):
             self.saturated += self.dt
             if self.saturated > self.limit_time:
                 return int(np.argmax(np.abs(values) / np.asarray(self.effort)))
@@ -298,7 +346,7 @@ class SingularCrossing:
                 self.measure = math.nan
             return None
         previous, self.measure = self.measure, measure
-        return previous if math.isfinite(previous) and previous * measure < 0.0 else None
+        return previous if crossed_of(previous, measure) else None
 
     def reset(self) -> None:
         """A new controlled set: its measure starts afresh."""
@@ -368,13 +416,11 @@ class ReadingChecks:
             # One sample on from the previous reading with the model's acceleration under the
             # torque commanded then: what a sound encoder can read now. (Floats: a few joints.)
             acceleration = [0.0] * len(ql) if acceleration is None else list(acceleration)
-            dt, half, tolerance = self.dt, 0.5 * self.dt * self.dt, self.tolerance
-            if any(abs(v - (p + dt * w + half * a)) > tolerance
-                   for v, p, w, a in zip(ql, previous[0].tolist(), previous[1].tolist(), acceleration)):
-                expected = previous[0] + dt * previous[1] + half * np.asarray(acceleration)
-                unexplained = np.abs(q - expected)
-                j = int(np.argmax(unexplained > tolerance))
-                return "jump", j, unexplained[j], q[j] - previous[0][j]
+            dt, tolerance = self.dt, self.tolerance
+            for j, (v, p, w, a) in enumerate(zip(ql, previous[0].tolist(), previous[1].tolist(), acceleration)):
+                unexplained = unexplained_of(v, p, w, a, dt)
+                if unexplained > tolerance:
+                    return "jump", j, unexplained, v - p
         if self._watch_position and any(v < lo or v > hi for v, lo, hi in zip(ql, self._lower_list, self._upper_list)):
             j = int(np.argmax((q < self.lower) | (q > self.upper)))
             return "position limit", j, q[j]
@@ -457,7 +503,7 @@ class ModelPrediction:
             self.prediction, self.since, self._synced = (ql, qd.tolist()), 0, ql
             return None
         for j, (v, p, start) in enumerate(zip(ql, self.prediction[0], self._synced)):
-            if abs(v - p) > self.tolerance + self.relative * abs(p - start):
+            if off_prediction_of(v, p, start, self.tolerance, self.relative):
                 return j, v - p, self.since * self.dt, p
         return None
 
@@ -491,16 +537,12 @@ class ModelPrediction:
         self.acceleration_list = self.acceleration.tolist()
         if self.prediction is None or self.window is None:
             return
-        q, qd = self.prediction
+        rows = zip(*self.prediction, self.acceleration_list, gained.tolist())
         if self.step is None:  # semi-implicit Euler
-            qd = [w + g for w, g in zip(qd, gained.tolist())]
-            for j in held:
-                qd[j] = 0.0
-            self.prediction = ([v + dt * w for v, w in zip(q, qd)], qd)
+            rows = [predicted_of(p, w, g, dt, j in held) for j, (p, w, _, g) in enumerate(rows)]
         else:
-            half = 0.5 * dt * dt
-            self.prediction = ([v + dt * w + half * a for v, w, a in zip(q, qd, self.acceleration_list)],
-                                [0.0 if j in held else w + g for j, (w, g) in enumerate(zip(qd, gained.tolist()))])
+            rows = [stepped_of(p, w, a, g, dt, j in held) for j, (p, w, a, g) in enumerate(rows)]
+        self.prediction = ([p for p, _ in rows], [w for _, w in rows])
         self.since += 1
 
     def _sample(self, previous, tau, brakes):

@@ -24,7 +24,7 @@ import threading
 
 import numpy as np
 
-from .. import _forms, _numba_cache, references
+from .. import _forms, _numba_cache, references, supervisor
 from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerKind, ReferenceKind
 from ..models import two_link
 from ..supervisor import FaultRecord, fault_detail
@@ -62,6 +62,8 @@ def _compile():
         register_jitable(getattr(two_link, name))
     for name in references.FLOAT_REFERENCES:
         register_jitable(getattr(references, name))
+    for name in supervisor.FLOAT_MONITORS:
+        register_jitable(getattr(supervisor, name))
     register_jitable(_reference)
     _drop_stale_cache()
     return numba.njit(cache=True, nogil=True)(_run)
@@ -70,7 +72,8 @@ def _compile():
 def _drop_stale_cache() -> None:
     """Remove numba's cached kernel when the equations it compiles in (``models/two_link.py``,
     ``references.py``) or this file have changed."""
-    _numba_cache.drop_stale(__file__, (__file__, two_link.__file__, references.__file__, _forms.__file__))
+    _numba_cache.drop_stale(__file__, (__file__, two_link.__file__, references.__file__, _forms.__file__,
+                                       supervisor.__file__))
 
 
 #: The kernel's codes, plain integers numba compiles in (named in :mod:`passivearm._forms`).
@@ -122,7 +125,6 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
     supervised = sup[0] != 0.0
     step_tol, creep, window, model_tol, model_rel = sup[1], sup[2], int(sup[3]), sup[4], sup[5]
     sat_time, crossing_on, sat_effort = sup[6], sup[7] != 0.0, sup[8]
-    half = 0.5 * dt * dt
     s_prev = False  # the previous reading (ReadingChecks, ModelPrediction.advance)
     sp0, sp1, spd0, spd1 = 0.0, 0.0, 0.0, 0.0
     sa0, sa1 = 0.0, 0.0  # the model's acceleration over the last sample
@@ -185,8 +187,8 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                     elif abs(qm1 - sp1) > sup_step[1]:
                         fk, fj, fv, fx1 = F_JUMP, 1, abs(qm1 - sp1), sup_step[1]
                 elif s_prev:  # the step the previous reading, its velocity and the model's acceleration explain
-                    u0 = abs(qm0 - (sp0 + dt * spd0 + half * sa0))
-                    u1 = abs(qm1 - (sp1 + dt * spd1 + half * sa1))
+                    u0 = supervisor.unexplained_of(qm0, sp0, spd0, sa0, dt)
+                    u1 = supervisor.unexplained_of(qm1, sp1, spd1, sa1, dt)
                     if u0 > step_tol:
                         fk, fj, fv, fx1 = F_JUMP, 0, u0, qm0 - sp0
                     elif u1 > step_tol:
@@ -197,14 +199,14 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                     else:
                         if not anchor_on:
                             anchor, anchor_on = qm1, True
-                        if creep == creep and abs(qm1 - anchor) > creep:
+                        if supervisor.creep_of(qm1, anchor, creep):
                             fk, fj, fv = F_CREEP, 1, qm1 - anchor
                     if fk < 0 and window > 0 and model_tol == model_tol:
                         if not pred_on or since >= window:
                             pr0, pr1, prd0, prd1, sy0, sy1, since, pred_on = qm0, qm1, qdm0, qdm1, qm0, qm1, 0, True
-                        elif abs(qm0 - pr0) > model_tol + model_rel * abs(pr0 - sy0):
+                        elif supervisor.off_prediction_of(qm0, pr0, sy0, model_tol, model_rel):
                             fk, fj, fv, fx1, fx2, fx3 = F_MODEL, 0, qm0 - pr0, qm0, since * dt, pr0
-                        elif abs(qm1 - pr1) > model_tol + model_rel * abs(pr1 - sy1):
+                        elif supervisor.off_prediction_of(qm1, pr1, sy1, model_tol, model_rel):
                             fk, fj, fv, fx1, fx2, fx3 = F_MODEL, 1, qm1 - pr1, qm1, since * dt, pr1
                     s_prev, sp0, sp1, spd0, spd1 = True, qm0, qm1, qdm0, qdm1
                 if fk >= 0:
@@ -272,7 +274,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                 if not math.isfinite(tau):
                     fk, fv = F_TORQUE, tau
                 elif sat_time == sat_time and math.isfinite(sat_effort):
-                    if abs(tau) >= sat_effort * (1.0 - 1e-9):
+                    if supervisor.at_limit_of(tau, sat_effort):
                         saturated += dt
                         if saturated > sat_time:
                             fk, fv, fx1 = F_SATURATED, saturated, sat_effort
@@ -280,7 +282,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                         saturated = 0.0
                 if fk < 0 and crossing_on and math.isfinite(measure):
                     previous, cross = cross, measure
-                    if math.isfinite(previous) and previous * measure < 0.0:
+                    if supervisor.crossed_of(previous, measure):
                         fk, fv, fx1 = F_CROSSED, measure, previous
                 elif fk < 0 and not math.isfinite(measure):
                     cross = nan
@@ -291,8 +293,9 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                 sa0, sa1 = two_link.accelerations_of(A, B, kk, D1, D2, qm1, qdm0, 0.0 if held else qdm1,
                                                      min(max(tau, -sat_effort), sat_effort), 0.0, held)
                 if pred_on:  # semi-implicit Euler
-                    prd0, prd1 = prd0 + sa0 * dt, 0.0 if held else prd1 + sa1 * dt
-                    pr0, pr1, since = pr0 + dt * prd0, pr1 + dt * prd1, since + 1
+                    pr0, prd0 = supervisor.predicted_of(pr0, prd0, sa0 * dt, dt, False)
+                    pr1, prd1 = supervisor.predicted_of(pr1, prd1, sa1 * dt, dt, held)
+                    since += 1
             if not math.isfinite(tau):
                 return k, NONFINITE_TORQUE, t, measure
             # -- the actuator (Sensing.actuate), the motor's effort (loop and plant clamp alike) --
