@@ -61,7 +61,7 @@ def test_the_engine_takes_only_runs_it_can_serve():
     noisy = SensorModel(counts_per_rev=(8192.0, 8192.0), position_noise=(1e-4, 1e-4))
     refused = 0
     simulate(make_plant(arm), [phase], seed_start(arm), compiled=True)  # supervised (the default): compiled
-    for kwargs, phases in [({"supervision": None, "faults": ["nan:psi@0.05"]}, [phase]),
+    for kwargs, phases in [({"supervision": None, "faults": ["brake-slip:psi@0.05"]}, [phase]),
                            ({"supervision": None, "sensors": noisy}, [phase]),
                            ({"supervision": None}, [Phase(0.1, OperationalController(
                                arm, ("y",), Ramp([0.0], [0.01]), triple_pole_gains(10.0)), (False,))])]:
@@ -213,3 +213,40 @@ def test_a_supervised_point_to_point_move_is_compiled_and_the_python_one():
     assert python.stopped is None and len(python.phases) == 3 and compiled.phases == python.phases
     for field in ("q", "qd", "tau", "tau_applied"):
         np.testing.assert_allclose(getattr(compiled, field), getattr(python, field), rtol=0, atol=ROUND_OFF, err_msg=field)
+
+
+#: Every fault the kernel injects, on the supervised seed step (ideal and realistic sensing): the
+#: compiled run is the Python run, to its stop and fault record. Brake faults take the Python loop.
+INJECTED_CASES = ["nan:psi@0.1", "dropout=0.1:psi@0.1", "freeze:psi@0.1", "spike=0.05:psi@0.1", "bias=0.03:phi@0.1",
+                  "weak-motor=0.2:phi@0.1", "dead-motor:phi@0.1", "freeze:phi@0.1"]
+
+
+@pytest.mark.parametrize("realistic", [False, True])
+@pytest.mark.parametrize("fault", INJECTED_CASES)
+def test_an_injected_fault_is_compiled_and_stops_as_the_python_run(fault, realistic):
+    from passivearm.sim.compiled import INJECTED
+
+    sensors, actuator = (REALISTIC.sensors, REALISTIC.actuator) if realistic else (IDEAL_SENSORS, IDEAL_ACTUATOR)
+    runs = []
+    for compiled in (False, True):
+        controller = OperationalController(MODEL, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
+        runs.append(simulate(make_plant(MODEL.with_payload(0.2)), [Phase(1.5, controller, (False,))], seed_start(MODEL),
+                             sensors=sensors, actuator=actuator, seed=2, faults=[fault], compiled=compiled))
+    python, compiled = runs
+    assert fault.split("=")[0].split(":")[0] in INJECTED
+    assert python.q.shape == compiled.q.shape
+    for field in ("q", "qd", "tau", "tau_applied"):
+        np.testing.assert_allclose(getattr(compiled, field), getattr(python, field), rtol=0, atol=ROUND_OFF, err_msg=field)
+    np.testing.assert_allclose(compiled.q_measured, python.q_measured, rtol=0, atol=ROUND_OFF, equal_nan=True)
+    assert (compiled.stopped, compiled.stop_kind) == (python.stopped, python.stop_kind)
+    assert [(f.t, f.kind, f.joint, f.detail) for f in compiled.faults] == [(f.t, f.kind, f.joint, f.detail)
+                                                                           for f in python.faults]
+    np.testing.assert_array_equal([f.value for f in compiled.faults], [f.value for f in python.faults])  # NaN too
+    assert python.stop_kind == "fault" and python.brakes[-1].all() and python.t[-1] >= 0.1 - 1e-9
+
+
+def test_a_brake_fault_keeps_the_python_loop():
+    controller = OperationalController(MODEL, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
+    with pytest.raises(pa.ConfigurationError, match="no compiled form"):
+        simulate(make_plant(MODEL), [Phase(0.2, controller, (True,))], seed_start(MODEL),
+                 faults=["brake-stuck-off:psi@0.1"], compiled=True)

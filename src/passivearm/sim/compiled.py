@@ -7,7 +7,7 @@ model with closed-form kernels (:attr:`~passivearm.models.Arm.kernels`), optiona
 joint has settled (the point-to-point planner's test); the native plant on its closed-form path
 (brakes that hold, engaging a moving joint an impact); the standard sensor and actuator models
 (encoder quantization, velocity by backward difference and a first-order low-pass, torque noise
-and saturation); no injected faults; the supervisor's monitors (:mod:`passivearm.supervisor`) on a
+and saturation); injected sensor and motor faults (a brake fault takes the Python loop); the supervisor's monitors (:mod:`passivearm.supervisor`) on a
 model without dry friction or stiff damping, or none (``supervision=None``). The run is then the
 same sequence of floating-point operations as the Python loop (which stays the reference:
 ``tests/test_compiled.py`` compares the two), the seed arm's equations being the very functions of
@@ -35,6 +35,10 @@ RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING, FAULT = 0, 1, 2, 3, 
 FAULT_KINDS = (("non-finite reading", 2), ("jump", 1), ("braked joint moved", 0), ("model mismatch", 3),
                ("non-finite torque", 0), ("torque saturated", 1), ("singular point crossed", 1))
 F_READING, F_JUMP, F_CREEP, F_MODEL, F_TORQUE, F_SATURATED, F_CROSSED = range(7)
+#: The injected faults the kernel applies, by code (:data:`passivearm.sim.faults.FAULT_KINDS`; a
+#: brake fault takes the Python loop): sensor faults up to ``FK_BIAS``, then motor faults.
+INJECTED = ("nan", "dropout", "freeze", "spike", "bias", "weak-motor", "dead-motor")
+FK_NAN, FK_DROPOUT, FK_FREEZE, FK_SPIKE, FK_BIAS, FK_WEAK, FK_DEAD = range(7)
 
 _KERNEL = None
 _KERNEL_LOCK = threading.Lock()
@@ -97,13 +101,21 @@ def _reference(kind, r, t):
 
 def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains, tols, limits, untils, q0, qd0, dt,
          substeps, quantum, velocity_mode, alpha, noise, act_limit, effort, coulomb, smoothing, zero_rows,
-         sup, sup_step, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, FAULT_INFO):
+         sup, sup_step, f_kind, f_joint, f_time, f_size, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, FAULT_INFO):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
 
     ``untils[p]`` is ``(on, joint, goal, t_end, position_tol, velocity_tol)`` of phase ``p``'s
     settling test. Writes rows 0..k of the output arrays and the start time of each phase begun
     (``STARTS``, NaN for the others); returns ``(k, stop code, t, measure)``, ``k`` the index of the
     last recorded sample (the final one when the run did not stop).
+
+    With ``sup[0]`` the supervisor's monitors run as :class:`passivearm.supervisor.Supervisor`'s do
+    (``sup``: on, step tolerance, brake creep, model window in samples, model tolerance, relative
+    tolerance, saturation time, crossing, the motor's effort; NaN or 0 for a check switched off;
+    ``sup_step`` the most a reading may move in one sample without a step tolerance); a fault found
+    returns :data:`FAULT` with ``FAULT_INFO`` = (kind code, joint, value, numbers...).
+    ``f_kind``, ``f_joint``, ``f_time``, ``f_size`` are the injected faults (codes of
+    :data:`INJECTED`), applied as :class:`passivearm.sim.faults.FaultSchedule` applies them.
     """
     A, B, kk, L, D1, D2 = model[0], model[1], model[2], model[3], model[4], model[5]
     pA, pB, pk, pD1, pD2 = plant[0], plant[1], plant[2], plant[4], plant[5]
@@ -132,6 +144,8 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
     pred_on, since = False, 0  # ModelPrediction
     pr0, pr1, prd0, prd1, sy0, sy1 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     saturated, cross = 0.0, nan  # Saturation, SingularCrossing
+    n_faults = len(f_kind)
+    frozen, begun = np.zeros(n_faults), np.zeros(n_faults, dtype=np.bool_)  # a freeze's reading; a spike given
     for p in range(len(kinds) + 1):
         final = p == len(kinds)
         if final:
@@ -153,8 +167,8 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                 break
             if not final and step == steps:
                 break
-            # -- measure (Sensing.measure) --
-            if velocity_mode < 0:  # ideal sensors: the true state
+            # -- measure (Sensing.measure, the sensor faults of FaultSchedule.read) --
+            if velocity_mode < 0 and n_faults == 0:  # ideal sensors: the true state
                 qm0, qm1, qdm0, qdm1 = phi, psi, dphi, dpsi
             else:
                 qm0, qm1 = phi, psi
@@ -162,8 +176,35 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                     qm0 = np.round(qm0 / quantum[0]) * quantum[0]
                 if quantum[1] > 0.0:
                     qm1 = np.round(qm1 / quantum[1]) * quantum[1]
-                if velocity_mode == 0:
+                affected0, affected1 = 0, 0  # the exact velocity of a faulty encoder: 1 NaN, 2 zero
+                for f in range(n_faults):
+                    kind = f_kind[f]
+                    if t + 1e-12 < f_time[f] or kind > FK_BIAS:
+                        continue
+                    value, affected = (qm0 if f_joint[f] == 0 else qm1), 0
+                    if kind == FK_NAN:
+                        value, affected = nan, 1
+                    elif kind == FK_DROPOUT:
+                        value, affected = f_size[f], 2
+                    elif kind == FK_FREEZE:
+                        if not begun[f]:
+                            frozen[f], begun[f] = value, True
+                        value, affected = frozen[f], 2
+                    elif kind == FK_SPIKE:
+                        if not begun[f]:
+                            value, begun[f] = value + f_size[f], True
+                    else:
+                        value = value + f_size[f]
+                    if f_joint[f] == 0:
+                        qm0, affected0 = value, affected if affected else affected0
+                    else:
+                        qm1, affected1 = value, affected if affected else affected1
+                if velocity_mode <= 0:
                     qdm0, qdm1 = dphi, dpsi
+                    if affected0:
+                        qdm0 = nan if affected0 == 1 else 0.0
+                    if affected1:
+                        qdm1 = nan if affected1 == 1 else 0.0
                 else:
                     if not have_previous:
                         v0, v1 = 0.0, 0.0
@@ -302,6 +343,9 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
             applied = min(max(tau + noise[draws], -act_limit), act_limit)
             draws += 1
             applied = min(max(applied, -effort), effort)
+            for f in range(n_faults):  # the motor faults of FaultSchedule.torques
+                if f_kind[f] >= FK_WEAK and not t + 1e-12 < f_time[f]:
+                    applied = applied * (0.0 if f_kind[f] == FK_DEAD else f_size[f])
             APPLIED[k] = applied
             # -- the plant (NativePlant's fast path on the true arm) --
             p0, p1, w0, w1 = two_link.advance_of(pA, pB, pk, pD1, pD2, phi, psi, dphi, dpsi,
@@ -339,8 +383,12 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     -------
     dict or None
     """
-    if schedule or sensors.position_noise is not None or not actuator.standard or sensors.velocity == "observer":
+    if sensors.position_noise is not None or not actuator.standard or sensors.velocity == "observer":
         return None
+    injected = [(INJECTED.index(fault.kind), j, fault.time, fault.size) for fault, j in schedule.faults
+                if fault.kind in INJECTED]
+    if len(injected) != len(schedule.faults):
+        return None  # a brake fault: the plant's brakes are not the command
     plant_form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
     if plant_form is None:
         return None
@@ -391,7 +439,10 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
         dt=float(dt), substeps=int(plant_form.substeps), quantum=np.array(quantum), velocity_mode=velocity_mode,
         alpha=alpha, noise=noise, act_limit=math.inf if actuator.torque_limit is None else float(actuator.torque_limit),
         effort=plant_form.effort, coulomb=plant_form.coulomb, smoothing=plant_form.smoothing,
-        zero_rows=np.array([f.zero_row for f in forms], dtype=float), total=total, **sup)
+        zero_rows=np.array([f.zero_row for f in forms], dtype=float), total=total, **sup,
+        f_kind=np.array([f[0] for f in injected], dtype=np.int64),
+        f_joint=np.array([f[1] for f in injected], dtype=np.int64),
+        f_time=np.array([f[2] for f in injected], dtype=float), f_size=np.array([f[3] for f in injected], dtype=float))
 
 
 def _supervision(supervisor, constants) -> dict | None:
@@ -446,7 +497,8 @@ def run_compiled(inputs: dict) -> tuple:
     QM, FAULT_INFO = np.full((n, 2), math.nan), np.full(6, math.nan)
     names = ("model", "plant", "kinds", "phase_steps", "brakes", "ref_kinds", "refs", "rows", "gains", "tols",
              "limits", "untils", "q0", "qd0", "dt", "substeps", "quantum", "velocity_mode", "alpha", "noise",
-             "act_limit", "effort", "coulomb", "smoothing", "zero_rows", "sup", "sup_step")
+             "act_limit", "effort", "coulomb", "smoothing", "zero_rows", "sup", "sup_step", "f_kind", "f_joint",
+             "f_time", "f_size")
     k, code, t, measure = _kernel()(*(inputs[name] for name in names), Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS,
                                     QM, FAULT_INFO)
     return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM,

@@ -98,7 +98,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
                             supervisor)
         if fast is None and compiled:
             raise ConfigurationError("compiled=True, but a part of this run has no compiled form (the seed's arm, its "
-                                     "controllers and references, the native plant, no faults; passivearm.sim.compiled)")
+                                     "controllers and references, the native plant, no brake faults; passivearm.sim.compiled)")
     if fast is not None:  # every part has a compiled form: the whole run in one kernel
         return _compiled_result(plant, plan, fast, dt, progress)
     record = _SimulationRecord(io, plan, progress, total)
