@@ -136,43 +136,133 @@ FLOAT_MONITORS = ("unexplained_of", "creep_of", "off_prediction_of", "predicted_
 
 
 def unexplained_of(v, p, w, a, dt):
-    """How far the reading ``v`` is from where the previous reading ``p`` with velocity ``w`` and the
-    model's acceleration ``a`` puts it one sample ``dt`` later (the step check) [rad or m]."""
+    """How far a reading is from where the previous reading, its velocity and the model's
+    acceleration put it one sample later (the step check).
+
+    Parameters
+    ----------
+    v, p : float
+        The reading now and the previous one [rad or m].
+    w, a : float
+        The previous reading's velocity and the model's acceleration over the sample.
+    dt : float
+        The sample period [s].
+
+    Returns
+    -------
+    float
+        [rad or m].
+    """
     return abs(v - (p + dt * w + 0.5 * dt * dt * a))
 
 
 def creep_of(v, anchor, creep):
-    """Whether a braked joint reading ``v`` has moved more than ``creep`` from ``anchor``, where its
-    brake engaged (``creep`` NaN: never)."""
+    """Whether a braked joint has crept: its reading ``v`` is further than ``creep`` from
+    ``anchor``, the reading where its brake engaged.
+
+    Parameters
+    ----------
+    v, anchor, creep : float
+        [rad or m]; ``creep`` NaN never creeps.
+
+    Returns
+    -------
+    bool
+    """
     return abs(v - anchor) > creep
 
 
 def off_prediction_of(v, p, start, tolerance, relative):
-    """Whether the reading ``v`` is further from the model's prediction ``p`` than ``tolerance`` plus
-    ``relative`` times the prediction's travel from ``start``, the reading it began from."""
+    """Whether a reading has left the model's prediction: further from it than ``tolerance`` plus
+    ``relative`` times the prediction's travel from the reading it began from.
+
+    Parameters
+    ----------
+    v, p, start : float
+        The reading, the prediction and the reading the prediction began from [rad or m].
+    tolerance : float
+        [rad or m].
+    relative : float
+        The share of the predicted travel a reading may miss.
+
+    Returns
+    -------
+    bool
+    """
     return abs(v - p) > tolerance + relative * abs(p - start)
 
 
 def predicted_of(p, w, gained, dt, held):
-    """The prediction one sample on by semi-implicit Euler: ``(position, velocity)`` from ``(p, w)``
-    with the change of velocity ``gained``; a held joint stops."""
+    """The prediction one sample on by semi-implicit Euler; a held joint stops.
+
+    Parameters
+    ----------
+    p, w : float
+        The predicted position [rad or m] and velocity.
+    gained : float
+        The model's change of velocity over the sample.
+    dt : float
+        [s].
+    held : bool
+
+    Returns
+    -------
+    position, velocity : float
+    """
     w = 0.0 if held else w + gained
     return p + dt * w, w
 
 
 def stepped_of(p, w, a, gained, dt, held):
-    """The prediction one sample on as the plant's step took it: the displacement ``dt w + dt^2/2 a``
-    and the change of velocity ``gained``; a held joint stops."""
+    """The prediction one sample on as the plant's step took it (its displacement beyond the
+    velocity as ``dt^2/2 a``, its change of velocity ``gained``); a held joint stops.
+
+    Parameters
+    ----------
+    p, w : float
+        The predicted position [rad or m] and velocity.
+    a : float
+        The step's displacement beyond the velocity, as an acceleration.
+    gained : float
+        The step's change of velocity.
+    dt : float
+        [s].
+    held : bool
+
+    Returns
+    -------
+    position, velocity : float
+    """
     return p + dt * w + 0.5 * dt * dt * a, 0.0 if held else w + gained
 
 
 def at_limit_of(value, effort):
-    """Whether the torque ``value`` is at the motor's limit ``effort`` (to 1e-9 of it)."""
+    """Whether a torque is at its motor's limit (to 1e-9 of it).
+
+    Parameters
+    ----------
+    value, effort : float
+        The torque and the limit [N m or N].
+
+    Returns
+    -------
+    bool
+    """
     return abs(value) >= effort * (1.0 - 1e-9)
 
 
 def crossed_of(previous, measure):
-    """Whether the singularity measure changed sign from ``previous`` to ``measure`` (NaN: no)."""
+    """Whether the singularity measure changed sign between two samples.
+
+    Parameters
+    ----------
+    previous, measure : float
+        The measure at the previous sample (NaN: none) and now.
+
+    Returns
+    -------
+    bool
+    """
     return math.isfinite(previous) and previous * measure < 0.0
 
 
