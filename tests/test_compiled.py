@@ -245,6 +245,23 @@ def test_an_injected_fault_is_compiled_and_stops_as_the_python_run(fault, realis
     assert python.stop_kind == "fault" and python.brakes[-1].all() and python.t[-1] >= 0.1 - 1e-9
 
 
+def test_unsupervised_faults_end_as_the_python_run():
+    """Without the supervisor a NaN reading is the controller's to refuse, in its own words: that
+    run keeps the Python loop; the other faults run compiled to the same end."""
+    ends = []
+    for fault in ("nan:psi@0.1", "dead-motor:phi@0.1", "spike=0.05:psi@0.1", "freeze:psi@0.1"):
+        runs = []
+        for compiled in (False, None):
+            controller = OperationalController(MODEL, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
+            runs.append(simulate(make_plant(MODEL), [Phase(0.5, controller, (False,))], seed_start(MODEL),
+                                 faults=[fault], supervision=None, compiled=compiled))
+        python, chosen = runs
+        assert chosen.stopped == python.stopped and chosen.q.shape == python.q.shape, fault
+        np.testing.assert_allclose(chosen.q, python.q, rtol=0, atol=ROUND_OFF)
+        ends.append(python.stopped)
+    assert ends[0].startswith("the controller failed at t = 0.100 s (q must be finite") and ends[1:] == [None] * 3
+
+
 def test_a_brake_fault_keeps_the_python_loop():
     controller = OperationalController(MODEL, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
     with pytest.raises(pa.ConfigurationError, match="no compiled form"):

@@ -389,6 +389,8 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
                 if fault.kind in INJECTED]
     if len(injected) != len(schedule.faults):
         return None  # a brake fault: the plant's brakes are not the command
+    if supervisor is None and any(code == FK_NAN for code, *_ in injected):
+        return None  # unsupervised, the controller refuses the NaN reading in its own words
     plant_form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
     if plant_form is None:
         return None
