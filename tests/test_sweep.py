@@ -90,7 +90,7 @@ def _cli(*args):
 
 def test_a_killed_sweep_resumes_without_redoing_finished_chunks_and_ends_with_the_serial_table(tmp_path, serial):
     out = tmp_path / "sweep"
-    args = ["sweep", "step", "--controlled", "y", "--hardware", "--duration", "0.3", "--runs", "12", "--seed", "7",
+    args = ["sweep", "step", "--controlled", "y", "--hardware", "--duration", "0.1", "--runs", "12", "--seed", "7",
             "--vary", "payload=0:0.5", "--vary", "mass-scale=0.9:1.1", "--serial", "--chunk-size", "2",
             "--out", str(out)]  # the hardware scenario: the Python loop, slow enough to be killed half-way
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -110,7 +110,7 @@ def test_a_killed_sweep_resumes_without_redoing_finished_chunks_and_ends_with_th
     assert finished.returncode == 0, finished.stderr
     assert {p.name: p.stat().st_mtime_ns for p in kept} == stamps  # the finished chunks were not run again
     uninterrupted = sweep(SweepSpec("step", SPEC.vary, runs=12, seed=7, settings={**SPEC.settings, "realistic": None,
-                                                                                  "variant": "hardware"}),
+                                                                                  "variant": "hardware", "duration": 0.1}),
                           engine="serial")
     pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), uninterrupted, check_exact=True)
     assert (out / "sweep.png").stat().st_size > 10_000
@@ -166,9 +166,9 @@ def test_a_move_sweep_runs_its_variant(examples_dir):
 def test_a_killed_worker_stops_the_sweep_with_its_reason_and_resume_finishes_it(tmp_path):
     out = tmp_path / "sweep"
     # The hardware scenario (the Python loop): runs slow enough that the pool is at work when killed.
-    spec = SweepSpec("step", SPEC.vary, runs=40, seed=7, settings={"controlled": "y", "variant": "hardware",
+    spec = SweepSpec("step", SPEC.vary, runs=30, seed=7, settings={"controlled": "y", "variant": "hardware",
                                                                    "duration": 0.1})
-    args = ["sweep", "step", "--controlled", "y", "--hardware", "--duration", "0.1", "--runs", "40", "--seed", "7",
+    args = ["sweep", "step", "--controlled", "y", "--hardware", "--duration", "0.1", "--runs", "30", "--seed", "7",
             "--vary", "payload=0:0.5", "--vary", "mass-scale=0.9:1.1", "--processes",
             "--chunk-size", "1", "--out", str(out)]
     env = {**os.environ, "MPLBACKEND": "Agg"}
@@ -190,7 +190,7 @@ def test_a_killed_worker_stops_the_sweep_with_its_reason_and_resume_finishes_it(
     # One line of ours; a worker killed mid-run may leave multiprocessing's resource tracker a warning.
     assert len(ours) == 1 and all("resource_tracker" in line or "warnings.warn" in line for line in others), stderr
     kept = len(list((out / "chunks").glob("chunk-*.parquet")))
-    assert 1 <= kept < 40
+    assert 1 <= kept < 30
     finished = subprocess.run(_cli(*args, "--resume"), env=env, capture_output=True, text=True)
     assert finished.returncode == 0, finished.stderr
     pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), sweep(spec, engine="serial"), check_exact=True)

@@ -21,9 +21,9 @@ from passivearm.experiments.sweep import SweepSpec, sweep
 #: How long a signalled sweep may take to end, and its processes to be gone [s].
 ENDS_WITHIN, GONE_WITHIN = 10.0, 5.0
 #: The hardware scenario (the Python loop, about 0.1 s a run here): the pool is at work when signalled.
-ARGS = ["sweep", "step", "--controlled", "y", "--hardware", "--duration", "0.1", "--runs", "60", "--seed", "5",
+ARGS = ["sweep", "step", "--controlled", "y", "--hardware", "--duration", "0.1", "--runs", "40", "--seed", "5",
         "--vary", "payload=0:0.5", "--processes", "--chunk-size", "1"]
-SPEC = SweepSpec("step", {"payload": (0.0, 0.5)}, runs=60, seed=5,
+SPEC = SweepSpec("step", {"payload": (0.0, 0.5)}, runs=40, seed=5,
                  settings={"controlled": "y", "variant": "hardware", "duration": 0.1})
 
 
@@ -101,7 +101,7 @@ def test_a_signal_ends_a_process_pool_sweep_at_once_and_keeps_its_chunks(tmp_pat
     assert len(lines) == 1 and lines[0].startswith("passivearm: interrupted") and "--resume" in lines[0], stderr
     assert _gone(tree), f"{how}: processes left: {_alive(tree)}"
     kept = len(list((out / "chunks").glob("chunk-*.parquet")))
-    assert 1 <= kept < 60
+    assert 1 <= kept < 40
     if how == "SIGTERM":  # resuming gives exactly the rows of the uninterrupted sweep
         finished = subprocess.run([sys.executable, "-m", "passivearm", *ARGS, "--resume", "--out", str(out)],
                                   env={**os.environ, "MPLBACKEND": "Agg"}, capture_output=True, text=True)
