@@ -68,6 +68,24 @@ def spatial6():
 
 
 @pytest.fixture(scope="session")
+def light_link(tmp_path_factory):
+    """A light link with dry friction and its drive: (arm, phases). j2 (0.02 N m on 4.2e-5 kg m^2:
+    480 rad/s^2) driven by a 0.03 N m square wave reverses within a sample; j1 is passive and
+    braked, j0 follows a slow sine. Gravity off."""
+    from passivearm.control import TorqueSequence
+    from passivearm.sim import Phase
+
+    path = tmp_path_factory.mktemp("light") / "light.urdf"
+    path.write_text(pa.serial_chain_urdf("light", [("j0", "0 0 1", "0 0 0", 0.4, 2.0),
+                                                   ("j1", "0 0 1", "0 0 0", 0.3, 1.0),
+                                                   ("j2", "0 0 1", "0 0 0", 0.05, 0.05)]))
+    arm = pa.load_arm(path, passive=["j1"], tip="tool", coulomb={"j2": 0.02}, gravity=(0, 0, 0))
+    samples = np.arange(250)
+    tau = np.column_stack((0.5 * np.sin(0.05 * samples), 0.03 * np.sign(np.sin(samples * 2 * np.pi / 10 + 0.3))))
+    return arm, [Phase(0.5, TorqueSequence(tau, dt=0.002), (True,))]
+
+
+@pytest.fixture(scope="session")
 def robots():
     """example-robot-data's URDFs, fetched once into a cache folder (examples/example_robots.py)."""
     import sys

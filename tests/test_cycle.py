@@ -158,21 +158,13 @@ def test_the_stock_ur5_with_a_fault_on_both_drivers(robots):
 
 
 @pytest.mark.parametrize("faults", [(), ("freeze:j2@0.2",)], ids=["clean", "frozen encoder"])
-def test_the_hardware_loop_is_simulate_on_an_arm_whose_supervisor_steps_its_dry_friction(tmp_path, faults):
+def test_the_hardware_loop_is_simulate_on_an_arm_whose_supervisor_steps_its_dry_friction(light_link, faults):
     """A light link with dry friction (the supervisor predicts with ``model_step``): run_loop over
     SimulatedArm is simulate sample for sample, clean (not stopped) and with a frozen encoder
     (the same fault at the same sample, brakes engaged and motors off)."""
-    from passivearm.control import TorqueSequence
     from passivearm.sim.faults import parse_fault
 
-    path = tmp_path / "light.urdf"
-    path.write_text(pa.serial_chain_urdf("light", [("j0", "0 0 1", "0 0 0", 0.4, 2.0),
-                                                   ("j1", "0 0 1", "0 0 0", 0.3, 1.0),
-                                                   ("j2", "0 0 1", "0 0 0", 0.05, 0.05)]))
-    arm = pa.load_arm(path, passive=["j1"], tip="tool", coulomb={"j2": 0.02}, gravity=(0, 0, 0))
-    samples = np.arange(250)
-    tau = np.column_stack((0.5 * np.sin(0.05 * samples), 0.03 * np.sign(np.sin(samples * 2 * np.pi / 10 + 0.3))))
-    phases = [Phase(0.5, TorqueSequence(tau, dt=DT), (True,))]
+    arm, phases = light_link
     simulated, rows = assert_same_run(lambda: make_plant(arm), phases, np.zeros(3), model=arm,
                                       faults=[parse_fault(text) for text in faults])
     assert (simulated.stop_kind == "fault") == bool(faults) and rows > 100

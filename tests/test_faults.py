@@ -168,25 +168,16 @@ def test_a_nan_torque_stops_both_engines_the_same_way_and_never_reaches_the_csv(
     assert outcomes[0] == outcomes[1]
 
 
-def test_dry_friction_that_sticks_within_a_sample_is_not_a_model_mismatch_and_a_frozen_encoder_still_is(tmp_path):
+def test_dry_friction_that_sticks_within_a_sample_is_not_a_model_mismatch_and_a_frozen_encoder_still_is(light_link):
     """A light link with dry friction (0.02 N m on 4.2e-5 kg m^2: 480 rad/s^2) driven by a square
     wave reverses within a sample. The supervisor's model steps as the native plant does
     (``model_step``: stick-slip exact), so the clean run is not stopped; the forward dynamics at the
     reading alone (``step=None``, what the prediction was) predicts j2 off by 47 mrad and calls it
     a model mismatch at 0.26 s. A frozen encoder on the same joint is still found."""
-    import passivearm as pa
-    from passivearm.control import TorqueSequence
-    from passivearm.sim import Phase, make_plant, model_step, simulate
+    from passivearm.sim import make_plant, model_step, simulate
     from passivearm.supervisor import Supervisor
 
-    path = tmp_path / "light.urdf"
-    path.write_text(pa.serial_chain_urdf("light", [("j0", "0 0 1", "0 0 0", 0.4, 2.0),
-                                                   ("j1", "0 0 1", "0 0 0", 0.3, 1.0),
-                                                   ("j2", "0 0 1", "0 0 0", 0.05, 0.05)]))
-    arm = pa.load_arm(path, passive=["j1"], tip="tool", coulomb={"j2": 0.02}, gravity=(0, 0, 0))
-    samples = np.arange(250)
-    tau = np.column_stack((0.5 * np.sin(0.05 * samples), 0.03 * np.sign(np.sin(samples * 2 * np.pi / 10 + 0.3))))
-    phases = [Phase(0.5, TorqueSequence(tau, dt=0.002), (True,))]
+    arm, phases = light_link
     clean = simulate(make_plant(arm), phases, np.zeros(3))
     frozen = simulate(make_plant(arm), phases, np.zeros(3), faults=[parse_fault("freeze:j2@0.2")])
     assert clean.stopped is None and np.ptp(clean.q[:, 2]) > 0.02  # it moved, and was not stopped

@@ -458,7 +458,7 @@ class ReadingChecks:
     """
 
     def __init__(self, arm: Arm, dt: float, supervision: Supervision):
-        self.arm, self.dt, self.supervision, self.tolerance = arm, dt, supervision, supervision.step_tolerance
+        self.arm, self.dt, self.tolerance = arm, dt, supervision.step_tolerance
         limits = arm.limits
         speed = np.where(np.isfinite(limits.velocity), limits.velocity, supervision.max_speed)
         self.max_step = supervision.jump_factor * speed * dt
@@ -470,7 +470,8 @@ class ReadingChecks:
         self._velocity_list = self.velocity.tolist()
 
     def check(self, q, qd, previous=None, acceleration=None):
-        """``(kind, joint, value, detail)`` of the first implausible reading, else None.
+        """``(kind, joint, value, *numbers)`` of the first implausible reading (the arguments of
+        :func:`fault_detail` after the arm and the thresholds), else None.
 
         Parameters
         ----------
@@ -485,13 +486,6 @@ class ReadingChecks:
         -------
         tuple or None
         """
-        found = self._find(q, qd, previous, acceleration)
-        if found is None:
-            return None
-        kind, j, value, *numbers = found
-        return kind, j, value, fault_detail(kind, self.arm, self.supervision, j, value, *numbers)
-
-    def _find(self, q, qd, previous, acceleration):
         if not math.isfinite(sum(q.tolist()) + sum(qd.tolist())):  # cheap for a few joints
             j = int(np.flatnonzero(~(np.isfinite(q) & np.isfinite(qd)))[0])
             return "non-finite reading", j, q[j] if not np.isfinite(q[j]) else qd[j], q[j], qd[j]
@@ -745,7 +739,7 @@ class Supervisor:
         FaultRecord or None
         """
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
-        found = self.readings._find(q, qd, self.previous, self.model.acceleration_list)
+        found = self.readings.check(q, qd, self.previous, self.model.acceleration_list)
         if found is not None:
             return self._fault(t, *found)
         fault = self._check_brakes(t, q, brakes) or self._check_model(t, q, qd)

@@ -29,7 +29,7 @@ from ..models.base import Arm
 from ..supervisor import FaultRecord, Supervisor
 from .plant import model_step
 from .protocols import ArmIO, BasicController, Controller
-from .stops import ArmStopped, Stop, StopKind, stop_reason
+from .stops import ArmStopped, Stop, StopKind, fault_stop, stop_reason
 
 
 @dataclasses.dataclass(frozen=True)
@@ -232,10 +232,6 @@ class ControlCycle:
         self._effort = arm.limits.effort[list(arm.active)].tolist()
         self._mode = None
 
-    def _stop(self, fault: FaultRecord) -> Stop:
-        kind = StopKind.SINGULAR if fault.kind == "singular point crossed" else StopKind.FAULT
-        return Stop(kind, stop_reason(str(fault)), fault)
-
     def begin_phase(self) -> None:
         """A mode switch: the supervisor watches the new controlled set afresh."""
         if self.supervisor is not None:
@@ -251,17 +247,17 @@ class ControlCycle:
         """
         q, qd, problem = _reading(reading, self.arm.n)
         if problem is not None:
-            return self._stop(FaultRecord(float(t), "bad reading", None, math.nan, problem))
+            return fault_stop(FaultRecord(float(t), "bad reading", None, math.nan, problem))
         if self.observer is not None:
             qd = self.observer.update(q)[1]
         if self.late_limit is not None and lateness > self.late_limit:
-            return self._stop(FaultRecord(float(t), "period overrun", None, lateness,
+            return fault_stop(FaultRecord(float(t), "period overrun", None, lateness,
                                           f"the sample started {lateness * 1e3:.2f} ms late (more than "
                                           f"{self.late_limit * 1e3:.2f} ms, {self.late_limit / self.dt:g} of the period)"))
         if self.supervisor is not None:
             fault = self.supervisor.check_reading(t, q, qd, brakes)
             if fault:
-                return self._stop(fault)
+                return fault_stop(fault)
         return q, qd
 
     def start(self, controller: Controller, t: float, q, qd):
@@ -294,7 +290,7 @@ class ControlCycle:
                 self._mode = mode
             fault = self.supervisor.check_command(t, tau, measure)
             if fault:
-                return self._stop(fault)
+                return fault_stop(fault)
         try:
             tau = [float(v) for v in tau]
         except (TypeError, ValueError):

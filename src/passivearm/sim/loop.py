@@ -17,7 +17,7 @@ from .record import RunRecord, result_of
 from .result import SimulationResult
 from .sensors import IDEAL_ACTUATOR, IDEAL_SENSORS, ActuatorModel, SensorModel
 from .simulated_arm import SimulatedArm
-from .stops import StopKind, stop_reason
+from .stops import StopKind, fault_stop, stop_reason
 
 __all__ = ["DEFAULT_DT", "DEFAULT_SUPERVISION", "MAX_SAMPLES", "Phase", "simulate", "whole_steps"]
 
@@ -159,19 +159,16 @@ def _compiled_result(plant, plan, fast: dict, dt: float, progress) -> Simulation
         for name in phase_names:
             REFS[name][mine] = REF[:rows][mine]
     stopped, stop_kind, detected = None, None, ()
-    if code == FAULT:  # the supervisor's, as ControlCycle words it
-        detected = (fault_of(fast, t, FAULT_INFO),)
-        stopped = stop_reason(str(detected[0]))
-        stop_kind = (StopKind.SINGULAR if detected[0].kind == "singular point crossed" else StopKind.FAULT).value
+    if code == FAULT:  # the supervisor's, as every driver stops on it
+        stop = fault_stop(fault_of(fast, t, FAULT_INFO))
+        stopped, stop_kind, detected = stop.reason, stop.kind.value, (stop.fault,)
     elif code != RUNNING:
         stop_kind = {SINGULAR: StopKind.SINGULAR, DIVERGED: StopKind.DIVERGED}.get(code, StopKind.CONTROLLER).value
-        q = Q[k]
+        where = np.round(Q[k], 4).tolist()
         stopped = stop_reason({
-            SINGULAR: (f"at a dynamic singular point at t = {t:.3f} s, q = {np.round(q, 4).tolist()} rad "
-                       f"(singularity measure {measure:.2g})"),
+            SINGULAR: f"at a dynamic singular point at t = {t:.3f} s, q = {where} rad (singularity measure {measure:.2g})",
             NONFINITE_TORQUE: f"the controller asked a non-finite torque at t = {t:.3f} s ({[float(TAU[k])]})",
-            DIVERGED: (f"the motion diverged after t = {t:.3f} s from q = {np.round(q, 4).tolist()} rad "
-                       f"(no torque limit?)"),
+            DIVERGED: f"the motion diverged after t = {t:.3f} s from q = {where} rad (no torque limit?)",
         }.get(code, f"the controller failed at t = {t:.3f} s (a reading or an acceleration that is not finite)"))
     if code != RUNNING:
         q = Q[k].copy()

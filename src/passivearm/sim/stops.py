@@ -70,6 +70,23 @@ class Stop:
     signal: int | None = None
 
 
+def fault_stop(fault) -> Stop:
+    """The stop of a fault the supervisor recorded (a :class:`~passivearm.supervisor.FaultRecord`):
+    a singular point crossed between samples is a ``SINGULAR`` stop, any other fault a ``FAULT``
+    one; its reason is the record's sentence (every driver and the compiled engine alike).
+
+    Parameters
+    ----------
+    fault : FaultRecord
+
+    Returns
+    -------
+    Stop
+    """
+    kind = StopKind.SINGULAR if fault.kind == "singular point crossed" else StopKind.FAULT
+    return Stop(kind, stop_reason(str(fault)), fault)
+
+
 class ArmStopped(Exception):
     """Raised by an :class:`~passivearm.sim.protocols.ArmIO` whose arm can no longer go on (the
     simulated motion diverged or left a limit; on hardware a drive that tripped): the loop stops
