@@ -28,12 +28,14 @@ PARITY = 1e-12
 DT = 0.002
 
 
-def assert_same_run(make, phases, q0, *, model=None, dt=DT, supervision=DEFAULT_SUPERVISION, **options):
-    """simulate and run_loop(SimulatedArm) on fresh plants from ``make()``: same readings, torques, stop.
+def assert_same_run(make, phases, q0, *, model=None, dt=DT, supervision=DEFAULT_SUPERVISION, compiled=False,
+                    **options):
+    """simulate (on the Python loop, or with ``compiled`` the compiled engine) and
+    run_loop(SimulatedArm) on fresh plants from ``make()``: same readings, torques, stop.
 
     Returns the simulation's result and how many samples were compared."""
     model = model or phases[0].controller.arm
-    simulated = simulate(make(), phases, q0, dt=dt, compiled=False, supervision=supervision, **options)
+    simulated = simulate(make(), phases, q0, dt=dt, compiled=compiled, supervision=supervision, **options)
     io = Watched(make(), q0, dt=dt, model=model, **options)
     record = run_loop(io, model, phases, dt=dt, supervision=supervision)
     # simulate's last row is its final sample (or the stop's); run_loop records the samples it ran.
@@ -168,3 +170,18 @@ def test_the_hardware_loop_is_simulate_on_an_arm_whose_supervisor_steps_its_dry_
     simulated, rows = assert_same_run(lambda: make_plant(arm), phases, np.zeros(3), model=arm,
                                       faults=[parse_fault(text) for text in faults])
     assert (simulated.stop_kind == "fault") == bool(faults) and rows > 100
+
+
+@pytest.mark.parametrize("faults", [(), ("freeze:psi@0.1",), ("bias=0.03:phi@0.1",), ("dead-motor:phi@0.1",)],
+                         ids=["clean", "frozen encoder", "biased encoder", "dead motor"])
+def test_the_hardware_loop_is_the_compiled_simulation_of_the_seed_arm(faults):
+    """simulate takes the seed's supervised realistic step, faults injected, to the compiled engine;
+    run_loop over SimulatedArm runs the Python cycle: the same readings, torques and stop."""
+    from passivearm.experiments import REALISTIC
+
+    arm = pa.TwoLinkArm()
+    controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
+    simulated, rows = assert_same_run(lambda: make_plant(arm), [Phase(1.0, controller, (False,))], seed_start(arm),
+                                      compiled=True, sensors=REALISTIC.sensors, actuator=REALISTIC.actuator, seed=3,
+                                      faults=list(faults))
+    assert (simulated.stop_kind == "fault") == bool(faults) and rows >= 50
