@@ -120,3 +120,71 @@ class PlantForm:
     coulomb: float
     smoothing: float
     effort: float
+
+
+@dataclasses.dataclass(frozen=True)
+class TreeControllerForm:
+    """A controller on a URDF arm's compiled tree dynamics (:mod:`passivearm.models.tree`) as the
+    tree kernel (:mod:`passivearm.sim.compiled_tree`) runs it.
+
+    Attributes
+    ----------
+    kind : ControllerKind
+    tree : tuple of ndarray
+        The controller's model ``(P, I)`` (:func:`passivearm.models.tree.tree_arrays`).
+    S, E : ndarray
+        The controlled coordinates' selections (:class:`passivearm.coordinates.CoordinateSet`;
+        zeros for a brake-locked controller).
+    spec : ndarray of int64
+        The coupling law's layout (:mod:`passivearm._law`; the brake-locked controller's is unused).
+    zero_rows : tuple of float
+        The law's linear and angular zero-row lengths.
+    gains : tuple of float
+        ``(Kp, Kv, Ki)``.
+    tol : float
+        The law's singularity threshold.
+    limits : tuple of float
+        Per motor, the torque limit [N m or N] (inf: none).
+    references : tuple of ReferenceForm
+        One per coordinate (a brake-locked controller's goal: ``QUINTIC_TO_GOAL`` ``(goal, duration)``).
+    """
+
+    kind: ControllerKind
+    tree: tuple
+    S: object
+    E: object
+    spec: object
+    zero_rows: tuple
+    gains: tuple
+    tol: float
+    limits: tuple
+    references: tuple
+
+
+@dataclasses.dataclass(frozen=True)
+class TreePlantForm:
+    """The native plant on a URDF arm's compiled tree dynamics, every brake holding.
+
+    Attributes
+    ----------
+    tree : tuple of ndarray
+        The true arm's ``(P, I)``.
+    substeps : int
+        RK4 steps per sample.
+    coulomb : ndarray
+        Per joint, the Coulomb friction [N m or N].
+    smoothing : float
+        Its smoothing velocity [rad/s].
+    effort : ndarray
+        Per motor, its limit [N m or N].
+    active, passive : ndarray of int64
+        The joints with motors and with brakes.
+    """
+
+    tree: tuple
+    substeps: int
+    coulomb: object
+    smoothing: float
+    effort: object
+    active: object
+    passive: object

@@ -31,6 +31,11 @@ def _values(value, name: str = "reference values") -> tuple:
     return tuple(array.tolist())
 
 
+def _single(forms: tuple):
+    """The one coordinate's compiled form (the seed's kernel), or None for several."""
+    return forms[0] if len(forms) == 1 else None
+
+
 def _same_length(kind: str, first: str, second: str, a: tuple, b: tuple) -> None:
     if len(a) != len(b):
         raise ConfigurationError(f"{kind}: {first} and {second} must have the same length, got {len(a)} and {len(b)}")
@@ -163,7 +168,16 @@ class Step:
         -------
         ReferenceForm or None
         """
-        return ReferenceForm(ReferenceKind.STEP, (float(self.target[0]),)) if len(self.target) == 1 else None
+        return _single(self.compiled_forms())
+
+    def compiled_forms(self):
+        """The compiled engine's form of each coordinate (the tree kernel's).
+
+        Returns
+        -------
+        tuple of ReferenceForm
+        """
+        return tuple(ReferenceForm(ReferenceKind.STEP, (float(v),)) for v in self.target)
 
     def at(self, t: float):
         """The reference at time ``t``.
@@ -222,10 +236,17 @@ class Triangle:
         -------
         ReferenceForm or None
         """
-        if len(self.start) != 1:
-            return None
-        return ReferenceForm(ReferenceKind.TRIANGLE, (float(self.start[0]), float(self.speed[0]), float(self.rise),
-                                                      float(self.t0)))
+        return _single(self.compiled_forms())
+
+    def compiled_forms(self):
+        """The compiled engine's form of each coordinate (the tree kernel's).
+
+        Returns
+        -------
+        tuple of ReferenceForm
+        """
+        return tuple(ReferenceForm(ReferenceKind.TRIANGLE, (float(a), float(v), float(self.rise), float(self.t0)))
+                     for a, v in zip(self.start, self.speed))
 
     def at(self, t: float):
         """The reference at time ``t``.
@@ -337,11 +358,18 @@ class Quintic:
         -------
         ReferenceForm or None
         """
-        if len(self.start) != 1:
-            return None
-        return ReferenceForm(ReferenceKind.QUINTIC, tuple(float(v) for v in self._coefficients[0]) + (
-            float(self.duration), float(self.t0), float(self.goal[0]), float(self.start[0]),
-            float(self.start_velocity[0])))
+        return _single(self.compiled_forms())
+
+    def compiled_forms(self):
+        """The compiled engine's form of each coordinate (the tree kernel's).
+
+        Returns
+        -------
+        tuple of ReferenceForm
+        """
+        return tuple(ReferenceForm(ReferenceKind.QUINTIC, tuple(float(v) for v in c) + (
+            float(self.duration), float(self.t0), float(g), float(a), float(v0)))
+            for c, g, a, v0 in zip(self._coefficients, self.goal, self.start, self.start_velocity))
 
     def at(self, t: float):
         """The reference at time ``t``.
@@ -404,10 +432,18 @@ class VelocityRamp:
         -------
         ReferenceForm or None
         """
-        if len(self.start) != 1:
-            return None
-        return ReferenceForm(ReferenceKind.VELOCITY_RAMP, (float(self.start[0]), float(self.velocity[0]),
-                                                           float(self.duration), float(self.t0)))
+        return _single(self.compiled_forms())
+
+    def compiled_forms(self):
+        """The compiled engine's form of each coordinate (the tree kernel's).
+
+        Returns
+        -------
+        tuple of ReferenceForm
+        """
+        return tuple(ReferenceForm(ReferenceKind.VELOCITY_RAMP, (float(a), float(v), float(self.duration),
+                                                                 float(self.t0)))
+                     for a, v in zip(self.start, self.velocity))
 
     def at(self, t: float):
         """The reference at time ``t``.

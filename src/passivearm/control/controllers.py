@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import _checks
 from .._defaults import DEFAULT_DT
-from .._forms import ControllerForm, ControllerKind, ReferenceForm, ReferenceKind
+from .._forms import ControllerForm, ControllerKind, ReferenceForm, ReferenceKind, TreeControllerForm
 from ..coordinates import coordinate_state, coordinates
 from ..coupling import SINGULARITY_TOL, CouplingLaw, torque_and_measure
 from ..errors import ConfigurationError
@@ -66,6 +66,11 @@ def torque_limits(torque_limit, arm: Arm):
     if not np.isfinite(limit).any():
         return None
     return tuple(limit.tolist())
+
+
+def _limits(torque_limit, r: int) -> tuple:
+    """Per motor, the limit a controller clips to (inf: none), for the compiled engine."""
+    return (math.inf,) * r if torque_limit is None else tuple(float(v) for v in torque_limit)
 
 
 def check_parts(reference=None, gains=None, tol=None) -> None:
@@ -190,20 +195,35 @@ class OperationalController(Controller):
 
         Returns
         -------
-        ControllerForm or None
-            None unless the model has closed-form kernels, one coordinate is controlled with no
-            joint held, and the reference has a compiled form (a step, a triangle, a quintic).
+        ControllerForm or TreeControllerForm or None
+            On the seed's arm (closed-form kernels) a :class:`ControllerForm`: one coordinate, no
+            joint held, a reference with a compiled form (a step, a triangle, a quintic). On an
+            arm with compiled tree dynamics (URDF arms) a :class:`TreeControllerForm`: no joint
+            held, no rotation rows, such a reference for every coordinate. Else None.
         """
         kernels = self.arm.kernels
+        if kernels is None:
+            return self._tree_form()
         form = getattr(self.reference, "compiled_form", None)  # an optional capability of references
         reference = form() if form is not None else None
-        if kernels is None or self.held or len(self.controlled) != 1 or reference is None:
+        if self.held or len(self.controlled) != 1 or reference is None:
             return None
         limit = math.inf if self.torque_limit is None else float(self.torque_limit[0])
         return ControllerForm(ControllerKind.OPERATIONAL, (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1,
                                                            kernels.D2), tuple(self.coords.rows[0]),
                               (self.gains.Kp, self.gains.Kv, self.gains.Ki), float(self.tol), limit, reference,
                               self.law.layout.zero_row)
+
+    def _tree_form(self):
+        layout = self.law.layout
+        forms = getattr(self.reference, "compiled_forms", None)  # an optional capability of references
+        references = forms() if forms is not None else ()
+        if (self.held or layout is None or layout.tree is None or not self.law.compiled or self.coords.rotation_rows
+                or len(references) != len(self.controlled)):
+            return None
+        return TreeControllerForm(ControllerKind.OPERATIONAL, layout.tree[:2], self.coords.S, self.coords.E, layout.spec,
+                                  tuple(layout.tree[-2:]), (self.gains.Kp, self.gains.Kv, self.gains.Ki), float(self.tol),
+                                  _limits(self.torque_limit, self.arm.r), references)
 
     def measure(self, state) -> float:  # documented by Controller.measure
         return state.measure
@@ -298,14 +318,17 @@ class BrakeLockedController(Controller):
 
         Returns
         -------
-        ControllerForm or None
+        ControllerForm or TreeControllerForm or None
             As :meth:`OperationalController.compiled_form`; the reference is its compiled form (a
             velocity ramp, say) or ``QUINTIC_TO_GOAL`` ``(goal, duration)`` for a quintic to
             ``goal`` from where the joint is when the phase starts. None unless the model has
-            closed-form kernels (one active joint) and the reference has a compiled form.
+            closed-form kernels (one active joint) or compiled tree dynamics, and the reference
+            has a compiled form.
         """
         kernels = self.arm.kernels
-        if kernels is None or len(self._active) != 1:
+        if kernels is None:
+            return self._tree_form()
+        if len(self._active) != 1:
             return None
         if self.reference is None:
             reference = ReferenceForm(ReferenceKind.QUINTIC_TO_GOAL, (float(self.goal[0]), float(self.duration)))
@@ -318,6 +341,24 @@ class BrakeLockedController(Controller):
         return ControllerForm(ControllerKind.BRAKE_LOCKED, (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1,
                                                             kernels.D2), (0.0, 0.0, 0.0, 1.0, 0.0),
                               (self.gains.Kp, self.gains.Kv, self.gains.Ki), 0.0, limit, reference, 0.0)
+
+    def _tree_form(self):
+        tree, r = self.arm.tree, self.arm.r
+        if tree is None:
+            return None
+        if self.reference is None:
+            references = tuple(ReferenceForm(ReferenceKind.QUINTIC_TO_GOAL, (float(g), float(self.duration)))
+                               for g in self.goal)
+        else:
+            forms = getattr(self.reference, "compiled_forms", None)  # an optional capability of references
+            references = forms() if forms is not None else ()
+            if len(references) != r:
+                return None
+        n = self.arm.n
+        return TreeControllerForm(ControllerKind.BRAKE_LOCKED, tree.arrays[:2], np.zeros((r, 6)), np.zeros((r, n)),
+                                  np.zeros(3 + n + r, dtype=np.int64), (0.0, 0.0),
+                                  (self.gains.Kp, self.gains.Kv, self.gains.Ki), 0.0,
+                                  _limits(self.torque_limit, r), references)
 
     def desired(self, state: BrakeLockedState, t: float) -> list:
         return state.reference.at(t)[0]

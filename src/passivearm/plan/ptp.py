@@ -171,10 +171,18 @@ class Settled:
         -------
         SettledForm or None
         """
-        if len(self.joints) != 1:
-            return None
-        j = self.joints[0]
-        return SettledForm(j, float(self.goal[0]), float(self.t_end), float(self.position_tol[j]), float(self.velocity_tol))
+        forms = self.compiled_forms()
+        return forms[0] if len(forms) == 1 else None
+
+    def compiled_forms(self):
+        """The compiled engine's form of each joint's test (the tree kernel's: all of them must hold).
+
+        Returns
+        -------
+        tuple of SettledForm
+        """
+        return tuple(SettledForm(j, float(g), float(self.t_end), float(self.position_tol[j]), float(self.velocity_tol))
+                     for j, g in zip(self.joints, self.goal))
 
     def __call__(self, elapsed, q, qd) -> bool:
         if elapsed < self.t_end:

@@ -25,7 +25,7 @@ import threading
 import numpy as np
 
 from .. import _forms, _numba_cache, references, supervisor
-from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerKind, ReferenceKind
+from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerForm, ControllerKind, PlantForm, ReferenceKind
 from ..models import two_link
 from ..supervisor import FaultRecord, fault_detail
 
@@ -60,17 +60,40 @@ def _kernel():
 
 def _compile():
     import numba  # a heavy dependency: imported when a run first asks for the compiled engine
-    from numba.extending import register_jitable
 
-    for name in two_link.FLOAT_KERNELS:
-        register_jitable(getattr(two_link, name))
-    for name in references.FLOAT_REFERENCES:
-        register_jitable(getattr(references, name))
-    for name in supervisor.FLOAT_MONITORS:
-        register_jitable(getattr(supervisor, name))
-    register_jitable(_reference)
+    register_float_functions()
     _drop_stale_cache()
     return numba.njit(cache=True, nogil=True)(_run)
+
+
+_REGISTERED = []
+_REGISTER_LOCK = threading.Lock()
+
+
+def register_float_functions(*more) -> None:
+    """Make the float functions the kernels share compilable in them, once per process (numba's
+    ``register_jitable``): the seed arm's equations, the references' time laws, the supervisor's
+    float monitors, the references' dispatch, and ``more`` (a kernel's own helpers)."""
+    from numba.extending import register_jitable
+
+    with _REGISTER_LOCK:
+        shared = [getattr(two_link, name) for name in two_link.FLOAT_KERNELS]
+        shared += [getattr(references, name) for name in references.FLOAT_REFERENCES]
+        shared += [getattr(supervisor, name) for name in supervisor.FLOAT_MONITORS] + [_reference]
+        for function in (*shared, *more):
+            if function not in _REGISTERED:
+                register_jitable(function)
+                _REGISTERED.append(function)
+
+
+def clock_known(plan, index: int, start: int, dt: float) -> bool:
+    """Whether the controller of ``plan[index]`` sees the run's time: the phase has no clock of its
+    own, or one at its planned start (``start`` samples) with no phase before it that may end early."""
+    phase = plan[index][1]
+    if phase.clock is None:
+        return True
+    return (not any(earlier.until is not None for _, earlier in plan[:index])
+            and abs(phase.clock - start * dt) <= 1e-9 * max(1.0, abs(phase.clock)))
 
 
 def _drop_stale_cache() -> None:
@@ -392,12 +415,13 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     if supervisor is None and any(code == FK_NAN for code, *_ in injected):
         return None  # unsupervised, the controller refuses the NaN reading in its own words
     plant_form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
-    if plant_form is None:
+    if not isinstance(plant_form, PlantForm):
         return None
-    forms, untils = [], []
-    for index, (_, phase) in enumerate(plan):
-        if phase.clock is not None and any(earlier.until is not None for _, earlier in plan[:index]):
+    forms, untils, start = [], [], 0
+    for index, (steps, phase) in enumerate(plan):
+        if not clock_known(plan, index, start, dt):
             return None  # its start in the run is known only as the run goes
+        start += steps
         form = getattr(phase.controller, "compiled_form", None)  # an optional capability of controllers
         controller = form() if form is not None else None
         until = None
@@ -406,7 +430,7 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
             until = test() if test is not None else None
             if until is None:
                 return None
-        if controller is None or len(phase.brakes) != 1:
+        if not isinstance(controller, ControllerForm) or len(phase.brakes) != 1:
             return None
         forms.append(controller)
         untils.append(NO_END_TEST if until is None else until.row())
@@ -415,17 +439,9 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     sup = _supervision(supervisor, forms[0].constants)
     if sup is None:
         return None
-    if sensors.ideal:
-        velocity_mode, quantum, alpha = -1, (0.0, 0.0), math.nan
-    else:
-        velocity_mode = 0 if sensors.velocity == "exact" else 1
-        quantum = (0.0, 0.0) if sensing.quantum is None else tuple(float(v) for v in sensing.quantum)
-        alpha = math.nan if sensing.alpha is None else float(sensing.alpha)
     total = sum(steps for steps, _ in plan)
-    noise = np.zeros(max(1, total))
-    if not actuator.ideal and actuator.torque_noise > 0:
-        # The Python loop draws rng.normal(0, sigma, (1,)) once a sample: the same stream, drawn ahead.
-        noise = sensing.rng.normal(0.0, actuator.torque_noise, (max(1, total), 1))[:, 0].copy()
+    measured = sensing_inputs(sensors, actuator, sensing, 2, 1, total)
+    measured["noise"] = measured["noise"][:, 0].copy()
     refs = np.zeros((len(forms), REFERENCE_PARAMETERS))
     for p, form in enumerate(forms):
         refs[p, :len(form.reference.parameters)] = form.reference.parameters
@@ -438,13 +454,30 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
         rows=np.array([f.row for f in forms], dtype=float), gains=np.array([f.gains for f in forms], dtype=float),
         tols=np.array([f.tol for f in forms], dtype=float), limits=np.array([f.limit for f in forms], dtype=float),
         untils=np.array(untils, dtype=float), q0=np.array(q0, dtype=float), qd0=np.array(qd0, dtype=float),
-        dt=float(dt), substeps=int(plant_form.substeps), quantum=np.array(quantum), velocity_mode=velocity_mode,
-        alpha=alpha, noise=noise, act_limit=math.inf if actuator.torque_limit is None else float(actuator.torque_limit),
-        effort=plant_form.effort, coulomb=plant_form.coulomb, smoothing=plant_form.smoothing,
+        dt=float(dt), substeps=int(plant_form.substeps), **measured, effort=plant_form.effort, coulomb=plant_form.coulomb, smoothing=plant_form.smoothing,
         zero_rows=np.array([f.zero_row for f in forms], dtype=float), total=total, **sup,
         f_kind=np.array([f[0] for f in injected], dtype=np.int64),
         f_joint=np.array([f[1] for f in injected], dtype=np.int64),
         f_time=np.array([f[2] for f in injected], dtype=float), f_size=np.array([f[3] for f in injected], dtype=float))
+
+
+def sensing_inputs(sensors, actuator, sensing, n: int, r: int, total: int) -> dict:
+    """The kernels' form of the standard sensor and actuator models of a run of ``total`` samples
+    on ``n`` joints and ``r`` motors: ``velocity_mode`` (-1 ideal, 0 exact, 1 backward difference),
+    ``quantum`` (n,), ``alpha`` (the low-pass, NaN for none), ``noise`` (total, r) the torque noise
+    and ``act_limit`` the actuator's saturation."""
+    if sensors.ideal:
+        velocity_mode, quantum, alpha = -1, np.zeros(n), math.nan
+    else:
+        velocity_mode = 0 if sensors.velocity == "exact" else 1
+        quantum = np.zeros(n) if sensing.quantum is None else np.array(sensing.quantum, dtype=float)
+        alpha = math.nan if sensing.alpha is None else float(sensing.alpha)
+    noise = np.zeros((max(1, total), r))
+    if not actuator.ideal and actuator.torque_noise > 0:
+        # The Python loop draws rng.normal(0, sigma, (r,)) once a sample: the same stream, drawn ahead.
+        noise = sensing.rng.normal(0.0, actuator.torque_noise, (max(1, total), r))
+    return dict(velocity_mode=velocity_mode, quantum=quantum, alpha=alpha, noise=noise,
+                act_limit=math.inf if actuator.torque_limit is None else float(actuator.torque_limit))
 
 
 def _supervision(supervisor, constants) -> dict | None:
@@ -488,8 +521,8 @@ def run_compiled(inputs: dict) -> tuple:
     measure : float
         Singularity measure at the stop.
     rows : tuple of ndarray
-        ``Q``, ``QD`` (N + 1, 2), ``TAU``, ``APPLIED``, ``MEASURE``, ``REF`` (N + 1,), ``PHASE``
-        (N + 1,) the phase of each row, ``STARTS`` the start time of each phase (NaN if not begun),
+        ``Q``, ``QD`` (N + 1, 2), ``TAU``, ``APPLIED`` (N + 1, 1), ``MEASURE`` (N + 1,), ``REF``
+        (N + 1, 1), ``PHASE`` (N + 1,) the phase of each row, ``STARTS`` the start time of each phase (NaN if not begun),
         ``QM`` (N + 1, 2) the encoders' readings, ``FAULT_INFO`` (6,) a fault found (:func:`fault_of`).
     """
     n = inputs["total"] + 1
@@ -503,8 +536,8 @@ def run_compiled(inputs: dict) -> tuple:
              "f_time", "f_size")
     k, code, t, measure = _kernel()(*(inputs[name] for name in names), Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS,
                                     QM, FAULT_INFO)
-    return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM,
-                                                         FAULT_INFO)
+    return int(k), int(code), float(t), float(measure), (Q, QD, TAU[:, None], APPLIED[:, None], MEASURE, REF[:, None],
+                                                         PHASE, STARTS, QM, FAULT_INFO)
 
 
 def fault_of(inputs: dict, t: float, info) -> FaultRecord:

@@ -10,14 +10,15 @@ from .._defaults import DEFAULT_DT
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..supervisor import Supervision
 from .compiled import DIVERGED, FAULT, NONFINITE_TORQUE, RUNNING, SINGULAR, compiled_run, fault_of, run_compiled
+from .compiled_tree import LIMIT, run_tree, tree_run
 from .cycle import ControlCycle, Phase, drive, plan_of, safe_stop, supervisor_for, whole_steps
 from .plant import PlantState
 from .protocols import Plant
 from .record import RunRecord, result_of
 from .result import SimulationResult
 from .sensors import IDEAL_ACTUATOR, IDEAL_SENSORS, ActuatorModel, SensorModel
-from .simulated_arm import SimulatedArm
-from .stops import StopKind, fault_stop, stop_reason
+from .simulated_arm import SimulatedArm, limit_reason, stiff_note
+from .stops import Stop, StopKind, fault_stop, stop_reason
 
 __all__ = ["DEFAULT_DT", "DEFAULT_SUPERVISION", "MAX_SAMPLES", "Phase", "simulate", "whole_steps"]
 
@@ -92,15 +93,14 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     io = SimulatedArm(plant, q0, qd0, dt=dt, sensors=sensors, actuator=actuator, seed=seed, faults=faults,
                       brakes=plan[0][1].brakes, model=model)
     supervisor = supervisor_for(model, dt, supervision)
-    fast = None
+    engine = None
     if compiled is not False:
-        fast = compiled_run(plant, plan, io.state.q, io.state.qd, dt, sensors, actuator, io.sensing, io.faults,
-                            supervisor)
-        if fast is None and compiled:
-            raise ConfigurationError("compiled=True, but a part of this run has no compiled form (the seed's arm, its "
-                                     "controllers and references, the native plant, no brake faults; passivearm.sim.compiled)")
-    if fast is not None:  # every part has a compiled form: the whole run in one kernel
-        return _compiled_result(plant, plan, fast, dt, progress)
+        engine = _engine(plant, plan, io, dt, sensors, actuator, supervisor)
+        if engine is None and compiled:
+            raise ConfigurationError("compiled=True, but a part of this run has no compiled form (passivearm.sim.compiled "
+                                     "and passivearm.sim.compiled_tree say what runs compiled)")
+    if engine is not None:  # every part has a compiled form: the whole run in one kernel
+        return _compiled_result(plant, plan, *engine, dt, progress)
     record = _SimulationRecord(io, plan, progress, total)
     outcome = drive(io, ControlCycle(model, dt, supervisor), plan, record)
     record.final(outcome)
@@ -140,41 +140,39 @@ class _SimulationRecord(RunRecord):
         self.row(io.state.q, io.state.qd, tau, tau, self.last_brakes, io.brakes, measure, ref, q_m)
 
 
-def _compiled_result(plant, plan, fast: dict, dt: float, progress) -> SimulationResult:
-    """Run the compiled engine and record its run as the Python loop would."""
+def _engine(plant, plan, io, dt, sensors, actuator, supervisor):
+    """``(run, inputs)`` of the compiled engine that serves this run (the seed arm's kernel or the
+    tree kernel), or None."""
+    for build, run in ((compiled_run, run_compiled), (tree_run, run_tree)):
+        inputs = build(plant, plan, io.state.q, io.state.qd, dt, sensors, actuator, io.sensing, io.faults, supervisor)
+        if inputs is not None:
+            return run, inputs
+    return None
+
+
+def _compiled_result(plant, plan, run, fast: dict, dt: float, progress) -> SimulationResult:
+    """Run a compiled engine and record its run as the Python loop would."""
     arm = plant.arm
     ref_names = list(dict.fromkeys(name for _, phase in plan for name in phase.controller.reference_names))
-    k, code, t, measure, (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, FAULT_INFO) = run_compiled(fast)
+    k, code, t, measure, (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO) = run(fast)
     rows = k + 1
     Q, QD, TAU, APPLIED, MEASURE, PHASE = Q[:rows], QD[:rows], TAU[:rows], APPLIED[:rows], MEASURE[:rows], PHASE[:rows]
     QM = QM[:rows]
-    per_phase = np.array([bool(phase.brakes[0]) for _, phase in plan])
-    BRAKES = per_phase[PHASE][:, None].copy()
+    per_phase = np.array([phase.brakes for _, phase in plan], dtype=bool).reshape(len(plan), len(arm.passive))
+    BRAKES = per_phase[PHASE].copy()
     if code == RUNNING:
         BRAKES[k] = plan[-1][1].brakes  # the final sample: the last phase's command
-    names = [tuple(phase.controller.reference_names) for _, phase in plan]
     REFS = {name: np.full(rows, math.nan) for name in ref_names}
-    for p, phase_names in enumerate(names):
+    for p, (_, phase) in enumerate(plan):
         mine = PHASE == p
-        for name in phase_names:
-            REFS[name][mine] = REF[:rows][mine]
+        for i, name in enumerate(phase.controller.reference_names):
+            REFS[name][mine] = REF[:rows, i][mine]
     stopped, stop_kind, detected = None, None, ()
-    if code == FAULT:  # the supervisor's, as every driver stops on it
-        stop = fault_stop(fault_of(fast, t, FAULT_INFO))
-        stopped, stop_kind, detected = stop.reason, stop.kind.value, (stop.fault,)
-    elif code != RUNNING:
-        stop_kind = {SINGULAR: StopKind.SINGULAR, DIVERGED: StopKind.DIVERGED}.get(code, StopKind.CONTROLLER).value
-        where = np.round(Q[k], 4).tolist()
-        stopped = stop_reason({
-            SINGULAR: f"at a dynamic singular point at t = {t:.3f} s, q = {where} rad (singularity measure {measure:.2g})",
-            NONFINITE_TORQUE: f"the controller asked a non-finite torque at t = {t:.3f} s ({[float(TAU[k])]})",
-            DIVERGED: f"the motion diverged after t = {t:.3f} s from q = {where} rad (no torque limit?)",
-        }.get(code, f"the controller failed at t = {t:.3f} s (a reading or an acceleration that is not finite)"))
     if code != RUNNING:
-        q = Q[k].copy()
-        engaged = tuple(True for _ in arm.passive)
+        stop = _stop(plant, code, k, t, measure, Q, QD, TAU, INFO, fast, dt, BRAKES)
+        stopped, stop_kind, detected = stop.reason, stop.kind.value, (() if stop.fault is None else (stop.fault,))
         was = tuple(bool(v) for v in BRAKES[k])
-        state = plant.switch_brakes(PlantState(q, QD[k].copy(), was), engaged)
+        state = plant.switch_brakes(PlantState(Q[k].copy(), QD[k].copy(), was), tuple(True for _ in arm.passive))
         Q[k], QD[k], TAU[k], APPLIED[k], MEASURE[k], QM[k] = state.q, state.qd, 0.0, 0.0, math.nan, math.nan
         for series in REFS.values():
             series[k] = math.nan
@@ -183,5 +181,31 @@ def _compiled_result(plant, plan, fast: dict, dt: float, progress) -> Simulation
         total = sum(steps for steps, _ in plan)
         progress(total, total)
     marks = tuple((float(start), phase.label) for start, (_, phase) in zip(STARTS, plan) if math.isfinite(start))
-    return result_of(arm, dt, Q, QD, TAU[:, None], APPLIED[:, None], BRAKES, BRAKES, MEASURE, REFS, marks, stopped,
-                     stop_kind, detected, QM)
+    return result_of(arm, dt, Q, QD, TAU, APPLIED, BRAKES, BRAKES, MEASURE, REFS, marks, stopped, stop_kind, detected, QM)
+
+
+def _stop(plant, code: int, k: int, t: float, measure: float, Q, QD, TAU, INFO, fast: dict, dt: float, BRAKES) -> Stop:
+    """The stop a compiled run ended with, worded as the Python loop words it."""
+    if code == FAULT:  # the supervisor's, as every driver stops on it
+        return fault_stop(fault_of(fast, t, INFO))
+    where = np.round(Q[k], 4).tolist()
+    if code == LIMIT:  # the state after the sample left a limit (unless the integration was unstable before it)
+        before = PlantState(Q[k - 1].copy(), QD[k - 1].copy(), tuple(bool(v) for v in BRAKES[k - 1]))
+        stiff = stiff_note(plant, before, dt)
+        if stiff is None:
+            return Stop(StopKind.LIMIT, stop_reason(limit_reason(plant.arm, int(INFO[0]), float(INFO[1]),
+                                                                 bool(INFO[2]), t)))
+        return Stop(StopKind.DIVERGED, stop_reason(f"the motion diverged after t = {t - dt:.3f} s from q = "
+                                                   f"{np.round(Q[k - 1], 4).tolist()} rad ({stiff})"))
+    if code == DIVERGED:
+        state = PlantState(Q[k].copy(), QD[k].copy(), tuple(bool(v) for v in BRAKES[k]))
+        return Stop(StopKind.DIVERGED, stop_reason(f"the motion diverged after t = {t:.3f} s from q = {where} rad "
+                                                   f"({stiff_note(plant, state, dt) or 'no torque limit?'})"))
+    if code == SINGULAR:
+        return Stop(StopKind.SINGULAR, stop_reason(f"at a dynamic singular point at t = {t:.3f} s, q = {where} rad "
+                                                   f"(singularity measure {measure:.2g})"))
+    if code == NONFINITE_TORQUE:
+        return Stop(StopKind.CONTROLLER, stop_reason(f"the controller asked a non-finite torque at t = {t:.3f} s "
+                                                     f"({TAU[k].tolist()})"))
+    return Stop(StopKind.CONTROLLER, stop_reason(f"the controller failed at t = {t:.3f} s (a reading or an acceleration "
+                                                 f"that is not finite)"))

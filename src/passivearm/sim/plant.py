@@ -39,7 +39,7 @@ import numpy as np
 
 from .. import _checks
 from .._defaults import DEFAULT_DT
-from .._forms import PlantForm
+from .._forms import PlantForm, TreePlantForm
 from ..errors import ConfigurationError
 from ..models.base import Arm, implicit_damping_step
 from ..models.mujoco_model import STIFF_SOLIMP, file_model, mujoco_model, stiff_damping, stiff_solref
@@ -269,10 +269,15 @@ class NativePlant(Plant):
 
         Returns
         -------
-        PlantForm or None
-            None unless the plant runs on its closed-form fast path (the seed's arm, brakes that
-            never slip).
+        PlantForm or TreePlantForm or None
+            A :class:`PlantForm` on the seed's closed-form fast path (brakes that never slip), a
+            :class:`TreePlantForm` on compiled tree dynamics with every brake holding (no
+            stick-slip, drives or stiff damping), else None.
         """
+        if self._tree_fast:
+            return TreePlantForm(self._tree.arrays[:2], self.substeps, self._coulomb.copy(), _COULOMB_SMOOTHING,
+                                 np.array(self.effort, dtype=float), self._active_index.copy(),
+                                 np.array(self._passive, dtype=np.int64))
         if not self._fast:
             return None
         kernels = self._kernels

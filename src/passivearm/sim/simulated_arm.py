@@ -175,17 +175,7 @@ class SimulatedArm(ArmIO):
             self._check_limits(q, qd)
 
     def _stiff(self, state) -> str | None:
-        """Why the integration cannot be trusted at ``state``, in numbers, or None: a friction whose
-        time constant is below twice the integration step (RK4 is stable up to 2.8 steps a decay)."""
-        try:
-            j, tau, step = self.plant.stiffest(state, self.dt)
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError):
-            return None
-        if not tau < 2.0 * step:
-            return None
-        return (f"the stiffest joint is {self.arm.joints[j]}: its friction's time constant {tau:.3g} s is below twice "
-                f"the integration step {step:.3g} s; integrate with a smaller step (make_plant(substeps=) or "
-                f"integration_step=) or check that link's inertia in the file")
+        return stiff_note(self.plant, state, self.dt)
 
     def _why_diverged(self) -> str:
         return self._stiff(self.state) or "no torque limit?"
@@ -206,13 +196,36 @@ class SimulatedArm(ArmIO):
         if not (any(x < lo or x > hi for x, lo, hi in zip(q, self._lower, self._upper))
                 or any(abs(v) > top for v, top in zip(qd, self._fastest))):
             return  # inside every limit (the slack below only lets more through); NaN is the plant's to find
-        t, names = self.clock, self.arm.joints
+        t = self.clock
         for j, (x, lo, hi) in enumerate(zip(q, self._lower, self._upper)):
             slack = LIMIT_SLACK * max(1.0, abs(x))
             if x < lo - slack or x > hi + slack:
-                raise ArmStopped(StopKind.LIMIT, f"joint {names[j]} left its position limits [{lo:.4g}, {hi:.4g}] "
-                                                 f"at t = {t:.3f} s (q = {x:.4g})")
+                raise ArmStopped(StopKind.LIMIT, limit_reason(self.arm, j, x, False, t))
         for j, (v, top) in enumerate(zip(qd, self._velocity)):
             if abs(v) > top * (1.0 + LIMIT_SLACK):
-                raise ArmStopped(StopKind.LIMIT, f"joint {names[j]} exceeded its velocity limit {top:.4g} at "
-                                                 f"t = {t:.3f} s (qd = {v:.4g})")
+                raise ArmStopped(StopKind.LIMIT, limit_reason(self.arm, j, v, True, t))
+
+
+def limit_reason(arm, j: int, value: float, velocity: bool, t: float) -> str:
+    """What a run stopped at a limit says: joint ``j`` of ``arm`` at ``value`` [rad, m or per s]
+    outside its position limits (or over its velocity limit) at ``t`` [s]."""
+    name, limits = arm.joints[j], arm.limits
+    if velocity:
+        return (f"joint {name} exceeded its velocity limit {limits.velocity[j]:.4g} at t = {t:.3f} s "
+                f"(qd = {value:.4g})")
+    return (f"joint {name} left its position limits [{limits.lower[j]:.4g}, {limits.upper[j]:.4g}] at t = {t:.3f} s "
+            f"(q = {value:.4g})")
+
+
+def stiff_note(plant, state, dt: float) -> str | None:
+    """Why the integration cannot be trusted at ``state``, in numbers, or None: a friction whose
+    time constant is below twice the integration step (RK4 is stable up to 2.8 steps a decay)."""
+    try:
+        j, tau, step = plant.stiffest(state, dt)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+        return None
+    if not tau < 2.0 * step:
+        return None
+    return (f"the stiffest joint is {plant.arm.joints[j]}: its friction's time constant {tau:.3g} s is below twice "
+            f"the integration step {step:.3g} s; integrate with a smaller step (make_plant(substeps=) or "
+            f"integration_step=) or check that link's inertia in the file")

@@ -1,0 +1,406 @@
+"""A whole run of a URDF arm as one compiled kernel (numba): the tree engine behind :func:`simulate`.
+
+The arm's dynamics are :mod:`passivearm.models.tree`'s recursions (the ones the Python path calls
+for a URDF arm), the coupling law is :mod:`passivearm._law`'s direct form on them, the references
+are :mod:`passivearm.references`' float functions: the kernel strings together the same compiled
+functions the Python loop calls one by one, in the cycle's order (:mod:`passivearm.sim.cycle`).
+
+:func:`~passivearm.sim.simulate` hands a run to this engine when every part of it has a compiled
+form: phases whose controllers are operational (position and joint coordinates, no joint held,
+every coordinate's reference a step, triangle, quintic or velocity ramp) or brake-locked (such a
+reference, or a quintic to a goal from where the joints are), optionally ending when a joint has
+settled; the native plant on compiled tree dynamics with every brake holding (engaging a moving
+joint an impact; Coulomb and viscous friction; the position and velocity limits watched); the
+standard sensor and actuator models; unsupervised. Everything else -- the supervisor, injected
+faults, the observer, rotation rows, sequential release -- takes the Python loop, which stays the
+reference (``tests/test_compiled_tree.py`` holds the two together to 1e-12).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import numpy as np
+
+from .. import _forms, _law, _numba_cache, references
+from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerKind, ReferenceKind, TreeControllerForm, TreePlantForm
+from ..models import tree
+from . import compiled
+from .compiled import BAD_READING, DIVERGED, NONFINITE_TORQUE, RUNNING, SINGULAR
+
+#: The true state left the arm's position (``INFO[2] == 0``) or velocity (1) limits.
+LIMIT = 6
+OPERATIONAL, BRAKE_LOCKED = int(ControllerKind.OPERATIONAL), int(ControllerKind.BRAKE_LOCKED)
+QUINTIC, QUINTIC_TO_GOAL = int(ReferenceKind.QUINTIC), int(ReferenceKind.QUINTIC_TO_GOAL)
+
+_KERNEL = None
+_KERNEL_LOCK = threading.Lock()
+
+
+def _kernel():
+    """The compiled kernel (numba compiles it on first use and caches it on disk)."""
+    global _KERNEL
+    with _KERNEL_LOCK:
+        if _KERNEL is None:
+            import numba
+
+            compiled.register_float_functions(_refused, _system)
+            _numba_cache.drop_stale(__file__, (__file__, tree.__file__, _law.__file__, references.__file__,
+                                               compiled.__file__, _forms.__file__))
+            _KERNEL = numba.njit(cache=True, nogil=True)(_run)
+    return _KERNEL
+
+
+def _refused(A, measure, tol):
+    """:func:`passivearm.coupling._refused` on the direct form's system ``A`` (n, n)."""
+    if abs(measure) >= tol:
+        return False
+    if measure == 0.0 or not math.isfinite(measure):
+        return True
+    n = A.shape[0]
+    if n <= 2:
+        return True
+    rows = np.empty((n, n))
+    for i in range(n):
+        norm = np.sqrt(np.sum(A[i] * A[i]))
+        for j in range(n):
+            rows[i, j] = A[i, j] / norm
+    return not 1.0 / np.linalg.cond(rows) >= tol
+
+
+def _system(M, J, spec, A):
+    """``A = [M_P; J_C]`` of the direct form (as :func:`passivearm._law.direct_form` builds it)."""
+    n, k, r = spec[0], spec[1], spec[2]
+    for i in range(k):
+        for j in range(n):
+            A[i, j] = M[spec[3 + i], j]
+    for i in range(r):
+        row = spec[3 + k + i]
+        for j in range(n):
+            A[k + i, j] = J[row, j] if row < _law.TIP_ROWS else 0.0
+        if row >= _law.TIP_ROWS:
+            A[k + i, row - _law.TIP_ROWS] = 1.0
+
+
+def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, brakes, ref_kinds, refs, S, E, specs,
+         zero_rows, gains, tols, limits, untils, active, passive, effort, coulomb, smoothing, substeps, q0, qd0, dt,
+         quantum, velocity_mode, alpha, noise, act_limit, lower, upper, fastest, Q, QD, TAU, APPLIED, MEASURE, REF,
+         PHASE, STARTS, QM, INFO):
+    """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
+
+    ``m*`` are the controller's model and ``p*`` the plant's arm (:class:`~passivearm.models.tree.CompiledTree`
+    arrays, each with its own scratch). Per phase ``p``: ``kinds[p]``, ``phase_steps[p]``, ``brakes[p]``
+    (per passive joint), per coordinate ``ref_kinds[p, i]`` and ``refs[p, i]``, the coordinates'
+    ``S[p]``, ``E[p]``, the law's ``specs[p]`` and ``zero_rows[p]``, ``gains[p]``, ``tols[p]``,
+    ``limits[p]`` per motor and ``untils[p]`` the settling test (rows of
+    :meth:`passivearm._forms.SettledForm.row`, every one of which must hold). Writes rows 0..k of the outputs and
+    the start of each phase begun (``STARTS``); returns ``(k, stop code, t, measure)``; a limit
+    stop leaves ``INFO`` = (joint, value, 0 position or 1 velocity).
+    """
+    n, r, npass = q0.shape[0], active.shape[0], passive.shape[0]
+    nan = math.nan
+    q, qd = q0.copy(), qd0.copy()
+    held = np.zeros(npass, dtype=np.bool_)
+    free = np.ones(n, dtype=np.int64)
+    for i in range(npass):
+        held[i] = brakes[0, i] != 0
+        if held[i]:
+            free[passive[i]] = 0
+    qm, qdm, prev, vel = q.copy(), qd.copy(), np.zeros(n), np.zeros(n)
+    have_previous, have_velocity = False, False
+    ref, integral, errors = np.zeros((r, REFERENCE_PARAMETERS)), np.zeros(r), np.zeros(r)
+    y_ref, yd_ref, ydd_ref = np.zeros(r), np.zeros(r), np.zeros(r)
+    acc, tau, qdd, applied, locked = np.zeros(r), np.zeros(r), np.zeros(n), np.zeros(r), np.zeros(n)
+    out, J, Jdqd, A = np.zeros((2, r)), np.zeros((6, n)), np.zeros(6), np.zeros((n, n))
+    h = dt / substeps
+    k, draws, last, phase_start = 0, 0, 0, 0.0
+    phases = kinds.shape[0]
+    for p in range(phases + 1):
+        final = p == phases
+        if final:
+            p = last
+        t = k * dt
+        if not final:
+            STARTS[p] = t
+            newly, moving = False, False  # the plant's switch_brakes: engaging a moving joint is an impact
+            for i in range(npass):
+                on = brakes[p, i] != 0
+                if on and not held[i]:
+                    newly = True
+                if on and qd[passive[i]] != 0.0:
+                    moving = True
+            for i in range(npass):
+                held[i] = brakes[p, i] != 0
+                free[passive[i]] = 0 if held[i] else 1
+            if newly and moving:  # the free joints keep their generalized momentum
+                M = tree.mass_matrix(pP, pI, pR, pV, pX, pY, q)
+                count = 0
+                for j in range(n):
+                    count += free[j]
+                index = np.zeros(count, dtype=np.int64)
+                c = 0
+                for j in range(n):
+                    if free[j]:
+                        index[c] = j
+                        c += 1
+                Mff, momentum = np.zeros((count, count)), np.zeros(count)
+                for a in range(count):
+                    for b in range(count):
+                        Mff[a, b] = M[index[a], index[b]]
+                    momentum[a] = np.dot(M[index[a]], qd)
+                after = np.linalg.solve(Mff, momentum) if count else np.zeros(0)
+                qd = np.zeros(n)
+                for a in range(count):
+                    qd[index[a]] = after[a]
+        steps = 0 if final else phase_steps[p]
+        for step in range(steps + 1):
+            if final and step > 0:
+                break
+            if not final and step == steps:
+                break
+            # -- read (Sensing.measure) --
+            if velocity_mode < 0:
+                for j in range(n):
+                    qm[j], qdm[j] = q[j], qd[j]
+            else:
+                for j in range(n):
+                    value = q[j]
+                    if quantum[j] > 0.0:
+                        value = np.round(value / quantum[j]) * quantum[j]
+                    qm[j] = value
+                if velocity_mode == 0:
+                    for j in range(n):
+                        qdm[j] = qd[j]
+                else:
+                    for j in range(n):
+                        v = (qm[j] - prev[j]) / dt if have_previous else 0.0
+                        if alpha == alpha and have_velocity:  # a low-pass (alpha is NaN without one)
+                            v = vel[j] + alpha * (v - vel[j])
+                        prev[j], vel[j], qdm[j] = qm[j], v, v
+                    have_previous, have_velocity = True, True
+            kind = kinds[p]
+            if step == 0 and not final:  # -- the controller's initial state --
+                for i in range(r):
+                    integral[i] = 0.0
+                    for c in range(REFERENCE_PARAMETERS):
+                        ref[i, c] = refs[p, i, c]
+                    if ref_kinds[p, i] == QUINTIC_TO_GOAL:  # from the measured joint
+                        g, T, j = refs[p, i, 0], refs[p, i, 1], active[i]
+                        a0, a1, a3, a4, a5 = references.quintic_coefficients(qm[j], g, qdm[j], T)
+                        ref[i, 0], ref[i, 1], ref[i, 2], ref[i, 3], ref[i, 4] = a0, a1, a3, a4, a5
+                        ref[i, 5], ref[i, 6], ref[i, 7], ref[i, 8], ref[i, 9] = T, t, g, qm[j], qdm[j]
+                phase_start = t
+            elif not final and untils[p, 0, 0] != 0.0 and t - phase_start >= untils[p, 0, 3]:
+                settled = True
+                for c in range(untils.shape[1]):
+                    row = untils[p, c]
+                    if row[0] != 0.0:
+                        j = int(row[1])
+                        settled = settled and abs(qm[j] - row[2]) <= row[4] and abs(qdm[j]) <= row[5]
+                if settled:
+                    break  # settled: the next phase starts at this sample
+            for i in range(r):
+                rk = QUINTIC if ref_kinds[p, i] == QUINTIC_TO_GOAL else ref_kinds[p, i]
+                y_ref[i], yd_ref[i], ydd_ref[i] = compiled._reference(rk, ref[i], t)
+                REF[k, i] = y_ref[i]
+            PHASE[k] = p
+            for j in range(n):
+                Q[k, j], QD[k, j], QM[k, j] = q[j], qd[j], qm[j]
+            Kp, Kv, Ki = gains[p, 0], gains[p, 1], gains[p, 2]
+            # -- the controller's step --
+            finite = 0.0
+            for j in range(n):
+                finite += qm[j] + qdm[j]
+            if kind == OPERATIONAL:
+                tree.coordinate_readout(mP, mI, mR, mV, S[p], E[p], qm, qdm, out)
+                for i in range(r):
+                    errors[i] = y_ref[i] - out[0, i]
+                    acc[i] = ydd_ref[i] + Kv * (yd_ref[i] - out[1, i]) + Kp * errors[i] + Ki * integral[i]
+                    finite += acc[i]
+                if not math.isfinite(finite):
+                    if final:
+                        for i in range(r):
+                            TAU[k, i], APPLIED[k, i] = 0.0, 0.0
+                        MEASURE[k] = nan
+                        return k, RUNNING, t, nan
+                    return k, BAD_READING, t, nan
+                tree.terms_into(mP, mI, mR, mV, mX, mY, qm, qdm, J, Jdqd)
+                measure = _law.direct_form(mY[:n], mY[2 * n + 1], J, Jdqd, acc, specs[p], zero_rows[p, 0],
+                                           zero_rows[p, 1], tau, qdd)
+                if not abs(measure) >= tols[p]:
+                    _system(mY[:n], J, specs[p], A)
+                    if _refused(A, measure, tols[p]):
+                        if final:  # the last sample records no torque
+                            for i in range(r):
+                                TAU[k, i], APPLIED[k, i] = 0.0, 0.0
+                            MEASURE[k] = measure
+                            return k, RUNNING, t, measure
+                        return k, SINGULAR, t, measure
+            else:  # BrakeLockedController: computed torque on the active joints, the passive ones locked
+                measure = nan
+                for j in range(n):
+                    locked[j] = qdm[j]
+                for i in range(npass):
+                    locked[passive[i]] = 0.0
+                for i in range(r):
+                    j = active[i]
+                    errors[i] = y_ref[i] - qm[j]
+                    acc[i] = ydd_ref[i] + Kv * (yd_ref[i] - locked[j]) + Kp * errors[i] + Ki * integral[i]
+                M = tree.mass_matrix(mP, mI, mR, mV, mX, mY, qm)
+                b = tree.inverse_dynamics(mP, mI, mR, mV, mX, mY, qm, locked, np.zeros(n))
+                for i in range(r):
+                    total = 0.0
+                    for c in range(r):
+                        total += M[active[i], active[c]] * acc[c]
+                    tau[i] = total + b[active[i]]
+            saturated = False
+            for i in range(r):
+                value = tau[i]
+                clipped = max(-limits[p, i], min(limits[p, i], value))
+                if clipped != value:
+                    saturated = True
+                tau[i] = clipped
+            if not saturated:  # the integral runs (anti-windup)
+                for i in range(r):
+                    integral[i] = integral[i] + errors[i] * dt
+            total = 0.0
+            for i in range(r):
+                TAU[k, i] = tau[i]
+                total += tau[i]
+            MEASURE[k] = measure
+            if final:
+                for i in range(r):
+                    APPLIED[k, i] = tau[i]
+                return k, RUNNING, t, measure
+            if not math.isfinite(total):
+                return k, NONFINITE_TORQUE, t, measure
+            # -- actuate (Sensing.actuate, the motors' effort) --
+            for i in range(r):
+                value = tau[i] + noise[draws, i]
+                applied[i] = min(max(min(max(value, -act_limit), act_limit), -effort[i]), effort[i])
+                APPLIED[k, i] = applied[i]
+            draws += 1
+            # -- the plant (NativePlant's tree fast path on the true arm) --
+            q_next, qd_next = tree.advance(pP, pI, pR, pV, pX, pY, q, qd, applied, active, effort, coulomb, smoothing,
+                                           h, substeps, free)
+            total = 0.0
+            for j in range(n):
+                total += q_next[j] + qd_next[j]
+            if not math.isfinite(total):
+                return k, DIVERGED, t, measure
+            q, qd = q_next, qd_next
+            k += 1
+            t = k * dt
+            for j in range(n):  # SimulatedArm's limits: the true state, with the slack
+                slack = 1e-9 * max(1.0, abs(q[j]))
+                if q[j] < lower[j] - slack or q[j] > upper[j] + slack or abs(qd[j]) > fastest[j]:
+                    for c in range(n):
+                        Q[k, c], QD[k, c] = q[c], qd[c]
+                    PHASE[k] = p
+                    for c in range(n):
+                        x = q[c]
+                        slack = 1e-9 * max(1.0, abs(x))
+                        if x < lower[c] - slack or x > upper[c] + slack:
+                            INFO[0], INFO[1], INFO[2] = c, x, 0.0
+                            return k, LIMIT, t, measure
+                    for c in range(n):
+                        if abs(qd[c]) > fastest[c]:
+                            INFO[0], INFO[1], INFO[2] = c, qd[c], 1.0
+                            return k, LIMIT, t, measure
+        last = p
+    return k, RUNNING, k * dt, nan
+
+
+def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, supervisor):
+    """The tree kernel's inputs for this run, or None where a part has no compiled form.
+
+    Parameters
+    ----------
+    plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, supervisor
+        As :func:`passivearm.sim.compiled.compiled_run`.
+
+    Returns
+    -------
+    dict or None
+    """
+    if supervisor is not None or schedule.faults or sensors.position_noise is not None or not actuator.standard:
+        return None
+    if sensors.velocity == "observer":
+        return None
+    form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
+    if not isinstance(form, TreePlantForm):
+        return None
+    forms, untils = [], []
+    start = 0
+    for index, (steps, phase) in enumerate(plan):
+        if steps == 0 or not compiled.clock_known(plan, index, start, dt):
+            return None
+        start += steps
+        make = getattr(phase.controller, "compiled_form", None)  # an optional capability of controllers
+        controller = make() if make is not None else None
+        if not isinstance(controller, TreeControllerForm):
+            return None
+        until = [NO_END_TEST] * plant.arm.n
+        if phase.until is not None:
+            tests = getattr(phase.until, "compiled_forms", None)  # an optional capability of end tests
+            tests = tests() if tests is not None else ()
+            if not tests or len(tests) > plant.arm.n:
+                return None
+            until[:len(tests)] = [test.row() for test in tests]
+        forms.append(controller)
+        untils.append(until)
+    if len({id(f.tree[0]) for f in forms}) != 1:
+        return None  # one model for the whole run
+    arm = plant.arm
+    n, r, total = arm.n, arm.r, sum(steps for steps, _ in plan)
+    measured = compiled.sensing_inputs(sensors, actuator, sensing, n, r, total)
+    refs = np.zeros((len(forms), r, REFERENCE_PARAMETERS))
+    for p, f in enumerate(forms):
+        for i, reference in enumerate(f.references):
+            refs[p, i, :len(reference.parameters)] = reference.parameters
+    limits = arm.limits
+    model = tree.CompiledTree(*forms[0].tree)
+    truth = tree.CompiledTree(*form.tree)
+    return dict(
+        model=model.arrays, plant=truth.arrays, kinds=np.array([int(f.kind) for f in forms], dtype=np.int64),
+        phase_steps=np.array([steps for steps, _ in plan], dtype=np.int64),
+        brakes=np.array([[int(b) for b in phase.brakes] for _, phase in plan], dtype=np.int64).reshape(len(plan), -1),
+        ref_kinds=np.array([[int(ref.kind) for ref in f.references] for f in forms], dtype=np.int64), refs=refs,
+        S=np.array([f.S for f in forms], dtype=float), E=np.array([f.E for f in forms], dtype=float),
+        specs=np.array([f.spec for f in forms], dtype=np.int64),
+        zero_rows=np.array([f.zero_rows for f in forms], dtype=float),
+        gains=np.array([f.gains for f in forms], dtype=float), tols=np.array([f.tol for f in forms], dtype=float),
+        limits=np.array([f.limits for f in forms], dtype=float), untils=np.array(untils, dtype=float),
+        active=form.active, passive=form.passive, effort=form.effort, coulomb=form.coulomb,
+        smoothing=float(form.smoothing), substeps=int(form.substeps), q0=np.array(q0, dtype=float),
+        qd0=np.array(qd0, dtype=float), dt=float(dt), **measured, lower=limits.lower.astype(float), upper=limits.upper.astype(float),
+        fastest=limits.velocity.astype(float) * (1.0 + 1e-9), total=total, supervisor=None)
+
+
+def run_tree(inputs: dict) -> tuple:
+    """Run the tree kernel on the inputs of :func:`tree_run`.
+
+    Parameters
+    ----------
+    inputs : dict
+
+    Returns
+    -------
+    k, code, t, measure
+        As :func:`passivearm.sim.compiled.run_compiled` (``code`` may also be :data:`LIMIT`).
+    rows : tuple of ndarray
+        ``Q``, ``QD``, ``QM`` (N + 1, n), ``TAU``, ``APPLIED``, ``REF`` (N + 1, r), ``MEASURE``,
+        ``PHASE`` (N + 1,), ``STARTS`` (phases,), ``INFO`` (3,).
+    """
+    rows, n, r = inputs["total"] + 1, len(inputs["q0"]), len(inputs["active"])
+    Q, QD, QM = np.zeros((rows, n)), np.zeros((rows, n)), np.full((rows, n), math.nan)
+    TAU, APPLIED, REF = np.zeros((rows, r)), np.zeros((rows, r)), np.full((rows, r), math.nan)
+    MEASURE, PHASE = np.full(rows, math.nan), np.zeros(rows, dtype=np.int64)
+    STARTS, INFO = np.full(len(inputs["kinds"]), math.nan), np.full(3, math.nan)
+    names = ("kinds", "phase_steps", "brakes", "ref_kinds", "refs", "S", "E", "specs", "zero_rows", "gains", "tols",
+             "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing", "substeps", "q0", "qd0", "dt",
+             "quantum", "velocity_mode", "alpha", "noise", "act_limit", "lower", "upper", "fastest")
+    k, code, t, measure = _kernel()(*inputs["model"], *inputs["plant"], *(inputs[name] for name in names), Q, QD, TAU,
+                                    APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO)
+    return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO)

@@ -1,0 +1,114 @@
+"""The tree engine (sim/compiled_tree.py): a whole run of a stock URDF arm in one kernel gives the
+Python loop's run -- trajectory, readings, torques, measure, reference, stop -- to 1e-12."""
+
+import numpy as np
+import pytest
+from tolerances import ROUND_OFF
+
+import passivearm as pa
+from passivearm.control import BrakeLockedController, OperationalController, triple_pole_gains
+from passivearm.coordinates import coordinates
+from passivearm.plan import Quintic, plan_ptp
+from passivearm.sim import ActuatorModel, Phase, SensorModel, compiled_tree, make_plant, simulate
+
+UR5_START = np.array([0.0, -1.2, 1.2, -np.pi / 2, -np.pi / 2, 0.0])
+TASK = ("x", "y", "z", "q:wrist_1_joint", "q:wrist_2_joint")
+
+
+@pytest.fixture(scope="module")
+def ur5(robots):
+    return pa.load_urdf(robots.urdf("ur5"), passive=["wrist_3_joint"], tip="tool0")
+
+
+def move(arm, start, shift, duration=1.0, *, tol=1e-3, torque_limit=None):
+    """A quintic of the task coordinates by ``shift``, wrist 3 free (the benchmark's move)."""
+    values = coordinates(arm, TASK).value(arm, start)
+    reference = Quintic(values.tolist(), (values + shift).tolist(), duration)
+    return OperationalController(arm, TASK, reference, triple_pole_gains(8.0), tol=tol, torque_limit=torque_limit)
+
+
+def assert_same(python, engine):
+    """Every recorded series of the two runs agrees to round-off, the stop word for word."""
+    assert python.q.shape == engine.q.shape, (python.q.shape, engine.q.shape)
+    for field in ("q", "qd", "tau", "tau_applied", "q_measured", "singularity"):
+        np.testing.assert_allclose(getattr(engine, field), getattr(python, field), rtol=0, atol=ROUND_OFF,
+                                   equal_nan=True, err_msg=field)
+    assert python.reference.keys() == engine.reference.keys()
+    for name in python.reference:
+        np.testing.assert_allclose(engine.reference[name], python.reference[name], atol=ROUND_OFF, equal_nan=True)
+    np.testing.assert_array_equal(engine.brakes, python.brakes)
+    assert engine.phases == python.phases
+    assert (engine.stopped, engine.stop_kind) == (python.stopped, python.stop_kind)
+
+
+def both(arm, phases, start, plant_arm=None, **options):
+    runs = [simulate(make_plant(plant_arm or arm), phases, start, supervision=None, compiled=compiled, **options)
+            for compiled in (False, True)]
+    assert_same(*runs)
+    return runs[1]
+
+
+def test_a_stock_ur5_move_is_the_python_run(ur5):
+    run = both(ur5, [Phase(1.0, move(ur5, UR5_START, [0.0, 0.1, 0.0, 0.0, 0.0]), (False,), "move")], UR5_START)
+    assert run.stopped is None and len(run.t) == 501
+    # The tip went where it was sent (the law is exact on the model the plant integrates).
+    assert abs(run.coordinates["y"][-1] - run.coordinates["y"][0] - 0.1) < 1e-4
+
+
+def test_realistic_sensing_and_a_heavier_plant_are_the_python_run(ur5):
+    sensors = SensorModel(counts_per_rev=(800_000.0,) * 5 + (8192.0,), velocity="difference", velocity_cutoff_hz=40.0)
+    phases = [Phase(1.0, move(ur5, UR5_START, [0.05, 0.0, -0.05, 0.0, 0.0], torque_limit=100.0), (False,))]
+    run = both(ur5, phases, UR5_START, plant_arm=ur5.with_payload(0.5), sensors=sensors,
+               actuator=ActuatorModel(torque_limit=150.0, torque_noise=0.05), seed=3)
+    assert run.stopped is None
+    assert not np.array_equal(run.tau, run.tau_applied)  # the torque noise was applied
+
+
+def test_brake_locked_then_released_with_an_impact_is_the_python_run(ur5):
+    # Wrist 3 spun up by the coupling, then braked while moving (a plastic impact), the actives
+    # brought to a goal with it locked.
+    spin = move(ur5, UR5_START, [0.0, 0.05, 0.0, 0.3, 0.0], duration=0.5)
+    goal = UR5_START[list(ur5.active)] + 0.05
+    locked = BrakeLockedController(ur5, gains=triple_pole_gains(10.0), goal=goal, duration=0.5)
+    phases = [Phase(0.3, spin, (False,), "spin"), Phase(0.6, locked, (True,), "locked")]
+    run = both(ur5, phases, UR5_START)
+    assert run.stopped is None and run.brakes[-1].all()
+    assert abs(run.qd[149, 5]) > 1e-3 and run.qd[150, 5] == 0.0  # moving before the brake, still from its sample
+
+
+def test_a_stock_ur5_ptp_plan_is_the_python_run(robots):
+    arm = pa.load_urdf(robots.urdf("ur5"), passive=["wrist_2_joint"], tip="tool0")
+    plan = plan_ptp(arm, [0.0, -1.2, 1.2, 0.0, 0.0, 0.0], [0.3, -1.0, 1.0, 0.0, 0.8, 0.0])
+    phases = plan.phases()
+    assert compiled_tree.tree_run is not None
+    run = both(arm, phases, np.array([0.0, -1.2, 1.2, 0.0, 0.0, 0.0]))
+    assert run.stopped is None and run.brakes[-1].all()
+
+
+def test_stops_are_the_python_run_word_for_word(ur5):
+    # Into limits of the file moved in for the test: the tip's 10 cm rise takes the shoulder lift
+    # from -1.2 to -1.217 rad and the elbow to 0.34 rad/s.
+    up = [0.0, 0.0, 0.1, 0.0, 0.0]
+    for limits, words in (({"shoulder_lift_joint": {"lower": -1.21}}, "shoulder_lift_joint left its position limits"),
+                          ({"elbow_joint": {"velocity": 0.3}}, "elbow_joint exceeded its velocity limit 0.3")):
+        tight = ur5.with_limits(limits)
+        stopped = both(tight, [Phase(1.0, move(tight, UR5_START, up), (False,))], UR5_START)
+        assert stopped.stop_kind == "limit" and words in stopped.stopped, stopped.stopped
+        assert stopped.brakes[-1].all() and not np.any(stopped.tau[-1]) and len(stopped.t) < 501
+    # A singularity threshold no state meets: the law refuses the first sample.
+    singular = both(ur5, [Phase(0.2, move(ur5, UR5_START, [0.0] * 5, tol=0.99), (False,))], UR5_START)
+    assert singular.stop_kind == "singular" and len(singular.t) == 1
+
+
+def test_runs_the_tree_engine_cannot_serve_take_the_python_loop(ur5):
+    phase = Phase(0.1, move(ur5, UR5_START, [0.0] * 5), (False,))
+    refused = 0
+    for options in ({}, {"supervision": None, "faults": ["freeze:wrist_3_joint@0.05"]},
+                    {"supervision": None, "sensors": SensorModel(velocity="observer")}):
+        with pytest.raises(pa.ConfigurationError, match="no compiled form"):
+            simulate(make_plant(ur5), [phase], UR5_START, compiled=True, **options)
+        assert simulate(make_plant(ur5), [phase], UR5_START, **options).q.shape == (51, 6)
+        refused += 1
+    rotation = OperationalController(ur5, ("x", "y", "z", "rx", "ry"), pa.references.Step([0.0] * 5),
+                                     triple_pole_gains(8.0))
+    assert rotation.compiled_form() is None and refused == 3
