@@ -10,6 +10,7 @@ from passivearm.control import BrakeLockedController, OperationalController, tri
 from passivearm.coordinates import coordinates
 from passivearm.plan import Quintic, plan_ptp
 from passivearm.sim import ActuatorModel, Phase, SensorModel, compiled_tree, make_plant, simulate
+from passivearm.supervisor import Supervision
 
 UR5_START = np.array([0.0, -1.2, 1.2, -np.pi / 2, -np.pi / 2, 0.0])
 TASK = ("x", "y", "z", "q:wrist_1_joint", "q:wrist_2_joint")
@@ -41,10 +42,11 @@ def assert_same(python, engine):
     assert (engine.stopped, engine.stop_kind) == (python.stopped, python.stop_kind)
 
 
-def both(arm, phases, start, plant_arm=None, **options):
-    runs = [simulate(make_plant(plant_arm or arm), phases, start, supervision=None, compiled=compiled, **options)
+def both(arm, phases, start, plant_arm=None, supervision=None, **options):
+    runs = [simulate(make_plant(plant_arm or arm), phases, start, supervision=supervision, compiled=compiled, **options)
             for compiled in (False, True)]
     assert_same(*runs)
+    assert [f.detail for f in runs[1].faults] == [f.detail for f in runs[0].faults]
     return runs[1]
 
 
@@ -100,14 +102,37 @@ def test_stops_are_the_python_run_word_for_word(ur5):
     assert singular.stop_kind == "singular" and len(singular.t) == 1
 
 
+def test_supervised_runs_are_the_python_run_clean_and_stopped_by_each_monitor(ur5):
+    up = [0.0, 0.05, 0.05, 0.0, 0.0]
+    clean = both(ur5, [Phase(1.0, move(ur5, UR5_START, up), (False,))], UR5_START, supervision=Supervision())
+    assert clean.stopped is None and not clean.faults
+    # The plant carries 3 kg the model does not know: off the model's prediction.
+    mismatch = both(ur5, [Phase(1.0, move(ur5, UR5_START, up), (False,))], UR5_START, plant_arm=ur5.with_payload(3.0),
+                    supervision=Supervision(model_tolerance=1e-4, model_relative=0.0))
+    # A shoulder motor of 20 N m cannot hold the arm against gravity: saturated.
+    weak = ur5.with_limits({"shoulder_lift_joint": {"effort": 20.0}})
+    saturated = both(weak, [Phase(1.0, move(weak, UR5_START, up), (False,))], UR5_START,
+                     supervision=Supervision(saturation_time=0.05))
+    # Without a step tolerance, the jump check (a reading that moves further than a joint can).
+    jumpy = ur5.with_limits({"elbow_joint": {"velocity": 0.05}})
+    jump = both(jumpy, [Phase(1.0, move(jumpy, UR5_START, up), (False,))], UR5_START,
+                supervision=Supervision(step_tolerance=None, jump_factor=0.1))
+    kinds = [run.faults[0].kind for run in (mismatch, saturated, jump)]
+    assert kinds == ["model mismatch", "torque saturated", "jump"], kinds
+    assert all(run.stop_kind == "fault" and run.brakes[-1].all() for run in (mismatch, saturated, jump))
+
+
 def test_runs_the_tree_engine_cannot_serve_take_the_python_loop(ur5):
     phase = Phase(0.1, move(ur5, UR5_START, [0.0] * 5), (False,))
     refused = 0
-    for options in ({}, {"supervision": None, "faults": ["freeze:wrist_3_joint@0.05"]},
-                    {"supervision": None, "sensors": SensorModel(velocity="observer")}):
+    friction = pa.load_urdf(ur5.source, passive=["wrist_3_joint"], tip="tool0", coulomb={"wrist_3_joint": 0.01})
+    on_friction = Phase(0.1, move(friction, UR5_START, [0.0] * 5), (False,))
+    for options, phases in (({}, [on_friction]), ({"supervision": None, "faults": ["freeze:wrist_3_joint@0.05"]}, [phase]),
+                            ({"supervision": None, "sensors": SensorModel(velocity="observer")}, [phase])):
+        plant_arm = phases[0].controller.arm
         with pytest.raises(pa.ConfigurationError, match="no compiled form"):
-            simulate(make_plant(ur5), [phase], UR5_START, compiled=True, **options)
-        assert simulate(make_plant(ur5), [phase], UR5_START, **options).q.shape == (51, 6)
+            simulate(make_plant(plant_arm), phases, UR5_START, compiled=True, **options)
+        assert simulate(make_plant(plant_arm), phases, UR5_START, **options).q.shape == (51, 6)
         refused += 1
     rotation = OperationalController(ur5, ("x", "y", "z", "rx", "ry"), pa.references.Step([0.0] * 5),
                                      triple_pole_gains(8.0))

@@ -33,8 +33,9 @@ RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING, FAULT = 0, 1, 2, 3, 
 #: The faults the compiled supervisor finds, by the code ``FAULT_INFO[0]`` holds, with how many of
 #: ``FAULT_INFO[3:]`` their sentence takes (:func:`passivearm.supervisor.fault_detail`).
 FAULT_KINDS = (("non-finite reading", 2), ("jump", 1), ("braked joint moved", 0), ("model mismatch", 3),
-               ("non-finite torque", 0), ("torque saturated", 1), ("singular point crossed", 1))
-F_READING, F_JUMP, F_CREEP, F_MODEL, F_TORQUE, F_SATURATED, F_CROSSED = range(7)
+               ("non-finite torque", 0), ("torque saturated", 1), ("singular point crossed", 1), ("position limit", 0),
+               ("velocity limit", 0))
+F_READING, F_JUMP, F_CREEP, F_MODEL, F_TORQUE, F_SATURATED, F_CROSSED, F_POSITION, F_VELOCITY = range(9)
 #: The injected faults the kernel applies, by code (:data:`passivearm.sim.faults.FAULT_KINDS`; a
 #: brake fault takes the Python loop): sensor faults up to ``FK_BIAS``, then motor faults.
 INJECTED = ("nan", "dropout", "freeze", "spike", "bias", "weak-motor", "dead-motor")

@@ -11,9 +11,11 @@ every coordinate's reference a step, triangle, quintic or velocity ramp) or brak
 reference, or a quintic to a goal from where the joints are), optionally ending when a joint has
 settled; the native plant on compiled tree dynamics with every brake holding (engaging a moving
 joint an impact; Coulomb and viscous friction; the position and velocity limits watched); the
-standard sensor and actuator models; unsupervised. Everything else -- the supervisor, injected
-faults, the observer, rotation rows, sequential release -- takes the Python loop, which stays the
-reference (``tests/test_compiled_tree.py`` holds the two together to 1e-12).
+standard sensor and actuator models; the supervisor's monitors (:mod:`passivearm.supervisor`) on
+a model without dry friction or stiff damping, or none. Everything else -- injected faults, the
+observer, rotation rows, sequential release, a model with dry friction supervised -- takes the
+Python loop, which stays the reference (``tests/test_compiled_tree.py`` holds the two together
+to 1e-12).
 """
 
 from __future__ import annotations
@@ -23,11 +25,11 @@ import threading
 
 import numpy as np
 
-from .. import _forms, _law, _numba_cache, references
+from .. import _forms, _law, _numba_cache, references, supervisor
 from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerKind, ReferenceKind, TreeControllerForm, TreePlantForm
 from ..models import tree
 from . import compiled
-from .compiled import BAD_READING, DIVERGED, NONFINITE_TORQUE, RUNNING, SINGULAR
+from .compiled import BAD_READING, DIVERGED, FAULT, NONFINITE_TORQUE, RUNNING, SINGULAR
 
 #: The true state left the arm's position (``INFO[2] == 0``) or velocity (1) limits.
 LIMIT = 6
@@ -45,9 +47,9 @@ def _kernel():
         if _KERNEL is None:
             import numba
 
-            compiled.register_float_functions(_refused, _system)
+            compiled.register_float_functions(_refused, _system, _check_reading)
             _numba_cache.drop_stale(__file__, (__file__, tree.__file__, _law.__file__, references.__file__,
-                                               compiled.__file__, _forms.__file__))
+                                               compiled.__file__, _forms.__file__, supervisor.__file__))
             _KERNEL = numba.njit(cache=True, nogil=True)(_run)
     return _KERNEL
 
@@ -85,8 +87,8 @@ def _system(M, J, spec, A):
 
 def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, brakes, ref_kinds, refs, S, E, specs,
          zero_rows, gains, tols, limits, untils, active, passive, effort, coulomb, smoothing, substeps, q0, qd0, dt,
-         quantum, velocity_mode, alpha, noise, act_limit, lower, upper, fastest, Q, QD, TAU, APPLIED, MEASURE, REF,
-         PHASE, STARTS, QM, INFO):
+         quantum, velocity_mode, alpha, noise, act_limit, lower, upper, fastest, sup, sup_step, sup_lower, sup_upper,
+         sup_velocity, sup_effort, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
 
     ``m*`` are the controller's model and ``p*`` the plant's arm (:class:`~passivearm.models.tree.CompiledTree`
@@ -97,6 +99,12 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
     :meth:`passivearm._forms.SettledForm.row`, every one of which must hold). Writes rows 0..k of the outputs and
     the start of each phase begun (``STARTS``); returns ``(k, stop code, t, measure)``; a limit
     stop leaves ``INFO`` = (joint, value, 0 position or 1 velocity).
+
+    With ``sup[0]`` the supervisor's monitors run as :class:`passivearm.supervisor.Supervisor`'s do
+    on the controller's model (``sup`` as in :func:`passivearm.sim.compiled._run`; ``sup_step``,
+    ``sup_lower``, ``sup_upper``, ``sup_velocity`` per joint the reading checks' thresholds,
+    ``sup_effort`` the model's motors); a fault found returns :data:`~passivearm.sim.compiled.FAULT`
+    with ``INFO`` = (kind code, joint, value, numbers...).
     """
     n, r, npass = q0.shape[0], active.shape[0], passive.shape[0]
     nan = math.nan
@@ -115,6 +123,17 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
     out, J, Jdqd, A = np.zeros((2, r)), np.zeros((6, n)), np.zeros(6), np.zeros((n, n))
     h = dt / substeps
     k, draws, last, phase_start = 0, 0, 0, 0.0
+    # -- the supervisor's state (passivearm.supervisor: its monitors) --
+    supervised = sup[0] != 0.0
+    step_tol, creep, window, model_tol, model_rel = sup[1], sup[2], int(sup[3]), sup[4], sup[5]
+    sat_time, crossing_on = sup[6], sup[7] != 0.0
+    sat_on = sat_time == sat_time and np.isfinite(sup_effort).any()
+    s_prev = False  # the previous reading (ReadingChecks, ModelPrediction.advance)
+    sp, spd, sa, u = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    anchor_on, anchor = np.zeros(npass, dtype=np.bool_), np.zeros(npass)  # BrakeCreep
+    pred_on, since = False, 0  # ModelPrediction
+    pr, prd, sy, model_free = np.zeros(n), np.zeros(n), np.zeros(n), np.ones(n, dtype=np.int64)
+    saturated, cross = 0.0, nan  # Saturation, SingularCrossing
     phases = kinds.shape[0]
     for p in range(phases + 1):
         final = p == phases
@@ -179,8 +198,42 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                             v = vel[j] + alpha * (v - vel[j])
                         prev[j], vel[j], qdm[j] = qm[j], v, v
                     have_previous, have_velocity = True, True
+            if supervised and not final:  # -- Supervisor.check_reading --
+                fault = _check_reading(qm, qdm, s_prev, sp, spd, sa, step_tol, sup_step, sup_lower, sup_upper,
+                                       sup_velocity, dt, INFO)
+                if not fault:  # BrakeCreep
+                    for i in range(npass):
+                        j = passive[i]
+                        if brakes[p, i] == 0:
+                            anchor_on[i] = False
+                            continue
+                        if not anchor_on[i]:
+                            anchor[i], anchor_on[i] = qm[j], True
+                        if supervisor.creep_of(qm[j], anchor[i], creep):
+                            INFO[0], INFO[1], INFO[2], fault = compiled.F_CREEP, j, qm[j] - anchor[i], True
+                            break
+                if not fault and window > 0 and model_tol == model_tol:  # ModelPrediction.check
+                    if not pred_on or since >= window:
+                        for j in range(n):
+                            pr[j], prd[j], sy[j] = qm[j], qdm[j], qm[j]
+                        since, pred_on = 0, True
+                    else:
+                        for j in range(n):
+                            if supervisor.off_prediction_of(qm[j], pr[j], sy[j], model_tol, model_rel):
+                                INFO[0], INFO[1], INFO[2], INFO[3] = compiled.F_MODEL, j, qm[j] - pr[j], qm[j]
+                                INFO[4], INFO[5], fault = since * dt, pr[j], True
+                                break
+                if fault:
+                    for j in range(n):
+                        Q[k, j], QD[k, j] = q[j], qd[j]
+                    PHASE[k] = p
+                    return k, FAULT, t, nan
+                s_prev = True
+                for j in range(n):
+                    sp[j], spd[j] = qm[j], qdm[j]
             kind = kinds[p]
             if step == 0 and not final:  # -- the controller's initial state --
+                saturated, cross = 0.0, nan  # Supervisor.reset_phase: a new controlled set
                 for i in range(r):
                     integral[i] = 0.0
                     for c in range(REFERENCE_PARAMETERS):
@@ -254,14 +307,14 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                     for c in range(r):
                         total += M[active[i], active[c]] * acc[c]
                     tau[i] = total + b[active[i]]
-            saturated = False
+            clipped_any = False
             for i in range(r):
                 value = tau[i]
                 clipped = max(-limits[p, i], min(limits[p, i], value))
                 if clipped != value:
-                    saturated = True
+                    clipped_any = True
                 tau[i] = clipped
-            if not saturated:  # the integral runs (anti-windup)
+            if not clipped_any:  # the integral runs (anti-windup)
                 for i in range(r):
                     integral[i] = integral[i] + errors[i] * dt
             total = 0.0
@@ -273,6 +326,52 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                 for i in range(r):
                     APPLIED[k, i] = tau[i]
                 return k, RUNNING, t, measure
+            if supervised:  # -- Supervisor.check_command --
+                fault = False
+                if not math.isfinite(total):
+                    for i in range(r):
+                        if not math.isfinite(tau[i]):
+                            INFO[0], INFO[1], INFO[2], fault = compiled.F_TORQUE, active[i], tau[i], True
+                            break
+                elif sat_on:
+                    at_limit = False
+                    for i in range(r):
+                        at_limit = at_limit or supervisor.at_limit_of(tau[i], sup_effort[i])
+                    if not at_limit:
+                        saturated = 0.0
+                    else:
+                        saturated += dt
+                        if saturated > sat_time:
+                            worst, most = 0, -1.0
+                            for i in range(r):
+                                share = abs(tau[i]) / sup_effort[i]
+                                if share > most:
+                                    worst, most = i, share
+                            INFO[0], INFO[1], INFO[2] = compiled.F_SATURATED, active[worst], saturated
+                            INFO[3], fault = sup_effort[worst], True
+                if not fault and crossing_on and math.isfinite(measure):
+                    previous, cross = cross, measure
+                    if supervisor.crossed_of(previous, measure):
+                        INFO[0], INFO[1], INFO[2], INFO[3], fault = compiled.F_CROSSED, -1, measure, previous, True
+                elif not fault and not math.isfinite(measure):
+                    cross = nan
+                if fault:
+                    return k, FAULT, t, measure
+                # -- Supervisor.advance_model: the model one sample on under the command at its effort --
+                for j in range(n):
+                    u[j], locked[j], model_free[j] = 0.0, spd[j], 1
+                for i in range(r):
+                    u[active[i]] = min(max(tau[i], -sup_effort[i]), sup_effort[i])
+                for i in range(npass):
+                    if brakes[p, i] != 0:
+                        locked[passive[i]], model_free[passive[i]] = 0.0, 0
+                accelerations = tree.forward_dynamics(mP, mI, mR, mV, mX, mY, sp, locked, u, model_free)
+                for j in range(n):
+                    sa[j] = accelerations[j]
+                if pred_on:  # semi-implicit Euler
+                    for j in range(n):
+                        pr[j], prd[j] = supervisor.predicted_of(pr[j], prd[j], sa[j] * dt, dt, model_free[j] == 0)
+                    since += 1
             if not math.isfinite(total):
                 return k, NONFINITE_TORQUE, t, measure
             # -- actuate (Sensing.actuate, the motors' effort) --
@@ -312,6 +411,63 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
     return k, RUNNING, k * dt, nan
 
 
+def _check_reading(qm, qdm, s_prev, sp, spd, sa, step_tol, sup_step, sup_lower, sup_upper, sup_velocity, dt, INFO):
+    """:class:`passivearm.supervisor.ReadingChecks`' check: True with ``INFO`` written for the first
+    implausible reading."""
+    n = qm.shape[0]
+    total = 0.0
+    for j in range(n):
+        total += qm[j] + qdm[j]
+    if not math.isfinite(total):
+        for j in range(n):
+            if not (math.isfinite(qm[j]) and math.isfinite(qdm[j])):
+                INFO[0], INFO[1], INFO[3], INFO[4] = compiled.F_READING, j, qm[j], qdm[j]
+                INFO[2] = qm[j] if not math.isfinite(qm[j]) else qdm[j]
+                return True
+    if s_prev and step_tol != step_tol:  # no step tolerance: the jump a joint cannot make
+        for j in range(n):
+            jump = abs(qm[j] - sp[j])
+            if jump > sup_step[j]:
+                INFO[0], INFO[1], INFO[2], INFO[3] = compiled.F_JUMP, j, jump, sup_step[j]
+                return True
+    elif s_prev:  # the step the previous reading, its velocity and the model's acceleration explain
+        for j in range(n):
+            unexplained = supervisor.unexplained_of(qm[j], sp[j], spd[j], sa[j], dt)
+            if unexplained > step_tol:
+                INFO[0], INFO[1], INFO[2], INFO[3] = compiled.F_JUMP, j, unexplained, qm[j] - sp[j]
+                return True
+    for j in range(n):
+        if qm[j] < sup_lower[j] or qm[j] > sup_upper[j]:
+            INFO[0], INFO[1], INFO[2] = compiled.F_POSITION, j, qm[j]
+            return True
+    for j in range(n):
+        if abs(qdm[j]) > sup_velocity[j]:
+            INFO[0], INFO[1], INFO[2] = compiled.F_VELOCITY, j, qdm[j]
+            return True
+    return False
+
+
+def _supervision(supervisor, model_tree, n: int, r: int) -> dict | None:
+    """The kernel's form of the run's supervisor, or None where it is not the same: a model other
+    than the controllers', or one whose prediction needs dry friction or stiff damping."""
+    nan, inf = math.nan, math.inf
+    if supervisor is None:
+        off = np.array([0.0, nan, nan, 0.0, nan, 0.0, nan, 0.0])
+        return dict(sup=off, sup_step=np.full(n, inf), sup_lower=np.full(n, -inf), sup_upper=np.full(n, inf),
+                    sup_velocity=np.full(n, inf), sup_effort=np.full(r, inf), supervisor=None)
+    arm, model, config, checks = supervisor.arm, supervisor.model, supervisor.config, supervisor.readings
+    if (arm.tree is None or arm.tree.arrays[0] is not model_tree[0] or model.step is not None
+            or model.coulomb is not None or model.damping is not None):
+        return None
+    optional = [nan if v is None else float(v) for v in (config.step_tolerance, config.brake_creep,
+                                                        config.model_tolerance, config.saturation_time)]
+    sup = np.array([1.0, optional[0], optional[1], float(model.window or 0), optional[2], float(config.model_relative),
+                    optional[3], float(bool(config.crossing))])
+    return dict(sup=sup, sup_step=np.array(checks.max_step, dtype=float), sup_lower=np.array(checks.lower, dtype=float),
+                sup_upper=np.array(checks.upper, dtype=float), sup_velocity=np.array(checks.velocity, dtype=float),
+                sup_effort=np.array(arm.limits.effort[list(arm.active)], dtype=float), supervisor=supervisor)
+
+
 def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, supervisor):
     """The tree kernel's inputs for this run, or None where a part has no compiled form.
 
@@ -324,7 +480,7 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     -------
     dict or None
     """
-    if supervisor is not None or schedule.faults or sensors.position_noise is not None or not actuator.standard:
+    if schedule.faults or sensors.position_noise is not None or not actuator.standard:
         return None
     if sensors.velocity == "observer":
         return None
@@ -354,6 +510,9 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
         return None  # one model for the whole run
     arm = plant.arm
     n, r, total = arm.n, arm.r, sum(steps for steps, _ in plan)
+    supervision = _supervision(supervisor, forms[0].tree, n, r)
+    if supervision is None:
+        return None
     measured = compiled.sensing_inputs(sensors, actuator, sensing, n, r, total)
     refs = np.zeros((len(forms), r, REFERENCE_PARAMETERS))
     for p, f in enumerate(forms):
@@ -375,7 +534,7 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
         active=form.active, passive=form.passive, effort=form.effort, coulomb=form.coulomb,
         smoothing=float(form.smoothing), substeps=int(form.substeps), q0=np.array(q0, dtype=float),
         qd0=np.array(qd0, dtype=float), dt=float(dt), **measured, lower=limits.lower.astype(float), upper=limits.upper.astype(float),
-        fastest=limits.velocity.astype(float) * (1.0 + 1e-9), total=total, supervisor=None)
+        fastest=limits.velocity.astype(float) * (1.0 + 1e-9), total=total, **supervision)
 
 
 def run_tree(inputs: dict) -> tuple:
@@ -391,16 +550,17 @@ def run_tree(inputs: dict) -> tuple:
         As :func:`passivearm.sim.compiled.run_compiled` (``code`` may also be :data:`LIMIT`).
     rows : tuple of ndarray
         ``Q``, ``QD``, ``QM`` (N + 1, n), ``TAU``, ``APPLIED``, ``REF`` (N + 1, r), ``MEASURE``,
-        ``PHASE`` (N + 1,), ``STARTS`` (phases,), ``INFO`` (3,).
+        ``PHASE`` (N + 1,), ``STARTS`` (phases,), ``INFO`` (6,) a fault or a limit.
     """
     rows, n, r = inputs["total"] + 1, len(inputs["q0"]), len(inputs["active"])
     Q, QD, QM = np.zeros((rows, n)), np.zeros((rows, n)), np.full((rows, n), math.nan)
     TAU, APPLIED, REF = np.zeros((rows, r)), np.zeros((rows, r)), np.full((rows, r), math.nan)
     MEASURE, PHASE = np.full(rows, math.nan), np.zeros(rows, dtype=np.int64)
-    STARTS, INFO = np.full(len(inputs["kinds"]), math.nan), np.full(3, math.nan)
+    STARTS, INFO = np.full(len(inputs["kinds"]), math.nan), np.full(6, math.nan)
     names = ("kinds", "phase_steps", "brakes", "ref_kinds", "refs", "S", "E", "specs", "zero_rows", "gains", "tols",
              "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing", "substeps", "q0", "qd0", "dt",
-             "quantum", "velocity_mode", "alpha", "noise", "act_limit", "lower", "upper", "fastest")
+             "quantum", "velocity_mode", "alpha", "noise", "act_limit", "lower", "upper", "fastest", "sup", "sup_step",
+             "sup_lower", "sup_upper", "sup_velocity", "sup_effort")
     k, code, t, measure = _kernel()(*inputs["model"], *inputs["plant"], *(inputs[name] for name in names), Q, QD, TAU,
                                     APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO)
     return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO)
