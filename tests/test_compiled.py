@@ -73,13 +73,12 @@ def test_the_engine_takes_only_runs_it_can_serve():
     urdf = pa.load_urdf(_two_link_urdf(), passive=["psi"], tip="tool", friction={"phi": 2.2}, armature={"phi": 0.24},
                         gravity=(0, 0, 0))
     on_urdf = OperationalController(urdf, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
-    # The same arm from a URDF is the tree engine's (sim/compiled_tree.py): unsupervised it runs
-    # compiled, the Python loop's run to round-off; supervised it takes the Python loop.
-    runs = [simulate(make_plant(urdf), [Phase(0.1, on_urdf, (False,))], seed_start(MODEL), supervision=None,
-                     compiled=compiled) for compiled in (False, True)]
-    np.testing.assert_allclose(runs[1].q, runs[0].q, rtol=0, atol=ROUND_OFF)
-    with pytest.raises(pa.ConfigurationError, match="no compiled form"):
-        simulate(make_plant(urdf), [Phase(0.1, on_urdf, (False,))], seed_start(MODEL), compiled=True)
+    # The same arm from a URDF is the tree engine's (sim/compiled_tree.py): supervised or not, it
+    # runs compiled, the Python loop's run to round-off.
+    for supervision in (None, pa.Supervision()):
+        runs = [simulate(make_plant(urdf), [Phase(0.1, on_urdf, (False,))], seed_start(MODEL), supervision=supervision,
+                         compiled=compiled) for compiled in (False, True)]
+        np.testing.assert_allclose(runs[1].q, runs[0].q, rtol=0, atol=ROUND_OFF)
 
 
 @pytest.mark.parametrize("realistic", [False, True])

@@ -8,7 +8,8 @@ from tolerances import ROUND_OFF
 import passivearm as pa
 from passivearm.control import BrakeLockedController, OperationalController, triple_pole_gains
 from passivearm.coordinates import coordinates
-from passivearm.plan import Quintic, plan_ptp
+from passivearm.models.rotations import exp3, relative_angle
+from passivearm.plan import Quintic, RotationQuintic, TaskReference, plan_ptp
 from passivearm.sim import ActuatorModel, Phase, SensorModel, compiled_tree, make_plant, simulate
 from passivearm.supervisor import Supervision
 
@@ -28,6 +29,13 @@ def move(arm, start, shift, duration=1.0, *, tol=1e-3, torque_limit=None):
     return OperationalController(arm, TASK, reference, triple_pole_gains(8.0), tol=tol, torque_limit=torque_limit)
 
 
+#: The logged value of a rotation row's reference, log3(R_ref), near a half turn: Pinocchio's log3
+#: there divides by sin(theta), and a last-bit difference of its C++ arithmetic (fused
+#: multiply-adds) grows to 2e-11 rad at pi - 4e-3 (tests/test_orientation.py). The control uses
+#: log3(R_ref R^T), a small rotation, where the two agree to round-off.
+LOGGED_ROTATION = 1e-10
+
+
 def assert_same(python, engine):
     """Every recorded series of the two runs agrees to round-off, the stop word for word."""
     assert python.q.shape == engine.q.shape, (python.q.shape, engine.q.shape)
@@ -36,7 +44,8 @@ def assert_same(python, engine):
                                    equal_nan=True, err_msg=field)
     assert python.reference.keys() == engine.reference.keys()
     for name in python.reference:
-        np.testing.assert_allclose(engine.reference[name], python.reference[name], atol=ROUND_OFF, equal_nan=True)
+        atol = LOGGED_ROTATION if name in ("rx", "ry", "rz") else ROUND_OFF
+        np.testing.assert_allclose(engine.reference[name], python.reference[name], atol=atol, equal_nan=True)
     np.testing.assert_array_equal(engine.brakes, python.brakes)
     assert engine.phases == python.phases
     assert (engine.stopped, engine.stop_kind) == (python.stopped, python.stop_kind)
@@ -122,6 +131,26 @@ def test_supervised_runs_are_the_python_run_clean_and_stopped_by_each_monitor(ur
     assert all(run.stop_kind == "fault" and run.brakes[-1].all() for run in (mismatch, saturated, jump))
 
 
+def test_orientation_moves_are_the_python_run(ur5):
+    # The tip 5 cm in y while it tilts 0.2 rad about the base's y axis (a RotationQuintic), then
+    # the same move holding the start orientation (a fixed rotation): x, y, z, rx, ry controlled.
+    names = ("x", "y", "z", "rx", "ry")
+    R0, p0 = ur5.tip_rotation(UR5_START), ur5.tip_position(UR5_START)
+    position = Quintic(p0.tolist(), (p0 + [0.0, 0.05, 0.0]).tolist(), 1.0)
+    checked = 0
+    for rotation in (RotationQuintic(R0, exp3([0.0, 0.2, 0.0]) @ R0, 1.0), R0):
+        reference = TaskReference(names, scalar=position, rotation=rotation)
+        controller = OperationalController(ur5, names, reference, triple_pole_gains(8.0), tol=1e-3)
+        assert controller.compiled_form() is not None
+        run = both(ur5, [Phase(1.0, controller, (False,))], UR5_START, supervision=Supervision())
+        assert run.stopped is None
+        reached = ur5.tip_rotation(run.q[-1])
+        goal = rotation.rotation_at(1.0)[0] if hasattr(rotation, "rotation_at") else R0
+        assert relative_angle(reached, goal) < 1e-3
+        checked += 1
+    assert checked == 2
+
+
 def test_runs_the_tree_engine_cannot_serve_take_the_python_loop(ur5):
     phase = Phase(0.1, move(ur5, UR5_START, [0.0] * 5), (False,))
     refused = 0
@@ -134,6 +163,7 @@ def test_runs_the_tree_engine_cannot_serve_take_the_python_loop(ur5):
             simulate(make_plant(plant_arm), phases, UR5_START, compiled=True, **options)
         assert simulate(make_plant(plant_arm), phases, UR5_START, **options).q.shape == (51, 6)
         refused += 1
+    # Rotation rows on a scalar reference (a step of rotation-vector components) are not compiled.
     rotation = OperationalController(ur5, ("x", "y", "z", "rx", "ry"), pa.references.Step([0.0] * 5),
                                      triple_pole_gains(8.0))
     assert rotation.compiled_form() is None and refused == 3

@@ -262,3 +262,28 @@ def test_coordinate_names_and_counts_are_checked(ur5, seed_arm):
         move_scenario(ur5, ("x", "y", "z", "q:wrist_1_joint", "q:wrist_2_joint"), [0.5, 0.1, 0.4, 0.0, 0.0],
                       start=UR5_TOOL_DOWN, orientation=np.eye(3))
     assert pa.coordinate_names(seed_arm)[:6] == ("x", "y", "z", "rx", "ry", "rz")
+
+
+def test_the_compiled_log3_and_exp3_are_pinocchios():
+    """models.rotations.log3_of / exp3_of (the tree engine's) against pin.log3 / pin.exp3: random
+    rotations, small ones, ones near a half turn and the half turns about each axis."""
+    from passivearm.models.rotations import exp3_of, log3_of
+
+    rng = np.random.default_rng(7)
+    directions = rng.normal(size=(700, 3))
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    angles = np.concatenate((rng.uniform(0.0, np.pi, 400), 10.0 ** rng.uniform(-12, -3, 100),
+                             np.pi - 10.0 ** rng.uniform(-9, -1, 200)))
+    vectors = list(directions * angles[:, None]) + [np.zeros(3)] + [np.pi * axis for axis in np.eye(3)]
+    out, R = np.zeros(3), np.zeros((3, 3))
+    worst = {"nominal": 0.0, "near pi": 0.0, "exp3": 0.0}
+    for v in vectors:
+        exp3_of(*v, R)
+        worst["exp3"] = max(worst["exp3"], float(np.abs(R - pin.exp3(v)).max()))
+        reference = pin.exp3(v)
+        log3_of(reference, out)
+        key = "near pi" if np.linalg.norm(v) > np.pi - 0.05 else "nominal"
+        worst[key] = max(worst[key], float(np.abs(out - pin.log3(reference)).max()))
+    assert worst["exp3"] <= ROUND_OFF and worst["nominal"] <= ROUND_OFF, worst
+    # Near a half turn log3 divides by sin(theta): last-bit differences of Pinocchio's C++ grow there.
+    assert worst["near pi"] < 1e-10, worst

@@ -19,6 +19,9 @@ class ReferenceKind(enum.IntEnum):
     VELOCITY_RAMP = 3
     #: A quintic to a goal from where the joint is when its phase starts (brake-locked, no reference given).
     QUINTIC_TO_GOAL = 4
+    #: One row of an orientation reference (:class:`passivearm.references.RotationQuintic`, or a fixed
+    #: rotation): ``(axis, w (3), T, t0, R0 (9, row-major))``, ``R(t) = exp3(s(u) w) R0``.
+    ROTATION = 5
 
 
 class ControllerKind(enum.IntEnum):
@@ -28,8 +31,8 @@ class ControllerKind(enum.IntEnum):
     BRAKE_LOCKED = 1
 
 
-#: The most parameters a compiled reference has (a quintic's a0, a1, a3, a4, a5, T, t0, goal, start, v0).
-REFERENCE_PARAMETERS = 10
+#: The most parameters a compiled reference has (an orientation row's axis, w, T, t0 and R0).
+REFERENCE_PARAMETERS = 15
 
 
 @dataclasses.dataclass(frozen=True)

@@ -504,6 +504,19 @@ class RotationQuintic:
         object.__setattr__(self, "_w", log3(self.goal @ self.start.T))
         object.__setattr__(self, "_last", None)  # (t, reference at t): a loop asks three times a sample
 
+    def compiled_forms(self, axes) -> tuple:
+        """The compiled engine's form of the rotation rows about ``axes`` (0, 1, 2 for rx, ry, rz).
+
+        Parameters
+        ----------
+        axes : sequence of int
+
+        Returns
+        -------
+        tuple of ReferenceForm
+        """
+        return _rotation_forms(axes, self._w, self.duration, self.t0, self.start)
+
     def rotation_at(self, t: float):
         """The orientation reference at time ``t``, in the base frame.
 
@@ -598,6 +611,26 @@ class TaskReference:
         """
         return self.rotation.rotation_at(t)
 
+    def compiled_forms(self) -> tuple:
+        """The compiled engine's form of each row (the tree kernel's), or ``()`` where a part has none.
+
+        Returns
+        -------
+        tuple of ReferenceForm
+        """
+        forms = [None] * len(self.names)
+        if self._scalar_rows:
+            scalar = getattr(self.scalar, "compiled_forms", None)  # an optional capability of references
+            scalar = scalar() if scalar is not None else ()
+            if len(scalar) != len(self._scalar_rows):
+                return ()
+            for i, form in zip(self._scalar_rows, scalar):
+                forms[i] = form
+        if self._rotation_rows:
+            for (i, _), form in zip(self._rotation_rows, self.rotation.compiled_forms([a for _, a in self._rotation_rows])):
+                forms[i] = form
+        return tuple(forms)
+
     def at(self, t: float):
         """The reference at time ``t``.
 
@@ -636,3 +669,12 @@ class _FixedRotation:
 
     def rotation_at(self, t: float):
         return self.matrix, self.zero, self.zero
+
+    def compiled_forms(self, axes) -> tuple:
+        return _rotation_forms(axes, self.zero, 1.0, -math.inf, self.matrix)  # s(u) = 0 at every t: R = R0
+
+
+def _rotation_forms(axes, w, duration: float, t0: float, start) -> tuple:
+    """The rows' compiled forms of ``R(t) = exp3(s(u) w) R0`` (:data:`ReferenceKind.ROTATION`)."""
+    tail = (*(float(v) for v in w), float(duration), float(t0), *(float(v) for v in np.ravel(start)))
+    return tuple(ReferenceForm(ReferenceKind.ROTATION, (float(axis), *tail)) for axis in axes)

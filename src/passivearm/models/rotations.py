@@ -3,6 +3,8 @@ and SO(3)'s exponential and logarithm (Pinocchio's ``exp3`` / ``log3``)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -46,6 +48,103 @@ def _orthonormal(R: np.ndarray) -> bool:
             and a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) > 0.0)
 
 
+
+
+#: Pinocchio's ``TaylorSeriesExpansion<double>::precision<2>()`` and ``<3>()``: eps^(1/3), eps^(1/4).
+_PRECISION_2, _PRECISION_3 = 2.220446049250313e-16 ** (1.0 / 3.0), 2.220446049250313e-16 ** 0.25
+_EPS = 2.220446049250313e-16
+
+
+def log3_of(R, out):
+    """Pinocchio's ``log3`` (``src/spatial/log.hxx``, 3.x) on a float array, written where numba can
+    compile it: the tree engine's (:mod:`passivearm.sim.compiled_tree`). Writes the rotation vector
+    of ``R`` (3, 3) into ``out`` (3,) and returns the angle [rad]; ``tests/test_orientation.py``
+    holds it to Pinocchio's own to round-off, the near-pi branch included.
+
+    Parameters
+    ----------
+    R : (3, 3) ndarray
+        A rotation matrix.
+    out : (3,) ndarray
+
+    Returns
+    -------
+    float
+    """
+    # renormalize_rotation_matrix: columns 0 and 1 normalized, 2 = 0 x 1, then 0 = 1 x 2.
+    n0 = math.sqrt(R[0, 0] * R[0, 0] + R[1, 0] * R[1, 0] + R[2, 0] * R[2, 0])
+    n1 = math.sqrt(R[0, 1] * R[0, 1] + R[1, 1] * R[1, 1] + R[2, 1] * R[2, 1])
+    a0, a1, a2 = R[0, 0] / n0, R[1, 0] / n0, R[2, 0] / n0
+    b0, b1, b2 = R[0, 1] / n1, R[1, 1] / n1, R[2, 1] / n1
+    c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    a0, a1, a2 = b1 * c2 - b2 * c1, b2 * c0 - b0 * c2, b0 * c1 - b1 * c0
+    m = ((a0, b0, c0), (a1, b1, c1), (a2, b2, c2))
+    tr = a0 + b1 + c2
+    cos_value = (tr - 1.0) / 2.0
+    prec = _PRECISION_2
+    if cos_value >= -1.0 + prec:  # nominal
+        expansion = math.sqrt(2.0 * (1.0 - cos_value) + _EPS * _EPS)
+        if tr <= 3.0 - prec:
+            theta = math.acos(cos_value) if tr >= -1.0 + prec else math.pi - expansion
+        else:
+            theta = expansion
+        v0, v1, v2 = 0.5 * (m[2][1] - m[1][2]), 0.5 * (m[0][2] - m[2][0]), 0.5 * (m[1][0] - m[0][1])
+        if theta >= prec:
+            t = theta / math.sin(theta)
+        else:
+            squared = v0 * v0 + v1 * v1 + v2 * v2
+            t = 1.0 + squared / 6.0 + squared * squared * 3.0 / 40.0
+        out[0], out[1], out[2] = t * v0, t * v1, t * v2
+        return theta
+    # Near pi: the axis from the largest of 2 R_ii - tr + 1 (compute_theta_axis).
+    val0, val1, val2 = 2.0 * a0 - tr + 1.0, 2.0 * b1 - tr + 1.0, 2.0 * c2 - tr + 1.0
+    if val0 >= val1:
+        i0 = 0 if val0 >= val2 else 2
+    else:
+        i0 = 1 if val1 >= val2 else 2
+    val = (val0, val1, val2)[i0]
+    i1, i2 = (i0 + 1) % 3, (i0 + 2) % 3
+    s = math.sqrt(val + _EPS + _EPS * _EPS) * (1.0 if m[i2][i1] >= m[i1][i2] else -1.0)
+    axis = [0.0, 0.0, 0.0]
+    axis[i0] = s / 2.0
+    axis[i1] = 1.0 / (2.0 * s) * (m[i1][i0] + m[i0][i1])
+    axis[i2] = 1.0 / (2.0 * s) * (m[i2][i0] + m[i0][i2])
+    w = 1.0 / (2.0 * s) * (m[i2][i1] - m[i1][i2])
+    norm = math.sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
+    theta = 2.0 * math.atan2(norm, w)
+    for k in range(3):
+        out[k] = theta * (axis[k] / norm)
+    return theta
+
+
+def exp3_of(v0, v1, v2, out):
+    """Pinocchio's ``exp3`` (``src/spatial/explog.hxx``) of the rotation vector ``(v0, v1, v2)``
+    [rad] into ``out`` (3, 3), where numba can compile it (as :func:`log3_of`).
+
+    Parameters
+    ----------
+    v0, v1, v2 : float
+    out : (3, 3) ndarray
+    """
+    t2 = v0 * v0 + v1 * v1 + v2 * v2 + _EPS * _EPS
+    t = math.sqrt(t2)
+    st, ct = math.sin(t), math.cos(t)
+    if t > _PRECISION_3:
+        alpha_vxvx, alpha_vx = (1.0 - ct) / t2, st / t
+    else:
+        alpha_vxvx, alpha_vx, ct = 0.5 - t2 / 24.0, 1.0 - t2 / 6.0, 1.0 - t2 / 2.0
+    v = (v0, v1, v2)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = alpha_vxvx * v[i] * v[j]
+    out[0, 1] -= alpha_vx * v2
+    out[1, 0] += alpha_vx * v2
+    out[0, 2] += alpha_vx * v1
+    out[2, 0] -= alpha_vx * v1
+    out[1, 2] -= alpha_vx * v0
+    out[2, 1] += alpha_vx * v0
+    for i in range(3):
+        out[i, i] += ct
 
 
 def _checked(value, name: str) -> np.ndarray:

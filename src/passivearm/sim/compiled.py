@@ -154,7 +154,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
     k = 0
     draws = 0
     last = 0
-    ref = np.zeros(10)
+    ref = np.zeros(REFERENCE_PARAMETERS)
     integral = 0.0
     phase_start = 0.0
     # -- the supervisor's state (passivearm.supervisor: its monitors) --
@@ -283,7 +283,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                 saturated, cross = 0.0, nan  # Supervisor.reset_phase: a new controlled set
                 # -- the controller's initial state (phase start) --
                 integral = 0.0
-                for i in range(10):
+                for i in range(REFERENCE_PARAMETERS):
                     ref[i] = refs[p, i]
                 if ref_kinds[p] == QUINTIC_TO_GOAL:  # BrakeLockedController(goal=...): from the measured joint
                     g, T = refs[p, 0], refs[p, 1]

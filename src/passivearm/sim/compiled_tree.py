@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import _forms, _law, _numba_cache, references, supervisor
 from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerKind, ReferenceKind, TreeControllerForm, TreePlantForm
-from ..models import tree
+from ..models import rotations, tree
 from . import compiled
 from .compiled import BAD_READING, DIVERGED, FAULT, NONFINITE_TORQUE, RUNNING, SINGULAR
 
@@ -35,6 +35,7 @@ from .compiled import BAD_READING, DIVERGED, FAULT, NONFINITE_TORQUE, RUNNING, S
 LIMIT = 6
 OPERATIONAL, BRAKE_LOCKED = int(ControllerKind.OPERATIONAL), int(ControllerKind.BRAKE_LOCKED)
 QUINTIC, QUINTIC_TO_GOAL = int(ReferenceKind.QUINTIC), int(ReferenceKind.QUINTIC_TO_GOAL)
+ROTATION = int(ReferenceKind.ROTATION)
 
 _KERNEL = None
 _KERNEL_LOCK = threading.Lock()
@@ -47,9 +48,11 @@ def _kernel():
         if _KERNEL is None:
             import numba
 
-            compiled.register_float_functions(_refused, _system, _check_reading)
+            compiled.register_float_functions(_refused, _system, _check_reading, rotations.log3_of, rotations.exp3_of,
+                                              references._smoothstep)
             _numba_cache.drop_stale(__file__, (__file__, tree.__file__, _law.__file__, references.__file__,
-                                               compiled.__file__, _forms.__file__, supervisor.__file__))
+                                               compiled.__file__, _forms.__file__, supervisor.__file__,
+                                               rotations.__file__))
             _KERNEL = numba.njit(cache=True, nogil=True)(_run)
     return _KERNEL
 
@@ -121,6 +124,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
     y_ref, yd_ref, ydd_ref = np.zeros(r), np.zeros(r), np.zeros(r)
     acc, tau, qdd, applied, locked = np.zeros(r), np.zeros(r), np.zeros(n), np.zeros(r), np.zeros(n)
     out, J, Jdqd, A = np.zeros((2, r)), np.zeros((6, n)), np.zeros(6), np.zeros((n, n))
+    turn, R_ref, vector = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3)
     h = dt / substeps
     k, draws, last, phase_start = 0, 0, 0, 0.0
     # -- the supervisor's state (passivearm.supervisor: its monitors) --
@@ -253,9 +257,25 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                         settled = settled and abs(qm[j] - row[2]) <= row[4] and abs(qdm[j]) <= row[5]
                 if settled:
                     break  # settled: the next phase starts at this sample
+            rotating = False
             for i in range(r):
                 rk = QUINTIC if ref_kinds[p, i] == QUINTIC_TO_GOAL else ref_kinds[p, i]
-                y_ref[i], yd_ref[i], ydd_ref[i] = compiled._reference(rk, ref[i], t)
+                if rk == ROTATION:  # RotationQuintic.rotation_at and TaskReference.at: exp3(s w) R0, log3 of it
+                    rotating = True
+                    axis, T = int(ref[i, 0]), ref[i, 4]
+                    s, ds, dds = references._smoothstep((t - ref[i, 5]) / T)
+                    rotations.exp3_of(s * ref[i, 1], s * ref[i, 2], s * ref[i, 3], turn)
+                    for a in range(3):
+                        for b in range(3):
+                            total = 0.0
+                            for c in range(3):
+                                total += turn[a, c] * ref[i, 6 + 3 * c + b]
+                            R_ref[a, b] = total
+                    rotations.log3_of(R_ref, vector)
+                    y_ref[i], yd_ref[i], ydd_ref[i] = vector[axis], ref[i, 1 + axis] * (ds / T), ref[i, 1 + axis] * (
+                        dds / (T * T))
+                else:
+                    y_ref[i], yd_ref[i], ydd_ref[i] = compiled._reference(rk, ref[i], t)
                 REF[k, i] = y_ref[i]
             PHASE[k] = p
             for j in range(n):
@@ -267,8 +287,19 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                 finite += qm[j] + qdm[j]
             if kind == OPERATIONAL:
                 tree.coordinate_readout(mP, mI, mR, mV, S[p], E[p], qm, qdm, out)
+                if rotating:  # the rotation rows' errors: log3(R_ref R^T), R the tip's (the readout's)
+                    Rt = mV[8, 1:4]
+                    for a in range(3):
+                        for b in range(3):
+                            total = 0.0
+                            for c in range(3):
+                                total += R_ref[a, c] * Rt[b, c]
+                            turn[a, b] = total
+                    rotations.log3_of(turn, vector)
                 for i in range(r):
                     errors[i] = y_ref[i] - out[0, i]
+                    if ref_kinds[p, i] == ROTATION:
+                        errors[i] = vector[int(ref[i, 0])]
                     acc[i] = ydd_ref[i] + Kv * (yd_ref[i] - out[1, i]) + Kp * errors[i] + Ki * integral[i]
                     finite += acc[i]
                 if not math.isfinite(finite):
