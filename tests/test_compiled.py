@@ -11,6 +11,7 @@ from passivearm.experiments import IDEAL, REALISTIC
 from passivearm.experiments.scenarios import seed_start
 from passivearm.references import Quintic, Ramp, Step, Triangle
 from passivearm.sim import IDEAL_ACTUATOR, IDEAL_SENSORS, Phase, SensorModel, make_plant, simulate
+from passivearm.supervisor import Supervision
 
 MODEL = pa.TwoLinkArm(effort=20.0)
 
@@ -75,7 +76,7 @@ def test_the_engine_takes_only_runs_it_can_serve():
     on_urdf = OperationalController(urdf, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
     # The same arm from a URDF is the tree engine's (sim/compiled_tree.py): supervised or not, it
     # runs compiled, the Python loop's run to round-off.
-    for supervision in (None, pa.Supervision()):
+    for supervision in (None, Supervision()):
         runs = [simulate(make_plant(urdf), [Phase(0.1, on_urdf, (False,))], seed_start(MODEL), supervision=supervision,
                          compiled=compiled) for compiled in (False, True)]
         np.testing.assert_allclose(runs[1].q, runs[0].q, rtol=0, atol=ROUND_OFF)
