@@ -122,9 +122,16 @@ def main() -> None:
 
     middle, low, high = ratio(loop, reference, 1, rounds=9)
     per_sample = best(loop, 1, repeat=5) / len(run.t)
-    print(f"stock UR5 closed loop, one sample ({len(run.t)} samples, unsupervised): {per_sample * 1e6:.1f} us, "
-          f"the Pinocchio calls a loop on Pinocchio makes {best(calls, 2000) * 1e6:.1f} us -> {middle:.2f}x "
-          f"(range {low:.2f}-{high:.2f}x over 9 alternating rounds; issue 12's target: <= 3x)")
+    print(f"stock UR5 closed loop, one sample ({len(run.t)} samples, unsupervised, the tree engine): "
+          f"{per_sample * 1e6:.1f} us, the Pinocchio calls a loop on Pinocchio makes {best(calls, 2000) * 1e6:.1f} us "
+          f"-> {middle:.2f}x (range {low:.2f}-{high:.2f}x over 9 alternating rounds; target: <= 1.0x)")
+
+    def python_loop():
+        simulate(make_plant(ur5), compiled, start, supervision=None, compiled=False)
+
+    middle, low, high = ratio(python_loop, reference, 1, rounds=5)
+    print(f"the same loop on the Python cycle (compiled=False): {middle:.2f}x the Pinocchio calls "
+          f"(range {low:.2f}-{high:.2f}x)")
     middle, low, high = ratio(loop_on_pinocchio, loop, 1, rounds=5)
     print(f"the same loop with dynamics='pinocchio' (every quantity a Pinocchio call): {middle:.2f}x the compiled "
           f"one (range {low:.2f}-{high:.2f}x)")
@@ -134,7 +141,7 @@ def main() -> None:
 
     middle, low, high = ratio(supervised, reference, 1, rounds=5)
     print(f"the same loop supervised: {best(supervised, 1, repeat=3) / len(run.t) * 1e6:.1f} us a sample -> "
-          f"{middle:.2f}x the Pinocchio calls (range {low:.2f}-{high:.2f}x; issue 20's target: <= 1.5x)")
+          f"{middle:.2f}x the Pinocchio calls (range {low:.2f}-{high:.2f}x; target: <= 1.5x)")
 
     # A 200-run move sweep of that UR5 (the tip 10 cm, the tool axis kept, payload and gains drawn
     # per run) on a process pool, against one run of it in this process.
@@ -151,13 +158,14 @@ def main() -> None:
     run_one(spec, 0)  # load the arm in this process once
     one = min(_seconds(lambda: run_one(spec, 0)) for _ in range(3))
     workers = os.cpu_count() or 1
-    start_time = time.perf_counter()
-    table = sweep(spec, engine="processes", workers=workers)
-    total = time.perf_counter() - start_time
-    assert len(table) == 200 and (table["stopped"] == "").all(), table["stopped"].unique()
-    print(f"200-run UR5 move sweep on {workers} processes: {total:.1f} s, {total / 200 * 1e3:.0f} ms a run "
-          f"against one run alone {one * 1e3:.0f} ms ({total / 200 / one:.2f}x; {workers} workers would make it "
-          f"{1 / workers:.2f}x at best)")
+    for engine in ("threads", "processes"):  # threads: what "auto" picks (the tree engine releases the GIL)
+        start_time = time.perf_counter()
+        table = sweep(spec, engine=engine, workers=workers)
+        total = time.perf_counter() - start_time
+        assert len(table) == 200 and (table["stopped"] == "").all(), table["stopped"].unique()
+        print(f"200-run UR5 move sweep on {workers} {engine}: {total:.1f} s, {total / 200 * 1e3:.0f} ms a run "
+              f"against one run alone {one * 1e3:.0f} ms ({total / 200 / one:.2f}x; {workers} workers would make it "
+              f"{1 / workers:.2f}x at best)")
 
 
 def _seconds(function) -> float:

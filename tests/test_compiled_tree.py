@@ -151,12 +151,31 @@ def test_orientation_moves_are_the_python_run(ur5):
     assert checked == 2
 
 
+INJECTED = ["nan:wrist_3_joint@0.2", "dropout=0.1:elbow_joint@0.2", "freeze:elbow_joint@0.1",
+            "spike=0.05:elbow_joint@0.2", "bias=0.03:wrist_3_joint@0.2", "weak-motor=0.5:shoulder_lift_joint@0.1",
+            "dead-motor:elbow_joint@0.1"]
+
+
+@pytest.mark.parametrize("fault", INJECTED)
+def test_injected_faults_are_the_python_run(ur5, fault):
+    phases = [Phase(0.6, move(ur5, UR5_START, [0.0, 0.05, 0.05, 0.0, 0.0]), (False,))]
+    run = both(ur5, phases, UR5_START, supervision=Supervision(), faults=[fault])
+    assert run.stop_kind == "fault" and run.faults and run.brakes[-1].all(), (fault, run.stopped)
+
+
+def test_a_fault_under_realistic_sensing_unsupervised_is_the_python_run(ur5):
+    sensors = SensorModel(counts_per_rev=(800_000.0,) * 5 + (8192.0,), velocity="difference", velocity_cutoff_hz=40.0)
+    phases = [Phase(0.6, move(ur5, UR5_START, [0.0, 0.05, 0.05, 0.0, 0.0]), (False,))]
+    run = both(ur5, phases, UR5_START, sensors=sensors, faults=["bias=0.002:wrist_3_joint@0.2"], seed=2)
+    assert run.stopped is None and np.any(np.abs(run.q_measured[-1] - run.q[-1]) > 1e-3)
+
+
 def test_runs_the_tree_engine_cannot_serve_take_the_python_loop(ur5):
     phase = Phase(0.1, move(ur5, UR5_START, [0.0] * 5), (False,))
     refused = 0
     friction = pa.load_urdf(ur5.source, passive=["wrist_3_joint"], tip="tool0", coulomb={"wrist_3_joint": 0.01})
     on_friction = Phase(0.1, move(friction, UR5_START, [0.0] * 5), (False,))
-    for options, phases in (({}, [on_friction]), ({"supervision": None, "faults": ["freeze:wrist_3_joint@0.05"]}, [phase]),
+    for options, phases in (({}, [on_friction]), ({"supervision": None, "faults": ["brake-stuck-on:wrist_3_joint@0.05"]}, [phase]),
                             ({"supervision": None, "sensors": SensorModel(velocity="observer")}, [phase])):
         plant_arm = phases[0].controller.arm
         with pytest.raises(pa.ConfigurationError, match="no compiled form"):

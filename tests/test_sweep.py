@@ -254,17 +254,22 @@ def test_threads_give_a_urdf_arms_serial_rows(robots):
 
 
 def test_auto_picks_threads_for_compiled_runs_and_processes_for_the_python_loop():
-    """Threads only pay over the compiled kernel (it releases the GIL; supervised runs of the seed's
-    arm are compiled too); the Python loop (the hardware scenario's stick-slip, URDF moves) goes to
-    processes or serially."""
+    """Threads only pay over the compiled kernels (they release the GIL; supervised runs of the seed's
+    arm and URDF moves are compiled too); the Python loop (the hardware scenario's stick-slip) goes
+    to processes or serially."""
     from passivearm.experiments.sweep import auto_engine, compiled_runs
 
     realistic = SweepSpec("step", {"payload": (0.0, 0.5)}, runs=100, settings={"realistic": True})
     hardware = SweepSpec("step", {"payload": (0.0, 0.5)}, runs=100, settings={"variant": "hardware"})
     supervised = SweepSpec("ptp", {}, runs=4, settings={"supervised": True})
     few = SweepSpec("step", {}, runs=4, settings={"variant": "hardware"})
+    move = SweepSpec("move", {"payload": (0.0, 0.3)}, runs=100,
+                     settings={"urdf": "ur5.urdf", "passive": ["wrist_3_joint"], "tip": "tool0",
+                               "controlled": ["x", "y", "z", "rx", "ry"], "to": [0.6, 0.2, 0.4]})
+    mujoco = SweepSpec("move", {"payload": (0.0, 0.3)}, runs=100, settings={**move.settings, "engine": "mujoco"})
     assert compiled_runs(realistic) and compiled_runs(supervised) and not compiled_runs(hardware)
-    assert auto_engine(realistic) == auto_engine(supervised) == "threads"
+    assert compiled_runs(move) and not compiled_runs(mujoco)
+    assert auto_engine(realistic) == auto_engine(supervised) == auto_engine(move) == "threads"
     assert auto_engine(hardware) == ("processes" if (os.cpu_count() or 1) > 1 else "serial")
     assert auto_engine(few) == "serial"  # four runs: a pool's start-up would cost more
     with pytest.raises(ConfigurationError, match="unknown variant"):

@@ -409,12 +409,9 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     """
     if sensors.position_noise is not None or not actuator.standard or sensors.velocity == "observer":
         return None
-    injected = [(INJECTED.index(fault.kind), j, fault.time, fault.size) for fault, j in schedule.faults
-                if fault.kind in INJECTED]
-    if len(injected) != len(schedule.faults):
-        return None  # a brake fault: the plant's brakes are not the command
-    if supervisor is None and any(code == FK_NAN for code, *_ in injected):
-        return None  # unsupervised, the controller refuses the NaN reading in its own words
+    injected = injected_faults(schedule, supervisor)
+    if injected is None:
+        return None
     plant_form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
     if not isinstance(plant_form, PlantForm):
         return None
@@ -456,10 +453,24 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
         tols=np.array([f.tol for f in forms], dtype=float), limits=np.array([f.limit for f in forms], dtype=float),
         untils=np.array(untils, dtype=float), q0=np.array(q0, dtype=float), qd0=np.array(qd0, dtype=float),
         dt=float(dt), substeps=int(plant_form.substeps), **measured, effort=plant_form.effort, coulomb=plant_form.coulomb, smoothing=plant_form.smoothing,
-        zero_rows=np.array([f.zero_row for f in forms], dtype=float), total=total, **sup,
-        f_kind=np.array([f[0] for f in injected], dtype=np.int64),
-        f_joint=np.array([f[1] for f in injected], dtype=np.int64),
-        f_time=np.array([f[2] for f in injected], dtype=float), f_size=np.array([f[3] for f in injected], dtype=float))
+        zero_rows=np.array([f.zero_row for f in forms], dtype=float), total=total, **sup, **injected)
+
+
+def injected_faults(schedule, supervisor) -> dict | None:
+    """The kernels' form of a run's injected faults (``f_kind`` codes of :data:`INJECTED`,
+    ``f_joint``, ``f_time``, ``f_size``), or None where the Python loop must run them: a brake
+    fault (the plant's brakes are not the command), or a NaN reading unsupervised (the controller
+    refuses it in its own words)."""
+    injected = [(INJECTED.index(fault.kind), j, fault.time, fault.size) for fault, j in schedule.faults
+                if fault.kind in INJECTED]
+    if len(injected) != len(schedule.faults):
+        return None
+    if supervisor is None and any(code == FK_NAN for code, *_ in injected):
+        return None
+    return dict(f_kind=np.array([f[0] for f in injected], dtype=np.int64),
+                f_joint=np.array([f[1] for f in injected], dtype=np.int64),
+                f_time=np.array([f[2] for f in injected], dtype=float),
+                f_size=np.array([f[3] for f in injected], dtype=float))
 
 
 def sensing_inputs(sensors, actuator, sensing, n: int, r: int, total: int) -> dict:

@@ -6,15 +6,16 @@ are :mod:`passivearm.references`' float functions: the kernel strings together t
 functions the Python loop calls one by one, in the cycle's order (:mod:`passivearm.sim.cycle`).
 
 :func:`~passivearm.sim.simulate` hands a run to this engine when every part of it has a compiled
-form: phases whose controllers are operational (position and joint coordinates, no joint held,
-every coordinate's reference a step, triangle, quintic or velocity ramp) or brake-locked (such a
+form: phases whose controllers are operational (no joint held; every position or joint
+coordinate's reference a step, triangle, quintic or velocity ramp, the rotation rows' an
+orientation reference) or brake-locked (such a
 reference, or a quintic to a goal from where the joints are), optionally ending when a joint has
 settled; the native plant on compiled tree dynamics with every brake holding (engaging a moving
 joint an impact; Coulomb and viscous friction; the position and velocity limits watched); the
-standard sensor and actuator models; the supervisor's monitors (:mod:`passivearm.supervisor`) on
-a model without dry friction or stiff damping, or none. Everything else -- injected faults, the
-observer, rotation rows, sequential release, a model with dry friction supervised -- takes the
-Python loop, which stays the reference (``tests/test_compiled_tree.py`` holds the two together
+standard sensor and actuator models; injected sensor and motor faults; the supervisor's monitors
+(:mod:`passivearm.supervisor`) on a model without dry friction or stiff damping, or none.
+Everything else -- brake faults, the observer, sequential release, a model with dry friction
+supervised -- takes the Python loop, which stays the reference (``tests/test_compiled_tree.py`` holds the two together
 to 1e-12).
 """
 
@@ -48,7 +49,7 @@ def _kernel():
         if _KERNEL is None:
             import numba
 
-            compiled.register_float_functions(_refused, _system, _check_reading, rotations.log3_of, rotations.exp3_of,
+            compiled.register_float_functions(_refused, _system, _check_reading, _read_faults, rotations.log3_of, rotations.exp3_of,
                                               references._smoothstep)
             _numba_cache.drop_stale(__file__, (__file__, tree.__file__, _law.__file__, references.__file__,
                                                compiled.__file__, _forms.__file__, supervisor.__file__,
@@ -91,7 +92,8 @@ def _system(M, J, spec, A):
 def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, brakes, ref_kinds, refs, S, E, specs,
          zero_rows, gains, tols, limits, untils, active, passive, effort, coulomb, smoothing, substeps, q0, qd0, dt,
          quantum, velocity_mode, alpha, noise, act_limit, lower, upper, fastest, sup, sup_step, sup_lower, sup_upper,
-         sup_velocity, sup_effort, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO):
+         sup_velocity, sup_effort, f_kind, f_joint, f_motor, f_time, f_size, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE,
+         STARTS, QM, INFO):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
 
     ``m*`` are the controller's model and ``p*`` the plant's arm (:class:`~passivearm.models.tree.CompiledTree`
@@ -107,7 +109,9 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
     on the controller's model (``sup`` as in :func:`passivearm.sim.compiled._run`; ``sup_step``,
     ``sup_lower``, ``sup_upper``, ``sup_velocity`` per joint the reading checks' thresholds,
     ``sup_effort`` the model's motors); a fault found returns :data:`~passivearm.sim.compiled.FAULT`
-    with ``INFO`` = (kind code, joint, value, numbers...).
+    with ``INFO`` = (kind code, joint, value, numbers...). ``f_kind``, ``f_joint``, ``f_motor`` (a
+    motor fault's position among the motors), ``f_time``, ``f_size`` are the injected faults
+    (codes of :data:`~passivearm.sim.compiled.INJECTED`).
     """
     n, r, npass = q0.shape[0], active.shape[0], passive.shape[0]
     nan = math.nan
@@ -125,6 +129,8 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
     acc, tau, qdd, applied, locked = np.zeros(r), np.zeros(r), np.zeros(n), np.zeros(r), np.zeros(n)
     out, J, Jdqd, A = np.zeros((2, r)), np.zeros((6, n)), np.zeros(6), np.zeros((n, n))
     turn, R_ref, vector = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3)
+    n_faults, affected = f_kind.shape[0], np.zeros(n, dtype=np.int64)
+    frozen, begun = np.zeros(n_faults), np.zeros(n_faults, dtype=np.bool_)  # a freeze's reading; a spike given
     h = dt / substeps
     k, draws, last, phase_start = 0, 0, 0, 0.0
     # -- the supervisor's state (passivearm.supervisor: its monitors) --
@@ -183,7 +189,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
             if not final and step == steps:
                 break
             # -- read (Sensing.measure) --
-            if velocity_mode < 0:
+            if velocity_mode < 0 and n_faults == 0:  # ideal sensors: the true state
                 for j in range(n):
                     qm[j], qdm[j] = q[j], qd[j]
             else:
@@ -191,10 +197,11 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                     value = q[j]
                     if quantum[j] > 0.0:
                         value = np.round(value / quantum[j]) * quantum[j]
-                    qm[j] = value
-                if velocity_mode == 0:
+                    qm[j], affected[j] = value, 0
+                _read_faults(f_kind, f_joint, f_time, f_size, frozen, begun, t, qm, affected)
+                if velocity_mode <= 0:  # the exact velocity (a faulty encoder's: NaN or zero)
                     for j in range(n):
-                        qdm[j] = qd[j]
+                        qdm[j] = qd[j] if affected[j] == 0 else (nan if affected[j] == 1 else 0.0)
                 else:
                     for j in range(n):
                         v = (qm[j] - prev[j]) / dt if have_previous else 0.0
@@ -409,6 +416,11 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
             for i in range(r):
                 value = tau[i] + noise[draws, i]
                 applied[i] = min(max(min(max(value, -act_limit), act_limit), -effort[i]), effort[i])
+            for f in range(n_faults):  # the motor faults of FaultSchedule.torques
+                if f_kind[f] >= compiled.FK_WEAK and not t + 1e-12 < f_time[f]:
+                    i = f_motor[f]
+                    applied[i] = applied[i] * (0.0 if f_kind[f] == compiled.FK_DEAD else f_size[f])
+            for i in range(r):
                 APPLIED[k, i] = applied[i]
             draws += 1
             # -- the plant (NativePlant's tree fast path on the true arm) --
@@ -440,6 +452,28 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                             return k, LIMIT, t, measure
         last = p
     return k, RUNNING, k * dt, nan
+
+
+def _read_faults(f_kind, f_joint, f_time, f_size, frozen, begun, t, qm, affected):
+    """The sensor faults of :meth:`passivearm.sim.faults.FaultSchedule.read` on the readings ``qm``;
+    ``affected[j]`` 1 for an encoder whose exact velocity reads NaN, 2 for one that reads zero."""
+    for f in range(f_kind.shape[0]):
+        kind, j = f_kind[f], f_joint[f]
+        if t + 1e-12 < f_time[f] or kind > compiled.FK_BIAS:
+            continue
+        if kind == compiled.FK_NAN:
+            qm[j], affected[j] = math.nan, 1
+        elif kind == compiled.FK_DROPOUT:
+            qm[j], affected[j] = f_size[f], 2
+        elif kind == compiled.FK_FREEZE:
+            if not begun[f]:
+                frozen[f], begun[f] = qm[j], True
+            qm[j], affected[j] = frozen[f], 2
+        elif kind == compiled.FK_SPIKE:
+            if not begun[f]:
+                qm[j], begun[f] = qm[j] + f_size[f], True
+        else:
+            qm[j] = qm[j] + f_size[f]
 
 
 def _check_reading(qm, qdm, s_prev, sp, spd, sa, step_tol, sup_step, sup_lower, sup_upper, sup_velocity, dt, INFO):
@@ -511,7 +545,10 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     -------
     dict or None
     """
-    if schedule.faults or sensors.position_noise is not None or not actuator.standard:
+    if sensors.position_noise is not None or not actuator.standard:
+        return None
+    faults = compiled.injected_faults(schedule, supervisor)
+    if faults is None:
         return None
     if sensors.velocity == "observer":
         return None
@@ -565,7 +602,8 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
         active=form.active, passive=form.passive, effort=form.effort, coulomb=form.coulomb,
         smoothing=float(form.smoothing), substeps=int(form.substeps), q0=np.array(q0, dtype=float),
         qd0=np.array(qd0, dtype=float), dt=float(dt), **measured, lower=limits.lower.astype(float), upper=limits.upper.astype(float),
-        fastest=limits.velocity.astype(float) * (1.0 + 1e-9), total=total, **supervision)
+        fastest=limits.velocity.astype(float) * (1.0 + 1e-9), total=total, **supervision, **faults,
+        f_motor=np.array([arm.active.index(j) if j in arm.active else -1 for j in faults["f_joint"]], dtype=np.int64))
 
 
 def run_tree(inputs: dict) -> tuple:
@@ -591,7 +629,7 @@ def run_tree(inputs: dict) -> tuple:
     names = ("kinds", "phase_steps", "brakes", "ref_kinds", "refs", "S", "E", "specs", "zero_rows", "gains", "tols",
              "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing", "substeps", "q0", "qd0", "dt",
              "quantum", "velocity_mode", "alpha", "noise", "act_limit", "lower", "upper", "fastest", "sup", "sup_step",
-             "sup_lower", "sup_upper", "sup_velocity", "sup_effort")
+             "sup_lower", "sup_upper", "sup_velocity", "sup_effort", "f_kind", "f_joint", "f_motor", "f_time", "f_size")
     k, code, t, measure = _kernel()(*inputs["model"], *inputs["plant"], *(inputs[name] for name in names), Q, QD, TAU,
                                     APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO)
     return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO)

@@ -182,8 +182,9 @@ def run_chunk(spec: SweepSpec, indices, stop=None) -> list[dict]:
 
 
 def compiled_runs(spec: SweepSpec) -> bool:
-    """Whether a sweep's runs go to the compiled engine (:mod:`passivearm.sim.compiled`): the seed
-    arm's step, track or point-to-point, ideal or realistic sensing, native engine, supervised or not.
+    """Whether a sweep's runs go to a compiled engine: the seed arm's step, track or point-to-point
+    (:mod:`passivearm.sim.compiled`) or a URDF arm's move (:mod:`passivearm.sim.compiled_tree`),
+    ideal or realistic sensing, native engine, supervised or not.
 
     Parameters
     ----------
@@ -194,5 +195,5 @@ def compiled_runs(spec: SweepSpec) -> bool:
     bool
     """
     settings = spec.settings
-    return (spec.scenario in ("step", "track", "ptp") and variant_name(settings) in ("ideal", "realistic")
+    return (spec.scenario in ("step", "track", "ptp", "move") and variant_name(settings) in ("ideal", "realistic")
             and settings.get("engine", "native") == "native")
