@@ -146,7 +146,10 @@ def test_mujoco_is_the_same_on_both_drivers():
     assert rows == 250
 
 
-def test_the_stock_ur5_with_a_fault_on_both_drivers(robots):
+@pytest.mark.parametrize("compiled", [False, True], ids=["python cycle", "tree engine"])
+def test_the_stock_ur5_with_a_fault_on_both_drivers(robots, compiled):
+    """run_loop over SimulatedArm (the Python cycle) against simulate on the Python cycle and on the
+    tree engine (sim/compiled_tree.py): the same readings, torques and stop."""
     arm = pa.load_urdf(robots.urdf("ur5"), passive=["wrist_2_joint"], tip="tool0")
     start = np.array([0.0, -1.2, 1.2, 0.0, 0.0, 0.0])
     controlled = ("x", "y", "z", "q:wrist_1_joint", "q:wrist_3_joint")
@@ -154,7 +157,8 @@ def test_the_stock_ur5_with_a_fault_on_both_drivers(robots):
     goal = values + np.array([0.03, -0.02, 0.02, 0.0, 0.0])
     controller = OperationalController(arm, controlled, Quintic(values, goal, 0.4), triple_pole_gains(8.0), tol=1e-3)
     phases = [Phase(0.4, controller, (False,), "tip")]
-    simulated, rows = assert_same_run(lambda: make_plant(arm), phases, start, faults=["bias=0.03:wrist_2_joint@0.2"])
+    simulated, rows = assert_same_run(lambda: make_plant(arm), phases, start, faults=["bias=0.03:wrist_2_joint@0.2"],
+                                      compiled=compiled)
     assert simulated.stop_kind == "fault" and rows == 100
     assert math.isclose(simulated.t[-1], 0.2)
 
