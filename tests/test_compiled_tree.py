@@ -151,6 +151,17 @@ def test_orientation_moves_are_the_python_run(ur5):
     assert checked == 2
 
 
+@pytest.mark.parametrize("supervision", [None, Supervision()], ids=["unsupervised", "supervised"])
+def test_the_velocity_observer_is_the_python_run(ur5, supervision):
+    # The model-based observer (sim/observer.py) on 8192-count encoders, the plant 0.5 kg heavier
+    # than the model it predicts with.
+    sensors = SensorModel(counts_per_rev=(8192.0,) * 6, velocity="observer")
+    phases = [Phase(0.8, move(ur5, UR5_START, [0.0, 0.05, 0.05, 0.0, 0.0]), (False,))]
+    run = both(ur5, phases, UR5_START, plant_arm=ur5.with_payload(0.5), sensors=sensors, supervision=supervision)
+    assert run.stopped is None
+    assert np.max(np.abs(run.q_measured - run.q)) > 1e-5  # the readings are the encoders', not the state
+
+
 INJECTED = ["nan:wrist_3_joint@0.2", "dropout=0.1:elbow_joint@0.2", "freeze:elbow_joint@0.1",
             "spike=0.05:elbow_joint@0.2", "bias=0.03:wrist_3_joint@0.2", "weak-motor=0.5:shoulder_lift_joint@0.1",
             "dead-motor:elbow_joint@0.1"]
@@ -176,7 +187,7 @@ def test_runs_the_tree_engine_cannot_serve_take_the_python_loop(ur5):
     friction = pa.load_urdf(ur5.source, passive=["wrist_3_joint"], tip="tool0", coulomb={"wrist_3_joint": 0.01})
     on_friction = Phase(0.1, move(friction, UR5_START, [0.0] * 5), (False,))
     for options, phases in (({}, [on_friction]), ({"supervision": None, "faults": ["brake-stuck-on:wrist_3_joint@0.05"]}, [phase]),
-                            ({"supervision": None, "sensors": SensorModel(velocity="observer")}, [phase])):
+                            ({"supervision": None, "sensors": SensorModel(position_noise=(1e-4,) * 6)}, [phase])):
         plant_arm = phases[0].controller.arm
         with pytest.raises(pa.ConfigurationError, match="no compiled form"):
             simulate(make_plant(plant_arm), phases, UR5_START, compiled=True, **options)

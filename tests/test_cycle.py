@@ -19,7 +19,7 @@ from passivearm.coordinates import coordinates
 from passivearm.experiments import VARIANTS, make_ptp_plan, seed_start
 from passivearm.plan import Quintic, Step
 from passivearm.safety import SimulatedArm, run_loop
-from passivearm.sim import ActuatorModel, Phase, make_plant, simulate
+from passivearm.sim import ActuatorModel, Phase, SensorModel, make_plant, simulate
 from passivearm.sim.faults import FAULT_KINDS, SENSOR_FAULTS
 from passivearm.sim.loop import DEFAULT_SUPERVISION
 
@@ -159,6 +159,9 @@ def test_the_stock_ur5_with_a_fault_on_both_drivers(robots, compiled):
     phases = [Phase(0.4, controller, (False,), "tip")]
     simulated, rows = assert_same_run(lambda: make_plant(arm), phases, start, faults=["bias=0.03:wrist_2_joint@0.2"],
                                       compiled=compiled)
+    observed, observed_rows = assert_same_run(lambda: make_plant(arm), phases, start, compiled=compiled,
+                                              sensors=SensorModel(counts_per_rev=(8192.0,) * 6, velocity="observer"))
+    assert observed.stopped is None and observed_rows == 200
     assert simulated.stop_kind == "fault" and rows == 100
     assert math.isclose(simulated.t[-1], 0.2)
 

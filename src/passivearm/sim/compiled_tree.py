@@ -12,9 +12,9 @@ orientation reference) or brake-locked (such a
 reference, or a quintic to a goal from where the joints are), optionally ending when a joint has
 settled; the native plant on compiled tree dynamics with every brake holding (engaging a moving
 joint an impact; Coulomb and viscous friction; the position and velocity limits watched); the
-standard sensor and actuator models; injected sensor and motor faults; the supervisor's monitors
+standard sensor and actuator models, the velocity observer; injected sensor and motor faults; the supervisor's monitors
 (:mod:`passivearm.supervisor`) on a model without dry friction or stiff damping, or none.
-Everything else -- brake faults, the observer, sequential release, a model with dry friction
+Everything else -- brake faults, sequential release, a model with dry friction
 supervised -- takes the Python loop, which stays the reference (``tests/test_compiled_tree.py`` holds the two together
 to 1e-12).
 """
@@ -92,7 +92,7 @@ def _system(M, J, spec, A):
 def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, brakes, ref_kinds, refs, S, E, specs,
          zero_rows, gains, tols, limits, untils, active, passive, effort, coulomb, smoothing, substeps, q0, qd0, dt,
          quantum, velocity_mode, alpha, noise, act_limit, lower, upper, fastest, sup, sup_step, sup_lower, sup_upper,
-         sup_velocity, sup_effort, f_kind, f_joint, f_motor, f_time, f_size, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE,
+         sup_velocity, sup_effort, f_kind, f_joint, f_motor, f_time, f_size, obs_gains, obs_disturbance, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE,
          STARTS, QM, INFO):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
 
@@ -111,7 +111,9 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
     ``sup_effort`` the model's motors); a fault found returns :data:`~passivearm.sim.compiled.FAULT`
     with ``INFO`` = (kind code, joint, value, numbers...). ``f_kind``, ``f_joint``, ``f_motor`` (a
     motor fault's position among the motors), ``f_time``, ``f_size`` are the injected faults
-    (codes of :data:`~passivearm.sim.compiled.INJECTED`).
+    (codes of :data:`~passivearm.sim.compiled.INJECTED`). ``velocity_mode`` 2 is the velocity
+    observer (:class:`passivearm.sim.VelocityObserver` on the controller's model, ``obs_gains``
+    (n, 3) its Kalman gains, ``obs_disturbance`` whether it estimates the disturbance).
     """
     n, r, npass = q0.shape[0], active.shape[0], passive.shape[0]
     nan = math.nan
@@ -129,6 +131,8 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
     acc, tau, qdd, applied, locked = np.zeros(r), np.zeros(r), np.zeros(n), np.zeros(r), np.zeros(n)
     out, J, Jdqd, A = np.zeros((2, r)), np.zeros((6, n)), np.zeros(6), np.zeros((n, n))
     turn, R_ref, vector = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3)
+    observing, obrakes = False, np.ones(npass, dtype=np.bool_)  # the velocity observer's state
+    oq, oqd, od, ov, otorque, ofree = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.ones(n, np.int64)
     n_faults, affected = f_kind.shape[0], np.zeros(n, dtype=np.int64)
     frozen, begun = np.zeros(n_faults), np.zeros(n_faults, dtype=np.bool_)  # a freeze's reading; a spike given
     h = dt / substeps
@@ -202,13 +206,36 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                 if velocity_mode <= 0:  # the exact velocity (a faulty encoder's: NaN or zero)
                     for j in range(n):
                         qdm[j] = qd[j] if affected[j] == 0 else (nan if affected[j] == 1 else 0.0)
-                else:
+                elif velocity_mode == 1:
                     for j in range(n):
                         v = (qm[j] - prev[j]) / dt if have_previous else 0.0
                         if alpha == alpha and have_velocity:  # a low-pass (alpha is NaN without one)
                             v = vel[j] + alpha * (v - vel[j])
                         prev[j], vel[j], qdm[j] = qm[j], v, v
                     have_previous, have_velocity = True, True
+                elif not observing:  # VelocityObserver.update: the first reading starts it, at rest
+                    for j in range(n):
+                        oq[j], oqd[j], od[j], qdm[j] = qm[j], 0.0, 0.0, 0.0
+                    observing = True
+                else:  # predict with the model under the torque held, correct with the reading
+                    for j in range(n):
+                        ov[j], ofree[j] = oqd[j], 1
+                    for i in range(npass):
+                        if obrakes[i]:
+                            ov[passive[i]], ofree[passive[i]] = 0.0, 0
+                    predicted = tree.forward_dynamics(mP, mI, mR, mV, mX, mY, oq, ov, otorque, ofree)
+                    for j in range(n):
+                        a = predicted[j] + od[j] if ofree[j] else 0.0
+                        q_pred = oq[j] + dt * ov[j] + 0.5 * dt * dt * a
+                        qd_pred = ov[j] + dt * a
+                        lost = not math.isfinite(qm[j])  # a lost reading corrects nothing
+                        innovation = 0.0 if lost else qm[j] - q_pred
+                        oq[j], oqd[j] = q_pred + obs_gains[j, 0] * innovation, qd_pred + obs_gains[j, 1] * innovation
+                        if obs_disturbance and ofree[j]:
+                            od[j] = od[j] + obs_gains[j, 2] * innovation
+                        if not ofree[j]:
+                            oqd[j] = 0.0
+                        qdm[j] = nan if lost else oqd[j]
             if supervised and not final:  # -- Supervisor.check_reading --
                 fault = _check_reading(qm, qdm, s_prev, sp, spd, sa, step_tol, sup_step, sup_lower, sup_upper,
                                        sup_velocity, dt, INFO)
@@ -412,6 +439,13 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                     since += 1
             if not math.isfinite(total):
                 return k, NONFINITE_TORQUE, t, measure
+            if velocity_mode == 2:  # Sensing.hold: the observer predicts with the command at the efforts
+                for j in range(n):
+                    otorque[j] = 0.0
+                for i in range(r):
+                    otorque[active[i]] = min(max(min(max(tau[i], -effort[i]), effort[i]), -act_limit), act_limit)
+                for i in range(npass):
+                    obrakes[i] = brakes[p, i] != 0
             # -- actuate (Sensing.actuate, the motors' effort) --
             for i in range(r):
                 value = tau[i] + noise[draws, i]
@@ -550,8 +584,6 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     faults = compiled.injected_faults(schedule, supervisor)
     if faults is None:
         return None
-    if sensors.velocity == "observer":
-        return None
     form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
     if not isinstance(form, TreePlantForm):
         return None
@@ -582,6 +614,13 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     if supervision is None:
         return None
     measured = compiled.sensing_inputs(sensors, actuator, sensing, n, r, total)
+    gains, estimate = np.zeros((n, 3)), False
+    observer = sensing.observer
+    if observer is not None:
+        if observer.model.tree is None or observer.model.tree.arrays[0] is not forms[0].tree[0]:
+            return None  # the observer predicts with another model than the controllers'
+        gains[:, :observer.gains.shape[1]] = observer.gains
+        measured["velocity_mode"], estimate = 2, bool(observer.settings.disturbance)
     refs = np.zeros((len(forms), r, REFERENCE_PARAMETERS))
     for p, f in enumerate(forms):
         for i, reference in enumerate(f.references):
@@ -602,7 +641,8 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
         active=form.active, passive=form.passive, effort=form.effort, coulomb=form.coulomb,
         smoothing=float(form.smoothing), substeps=int(form.substeps), q0=np.array(q0, dtype=float),
         qd0=np.array(qd0, dtype=float), dt=float(dt), **measured, lower=limits.lower.astype(float), upper=limits.upper.astype(float),
-        fastest=limits.velocity.astype(float) * (1.0 + 1e-9), total=total, **supervision, **faults,
+        fastest=limits.velocity.astype(float) * (1.0 + 1e-9), total=total, **supervision, **faults, obs_gains=gains,
+        obs_disturbance=estimate,
         f_motor=np.array([arm.active.index(j) if j in arm.active else -1 for j in faults["f_joint"]], dtype=np.int64))
 
 
@@ -629,7 +669,8 @@ def run_tree(inputs: dict) -> tuple:
     names = ("kinds", "phase_steps", "brakes", "ref_kinds", "refs", "S", "E", "specs", "zero_rows", "gains", "tols",
              "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing", "substeps", "q0", "qd0", "dt",
              "quantum", "velocity_mode", "alpha", "noise", "act_limit", "lower", "upper", "fastest", "sup", "sup_step",
-             "sup_lower", "sup_upper", "sup_velocity", "sup_effort", "f_kind", "f_joint", "f_motor", "f_time", "f_size")
+             "sup_lower", "sup_upper", "sup_velocity", "sup_effort", "f_kind", "f_joint", "f_motor", "f_time", "f_size",
+             "obs_gains", "obs_disturbance")
     k, code, t, measure = _kernel()(*inputs["model"], *inputs["plant"], *(inputs[name] for name in names), Q, QD, TAU,
                                     APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO)
     return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO)
