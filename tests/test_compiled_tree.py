@@ -96,6 +96,20 @@ def test_a_stock_ur5_ptp_plan_is_the_python_run(robots):
     assert run.stopped is None and run.brakes[-1].all()
 
 
+def test_sequential_release_is_the_python_run(examples_dir):
+    # Two passive joints, one motor: each released in turn while the other is held (the law's
+    # held rows dropped), each release timed from its own start (phase clocks after settling tests).
+    arm = pa.load_urdf(examples_dir / "underactuated3.urdf", passive=["p2", "p3"], tip="tool", friction={"a1": 0.5},
+                       allow_underactuated=True)
+    q0 = np.array([0.0, 0.5, -0.4])
+    plan = plan_ptp(arm, q0, [1.0, -0.3, 0.6])
+    held = [phase.controller.held for phase in plan.phases() if getattr(phase.controller, "held", ())]
+    assert held == [(2,), (1,)]
+    run = both(arm, plan.phases(), q0, supervision=Supervision())
+    assert run.stopped is None and run.brakes[-1].all()
+    assert np.max(np.abs(run.q[-1] - [1.0, -0.3, 0.6])) < 1e-5
+
+
 def test_stops_are_the_python_run_word_for_word(ur5):
     # Into limits of the file moved in for the test: the tip's 10 cm rise takes the shoulder lift
     # from -1.2 to -1.217 rad and the elbow to 0.34 rad/s.

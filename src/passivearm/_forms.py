@@ -150,6 +150,8 @@ class TreeControllerForm:
         Per motor, the torque limit [N m or N] (inf: none).
     references : tuple of ReferenceForm
         One per coordinate (a brake-locked controller's goal: ``QUINTIC_TO_GOAL`` ``(goal, duration)``).
+    held : tuple of int
+        The passive joints the controller keeps braked (sequential release).
     """
 
     kind: ControllerKind
@@ -162,6 +164,7 @@ class TreeControllerForm:
     tol: float
     limits: tuple
     references: tuple
+    held: tuple = ()
 
 
 @dataclasses.dataclass(frozen=True)

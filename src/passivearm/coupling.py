@@ -217,6 +217,12 @@ class CouplingLaw:
         """The controlled coordinates."""
         return self._names
 
+    @property
+    def tree_layout(self):
+        """The layout of the controlled set with no joint held (the compiled engines' zero rows and
+        fused-kernel arguments; :mod:`passivearm.sim.compiled_tree` drops the held joints' rows itself)."""
+        return self.layout if self.layout is not None else _layout(self.arm, self._names)
+
     def motion(self, q, qd, acc, *, tol: float = SINGULARITY_TOL) -> CoupledMotion:
         """Torques, joint accelerations and singularity measure at one state (see :func:`coupled_motion`).
 

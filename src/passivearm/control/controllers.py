@@ -198,8 +198,8 @@ class OperationalController(Controller):
         ControllerForm or TreeControllerForm or None
             On the seed's arm (closed-form kernels) a :class:`ControllerForm`: one coordinate, no
             joint held, a reference with a compiled form (a step, a triangle, a quintic). On an
-            arm with compiled tree dynamics (URDF arms) a :class:`TreeControllerForm`: no joint
-            held, such a reference for every position or joint coordinate and an orientation
+            arm with compiled tree dynamics (URDF arms) a :class:`TreeControllerForm`: joints
+            held or not, such a reference for every position or joint coordinate and an orientation
             reference for the rotation rows (a :class:`~passivearm.plan.TaskReference`). Else None.
         """
         kernels = self.arm.kernels
@@ -216,10 +216,10 @@ class OperationalController(Controller):
                               self.law.layout.zero_row)
 
     def _tree_form(self):
-        layout = self.law.layout
+        layout = self.law.tree_layout
         forms = getattr(self.reference, "compiled_forms", None)  # an optional capability of references
         references = forms() if forms is not None else ()
-        if self.held or layout is None or layout.tree is None or not self.law.compiled:
+        if layout is None or layout.tree is None or not self.law.compiled:
             return None
         rotation = {row for row, _ in self.coords.rotation_rows}
         if len(references) != len(self.controlled) or any(
@@ -227,7 +227,7 @@ class OperationalController(Controller):
             return None  # rotation rows follow an orientation reference (log3 of R_ref R^T), the others not
         return TreeControllerForm(ControllerKind.OPERATIONAL, layout.tree[:2], self.coords.S, self.coords.E, layout.spec,
                                   tuple(layout.tree[-2:]), (self.gains.Kp, self.gains.Kv, self.gains.Ki), float(self.tol),
-                                  _limits(self.torque_limit, self.arm.r), references)
+                                  _limits(self.torque_limit, self.arm.r), references, self.held)
 
     def measure(self, state) -> float:  # documented by Controller.measure
         return state.measure

@@ -6,7 +6,7 @@ are :mod:`passivearm.references`' float functions: the kernel strings together t
 functions the Python loop calls one by one, in the cycle's order (:mod:`passivearm.sim.cycle`).
 
 :func:`~passivearm.sim.simulate` hands a run to this engine when every part of it has a compiled
-form: phases whose controllers are operational (no joint held; every position or joint
+form: phases whose controllers are operational (joints held or not; every position or joint
 coordinate's reference a step, triangle, quintic or velocity ramp, the rotation rows' an
 orientation reference) or brake-locked (such a
 reference, or a quintic to a goal from where the joints are), optionally ending when a joint has
@@ -14,7 +14,7 @@ settled; the native plant on compiled tree dynamics with every brake holding (en
 joint an impact; Coulomb and viscous friction; the position and velocity limits watched); the
 standard sensor and actuator models, the velocity observer; injected sensor and motor faults; the supervisor's monitors
 (:mod:`passivearm.supervisor`) on a model without dry friction or stiff damping, or none.
-Everything else -- brake faults, sequential release, a model with dry friction
+Everything else -- brake faults, a model with dry friction
 supervised -- takes the Python loop, which stays the reference (``tests/test_compiled_tree.py`` holds the two together
 to 1e-12).
 """
@@ -49,7 +49,7 @@ def _kernel():
         if _KERNEL is None:
             import numba
 
-            compiled.register_float_functions(_refused, _system, _check_reading, _read_faults, rotations.log3_of, rotations.exp3_of,
+            compiled.register_float_functions(_refused, _system, _check_reading, _read_faults, _held_law, rotations.log3_of, rotations.exp3_of,
                                               references._smoothstep)
             _numba_cache.drop_stale(__file__, (__file__, tree.__file__, _law.__file__, references.__file__,
                                                compiled.__file__, _forms.__file__, supervisor.__file__,
@@ -89,17 +89,19 @@ def _system(M, J, spec, A):
             A[k + i, row - _law.TIP_ROWS] = 1.0
 
 
-def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, brakes, ref_kinds, refs, S, E, specs,
-         zero_rows, gains, tols, limits, untils, active, passive, effort, coulomb, smoothing, substeps, q0, qd0, dt,
+def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clocks, brakes, ref_kinds, refs, S, E,
+         specs, helds, zero_rows, gains, tols, limits, untils, active, passive, effort, coulomb, smoothing, substeps, q0, qd0, dt,
          quantum, velocity_mode, alpha, noise, act_limit, lower, upper, fastest, sup, sup_step, sup_lower, sup_upper,
          sup_velocity, sup_effort, f_kind, f_joint, f_motor, f_time, f_size, obs_gains, obs_disturbance, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE,
          STARTS, QM, INFO):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
 
     ``m*`` are the controller's model and ``p*`` the plant's arm (:class:`~passivearm.models.tree.CompiledTree`
-    arrays, each with its own scratch). Per phase ``p``: ``kinds[p]``, ``phase_steps[p]``, ``brakes[p]``
+    arrays, each with its own scratch). Per phase ``p``: ``kinds[p]``, ``phase_steps[p]``, ``clocks[p]``
+    the time its controller sees at its first sample (NaN: the run's), ``brakes[p]``
     (per passive joint), per coordinate ``ref_kinds[p, i]`` and ``refs[p, i]``, the coordinates'
-    ``S[p]``, ``E[p]``, the law's ``specs[p]`` and ``zero_rows[p]``, ``gains[p]``, ``tols[p]``,
+    ``S[p]``, ``E[p]``, the law's ``specs[p]`` and ``zero_rows[p]``, ``helds[p]`` per joint 1 where the
+    controller holds a passive joint (sequential release), ``gains[p]``, ``tols[p]``,
     ``limits[p]`` per motor and ``untils[p]`` the settling test (rows of
     :meth:`passivearm._forms.SettledForm.row`, every one of which must hold). Writes rows 0..k of the outputs and
     the start of each phase begun (``STARTS``); returns ``(k, stop code, t, measure)``; a limit
@@ -136,7 +138,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
     n_faults, affected = f_kind.shape[0], np.zeros(n, dtype=np.int64)
     frozen, begun = np.zeros(n_faults), np.zeros(n_faults, dtype=np.bool_)  # a freeze's reading; a spike given
     h = dt / substeps
-    k, draws, last, phase_start = 0, 0, 0, 0.0
+    k, draws, last, phase_start, shift = 0, 0, 0, 0.0, 0.0
     # -- the supervisor's state (passivearm.supervisor: its monitors) --
     supervised = sup[0] != 0.0
     step_tol, creep, window, model_tol, model_rel = sup[1], sup[2], int(sup[3]), sup[4], sup[5]
@@ -149,6 +151,10 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
     pr, prd, sy, model_free = np.zeros(n), np.zeros(n), np.zeros(n), np.ones(n, dtype=np.int64)
     saturated, cross = 0.0, nan  # Saturation, SingularCrossing
     phases = kinds.shape[0]
+    holding = np.zeros(phases, dtype=np.int64)  # how many joints each phase's controller holds
+    for p in range(phases):
+        for j in range(n):
+            holding[p] += helds[p, j]
     for p in range(phases + 1):
         final = p == phases
         if final:
@@ -156,6 +162,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
         t = k * dt
         if not final:
             STARTS[p] = t
+            shift = clocks[p] - t if clocks[p] == clocks[p] else 0.0  # the controller's time less the run's
             newly, moving = False, False  # the plant's switch_brakes: engaging a moving joint is an impact
             for i in range(npass):
                 on = brakes[p, i] != 0
@@ -280,7 +287,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                         g, T, j = refs[p, i, 0], refs[p, i, 1], active[i]
                         a0, a1, a3, a4, a5 = references.quintic_coefficients(qm[j], g, qdm[j], T)
                         ref[i, 0], ref[i, 1], ref[i, 2], ref[i, 3], ref[i, 4] = a0, a1, a3, a4, a5
-                        ref[i, 5], ref[i, 6], ref[i, 7], ref[i, 8], ref[i, 9] = T, t, g, qm[j], qdm[j]
+                        ref[i, 5], ref[i, 6], ref[i, 7], ref[i, 8], ref[i, 9] = T, t + shift, g, qm[j], qdm[j]
                 phase_start = t
             elif not final and untils[p, 0, 0] != 0.0 and t - phase_start >= untils[p, 0, 3]:
                 settled = True
@@ -297,7 +304,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                 if rk == ROTATION:  # RotationQuintic.rotation_at and TaskReference.at: exp3(s w) R0, log3 of it
                     rotating = True
                     axis, T = int(ref[i, 0]), ref[i, 4]
-                    s, ds, dds = references._smoothstep((t - ref[i, 5]) / T)
+                    s, ds, dds = references._smoothstep((t + shift - ref[i, 5]) / T)
                     rotations.exp3_of(s * ref[i, 1], s * ref[i, 2], s * ref[i, 3], turn)
                     for a in range(3):
                         for b in range(3):
@@ -309,7 +316,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                     y_ref[i], yd_ref[i], ydd_ref[i] = vector[axis], ref[i, 1 + axis] * (ds / T), ref[i, 1 + axis] * (
                         dds / (T * T))
                 else:
-                    y_ref[i], yd_ref[i], ydd_ref[i] = compiled._reference(rk, ref[i], t)
+                    y_ref[i], yd_ref[i], ydd_ref[i] = compiled._reference(rk, ref[i], t + shift)
                 REF[k, i] = y_ref[i]
             PHASE[k] = p
             for j in range(n):
@@ -343,12 +350,21 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
                         MEASURE[k] = nan
                         return k, RUNNING, t, nan
                     return k, BAD_READING, t, nan
-                tree.terms_into(mP, mI, mR, mV, mX, mY, qm, qdm, J, Jdqd)
-                measure = _law.direct_form(mY[:n], mY[2 * n + 1], J, Jdqd, acc, specs[p], zero_rows[p, 0],
-                                           zero_rows[p, 1], tau, qdd)
+                if holding[p]:  # sequential release: the held joints' rows drop out, their velocity zero
+                    for j in range(n):
+                        locked[j] = 0.0 if helds[p, j] else qdm[j]
+                    tree.terms_into(mP, mI, mR, mV, mX, mY, qm, locked, J, Jdqd)
+                    measure = _held_law(mY[:n], mY[2 * n + 1], J, Jdqd, S[p], E[p], acc, passive, active, helds[p],
+                                        zero_rows[p], tau, A)
+                else:
+                    tree.terms_into(mP, mI, mR, mV, mX, mY, qm, qdm, J, Jdqd)
+                    measure = _law.direct_form(mY[:n], mY[2 * n + 1], J, Jdqd, acc, specs[p], zero_rows[p, 0],
+                                               zero_rows[p, 1], tau, qdd)
+                system = A[:n - holding[p], :n - holding[p]]
                 if not abs(measure) >= tols[p]:
-                    _system(mY[:n], J, specs[p], A)
-                    if _refused(A, measure, tols[p]):
+                    if not holding[p]:
+                        _system(mY[:n], J, specs[p], A)
+                    if _refused(system, measure, tols[p]):
                         if final:  # the last sample records no torque
                             for i in range(r):
                                 TAU[k, i], APPLIED[k, i] = 0.0, 0.0
@@ -488,6 +504,91 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, bra
     return k, RUNNING, k * dt, nan
 
 
+def _held_law(M, b, J, Jdqd, S, E, acc, passive, active, held, zero_rows, tau, A):
+    """:func:`passivearm.coupling._held_motion` on the terms at the reading (their velocity zero at
+    the ``held`` joints): the free joints' rows, ``[M[P_free, F]; (S J + E)[:, F]] qdd_F =
+    [-b_P_free; acc - S Jdot qd]``, solved by LU with partial pivoting. Writes ``tau`` and returns
+    the singularity measure (0 where a tip row does not move), and whether the law refuses it is
+    the caller's; ``A`` (n, n) is scratch, its leading block left as the system."""
+    n, r = M.shape[0], acc.shape[0]
+    free = np.zeros(n, dtype=np.int64)
+    m = 0
+    for j in range(n):
+        if not held[j]:
+            free[m] = j
+            m += 1
+    rows, rhs = 0, np.zeros(m)
+    for i in range(passive.shape[0]):
+        j = passive[i]
+        if held[j]:
+            continue
+        for c in range(m):
+            A[rows, c] = M[j, free[c]]
+        rhs[rows] = -b[j]
+        rows += 1
+    degenerate = False
+    for i in range(r):
+        length, moving, linear = 0.0, False, False
+        for c in range(m):
+            value = E[i, free[c]]
+            for a in range(6):
+                value += S[i, a] * J[a, free[c]]
+            A[rows + i, c] = value
+            length += value * value
+        bias = 0.0
+        for a in range(6):
+            bias += S[i, a] * Jdqd[a]
+            moving = moving or S[i, a] != 0.0
+            linear = linear or (a < 3 and S[i, a] != 0.0)
+        rhs[rows + i] = acc[i] - bias
+        if moving and math.sqrt(length) <= (zero_rows[0] if linear else zero_rows[1]):
+            degenerate = True
+    scale = 1.0
+    for i in range(m):
+        total = 0.0
+        for c in range(m):
+            total += A[i, c] * A[i, c]
+        scale *= math.sqrt(total)
+    lu = A[:m, :m].copy()
+    det, sign = 1.0, 1.0
+    for c in range(m):
+        p = c
+        for i in range(c + 1, m):
+            if abs(lu[i, c]) > abs(lu[p, c]):
+                p = i
+        if lu[p, c] == 0.0:
+            det = 0.0
+            break
+        if p != c:
+            for j in range(m):
+                lu[c, j], lu[p, j] = lu[p, j], lu[c, j]
+            rhs[c], rhs[p] = rhs[p], rhs[c]
+            sign = -sign
+        det *= lu[c, c]
+        for i in range(c + 1, m):
+            f = lu[i, c] / lu[c, c]
+            for j in range(c + 1, m):
+                lu[i, j] -= f * lu[c, j]
+            rhs[i] -= f * rhs[c]
+    measure = 0.0 if (degenerate or scale <= 0.0 or det == 0.0) else sign * det / scale
+    if measure != 0.0:
+        solution = np.zeros(m)
+        for i in range(m - 1, -1, -1):
+            total = rhs[i]
+            for j in range(i + 1, m):
+                total -= lu[i, j] * solution[j]
+            solution[i] = total / lu[i, i]
+        qdd = np.zeros(n)
+        for c in range(m):
+            qdd[free[c]] = solution[c]
+        for i in range(r):
+            total = b[active[i]]
+            for j in range(n):
+                total += M[active[i], j] * qdd[j]
+            tau[i] = total
+    return measure
+
+
 def _read_faults(f_kind, f_joint, f_time, f_size, frozen, begun, t, qm, affected):
     """The sensor faults of :meth:`passivearm.sim.faults.FaultSchedule.read` on the readings ``qm``;
     ``affected[j]`` 1 for an encoder whose exact velocity reads NaN, 2 for one that reads zero."""
@@ -588,11 +689,9 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     if not isinstance(form, TreePlantForm):
         return None
     forms, untils = [], []
-    start = 0
-    for index, (steps, phase) in enumerate(plan):
-        if steps == 0 or not compiled.clock_known(plan, index, start, dt):
+    for steps, phase in plan:
+        if steps == 0:
             return None
-        start += steps
         make = getattr(phase.controller, "compiled_form", None)  # an optional capability of controllers
         controller = make() if make is not None else None
         if not isinstance(controller, TreeControllerForm):
@@ -631,10 +730,12 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     return dict(
         model=model.arrays, plant=truth.arrays, kinds=np.array([int(f.kind) for f in forms], dtype=np.int64),
         phase_steps=np.array([steps for steps, _ in plan], dtype=np.int64),
+        clocks=np.array([math.nan if phase.clock is None else phase.clock for _, phase in plan], dtype=float),
         brakes=np.array([[int(b) for b in phase.brakes] for _, phase in plan], dtype=np.int64).reshape(len(plan), -1),
         ref_kinds=np.array([[int(ref.kind) for ref in f.references] for f in forms], dtype=np.int64), refs=refs,
         S=np.array([f.S for f in forms], dtype=float), E=np.array([f.E for f in forms], dtype=float),
         specs=np.array([f.spec for f in forms], dtype=np.int64),
+        helds=np.array([[int(j in f.held) for j in range(n)] for f in forms], dtype=np.int64),
         zero_rows=np.array([f.zero_rows for f in forms], dtype=float),
         gains=np.array([f.gains for f in forms], dtype=float), tols=np.array([f.tol for f in forms], dtype=float),
         limits=np.array([f.limits for f in forms], dtype=float), untils=np.array(untils, dtype=float),
@@ -666,7 +767,7 @@ def run_tree(inputs: dict) -> tuple:
     TAU, APPLIED, REF = np.zeros((rows, r)), np.zeros((rows, r)), np.full((rows, r), math.nan)
     MEASURE, PHASE = np.full(rows, math.nan), np.zeros(rows, dtype=np.int64)
     STARTS, INFO = np.full(len(inputs["kinds"]), math.nan), np.full(6, math.nan)
-    names = ("kinds", "phase_steps", "brakes", "ref_kinds", "refs", "S", "E", "specs", "zero_rows", "gains", "tols",
+    names = ("kinds", "phase_steps", "clocks", "brakes", "ref_kinds", "refs", "S", "E", "specs", "helds", "zero_rows", "gains", "tols",
              "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing", "substeps", "q0", "qd0", "dt",
              "quantum", "velocity_mode", "alpha", "noise", "act_limit", "lower", "upper", "fastest", "sup", "sup_step",
              "sup_lower", "sup_upper", "sup_velocity", "sup_effort", "f_kind", "f_joint", "f_motor", "f_time", "f_size",

@@ -169,7 +169,7 @@ def _compiled_result(plant, plan, run, fast: dict, dt: float, progress) -> Simul
             REFS[name][mine] = REF[:rows, i][mine]
     stopped, stop_kind, detected = None, None, ()
     if code != RUNNING:
-        stop = _stop(plant, code, k, t, measure, Q, QD, TAU, INFO, fast, dt, BRAKES)
+        stop = _stop(plant, code, k, t, measure, Q, QD, QM, TAU, INFO, fast, dt, BRAKES)
         stopped, stop_kind, detected = stop.reason, stop.kind.value, (() if stop.fault is None else (stop.fault,))
         was = tuple(bool(v) for v in BRAKES[k])
         state = plant.switch_brakes(PlantState(Q[k].copy(), QD[k].copy(), was), tuple(True for _ in arm.passive))
@@ -184,7 +184,8 @@ def _compiled_result(plant, plan, run, fast: dict, dt: float, progress) -> Simul
     return result_of(arm, dt, Q, QD, TAU, APPLIED, BRAKES, BRAKES, MEASURE, REFS, marks, stopped, stop_kind, detected, QM)
 
 
-def _stop(plant, code: int, k: int, t: float, measure: float, Q, QD, TAU, INFO, fast: dict, dt: float, BRAKES) -> Stop:
+def _stop(plant, code: int, k: int, t: float, measure: float, Q, QD, QM, TAU, INFO, fast: dict, dt: float,
+          BRAKES) -> Stop:
     """The stop a compiled run ended with, worded as the Python loop words it."""
     if code == FAULT:  # the supervisor's, as every driver stops on it
         return fault_stop(fault_of(fast, t, INFO))
@@ -201,9 +202,9 @@ def _stop(plant, code: int, k: int, t: float, measure: float, Q, QD, TAU, INFO, 
         state = PlantState(Q[k].copy(), QD[k].copy(), tuple(bool(v) for v in BRAKES[k]))
         return Stop(StopKind.DIVERGED, stop_reason(f"the motion diverged after t = {t:.3f} s from q = {where} rad "
                                                    f"({stiff_note(plant, state, dt) or 'no torque limit?'})"))
-    if code == SINGULAR:
-        return Stop(StopKind.SINGULAR, stop_reason(f"at a dynamic singular point at t = {t:.3f} s, q = {where} rad "
-                                                   f"(singularity measure {measure:.2g})"))
+    if code == SINGULAR:  # where the law refused: the reading it was given
+        return Stop(StopKind.SINGULAR, stop_reason(f"at a dynamic singular point at t = {t:.3f} s, q = "
+                                                   f"{np.round(QM[k], 4).tolist()} rad (singularity measure {measure:.2g})"))
     if code == NONFINITE_TORQUE:
         return Stop(StopKind.CONTROLLER, stop_reason(f"the controller asked a non-finite torque at t = {t:.3f} s "
                                                      f"({TAU[k].tolist()})"))
