@@ -33,6 +33,45 @@ TIP_ROWS = 6
 
 
 @_jit
+def eliminate(A, rhs, n):
+    """Gaussian elimination with partial pivoting of ``A[:n, :n] x = rhs[:n]`` in place (``A``
+    becomes its upper triangle, ``rhs`` the right side to match); returns the determinant (0 for a
+    zero pivot, and the elimination stops there)."""
+    det = 1.0
+    for c in range(n):
+        p = c
+        for i in range(c + 1, n):
+            if abs(A[i, c]) > abs(A[p, c]):
+                p = i
+        if A[p, c] == 0.0:
+            return 0.0
+        if p != c:
+            for j in range(n):
+                A[c, j], A[p, j] = A[p, j], A[c, j]
+            rhs[c], rhs[p] = rhs[p], rhs[c]
+            det = -det
+        det *= A[c, c]
+        for i in range(c + 1, n):
+            f = A[i, c] / A[c, c]
+            if f == 0.0:
+                continue
+            for j in range(c + 1, n):
+                A[i, j] -= f * A[c, j]
+            rhs[i] -= f * rhs[c]
+    return det
+
+
+@_jit
+def back_substitute(A, rhs, n, x):
+    """``x[:n]`` from the upper triangle that :func:`eliminate` left."""
+    for i in range(n - 1, -1, -1):
+        total = rhs[i]
+        for j in range(i + 1, n):
+            total -= A[i, j] * x[j]
+        x[i] = total / A[i, i]
+
+
+@_jit
 def direct_form(M, b, J, Jdqd, acc, spec, zero_row, zero_row_angular, tau, qdd):
     n, k, r = spec[0], spec[1], spec[2]
     A, rhs = np.empty((n, n)), np.empty(n)
@@ -62,35 +101,10 @@ def direct_form(M, b, J, Jdqd, acc, spec, zero_row, zero_row_angular, tau, qdd):
             row = spec[3 + i]  # spec[3 + k + (i - k)]
             if row < TIP_ROWS and norm <= (zero_row if row < 3 else zero_row_angular):
                 degenerate = True
-    det, sign = 1.0, 1.0
-    for c in range(n):
-        p = c
-        for i in range(c + 1, n):
-            if abs(A[i, c]) > abs(A[p, c]):
-                p = i
-        if A[p, c] == 0.0:
-            det = 0.0
-            break
-        if p != c:
-            for j in range(n):
-                A[c, j], A[p, j] = A[p, j], A[c, j]
-            rhs[c], rhs[p] = rhs[p], rhs[c]
-            sign = -sign
-        det *= A[c, c]
-        for i in range(c + 1, n):
-            f = A[i, c] / A[c, c]
-            if f == 0.0:
-                continue
-            for j in range(c + 1, n):
-                A[i, j] -= f * A[c, j]
-            rhs[i] -= f * rhs[c]
-    measure = 0.0 if (degenerate or scale <= 0.0 or det == 0.0) else sign * det / scale
+    det = eliminate(A, rhs, n)
+    measure = 0.0 if (degenerate or scale <= 0.0 or det == 0.0) else det / scale
     if measure != 0.0:
-        for i in range(n - 1, -1, -1):
-            total = rhs[i]
-            for j in range(i + 1, n):
-                total -= A[i, j] * qdd[j]
-            qdd[i] = total / A[i, i]
+        back_substitute(A, rhs, n, qdd)
         for i in range(r):
             a = spec[3 + k + r + i]
             total = b[a]

@@ -550,34 +550,11 @@ def _held_law(M, b, J, Jdqd, S, E, acc, passive, active, held, zero_rows, tau, A
             total += A[i, c] * A[i, c]
         scale *= math.sqrt(total)
     lu = A[:m, :m].copy()
-    det, sign = 1.0, 1.0
-    for c in range(m):
-        p = c
-        for i in range(c + 1, m):
-            if abs(lu[i, c]) > abs(lu[p, c]):
-                p = i
-        if lu[p, c] == 0.0:
-            det = 0.0
-            break
-        if p != c:
-            for j in range(m):
-                lu[c, j], lu[p, j] = lu[p, j], lu[c, j]
-            rhs[c], rhs[p] = rhs[p], rhs[c]
-            sign = -sign
-        det *= lu[c, c]
-        for i in range(c + 1, m):
-            f = lu[i, c] / lu[c, c]
-            for j in range(c + 1, m):
-                lu[i, j] -= f * lu[c, j]
-            rhs[i] -= f * rhs[c]
-    measure = 0.0 if (degenerate or scale <= 0.0 or det == 0.0) else sign * det / scale
+    det = _law.eliminate(lu, rhs, m)
+    measure = 0.0 if (degenerate or scale <= 0.0 or det == 0.0) else det / scale
     if measure != 0.0:
         solution = np.zeros(m)
-        for i in range(m - 1, -1, -1):
-            total = rhs[i]
-            for j in range(i + 1, m):
-                total -= lu[i, j] * solution[j]
-            solution[i] = total / lu[i, i]
+        _law.back_substitute(lu, rhs, m, solution)
         qdd = np.zeros(n)
         for c in range(m):
             qdd[free[c]] = solution[c]
