@@ -47,6 +47,7 @@ def assert_same(python, engine):
         atol = LOGGED_ROTATION if name in ("rx", "ry", "rz") else ROUND_OFF
         np.testing.assert_allclose(engine.reference[name], python.reference[name], atol=atol, equal_nan=True)
     np.testing.assert_array_equal(engine.brakes, python.brakes)
+    np.testing.assert_array_equal(engine.brakes_actual, python.brakes_actual)
     assert engine.phases == python.phases
     assert (engine.stopped, engine.stop_kind) == (python.stopped, python.stop_kind)
 
@@ -188,6 +189,22 @@ def test_injected_faults_are_the_python_run(ur5, fault):
     assert run.stop_kind == "fault" and run.faults and run.brakes[-1].all(), (fault, run.stopped)
 
 
+@pytest.mark.parametrize("fault", ["brake-stuck-off:wrist_3_joint@0.1", "brake-stuck-on:wrist_3_joint@0.1"])
+def test_stuck_brakes_are_the_python_run(ur5, fault):
+    # Wrist 3 braked, then released for a move that swings it: a brake stuck off lets it move while
+    # braked (the supervisor's brake creep), one stuck on holds it when released (off the model).
+    spin = move(ur5, UR5_START, [0.0, 0.05, 0.0, 0.3, 0.0], duration=0.5)
+    hold = BrakeLockedController(ur5, gains=triple_pole_gains(10.0), goal=UR5_START[list(ur5.active)], duration=0.3)
+    phases = [Phase(0.3, spin, (False,), "swing"), Phase(0.4, hold, (True,), "hold")]
+    supervision = Supervision()
+    if "on" in fault:  # the swing moves wrist 3 by a few mrad: a tight model tolerance sees it held
+        phases, supervision = phases[::-1], Supervision(model_tolerance=1e-4)
+    run = both(ur5, phases, UR5_START, supervision=supervision, faults=[fault])
+    assert run.stop_kind == "fault" and run.brakes[-1].all(), run.stopped
+    assert run.faults[0].kind == ("braked joint moved" if "off" in fault else "model mismatch"), run.faults[0]
+    assert not run.brakes_actual[-1].all() if "off" in fault else run.brakes_actual[-1].all()
+
+
 def test_a_fault_under_realistic_sensing_unsupervised_is_the_python_run(ur5):
     sensors = SensorModel(counts_per_rev=(800_000.0,) * 5 + (8192.0,), velocity="difference", velocity_cutoff_hz=40.0)
     phases = [Phase(0.6, move(ur5, UR5_START, [0.0, 0.05, 0.05, 0.0, 0.0]), (False,))]
@@ -200,7 +217,7 @@ def test_runs_the_tree_engine_cannot_serve_take_the_python_loop(ur5):
     refused = 0
     friction = pa.load_urdf(ur5.source, passive=["wrist_3_joint"], tip="tool0", coulomb={"wrist_3_joint": 0.01})
     on_friction = Phase(0.1, move(friction, UR5_START, [0.0] * 5), (False,))
-    for options, phases in (({}, [on_friction]), ({"supervision": None, "faults": ["brake-stuck-on:wrist_3_joint@0.05"]}, [phase]),
+    for options, phases in (({}, [on_friction]), ({"supervision": None, "faults": ["brake-slip=0.5:wrist_3_joint@0.05"]}, [phase]),
                             ({"supervision": None, "sensors": SensorModel(position_noise=(1e-4,) * 6)}, [phase])):
         plant_arm = phases[0].controller.arm
         with pytest.raises(pa.ConfigurationError, match="no compiled form"):

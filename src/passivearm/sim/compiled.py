@@ -456,21 +456,33 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
         zero_rows=np.array([f.zero_row for f in forms], dtype=float), total=total, **sup, **injected)
 
 
-def injected_faults(schedule, supervisor) -> dict | None:
+#: The brake faults a kernel may take (a brake that slips needs the plant's general loop).
+STUCK = ("brake-stuck-off", "brake-stuck-on")
+
+
+def injected_faults(schedule, supervisor, *, stuck: bool = False) -> dict | None:
     """The kernels' form of a run's injected faults (``f_kind`` codes of :data:`INJECTED`,
-    ``f_joint``, ``f_time``, ``f_size``), or None where the Python loop must run them: a brake
-    fault (the plant's brakes are not the command), or a NaN reading unsupervised (the controller
-    refuses it in its own words)."""
+    ``f_joint``, ``f_time``, ``f_size``; with ``stuck``, the stuck brakes as ``b_kind`` 1 on or 0
+    off, ``b_index`` among the passive joints, ``b_time``), or None where the Python loop must run
+    them: another brake fault, or a NaN reading unsupervised (the controller refuses it in its own
+    words)."""
     injected = [(INJECTED.index(fault.kind), j, fault.time, fault.size) for fault, j in schedule.faults
                 if fault.kind in INJECTED]
-    if len(injected) != len(schedule.faults):
+    brakes = [(STUCK.index(fault.kind), schedule.arm.passive.index(j), fault.time) for fault, j in schedule.faults
+              if stuck and fault.kind in STUCK]
+    if len(injected) + len(brakes) != len(schedule.faults):
         return None
     if supervisor is None and any(code == FK_NAN for code, *_ in injected):
         return None
-    return dict(f_kind=np.array([f[0] for f in injected], dtype=np.int64),
-                f_joint=np.array([f[1] for f in injected], dtype=np.int64),
-                f_time=np.array([f[2] for f in injected], dtype=float),
-                f_size=np.array([f[3] for f in injected], dtype=float))
+    faults = dict(f_kind=np.array([f[0] for f in injected], dtype=np.int64),
+                  f_joint=np.array([f[1] for f in injected], dtype=np.int64),
+                  f_time=np.array([f[2] for f in injected], dtype=float),
+                  f_size=np.array([f[3] for f in injected], dtype=float), schedule=schedule)
+    if stuck:
+        faults.update(b_kind=np.array([f[0] for f in brakes], dtype=np.int64),
+                      b_index=np.array([f[1] for f in brakes], dtype=np.int64),
+                      b_time=np.array([f[2] for f in brakes], dtype=float))
+    return faults
 
 
 def sensing_inputs(sensors, actuator, sensing, n: int, r: int, total: int) -> dict:

@@ -12,9 +12,10 @@ orientation reference) or brake-locked (such a
 reference, or a quintic to a goal from where the joints are), optionally ending when a joint has
 settled; the native plant on compiled tree dynamics with every brake holding (engaging a moving
 joint an impact; Coulomb and viscous friction; the position and velocity limits watched); the
-standard sensor and actuator models, the velocity observer; injected sensor and motor faults; the supervisor's monitors
+standard sensor and actuator models, the velocity observer; injected sensor, motor and stuck-brake
+faults; the supervisor's monitors
 (:mod:`passivearm.supervisor`) on a model without dry friction or stiff damping, or none.
-Everything else -- brake faults, a model with dry friction
+Everything else -- a brake that slips, a model with dry friction
 supervised -- takes the Python loop, which stays the reference (``tests/test_compiled_tree.py`` holds the two together
 to 1e-12).
 """
@@ -49,8 +50,7 @@ def _kernel():
         if _KERNEL is None:
             import numba
 
-            compiled.register_float_functions(_refused, _system, _check_reading, _read_faults, _held_law, rotations.log3_of, rotations.exp3_of,
-                                              references._smoothstep)
+            compiled.register_float_functions(*_HELPERS, rotations.log3_of, rotations.exp3_of, references._smoothstep)
             _numba_cache.drop_stale(__file__, (__file__, tree.__file__, _law.__file__, references.__file__,
                                                compiled.__file__, _forms.__file__, supervisor.__file__,
                                                rotations.__file__))
@@ -92,8 +92,9 @@ def _system(M, J, spec, A):
 def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clocks, brakes, ref_kinds, refs, S, E,
          specs, helds, zero_rows, gains, tols, limits, untils, active, passive, effort, coulomb, smoothing, substeps, q0, qd0, dt,
          quantum, velocity_mode, alpha, noise, act_limit, lower, upper, fastest, sup, sup_step, sup_lower, sup_upper,
-         sup_velocity, sup_effort, f_kind, f_joint, f_motor, f_time, f_size, obs_gains, obs_disturbance, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE,
-         STARTS, QM, INFO):
+         sup_velocity, sup_effort, f_kind, f_joint, f_motor, f_time, f_size, b_kind, b_index, b_time, obs_gains,
+         obs_disturbance, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE,
+         STARTS, QM, ACTUAL, INFO):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
 
     ``m*`` are the controller's model and ``p*`` the plant's arm (:class:`~passivearm.models.tree.CompiledTree`
@@ -113,17 +114,18 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
     ``sup_effort`` the model's motors); a fault found returns :data:`~passivearm.sim.compiled.FAULT`
     with ``INFO`` = (kind code, joint, value, numbers...). ``f_kind``, ``f_joint``, ``f_motor`` (a
     motor fault's position among the motors), ``f_time``, ``f_size`` are the injected faults
-    (codes of :data:`~passivearm.sim.compiled.INJECTED`). ``velocity_mode`` 2 is the velocity
+    (codes of :data:`~passivearm.sim.compiled.INJECTED`), ``b_kind`` (1 stuck on, 0 off), ``b_index``,
+    ``b_time`` the stuck brakes, and ``ACTUAL`` records what the brakes did. ``velocity_mode`` 2 is the velocity
     observer (:class:`passivearm.sim.VelocityObserver` on the controller's model, ``obs_gains``
     (n, 3) its Kalman gains, ``obs_disturbance`` whether it estimates the disturbance).
     """
     n, r, npass = q0.shape[0], active.shape[0], passive.shape[0]
     nan = math.nan
     q, qd = q0.copy(), qd0.copy()
-    held = np.zeros(npass, dtype=np.bool_)
+    held, wanted = np.zeros(npass, dtype=np.bool_), np.zeros(npass, dtype=np.bool_)  # the brakes' state
     free = np.ones(n, dtype=np.int64)
+    _brakes_at(brakes[0], 0.0, b_kind, b_index, b_time, held)  # as the arm was reset
     for i in range(npass):
-        held[i] = brakes[0, i] != 0
         if held[i]:
             free[passive[i]] = 0
     qm, qdm, prev, vel = q.copy(), qd.copy(), np.zeros(n), np.zeros(n)
@@ -136,6 +138,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
     observing, obrakes = False, np.ones(npass, dtype=np.bool_)  # the velocity observer's state
     oq, oqd, od, ov, otorque, ofree = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.ones(n, np.int64)
     n_faults, affected = f_kind.shape[0], np.zeros(n, dtype=np.int64)
+    faulty = n_faults > 0 or b_kind.shape[0] > 0
     frozen, begun = np.zeros(n_faults), np.zeros(n_faults, dtype=np.bool_)  # a freeze's reading; a spike given
     h = dt / substeps
     k, draws, last, phase_start, shift = 0, 0, 0, 0.0, 0.0
@@ -163,42 +166,16 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
         if not final:
             STARTS[p] = t
             shift = clocks[p] - t if clocks[p] == clocks[p] else 0.0  # the controller's time less the run's
-            newly, moving = False, False  # the plant's switch_brakes: engaging a moving joint is an impact
-            for i in range(npass):
-                on = brakes[p, i] != 0
-                if on and not held[i]:
-                    newly = True
-                if on and qd[passive[i]] != 0.0:
-                    moving = True
-            for i in range(npass):
-                held[i] = brakes[p, i] != 0
-                free[passive[i]] = 0 if held[i] else 1
-            if newly and moving:  # the free joints keep their generalized momentum
-                M = tree.mass_matrix(pP, pI, pR, pV, pX, pY, q)
-                count = 0
-                for j in range(n):
-                    count += free[j]
-                index = np.zeros(count, dtype=np.int64)
-                c = 0
-                for j in range(n):
-                    if free[j]:
-                        index[c] = j
-                        c += 1
-                Mff, momentum = np.zeros((count, count)), np.zeros(count)
-                for a in range(count):
-                    for b in range(count):
-                        Mff[a, b] = M[index[a], index[b]]
-                    momentum[a] = np.dot(M[index[a]], qd)
-                after = np.linalg.solve(Mff, momentum) if count else np.zeros(0)
-                qd = np.zeros(n)
-                for a in range(count):
-                    qd[index[a]] = after[a]
+            _brakes_at(brakes[p], t, b_kind, b_index, b_time, wanted)  # set_brakes, through the brake faults
+            qd = _switch(pP, pI, pR, pV, pX, pY, q, qd, passive, held, wanted, free)
         steps = 0 if final else phase_steps[p]
         for step in range(steps + 1):
             if final and step > 0:
                 break
             if not final and step == steps:
                 break
+            for i in range(npass):
+                ACTUAL[k, i] = held[i]
             # -- read (Sensing.measure) --
             if velocity_mode < 0 and n_faults == 0:  # ideal sensors: the true state
                 for j in range(n):
@@ -472,6 +449,11 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                     applied[i] = applied[i] * (0.0 if f_kind[f] == compiled.FK_DEAD else f_size[f])
             for i in range(r):
                 APPLIED[k, i] = applied[i]
+            if faulty:  # write_torques: a brake fault acts from its time on
+                _brakes_at(brakes[p], t, b_kind, b_index, b_time, wanted)
+                qd = _switch(pP, pI, pR, pV, pX, pY, q, qd, passive, held, wanted, free)
+                for i in range(npass):
+                    ACTUAL[k, i] = held[i]
             draws += 1
             # -- the plant (NativePlant's tree fast path on the true arm) --
             q_next, qd_next = tree.advance(pP, pI, pR, pV, pX, pY, q, qd, applied, active, effort, coulomb, smoothing,
@@ -489,6 +471,8 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                 if q[j] < lower[j] - slack or q[j] > upper[j] + slack or abs(qd[j]) > fastest[j]:
                     for c in range(n):
                         Q[k, c], QD[k, c] = q[c], qd[c]
+                    for i in range(npass):
+                        ACTUAL[k, i] = held[i]
                     PHASE[k] = p
                     for c in range(n):
                         x = q[c]
@@ -502,6 +486,54 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                             return k, LIMIT, t, measure
         last = p
     return k, RUNNING, k * dt, nan
+
+
+def _brakes_at(command, t, b_kind, b_index, b_time, out):
+    """:meth:`passivearm.sim.faults.FaultSchedule.brakes`: what the brakes do at ``t`` for the
+    ``command`` (one per passive joint), a stuck brake (``b_kind`` 1 on, 0 off) from its time on."""
+    for i in range(command.shape[0]):
+        out[i] = command[i] != 0
+    for f in range(b_kind.shape[0]):
+        if not t + 1e-12 < b_time[f]:
+            out[b_index[f]] = b_kind[f] == 1
+
+
+def _switch(P, I, R, V, X, Y, q, qd, passive, held, wanted, free):
+    """The plant's ``switch_brakes`` from ``held`` to ``wanted`` (both updated to it, ``free`` the
+    joints left free): engaging a moving joint is a plastic impact that keeps the free joints'
+    generalized momentum (:func:`passivearm.sim.plant.impact_velocities`). Returns the velocities."""
+    n, npass = q.shape[0], passive.shape[0]
+    newly, moving = False, False
+    for i in range(npass):
+        if wanted[i] and not held[i]:
+            newly = True
+        if wanted[i] and qd[passive[i]] != 0.0:
+            moving = True
+    for i in range(npass):
+        held[i] = wanted[i]
+        free[passive[i]] = 0 if held[i] else 1
+    if not (newly and moving):
+        return qd
+    M = tree.mass_matrix(P, I, R, V, X, Y, q)
+    count = 0
+    for j in range(n):
+        count += free[j]
+    index = np.zeros(count, dtype=np.int64)
+    c = 0
+    for j in range(n):
+        if free[j]:
+            index[c] = j
+            c += 1
+    Mff, momentum = np.zeros((count, count)), np.zeros(count)
+    for a in range(count):
+        for b in range(count):
+            Mff[a, b] = M[index[a], index[b]]
+        momentum[a] = np.dot(M[index[a]], qd)
+    after = np.linalg.solve(Mff, momentum) if count else np.zeros(0)
+    qd = np.zeros(n)
+    for a in range(count):
+        qd[index[a]] = after[a]
+    return qd
 
 
 def _held_law(M, b, J, Jdqd, S, E, acc, passive, active, held, zero_rows, tau, A):
@@ -645,6 +677,10 @@ def _supervision(supervisor, model_tree, n: int, r: int) -> dict | None:
                 sup_effort=np.array(arm.limits.effort[list(arm.active)], dtype=float), supervisor=supervisor)
 
 
+#: The kernel's own helpers, compiled into it (numba's ``register_jitable``).
+_HELPERS = (_refused, _system, _check_reading, _read_faults, _held_law, _brakes_at, _switch)
+
+
 def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, supervisor):
     """The tree kernel's inputs for this run, or None where a part has no compiled form.
 
@@ -659,7 +695,7 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     """
     if sensors.position_noise is not None or not actuator.standard:
         return None
-    faults = compiled.injected_faults(schedule, supervisor)
+    faults = compiled.injected_faults(schedule, supervisor, stuck=True)
     if faults is None:
         return None
     form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
@@ -737,18 +773,21 @@ def run_tree(inputs: dict) -> tuple:
         As :func:`passivearm.sim.compiled.run_compiled` (``code`` may also be :data:`LIMIT`).
     rows : tuple of ndarray
         ``Q``, ``QD``, ``QM`` (N + 1, n), ``TAU``, ``APPLIED``, ``REF`` (N + 1, r), ``MEASURE``,
-        ``PHASE`` (N + 1,), ``STARTS`` (phases,), ``INFO`` (6,) a fault or a limit.
+        ``PHASE`` (N + 1,), ``STARTS`` (phases,), ``INFO`` (6,) a fault or a limit, ``ACTUAL`` (N + 1,
+        passive joints) what the brakes did (a stuck brake is not its command).
     """
     rows, n, r = inputs["total"] + 1, len(inputs["q0"]), len(inputs["active"])
     Q, QD, QM = np.zeros((rows, n)), np.zeros((rows, n)), np.full((rows, n), math.nan)
     TAU, APPLIED, REF = np.zeros((rows, r)), np.zeros((rows, r)), np.full((rows, r), math.nan)
     MEASURE, PHASE = np.full(rows, math.nan), np.zeros(rows, dtype=np.int64)
     STARTS, INFO = np.full(len(inputs["kinds"]), math.nan), np.full(6, math.nan)
+    ACTUAL = np.zeros((rows, len(inputs["passive"])), dtype=np.bool_)
     names = ("kinds", "phase_steps", "clocks", "brakes", "ref_kinds", "refs", "S", "E", "specs", "helds", "zero_rows", "gains", "tols",
              "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing", "substeps", "q0", "qd0", "dt",
              "quantum", "velocity_mode", "alpha", "noise", "act_limit", "lower", "upper", "fastest", "sup", "sup_step",
              "sup_lower", "sup_upper", "sup_velocity", "sup_effort", "f_kind", "f_joint", "f_motor", "f_time", "f_size",
-             "obs_gains", "obs_disturbance")
+             "b_kind", "b_index", "b_time", "obs_gains", "obs_disturbance")
     k, code, t, measure = _kernel()(*inputs["model"], *inputs["plant"], *(inputs[name] for name in names), Q, QD, TAU,
-                                    APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO)
-    return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO)
+                                    APPLIED, MEASURE, REF, PHASE, STARTS, QM, ACTUAL, INFO)
+    return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO,
+                                                         ACTUAL)

@@ -154,7 +154,7 @@ def _compiled_result(plant, plan, run, fast: dict, dt: float, progress) -> Simul
     """Run a compiled engine and record its run as the Python loop would."""
     arm = plant.arm
     ref_names = list(dict.fromkeys(name for _, phase in plan for name in phase.controller.reference_names))
-    k, code, t, measure, (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO) = run(fast)
+    k, code, t, measure, (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO, *actual) = run(fast)
     rows = k + 1
     Q, QD, TAU, APPLIED, MEASURE, PHASE = Q[:rows], QD[:rows], TAU[:rows], APPLIED[:rows], MEASURE[:rows], PHASE[:rows]
     QM = QM[:rows]
@@ -162,6 +162,7 @@ def _compiled_result(plant, plan, run, fast: dict, dt: float, progress) -> Simul
     BRAKES = per_phase[PHASE].copy()
     if code == RUNNING:
         BRAKES[k] = plan[-1][1].brakes  # the final sample: the last phase's command
+    ACTUAL = actual[0][:rows].copy() if actual else BRAKES.copy()  # what the brakes did (a stuck one differs)
     REFS = {name: np.full(rows, math.nan) for name in ref_names}
     for p, (_, phase) in enumerate(plan):
         mine = PHASE == p
@@ -169,19 +170,20 @@ def _compiled_result(plant, plan, run, fast: dict, dt: float, progress) -> Simul
             REFS[name][mine] = REF[:rows, i][mine]
     stopped, stop_kind, detected = None, None, ()
     if code != RUNNING:
-        stop = _stop(plant, code, k, t, measure, Q, QD, QM, TAU, INFO, fast, dt, BRAKES)
+        stop = _stop(plant, code, k, t, measure, Q, QD, QM, TAU, INFO, fast, dt, ACTUAL)
         stopped, stop_kind, detected = stop.reason, stop.kind.value, (() if stop.fault is None else (stop.fault,))
-        was = tuple(bool(v) for v in BRAKES[k])
-        state = plant.switch_brakes(PlantState(Q[k].copy(), QD[k].copy(), was), tuple(True for _ in arm.passive))
+        was = tuple(bool(v) for v in ACTUAL[k])
+        engaged = fast["schedule"].brakes(k * dt, (True,) * len(arm.passive))  # the safe stop, through stuck brakes
+        state = plant.switch_brakes(PlantState(Q[k].copy(), QD[k].copy(), was), engaged)
         Q[k], QD[k], TAU[k], APPLIED[k], MEASURE[k], QM[k] = state.q, state.qd, 0.0, 0.0, math.nan, math.nan
         for series in REFS.values():
             series[k] = math.nan
-        BRAKES[k] = True
+        BRAKES[k], ACTUAL[k] = True, engaged
     if progress is not None:
         total = sum(steps for steps, _ in plan)
         progress(total, total)
     marks = tuple((float(start), phase.label) for start, (_, phase) in zip(STARTS, plan) if math.isfinite(start))
-    return result_of(arm, dt, Q, QD, TAU, APPLIED, BRAKES, BRAKES, MEASURE, REFS, marks, stopped, stop_kind, detected, QM)
+    return result_of(arm, dt, Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REFS, marks, stopped, stop_kind, detected, QM)
 
 
 def _stop(plant, code: int, k: int, t: float, measure: float, Q, QD, QM, TAU, INFO, fast: dict, dt: float,
