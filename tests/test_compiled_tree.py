@@ -9,7 +9,7 @@ import passivearm as pa
 from passivearm.control import BrakeLockedController, OperationalController, triple_pole_gains
 from passivearm.coordinates import coordinates
 from passivearm.models.rotations import exp3, relative_angle
-from passivearm.plan import Quintic, RotationQuintic, TaskReference, plan_ptp
+from passivearm.plan import Quintic, RotationQuintic, TaskReference, plan_ptp, ptp_errors
 from passivearm.sim import ActuatorModel, Phase, SensorModel, compiled_tree, make_plant, simulate
 from passivearm.supervisor import Supervision
 
@@ -40,7 +40,10 @@ def assert_same(python, engine):
     """Every recorded series of the two runs agrees to round-off, the stop word for word."""
     assert python.q.shape == engine.q.shape, (python.q.shape, engine.q.shape)
     for field in ("q", "qd", "tau", "tau_applied", "q_measured", "singularity"):
-        np.testing.assert_allclose(getattr(engine, field), getattr(python, field), rtol=0, atol=ROUND_OFF,
+        # Torques of 100 N m and more agree to round-off relative to their size (summation orders of
+        # the compiled and NumPy products differ in the last bits).
+        rtol = ROUND_OFF if field.startswith("tau") else 0.0
+        np.testing.assert_allclose(getattr(engine, field), getattr(python, field), rtol=rtol, atol=ROUND_OFF,
                                    equal_nan=True, err_msg=field)
     assert python.reference.keys() == engine.reference.keys()
     for name in python.reference:
@@ -109,6 +112,18 @@ def test_sequential_release_is_the_python_run(examples_dir):
     run = both(arm, plan.phases(), q0, supervision=Supervision())
     assert run.stopped is None and run.brakes[-1].all()
     assert np.max(np.abs(run.q[-1] - [1.0, -0.3, 0.6])) < 1e-5
+
+
+def test_an_optimal_swing_of_a_gravity_loaded_elbow_is_the_python_run(robots):
+    # The stock UR5 with its elbow passive: plan_ptp's optimal swing (a joint trajectory with
+    # accelerations piecewise linear between knots, tracked through the coupling), then the brakes.
+    arm = pa.load_urdf(robots.urdf("ur5"), passive=["elbow_joint"], tip="tool0")
+    start = np.array([0.0, -1.2, 1.2, 0.0, 0.0, 0.0])
+    plan = plan_ptp(arm, start, [0.3, -1.0, 1.0, 0.0, 0.8, 0.0])
+    assert plan.optimal is not None
+    run = both(arm, plan.phases(), start, supervision=Supervision())
+    errors = ptp_errors(plan, run)
+    assert run.stopped is None and errors["brakes_on"] and errors["passive_error"] < 1e-3, errors
 
 
 def test_stops_are_the_python_run_word_for_word(ur5):

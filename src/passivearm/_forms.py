@@ -22,6 +22,10 @@ class ReferenceKind(enum.IntEnum):
     #: One row of an orientation reference (:class:`passivearm.references.RotationQuintic`, or a fixed
     #: rotation): ``(axis, w (3), T, t0, R0 (9, row-major))``, ``R(t) = exp3(s(u) w) R0``.
     ROTATION = 5
+    #: One joint of a motion with accelerations piecewise linear between knots
+    #: (:class:`passivearm.plan.optimal.JointTrajectory`): ``(0, t0, K)`` and its table, the knot
+    #: times, positions, velocities and accelerations (K + 1 each).
+    TRAJECTORY = 6
 
 
 class ControllerKind(enum.IntEnum):
@@ -37,10 +41,12 @@ REFERENCE_PARAMETERS = 15
 
 @dataclasses.dataclass(frozen=True)
 class ReferenceForm:
-    """A one-coordinate reference as the kernel computes it: its kind and float parameters."""
+    """A one-coordinate reference as the kernel computes it: its kind and float parameters (and,
+    for a trajectory, its table of knots)."""
 
     kind: ReferenceKind
     parameters: tuple
+    table: tuple = ()
 
     def __post_init__(self):
         if len(self.parameters) > REFERENCE_PARAMETERS:

@@ -49,6 +49,7 @@ import numpy as np
 
 from .. import _checks
 from .._defaults import DEFAULT_DT, PTP_LAMBDA
+from .._forms import ReferenceForm, ReferenceKind
 from ..control import OperationalController, triple_pole_gains
 from ..control.controllers import torque_limits
 from ..coupling import coupled_motion
@@ -235,6 +236,19 @@ class JointTrajectory:
         jerk = (a1 - a0) / h
         return (self.q[k] + self.v[k] * x + 0.5 * a0 * x * x + jerk * x ** 3 / 6.0,
                 self.v[k] + a0 * x + 0.5 * jerk * x * x, a0 + jerk * x)
+
+    def compiled_forms(self) -> tuple:
+        """The compiled engine's form of each chosen joint (the tree kernel's).
+
+        Returns
+        -------
+        tuple of ReferenceForm
+        """
+        joints = list(self.joints) if self.joints else list(range(self.q.shape[1]))
+        knots = len(self.times) - 1
+        return tuple(ReferenceForm(ReferenceKind.TRAJECTORY, (0.0, float(self.t0), float(knots)),
+                                   tuple(np.concatenate((self.times, self.q[:, j], self.v[:, j], self.a[:, j])).tolist()))
+                     for j in joints)
 
     def at(self, t: float):
         """The reference of the chosen joints at ``t`` (as :class:`~passivearm.plan.Quintic` gives it).

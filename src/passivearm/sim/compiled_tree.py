@@ -7,8 +7,8 @@ functions the Python loop calls one by one, in the cycle's order (:mod:`passivea
 
 :func:`~passivearm.sim.simulate` hands a run to this engine when every part of it has a compiled
 form: phases whose controllers are operational (joints held or not; every position or joint
-coordinate's reference a step, triangle, quintic or velocity ramp, the rotation rows' an
-orientation reference) or brake-locked (such a
+coordinate's reference a step, triangle, quintic, velocity ramp or an optimal swing's joint
+trajectory, the rotation rows' an orientation reference) or brake-locked (such a
 reference, or a quintic to a goal from where the joints are), optionally ending when a joint has
 settled; the native plant on compiled tree dynamics with every brake holding (engaging a moving
 joint an impact; Coulomb and viscous friction; the position and velocity limits watched); the
@@ -37,7 +37,7 @@ from .compiled import BAD_READING, DIVERGED, FAULT, NONFINITE_TORQUE, RUNNING, S
 LIMIT = 6
 OPERATIONAL, BRAKE_LOCKED = int(ControllerKind.OPERATIONAL), int(ControllerKind.BRAKE_LOCKED)
 QUINTIC, QUINTIC_TO_GOAL = int(ReferenceKind.QUINTIC), int(ReferenceKind.QUINTIC_TO_GOAL)
-ROTATION = int(ReferenceKind.ROTATION)
+ROTATION, TRAJECTORY = int(ReferenceKind.ROTATION), int(ReferenceKind.TRAJECTORY)
 
 _KERNEL = None
 _KERNEL_LOCK = threading.Lock()
@@ -89,8 +89,8 @@ def _system(M, J, spec, A):
             A[k + i, row - _law.TIP_ROWS] = 1.0
 
 
-def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clocks, brakes, ref_kinds, refs, S, E,
-         specs, helds, zero_rows, gains, tols, limits, untils, active, passive, effort, coulomb, smoothing, substeps, q0, qd0, dt,
+def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clocks, brakes, ref_kinds, refs, table, S,
+         E, specs, helds, zero_rows, gains, tols, limits, untils, active, passive, effort, coulomb, smoothing, substeps, q0, qd0, dt,
          quantum, velocity_mode, alpha, noise, act_limit, lower, upper, fastest, sup, sup_step, sup_lower, sup_upper,
          sup_velocity, sup_effort, f_kind, f_joint, f_motor, f_time, f_size, b_kind, b_index, b_time, obs_gains,
          obs_disturbance, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE,
@@ -100,7 +100,8 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
     ``m*`` are the controller's model and ``p*`` the plant's arm (:class:`~passivearm.models.tree.CompiledTree`
     arrays, each with its own scratch). Per phase ``p``: ``kinds[p]``, ``phase_steps[p]``, ``clocks[p]``
     the time its controller sees at its first sample (NaN: the run's), ``brakes[p]``
-    (per passive joint), per coordinate ``ref_kinds[p, i]`` and ``refs[p, i]``, the coordinates'
+    (per passive joint), per coordinate ``ref_kinds[p, i]`` and ``refs[p, i]`` (a trajectory's knots in
+    ``table``), the coordinates'
     ``S[p]``, ``E[p]``, the law's ``specs[p]`` and ``zero_rows[p]``, ``helds[p]`` per joint 1 where the
     controller holds a passive joint (sequential release), ``gains[p]``, ``tols[p]``,
     ``limits[p]`` per motor and ``untils[p]`` the settling test (rows of
@@ -292,6 +293,9 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                     rotations.log3_of(R_ref, vector)
                     y_ref[i], yd_ref[i], ydd_ref[i] = vector[axis], ref[i, 1 + axis] * (ds / T), ref[i, 1 + axis] * (
                         dds / (T * T))
+                elif rk == TRAJECTORY:
+                    y_ref[i], yd_ref[i], ydd_ref[i] = _trajectory(table, int(ref[i, 3]), int(ref[i, 2]),
+                                                                  t + shift - ref[i, 1])
                 else:
                     y_ref[i], yd_ref[i], ydd_ref[i] = compiled._reference(rk, ref[i], t + shift)
                 REF[k, i] = y_ref[i]
@@ -488,6 +492,24 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
     return k, RUNNING, k * dt, nan
 
 
+def _trajectory(table, offset, knots, s):
+    """:meth:`passivearm.plan.optimal.JointTrajectory.state` of one joint ``s`` seconds into the
+    motion: its knots' times, positions, velocities and accelerations from ``table[offset:]``."""
+    size = knots + 1
+    times, q = table[offset:offset + size], table[offset + size:offset + 2 * size]
+    v, a = table[offset + 2 * size:offset + 3 * size], table[offset + 3 * size:offset + 4 * size]
+    if s <= 0.0:
+        return q[0], v[0], a[0]
+    if s >= times[knots]:
+        return q[knots], 0.0, 0.0
+    k = min(np.searchsorted(times, s, side="right") - 1, knots - 1)
+    h, x = times[k + 1] - times[k], s - times[k]
+    a0, a1 = a[k], a[k + 1]
+    jerk = (a1 - a0) / h
+    return (q[k] + v[k] * x + 0.5 * a0 * x * x + jerk * x ** 3 / 6.0, v[k] + a0 * x + 0.5 * jerk * x * x,
+            a0 + jerk * x)
+
+
 def _brakes_at(command, t, b_kind, b_index, b_time, out):
     """:meth:`passivearm.sim.faults.FaultSchedule.brakes`: what the brakes do at ``t`` for the
     ``command`` (one per passive joint), a stuck brake (``b_kind`` 1 on, 0 off) from its time on."""
@@ -678,7 +700,7 @@ def _supervision(supervisor, model_tree, n: int, r: int) -> dict | None:
 
 
 #: The kernel's own helpers, compiled into it (numba's ``register_jitable``).
-_HELPERS = (_refused, _system, _check_reading, _read_faults, _held_law, _brakes_at, _switch)
+_HELPERS = (_refused, _system, _check_reading, _read_faults, _held_law, _brakes_at, _switch, _trajectory)
 
 
 def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, supervisor):
@@ -733,10 +755,15 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
             return None  # the observer predicts with another model than the controllers'
         gains[:, :observer.gains.shape[1]] = observer.gains
         measured["velocity_mode"], estimate = 2, bool(observer.settings.disturbance)
-    refs = np.zeros((len(forms), r, REFERENCE_PARAMETERS))
+    refs, tables = np.zeros((len(forms), r, REFERENCE_PARAMETERS)), [np.zeros(0)]
+    offset = 0
     for p, f in enumerate(forms):
         for i, reference in enumerate(f.references):
             refs[p, i, :len(reference.parameters)] = reference.parameters
+            if reference.table:  # a trajectory's knots: where its table starts in the run's
+                refs[p, i, 3] = offset
+                tables.append(np.array(reference.table, dtype=float))
+                offset += len(reference.table)
     limits = arm.limits
     model = tree.CompiledTree(*forms[0].tree)
     truth = tree.CompiledTree(*form.tree)
@@ -746,6 +773,7 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
         clocks=np.array([math.nan if phase.clock is None else phase.clock for _, phase in plan], dtype=float),
         brakes=np.array([[int(b) for b in phase.brakes] for _, phase in plan], dtype=np.int64).reshape(len(plan), -1),
         ref_kinds=np.array([[int(ref.kind) for ref in f.references] for f in forms], dtype=np.int64), refs=refs,
+        table=np.concatenate(tables),
         S=np.array([f.S for f in forms], dtype=float), E=np.array([f.E for f in forms], dtype=float),
         specs=np.array([f.spec for f in forms], dtype=np.int64),
         helds=np.array([[int(j in f.held) for j in range(n)] for f in forms], dtype=np.int64),
@@ -782,8 +810,8 @@ def run_tree(inputs: dict) -> tuple:
     MEASURE, PHASE = np.full(rows, math.nan), np.zeros(rows, dtype=np.int64)
     STARTS, INFO = np.full(len(inputs["kinds"]), math.nan), np.full(6, math.nan)
     ACTUAL = np.zeros((rows, len(inputs["passive"])), dtype=np.bool_)
-    names = ("kinds", "phase_steps", "clocks", "brakes", "ref_kinds", "refs", "S", "E", "specs", "helds", "zero_rows", "gains", "tols",
-             "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing", "substeps", "q0", "qd0", "dt",
+    names = ("kinds", "phase_steps", "clocks", "brakes", "ref_kinds", "refs", "table", "S", "E", "specs", "helds",
+             "zero_rows", "gains", "tols", "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing", "substeps", "q0", "qd0", "dt",
              "quantum", "velocity_mode", "alpha", "noise", "act_limit", "lower", "upper", "fastest", "sup", "sup_step",
              "sup_lower", "sup_upper", "sup_velocity", "sup_effort", "f_kind", "f_joint", "f_motor", "f_time", "f_size",
              "b_kind", "b_index", "b_time", "obs_gains", "obs_disturbance")
