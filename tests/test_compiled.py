@@ -272,3 +272,24 @@ def test_a_brake_fault_keeps_the_python_loop():
     with pytest.raises(pa.ConfigurationError, match="no compiled form"):
         simulate(make_plant(MODEL), [Phase(0.2, controller, (True,))], seed_start(MODEL),
                  faults=["brake-stuck-off:psi@0.1"], compiled=True)
+
+
+@pytest.mark.parametrize("supervision", [None, Supervision()], ids=["unsupervised", "supervised"])
+def test_the_velocity_observer_runs_in_the_kernel(supervision):
+    """The seed's realistic encoders read through the model-based observer (sim/observer.py), on a
+    plant 0.3 kg heavier than the model: the compiled run is the Python loop's."""
+    from passivearm.sim import OBSERVER_SENSORS
+
+    runs = []
+    for compiled in (False, True):
+        controller = OperationalController(MODEL, ("y",), Step([0.05]), triple_pole_gains(10.0), torque_limit=20.0,
+                                           tol=0.02)
+        runs.append(simulate(make_plant(MODEL.with_payload(0.3)), [Phase(2.0, controller, (False,))], seed_start(MODEL),
+                             sensors=OBSERVER_SENSORS, actuator=REALISTIC.actuator, seed=5, supervision=supervision,
+                             compiled=compiled))
+    python, kernel = runs
+    assert python.stopped is None and len(python.t) == 1001
+    for field in ("q", "qd", "tau", "tau_applied", "q_measured"):
+        np.testing.assert_allclose(getattr(kernel, field), getattr(python, field), rtol=0, atol=ROUND_OFF, err_msg=field)
+    np.testing.assert_allclose(kernel.singularity, python.singularity, rtol=0, atol=ROUND_OFF, equal_nan=True)
+    assert (kernel.stopped, kernel.stop_kind) == (python.stopped, python.stop_kind)

@@ -18,7 +18,7 @@ from ..plan import PTPPlan, goal_from_tip, inverse_kinematics, plan_ptp, ptp_err
 from ..sim import SimulationResult, simulate
 from ..sim.loop import DEFAULT_SUPERVISION
 from ..sim.observer import encoder_quanta
-from .scenarios import DT, IDEAL, REALISTIC, Variant, seed_start, variant_for
+from .scenarios import COMPILED_VARIANTS, DT, IDEAL, REALISTIC, Variant, seed_start, variant_for
 
 #: The default PTP goal [rad] (phi, psi) from the seed's start posture (the seed gives no numbers).
 PTP_GOAL = (0.5, 0.9)
@@ -290,7 +290,7 @@ def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REAL
     """
     _checks.instance(plan, PTPPlan, "plan")
     workers = workers if workers is None else _checks.integer(workers, "workers", low=1)
-    if plan.arm.kernels is not None and variant.name in ("ideal", "realistic"):
+    if plan.arm.kernels is not None and variant.name in COMPILED_VARIANTS:
         workers = 1  # the compiled engine: a pool's start-up would cost more than the runs
     return repeatability(functools.partial(_passive_errors, plan, variant, supervised), runs, workers=workers,
                          progress=progress)

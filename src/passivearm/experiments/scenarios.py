@@ -162,6 +162,9 @@ HARDWARE_ASSUMPTIONS = {
     "torque noise": "0.02 N m white per sample, as the realistic variant",
 }
 VARIANTS = {"ideal": IDEAL, "realistic": REALISTIC, "observer": OBSERVER, "hardware": HARDWARE}
+#: The variants whose runs the compiled engines take (the hardware scenario's drives and stick-slip
+#: friction keep the Python cycle).
+COMPILED_VARIANTS = ("ideal", "realistic", "observer")
 
 
 def _scenario_numbers(**numbers) -> None:

@@ -6,8 +6,8 @@ reference) or brake-locked (velocity ramp, or a quintic to a goal from where the
 model with closed-form kernels (:attr:`~passivearm.models.Arm.kernels`), optionally ending when a
 joint has settled (the point-to-point planner's test); the native plant on its closed-form path
 (brakes that hold, engaging a moving joint an impact); the standard sensor and actuator models
-(encoder quantization, velocity by backward difference and a first-order low-pass, torque noise
-and saturation); injected sensor and motor faults (a brake fault takes the Python loop); the supervisor's monitors (:mod:`passivearm.supervisor`) on a
+(encoder quantization, velocity by backward difference and a first-order low-pass or by the
+model-based observer, torque noise and saturation); injected sensor and motor faults (a brake fault takes the Python loop); the supervisor's monitors (:mod:`passivearm.supervisor`) on a
 model without dry friction or stiff damping, or none (``supervision=None``). The run is then the
 same sequence of floating-point operations as the Python loop (which stays the reference:
 ``tests/test_compiled.py`` compares the two), the seed arm's equations being the very functions of
@@ -80,7 +80,7 @@ def register_float_functions(*more) -> None:
     with _REGISTER_LOCK:
         shared = [getattr(two_link, name) for name in two_link.FLOAT_KERNELS]
         shared += [getattr(references, name) for name in references.FLOAT_REFERENCES]
-        shared += [getattr(supervisor, name) for name in supervisor.FLOAT_MONITORS] + [_reference]
+        shared += [getattr(supervisor, name) for name in supervisor.FLOAT_MONITORS] + [_reference, _observed]
         for function in (*shared, *more):
             if function not in _REGISTERED:
                 register_jitable(function)
@@ -110,6 +110,22 @@ VELOCITY_RAMP, QUINTIC_TO_GOAL = int(ReferenceKind.VELOCITY_RAMP), int(Reference
 OPERATIONAL, BRAKE_LOCKED = int(ControllerKind.OPERATIONAL), int(ControllerKind.BRAKE_LOCKED)
 
 
+def _observed(q, v, d, a, y, gains, disturbance, held, dt):
+    """One joint of :meth:`passivearm.sim.VelocityObserver.update` after the model's acceleration
+    ``a`` (disturbance included): the prediction from ``(q, v)`` corrected by the reading ``y``
+    (a lost one corrects nothing and reads NaN). Returns the position, velocity, disturbance and
+    the velocity read."""
+    q_pred, qd_pred = q + dt * v + 0.5 * dt * dt * a, v + dt * a
+    lost = not math.isfinite(y)
+    innovation = 0.0 if lost else y - q_pred
+    q, v = q_pred + gains[0] * innovation, qd_pred + gains[1] * innovation
+    if disturbance and not held:
+        d = d + gains[2] * innovation
+    if held:
+        v = 0.0
+    return q, v, d, math.nan if lost else v
+
+
 def _reference(kind, r, t):
     """(value, velocity, acceleration) of a compiled reference at ``t``: the references' own float
     functions (:data:`passivearm.references.FLOAT_REFERENCES`)."""
@@ -125,7 +141,7 @@ def _reference(kind, r, t):
 
 def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains, tols, limits, untils, q0, qd0, dt,
          substeps, quantum, velocity_mode, alpha, noise, act_limit, effort, coulomb, smoothing, zero_rows,
-         sup, sup_step, f_kind, f_joint, f_time, f_size, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, FAULT_INFO):
+         sup, sup_step, f_kind, f_joint, f_time, f_size, obs_gains, obs_disturbance, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, FAULT_INFO):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
 
     ``untils[p]`` is ``(on, joint, goal, t_end, position_tol, velocity_tol)`` of phase ``p``'s
@@ -140,6 +156,8 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
     returns :data:`FAULT` with ``FAULT_INFO`` = (kind code, joint, value, numbers...).
     ``f_kind``, ``f_joint``, ``f_time``, ``f_size`` are the injected faults (codes of
     :data:`INJECTED`), applied as :class:`passivearm.sim.faults.FaultSchedule` applies them.
+    ``velocity_mode`` 2 is the velocity observer (``obs_gains`` (2, 3) its Kalman gains,
+    ``obs_disturbance`` whether it estimates the disturbance).
     """
     A, B, kk, L, D1, D2 = model[0], model[1], model[2], model[3], model[4], model[5]
     pA, pB, pk, pD1, pD2 = plant[0], plant[1], plant[2], plant[4], plant[5]
@@ -155,6 +173,8 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
     draws = 0
     last = 0
     ref = np.zeros(REFERENCE_PARAMETERS)
+    observing, obrake, otorque = False, True, 0.0  # the velocity observer's state
+    oq0, oq1, oqd0, oqd1, od0, od1 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     integral = 0.0
     phase_start = 0.0
     # -- the supervisor's state (passivearm.supervisor: its monitors) --
@@ -229,7 +249,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                         qdm0 = nan if affected0 == 1 else 0.0
                     if affected1:
                         qdm1 = nan if affected1 == 1 else 0.0
-                else:
+                elif velocity_mode == 1:
                     if not have_previous:
                         v0, v1 = 0.0, 0.0
                     else:
@@ -239,6 +259,15 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                     prev0, prev1, vel0, vel1 = qm0, qm1, v0, v1
                     have_previous, have_velocity = True, True
                     qdm0, qdm1 = v0, v1
+                elif not observing:  # VelocityObserver.update: the first reading starts it, at rest
+                    oq0, oq1, oqd0, oqd1, od0, od1, qdm0, qdm1 = qm0, qm1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+                    observing = True
+                else:  # predict with the model under the torque held, correct with the reading
+                    ov0, ov1 = oqd0, 0.0 if obrake else oqd1
+                    a0, a1 = two_link.accelerations_of(A, B, kk, D1, D2, oq1, ov0, ov1, otorque, 0.0, obrake)
+                    a0, a1 = a0 + od0, 0.0 if obrake else a1 + od1
+                    oq0, oqd0, od0, qdm0 = _observed(oq0, ov0, od0, a0, qm0, obs_gains[0], obs_disturbance, False, dt)
+                    oq1, oqd1, od1, qdm1 = _observed(oq1, ov1, od1, a1, qm1, obs_gains[1], obs_disturbance, obrake, dt)
             if supervised and not final:  # -- Supervisor.check_reading --
                 fk, fj, fv, fx1, fx2, fx3 = -1, -1, nan, nan, nan, nan
                 if not math.isfinite(((0.0 + qm0) + qm1) + ((0.0 + qdm0) + qdm1)):
@@ -363,6 +392,8 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                     since += 1
             if not math.isfinite(tau):
                 return k, NONFINITE_TORQUE, t, measure
+            if velocity_mode == 2:  # Sensing.hold: the observer predicts with the command at the efforts
+                otorque, obrake = min(max(min(max(tau, -effort), effort), -act_limit), act_limit), brakes[p] != 0
             # -- the actuator (Sensing.actuate), the motor's effort (loop and plant clamp alike) --
             applied = min(max(tau + noise[draws], -act_limit), act_limit)
             draws += 1
@@ -407,7 +438,7 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     -------
     dict or None
     """
-    if sensors.position_noise is not None or not actuator.standard or sensors.velocity == "observer":
+    if sensors.position_noise is not None or not actuator.standard:
         return None
     injected = injected_faults(schedule, supervisor)
     if injected is None:
@@ -440,6 +471,10 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     total = sum(steps for steps, _ in plan)
     measured = sensing_inputs(sensors, actuator, sensing, 2, 1, total)
     measured["noise"] = measured["noise"][:, 0].copy()
+    measured.update(observer_inputs(sensing, 2))
+    observer = sensing.observer
+    if observer is not None and _constants(observer.model.kernels) != forms[0].constants:
+        return None  # the observer predicts with another model than the controllers'
     refs = np.zeros((len(forms), REFERENCE_PARAMETERS))
     for p, form in enumerate(forms):
         refs[p, :len(form.reference.parameters)] = form.reference.parameters
@@ -485,6 +520,17 @@ def injected_faults(schedule, supervisor, *, stuck: bool = False) -> dict | None
     return faults
 
 
+def observer_inputs(sensing, n: int) -> dict:
+    """The kernels' form of the run's velocity observer: ``obs_gains`` (n, 3) its Kalman gains (zero
+    without one), ``obs_disturbance`` whether it estimates the disturbance, and ``velocity_mode`` 2
+    when there is one."""
+    gains, observer = np.zeros((n, 3)), sensing.observer
+    if observer is None:
+        return dict(obs_gains=gains, obs_disturbance=False)
+    gains[:, :observer.gains.shape[1]] = observer.gains
+    return dict(obs_gains=gains, obs_disturbance=bool(observer.settings.disturbance), velocity_mode=2)
+
+
 def sensing_inputs(sensors, actuator, sensing, n: int, r: int, total: int) -> dict:
     """The kernels' form of the standard sensor and actuator models of a run of ``total`` samples
     on ``n`` joints and ``r`` motors: ``velocity_mode`` (-1 ideal, 0 exact, 1 backward difference),
@@ -504,6 +550,13 @@ def sensing_inputs(sensors, actuator, sensing, n: int, r: int, total: int) -> di
                 act_limit=math.inf if actuator.torque_limit is None else float(actuator.torque_limit))
 
 
+def _constants(kernels):
+    """The seed arm's ``(A, B, k, L, D1, D2)`` of a model's kernels, or None for another model."""
+    if not isinstance(kernels, two_link.TwoLinkKernels):
+        return None
+    return (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2)
+
+
 def _supervision(supervisor, constants) -> dict | None:
     """The kernel's form of the run's supervisor (its monitors' thresholds and the model), or None
     where the kernel's supervisor is not the same: a model other than the seed arm the controllers
@@ -515,8 +568,7 @@ def _supervision(supervisor, constants) -> dict | None:
     arm, model, config = supervisor.arm, supervisor.model, supervisor.config
     checks = supervisor.readings
     kernels = arm.kernels
-    if (not isinstance(kernels, two_link.TwoLinkKernels) or model.step is not None or model.coulomb is not None
-            or (kernels.A, kernels.B, kernels.k, kernels.L, kernels.D1, kernels.D2) != constants
+    if (model.step is not None or model.coulomb is not None or _constants(kernels) != constants
             or model.damping is not None
             or np.isfinite(np.concatenate((checks.lower, checks.upper, checks.velocity))).any()):
         return None
@@ -557,7 +609,7 @@ def run_compiled(inputs: dict) -> tuple:
     names = ("model", "plant", "kinds", "phase_steps", "brakes", "ref_kinds", "refs", "rows", "gains", "tols",
              "limits", "untils", "q0", "qd0", "dt", "substeps", "quantum", "velocity_mode", "alpha", "noise",
              "act_limit", "effort", "coulomb", "smoothing", "zero_rows", "sup", "sup_step", "f_kind", "f_joint",
-             "f_time", "f_size")
+             "f_time", "f_size", "obs_gains", "obs_disturbance")
     k, code, t, measure = _kernel()(*(inputs[name] for name in names), Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS,
                                     QM, FAULT_INFO)
     return int(k), int(code), float(t), float(measure), (Q, QD, TAU[:, None], APPLIED[:, None], MEASURE, REF[:, None],

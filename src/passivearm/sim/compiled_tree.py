@@ -748,13 +748,10 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     if supervision is None:
         return None
     measured = compiled.sensing_inputs(sensors, actuator, sensing, n, r, total)
-    gains, estimate = np.zeros((n, 3)), False
+    measured.update(compiled.observer_inputs(sensing, n))
     observer = sensing.observer
-    if observer is not None:
-        if observer.model.tree is None or observer.model.tree.arrays[0] is not forms[0].tree[0]:
-            return None  # the observer predicts with another model than the controllers'
-        gains[:, :observer.gains.shape[1]] = observer.gains
-        measured["velocity_mode"], estimate = 2, bool(observer.settings.disturbance)
+    if observer is not None and (observer.model.tree is None or observer.model.tree.arrays[0] is not forms[0].tree[0]):
+        return None  # the observer predicts with another model than the controllers'
     refs, tables = np.zeros((len(forms), r, REFERENCE_PARAMETERS)), [np.zeros(0)]
     offset = 0
     for p, f in enumerate(forms):
@@ -783,8 +780,7 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
         active=form.active, passive=form.passive, effort=form.effort, coulomb=form.coulomb,
         smoothing=float(form.smoothing), substeps=int(form.substeps), q0=np.array(q0, dtype=float),
         qd0=np.array(qd0, dtype=float), dt=float(dt), **measured, lower=limits.lower.astype(float), upper=limits.upper.astype(float),
-        fastest=limits.velocity.astype(float) * (1.0 + 1e-9), total=total, **supervision, **faults, obs_gains=gains,
-        obs_disturbance=estimate,
+        fastest=limits.velocity.astype(float) * (1.0 + 1e-9), total=total, **supervision, **faults,
         f_motor=np.array([arm.active.index(j) if j in arm.active else -1 for j in faults["f_joint"]], dtype=np.int64))
 
 

@@ -16,7 +16,7 @@ from ...models.load import ArmFile
 from ...sim.loop import DEFAULT_SUPERVISION
 from ..move import move_scenario
 from ..ptp import make_ptp_plan, run_plan
-from ..scenarios import VARIANTS, step_scenario, track_scenario
+from ..scenarios import COMPILED_VARIANTS, VARIANTS, step_scenario, track_scenario
 from .spec import COMMON_COLUMNS, METRIC_COLUMNS, SweepSpec, variant_name
 
 
@@ -184,7 +184,7 @@ def run_chunk(spec: SweepSpec, indices, stop=None) -> list[dict]:
 def compiled_runs(spec: SweepSpec) -> bool:
     """Whether a sweep's runs go to a compiled engine: the seed arm's step, track or point-to-point
     (:mod:`passivearm.sim.compiled`) or a URDF arm's move (:mod:`passivearm.sim.compiled_tree`),
-    ideal or realistic sensing, native engine, supervised or not.
+    ideal, realistic or observer sensing, native engine, supervised or not.
 
     Parameters
     ----------
@@ -195,5 +195,5 @@ def compiled_runs(spec: SweepSpec) -> bool:
     bool
     """
     settings = spec.settings
-    return (spec.scenario in ("step", "track", "ptp", "move") and variant_name(settings) in ("ideal", "realistic")
+    return (spec.scenario in ("step", "track", "ptp", "move") and variant_name(settings) in COMPILED_VARIANTS
             and settings.get("engine", "native") == "native")
