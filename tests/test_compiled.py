@@ -62,7 +62,7 @@ def test_the_engine_takes_only_runs_it_can_serve():
     noisy = SensorModel(counts_per_rev=(8192.0, 8192.0), position_noise=(1e-4, 1e-4))
     refused = 0
     simulate(make_plant(arm), [phase], seed_start(arm), compiled=True)  # supervised (the default): compiled
-    for kwargs, phases in [({"supervision": None, "faults": ["brake-slip:psi@0.05"]}, [phase]),
+    for kwargs, phases in [({"supervision": None, "faults": ["brake-slip=0.1:psi@0.05"]}, [phase]),
                            ({"supervision": None, "sensors": noisy}, [phase]),
                            ({"supervision": None}, [Phase(0.1, OperationalController(
                                arm, ("y",), Ramp([0.0], [0.01]), triple_pole_gains(10.0)), (False,))])]:
@@ -267,11 +267,11 @@ def test_unsupervised_faults_end_as_the_python_run():
     assert ends[0].startswith("the controller failed at t = 0.100 s (q must be finite") and ends[1:] == [None] * 3
 
 
-def test_a_brake_fault_keeps_the_python_loop():
+def test_a_slipping_brake_keeps_the_python_loop():
     controller = OperationalController(MODEL, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
     with pytest.raises(pa.ConfigurationError, match="no compiled form"):
         simulate(make_plant(MODEL), [Phase(0.2, controller, (True,))], seed_start(MODEL),
-                 faults=["brake-stuck-off:psi@0.1"], compiled=True)
+                 faults=["brake-slip=0.1:psi@0.1"], compiled=True)
 
 
 @pytest.mark.parametrize("supervision", [None, Supervision()], ids=["unsupervised", "supervised"])
@@ -293,3 +293,29 @@ def test_the_velocity_observer_runs_in_the_kernel(supervision):
         np.testing.assert_allclose(getattr(kernel, field), getattr(python, field), rtol=0, atol=ROUND_OFF, err_msg=field)
     np.testing.assert_allclose(kernel.singularity, python.singularity, rtol=0, atol=ROUND_OFF, equal_nan=True)
     assert (kernel.stopped, kernel.stop_kind) == (python.stopped, python.stop_kind)
+
+
+@pytest.mark.parametrize("fault", ["brake-stuck-off:psi@0.1", "brake-stuck-on:psi@0.1"])
+def test_stuck_brakes_run_in_the_kernel(fault):
+    """psi braked while phi spins up (the seed's period (i)), then released for a y step: a brake
+    stuck off lets psi move while braked (brake creep), one stuck on holds it when released (off
+    the model's prediction). The kernel's run, stop and record of what the brake did are the
+    Python loop's."""
+    from passivearm.control import BrakeLockedController
+    from passivearm.references import VelocityRamp
+
+    arm = MODEL
+    spin = BrakeLockedController(arm, VelocityRamp([seed_start(arm)[0]], [1.0], 0.2), triple_pole_gains(10.0))
+    step = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
+    phases = [Phase(0.3, spin, (True,)), Phase(1.0, step, (False,))]
+    python, kernel = (simulate(make_plant(arm), phases, seed_start(arm), faults=[fault], compiled=compiled)
+                      for compiled in (False, True))
+    for field in ("q", "qd", "tau", "tau_applied", "q_measured"):
+        np.testing.assert_allclose(getattr(kernel, field), getattr(python, field), rtol=0, atol=ROUND_OFF,
+                                   equal_nan=True, err_msg=field)
+    np.testing.assert_array_equal(kernel.brakes_actual, python.brakes_actual)
+    np.testing.assert_array_equal(kernel.brakes, python.brakes)
+    assert (kernel.stopped, kernel.stop_kind) == (python.stopped, python.stop_kind)
+    expected = "braked joint moved" if "off" in fault else "model mismatch"
+    assert kernel.stop_kind == "fault" and kernel.faults[0].kind == expected
+    assert kernel.brakes_actual[-1, 0] == ("on" in fault)  # a brake stuck off stays off in the stop

@@ -7,7 +7,7 @@ model with closed-form kernels (:attr:`~passivearm.models.Arm.kernels`), optiona
 joint has settled (the point-to-point planner's test); the native plant on its closed-form path
 (brakes that hold, engaging a moving joint an impact); the standard sensor and actuator models
 (encoder quantization, velocity by backward difference and a first-order low-pass or by the
-model-based observer, torque noise and saturation); injected sensor and motor faults (a brake fault takes the Python loop); the supervisor's monitors (:mod:`passivearm.supervisor`) on a
+model-based observer, torque noise and saturation); injected sensor and motor faults and stuck brakes (a brake that slips takes the Python loop); the supervisor's monitors (:mod:`passivearm.supervisor`) on a
 model without dry friction or stiff damping, or none (``supervision=None``). The run is then the
 same sequence of floating-point operations as the Python loop (which stays the reference:
 ``tests/test_compiled.py`` compares the two), the seed arm's equations being the very functions of
@@ -80,7 +80,7 @@ def register_float_functions(*more) -> None:
     with _REGISTER_LOCK:
         shared = [getattr(two_link, name) for name in two_link.FLOAT_KERNELS]
         shared += [getattr(references, name) for name in references.FLOAT_REFERENCES]
-        shared += [getattr(supervisor, name) for name in supervisor.FLOAT_MONITORS] + [_reference, _observed]
+        shared += [getattr(supervisor, name) for name in supervisor.FLOAT_MONITORS] + [_reference, _observed, _stuck, _engaged]
         for function in (*shared, *more):
             if function not in _REGISTERED:
                 register_jitable(function)
@@ -126,6 +126,27 @@ def _observed(q, v, d, a, y, gains, disturbance, held, dt):
     return q, v, d, math.nan if lost else v
 
 
+def _stuck(on, t, b_kind, b_time):
+    """What the brake does at ``t`` for the command ``on``: a stuck brake (``b_kind`` 1 on, 0 off)
+    from its time on (:meth:`passivearm.sim.faults.FaultSchedule.brakes`)."""
+    for f in range(b_kind.shape[0]):
+        if not t + 1e-12 < b_time[f]:
+            on = b_kind[f] == 1
+    return on
+
+
+def _engaged(A, B, k, D1, D2, psi, dphi, dpsi, held, engage):
+    """The velocities after the brake goes from ``held`` to ``engage`` (the native plant's
+    ``switch_brakes``): engaging the moving joint is a plastic impact that keeps the free joint's
+    momentum; releasing it changes nothing."""
+    if engage and not held and dpsi != 0.0:
+        M11, M12 = two_link.terms_of(A, B, k, 0.0, D1, D2, 0.0, psi, 0.0, 0.0)[:2]
+        return (M11 * dphi + M12 * dpsi) / M11, 0.0
+    if engage and not held:
+        return dphi, 0.0
+    return dphi, dpsi
+
+
 def _reference(kind, r, t):
     """(value, velocity, acceleration) of a compiled reference at ``t``: the references' own float
     functions (:data:`passivearm.references.FLOAT_REFERENCES`)."""
@@ -141,7 +162,8 @@ def _reference(kind, r, t):
 
 def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains, tols, limits, untils, q0, qd0, dt,
          substeps, quantum, velocity_mode, alpha, noise, act_limit, effort, coulomb, smoothing, zero_rows,
-         sup, sup_step, f_kind, f_joint, f_time, f_size, obs_gains, obs_disturbance, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, FAULT_INFO):
+         sup, sup_step, f_kind, f_joint, f_time, f_size, b_kind, b_time, obs_gains, obs_disturbance, Q, QD, TAU,
+         APPLIED, MEASURE, REF, PHASE, STARTS, QM, ACTUAL, FAULT_INFO):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
 
     ``untils[p]`` is ``(on, joint, goal, t_end, position_tol, velocity_tol)`` of phase ``p``'s
@@ -163,7 +185,8 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
     pA, pB, pk, pD1, pD2 = plant[0], plant[1], plant[2], plant[4], plant[5]
     nan = math.nan
     phi, psi, dphi, dpsi = q0[0], q0[1], qd0[0], qd0[1]
-    held = brakes[0] != 0
+    held = _stuck(brakes[0] != 0, 0.0, b_kind, b_time)  # what the brake does (a stuck one is not its command)
+    stuck = b_kind.shape[0] > 0
     have_previous = False  # the velocity estimator's state (Sensing)
     have_velocity = False
     prev0, prev1, vel0, vel1 = 0.0, 0.0, 0.0, 0.0
@@ -197,13 +220,8 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
         t = k * dt
         if not final:
             STARTS[p] = t
-            engage = brakes[p] != 0
-            if engage and not held and dpsi != 0.0:
-                # A brake engaging a moving joint: a plastic impact that keeps the free joint's momentum.
-                M11, M12 = two_link.terms_of(pA, pB, pk, 0.0, pD1, pD2, 0.0, psi, 0.0, 0.0)[:2]
-                dphi, dpsi = (M11 * dphi + M12 * dpsi) / M11, 0.0
-            elif engage and not held:
-                dpsi = 0.0
+            engage = _stuck(brakes[p] != 0, t, b_kind, b_time)  # set_brakes, through a stuck brake
+            dphi, dpsi = _engaged(pA, pB, pk, pD1, pD2, psi, dphi, dpsi, held, engage)
             held = engage
         steps = 0 if final else phase_steps[p]
         for step in range(steps + 1):
@@ -211,6 +229,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                 break
             if not final and step == steps:
                 break
+            ACTUAL[k] = held
             # -- measure (Sensing.measure, the sensor faults of FaultSchedule.read) --
             if velocity_mode < 0 and n_faults == 0:  # ideal sensors: the true state
                 qm0, qm1, qdm0, qdm1 = phi, psi, dphi, dpsi
@@ -288,7 +307,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                     elif u1 > step_tol:
                         fk, fj, fv, fx1 = F_JUMP, 1, u1, qm1 - sp1
                 if fk < 0:  # (the seed arm states no position or velocity limits: those checks watch nothing)
-                    if not held:
+                    if brakes[p] == 0:  # the brake commanded (a brake that does otherwise is the fault)
                         anchor_on = False
                     else:
                         if not anchor_on:
@@ -384,11 +403,12 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                     FAULT_INFO[0], FAULT_INFO[1], FAULT_INFO[2], FAULT_INFO[3] = fk, -1 if fk == F_CROSSED else 0, fv, fx1
                     return k, FAULT, t, measure
                 # -- Supervisor.advance_model: the model one sample on under the command at its effort --
-                sa0, sa1 = two_link.accelerations_of(A, B, kk, D1, D2, qm1, qdm0, 0.0 if held else qdm1,
-                                                     min(max(tau, -sat_effort), sat_effort), 0.0, held)
+                commanded = brakes[p] != 0
+                sa0, sa1 = two_link.accelerations_of(A, B, kk, D1, D2, qm1, qdm0, 0.0 if commanded else qdm1,
+                                                     min(max(tau, -sat_effort), sat_effort), 0.0, commanded)
                 if pred_on:  # semi-implicit Euler
                     pr0, prd0 = supervisor.predicted_of(pr0, prd0, sa0 * dt, dt, False)
-                    pr1, prd1 = supervisor.predicted_of(pr1, prd1, sa1 * dt, dt, held)
+                    pr1, prd1 = supervisor.predicted_of(pr1, prd1, sa1 * dt, dt, commanded)
                     since += 1
             if not math.isfinite(tau):
                 return k, NONFINITE_TORQUE, t, measure
@@ -402,6 +422,11 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                 if f_kind[f] >= FK_WEAK and not t + 1e-12 < f_time[f]:
                     applied = applied * (0.0 if f_kind[f] == FK_DEAD else f_size[f])
             APPLIED[k] = applied
+            if stuck:  # write_torques: a stuck brake acts from its time on
+                engage = _stuck(brakes[p] != 0, t, b_kind, b_time)
+                dphi, dpsi = _engaged(pA, pB, pk, pD1, pD2, psi, dphi, dpsi, held, engage)
+                held = engage
+                ACTUAL[k] = held
             # -- the plant (NativePlant's fast path on the true arm) --
             p0, p1, w0, w1 = two_link.advance_of(pA, pB, pk, pD1, pD2, phi, psi, dphi, dpsi,
                                                  min(max(applied, -effort), effort), h, substeps, held, coulomb,
@@ -440,9 +465,10 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     """
     if sensors.position_noise is not None or not actuator.standard:
         return None
-    injected = injected_faults(schedule, supervisor)
+    injected = injected_faults(schedule, supervisor, stuck=True)
     if injected is None:
         return None
+    del injected["b_index"]  # the one brake
     plant_form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
     if not isinstance(plant_form, PlantForm):
         return None
@@ -599,21 +625,23 @@ def run_compiled(inputs: dict) -> tuple:
     rows : tuple of ndarray
         ``Q``, ``QD`` (N + 1, 2), ``TAU``, ``APPLIED`` (N + 1, 1), ``MEASURE`` (N + 1,), ``REF``
         (N + 1, 1), ``PHASE`` (N + 1,) the phase of each row, ``STARTS`` the start time of each phase (NaN if not begun),
-        ``QM`` (N + 1, 2) the encoders' readings, ``FAULT_INFO`` (6,) a fault found (:func:`fault_of`).
+        ``QM`` (N + 1, 2) the encoders' readings, ``FAULT_INFO`` (6,) a fault found (:func:`fault_of`),
+        ``ACTUAL`` (N + 1, 1) what the brake did (a stuck one is not its command).
     """
     n = inputs["total"] + 1
     Q, QD = np.zeros((n, 2)), np.zeros((n, 2))
     TAU, APPLIED, MEASURE, REF = np.zeros(n), np.zeros(n), np.full(n, math.nan), np.full(n, math.nan)
     PHASE, STARTS = np.zeros(n, dtype=np.int64), np.full(len(inputs["kinds"]), math.nan)
     QM, FAULT_INFO = np.full((n, 2), math.nan), np.full(6, math.nan)
+    ACTUAL = np.zeros(n, dtype=np.bool_)
     names = ("model", "plant", "kinds", "phase_steps", "brakes", "ref_kinds", "refs", "rows", "gains", "tols",
              "limits", "untils", "q0", "qd0", "dt", "substeps", "quantum", "velocity_mode", "alpha", "noise",
              "act_limit", "effort", "coulomb", "smoothing", "zero_rows", "sup", "sup_step", "f_kind", "f_joint",
-             "f_time", "f_size", "obs_gains", "obs_disturbance")
+             "f_time", "f_size", "b_kind", "b_time", "obs_gains", "obs_disturbance")
     k, code, t, measure = _kernel()(*(inputs[name] for name in names), Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS,
-                                    QM, FAULT_INFO)
+                                    QM, ACTUAL, FAULT_INFO)
     return int(k), int(code), float(t), float(measure), (Q, QD, TAU[:, None], APPLIED[:, None], MEASURE, REF[:, None],
-                                                         PHASE, STARTS, QM, FAULT_INFO)
+                                                         PHASE, STARTS, QM, FAULT_INFO, ACTUAL[:, None])
 
 
 def fault_of(inputs: dict, t: float, info) -> FaultRecord:
