@@ -469,7 +469,7 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     if injected is None:
         return None
     del injected["b_index"]  # the one brake
-    plant_form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
+    plant_form = plant.compiled_form()
     if not isinstance(plant_form, PlantForm):
         return None
     forms, untils, start = [], [], 0

@@ -720,7 +720,7 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     faults = compiled.injected_faults(schedule, supervisor, stuck=True)
     if faults is None:
         return None
-    form = plant.compiled_form() if hasattr(plant, "compiled_form") else None
+    form = plant.compiled_form()
     if not isinstance(form, TreePlantForm):
         return None
     forms, untils = [], []

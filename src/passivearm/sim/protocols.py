@@ -245,6 +245,17 @@ class Plant(Protocol):
             The integration step [s].
         """
 
+    def compiled_form(self) -> Any:
+        """What the compiled engines need of this plant (:class:`passivearm._forms.PlantForm` for
+        the seed arm's, :class:`~passivearm._forms.TreePlantForm` for the tree engine), or None
+        where only the Python cycle can integrate it (the default).
+
+        Returns
+        -------
+        PlantForm or TreePlantForm or None
+        """
+        return None
+
 
 @runtime_checkable
 class ArmIO(Protocol):
