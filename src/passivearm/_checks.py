@@ -177,3 +177,21 @@ def shaped(value, length: int, name: str) -> np.ndarray:
     if array.shape != (length,):
         raise ConfigurationError(f"{name} must have shape ({length},), got shape {array.shape}")
     return array.astype(float)
+
+
+def conforms(value, protocol) -> bool:
+    """``isinstance(value, protocol)`` for a runtime-checkable Protocol, at once for a class that
+    names the protocol among its bases (the check of every member takes tens of microseconds,
+    paid at every run a sweep makes).
+
+    Parameters
+    ----------
+    value : object
+    protocol : type
+        A ``typing.runtime_checkable`` Protocol.
+
+    Returns
+    -------
+    bool
+    """
+    return protocol in type(value).__mro__ or isinstance(value, protocol)

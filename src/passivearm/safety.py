@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from . import _checks
 from ._signals import Interrupted, signals_raise
 from .errors import ConfigurationError
 from .models.base import Arm
@@ -72,7 +73,7 @@ def run_loop(io: ArmIO, arm: Arm, phases, *, dt: float = DEFAULT_DT,
         (``timing``); ``stopped`` is None only for a run that did what was asked, and says so when
         the stop itself failed (the brakes may then not be engaged).
     """
-    if not isinstance(io, ArmIO):
+    if not _checks.conforms(io, ArmIO):
         raise ConfigurationError(f"io must provide read, write_torques, set_brakes, now and wait_until; got {type(io).__name__}")
     if not isinstance(arm, Arm):
         raise ConfigurationError(f"arm must be the controller's model (an Arm), got {type(arm).__name__}")

@@ -343,6 +343,8 @@ class TwoLinkArm(Arm):
         object.__setattr__(self, "_kernels", TwoLinkKernels(
             L2 * (self.m1 / 3 + 4 * self.m2 / 3 + 2 * self.payload) + self.JM,
             L2 * (self.m2 / 3 + self.payload), L2 * (self.m2 / 2 + self.payload), self.L, self.D1, self.D2))
+        inf = math.inf  # no position or velocity limits (the seed's joints turn freely); the motor's effort
+        object.__setattr__(self, "_limits", JointLimits((-inf, -inf), (inf, inf), (inf, inf), (self.effort, inf)))
 
     @property
     def kernels(self) -> TwoLinkKernels:
@@ -359,8 +361,7 @@ class TwoLinkArm(Arm):
     @property
     def limits(self) -> JointLimits:
         """No position or velocity limits (the seed's joints turn freely); the motor's ``effort`` on phi."""
-        inf = math.inf
-        return JointLimits((-inf, -inf), (inf, inf), (inf, inf), (self.effort, inf))
+        return self._limits
 
     def scalar_terms(self, phi: float, psi: float, dphi: float, dpsi: float):
         """All terms of eqs. (17)-(19) as floats (:meth:`TwoLinkKernels.terms`).

@@ -65,7 +65,7 @@ class Phase:
 
     def __post_init__(self):
         object.__setattr__(self, "duration", _checks.finite_scalar(self.duration, "phase duration", nonnegative=True))
-        if not isinstance(self.controller, (Controller, BasicController)):
+        if not (_checks.conforms(self.controller, Controller) or _checks.conforms(self.controller, BasicController)):
             raise ConfigurationError(f"phase {self.label!r}: the controller must have arm, dt, reference_names, "
                                      f"initial_state, step and desired (passivearm.sim.protocols.Controller)")
         if isinstance(self.brakes, (str, bytes)) or not hasattr(self.brakes, "__iter__"):
@@ -184,8 +184,8 @@ def plan_of(phases, arm: Arm, dt: float) -> list:
             raise ConfigurationError(f"phases must be Phase objects, got {type(phase).__name__}")
         what = f"phase {phase.label!r}"
         controller = phase.controller
-        if not isinstance(controller, Controller):
-            if not isinstance(controller, BasicController):
+        if not _checks.conforms(controller, Controller):
+            if not _checks.conforms(controller, BasicController):
                 raise ConfigurationError(f"{what}: the controller must have arm, dt, reference_names, initial_state, "
                                          f"step and desired (passivearm.sim.protocols.Controller)")
             controller = _Basic(controller)

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from .. import _checks
 from .._defaults import DEFAULT_DT
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..supervisor import Supervision
@@ -81,7 +82,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     ConfigurationError
         Bad input: phases, shapes, a start outside the limits, faults that do not fit the arm.
     """
-    if not isinstance(plant, Plant):
+    if not _checks.conforms(plant, Plant):
         raise ConfigurationError(f"plant must be a passivearm plant (make_plant), got {type(plant).__name__}")
     arm = plant.arm
     plan = plan_of(phases, arm, dt)

@@ -70,7 +70,7 @@ class SimulatedArm(ArmIO):
 
     def __init__(self, plant, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors=IDEAL_SENSORS, actuator=IDEAL_ACTUATOR,
                  seed=None, faults=(), brakes=None, model=None):
-        if not isinstance(plant, Plant):
+        if not _checks.conforms(plant, Plant):
             raise ConfigurationError(f"plant must be a passivearm plant (make_plant), got {type(plant).__name__}")
         arm = plant.arm
         self.plant, self.arm = plant, arm
