@@ -118,12 +118,13 @@ def test_the_swing_reaches_the_goal_within_every_limit(swing):
         assert max(gravity) > 10.0 and min(gravity) < -1.0
     result = simulate(make_plant(arm), plan.phases(), plan.q0)
     _assert_kept(arm, plan, result)
-    # The hardware loop over the simulated arm runs the same swing, sample for sample.
+    # The hardware loop over the simulated arm (the Python cycle) runs the same swing, sample for
+    # sample, as the simulation (the tree engine): torques of up to 130 N m to 1e-12 of their size.
     record = run_loop(SimulatedArm(make_plant(arm), plan.q0), arm, plan.phases())
     rows = len(record.t)
     assert record.stopped is None and rows == len(result.t) - 1
     np.testing.assert_allclose(record.q, result.q_measured[:rows], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(record.tau, result.tau[:rows], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(record.tau, result.tau[:rows], rtol=1e-12, atol=1e-12)
 
 
 def test_the_swing_holds_with_the_plants_masses_one_percent_off(swing):
