@@ -67,6 +67,27 @@ def _law():
 SINGULARITY_TOL = 1e-6
 
 
+def commanded_acceleration_of(a, v_ref, v, error, integral, Kp, Kv, Ki):
+    """Eq. (15) for one coordinate: the acceleration the law is asked for,
+    ``ydd_d + Kv (yd_d - yd) + Kp (y_d - y) + Ki int(y_d - y)`` (the controllers call it on floats,
+    and the compiled engines compile the same function in).
+
+    Parameters
+    ----------
+    a, v_ref, v : float
+        The reference's acceleration, its velocity and the measured velocity.
+    error, integral : float
+        ``y_d - y`` and its running integral.
+    Kp, Kv, Ki : float
+        The PID gains.
+
+    Returns
+    -------
+    float
+    """
+    return a + Kv * (v_ref - v) + Kp * error + Ki * integral
+
+
 class CoupledMotion(NamedTuple):
     """The outcome of the coupling law at one state.
 

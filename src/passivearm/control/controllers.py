@@ -16,7 +16,7 @@ from .. import _checks
 from .._defaults import DEFAULT_DT
 from .._forms import ControllerForm, ControllerKind, ReferenceForm, ReferenceKind, TreeControllerForm
 from ..coordinates import coordinate_state, coordinates
-from ..coupling import SINGULARITY_TOL, CouplingLaw, torque_and_measure
+from ..coupling import SINGULARITY_TOL, CouplingLaw, commanded_acceleration_of, torque_and_measure
 from ..errors import ConfigurationError
 from ..models.base import Arm
 from ..models.rotations import log3
@@ -130,8 +130,9 @@ def pid_coupling_step(arm: Arm, coords, reference, integral: tuple, gains: Gains
     if coords.rotation_rows and hasattr(reference, "rotation_at"):
         errors = _rotation_errors(arm, coords, reference, t, q, errors)
     # Eq. (15): ydd_d' = ydd_d + Kv (yd_d - yd) + Kp (y_d - y) + Ki int(y_d - y).
-    acc = [a + gains.Kv * (vr - v) + gains.Kp * e + gains.Ki * i
-           for a, vr, v, e, i in zip(ydd_ref, yd_ref, yd, errors, integral)]
+    Kp, Kv, Ki = gains.Kp, gains.Kv, gains.Ki
+    acc = [commanded_acceleration_of(a, vr, v, e, i, Kp, Kv, Ki) for a, vr, v, e, i in zip(ydd_ref, yd_ref, yd, errors,
+                                                                                          integral)]
     if law is not None:  # the controller's own law: no layout lookup per step
         tau, measure = law.torque_and_measure(q, qd, acc, tol)
     else:
@@ -376,7 +377,8 @@ class BrakeLockedController(Controller):
         errors = q_ref - q[A]
         g = self.gains
         integral = np.asarray(state.integral)
-        acc = qdd_ref + g.Kv * (qd_ref - qd_locked[A]) + g.Kp * errors + g.Ki * integral
+        acc = np.array([commanded_acceleration_of(a, vr, v, e, i, g.Kp, g.Kv, g.Ki) for a, vr, v, e, i in
+                        zip(qdd_ref.tolist(), qd_ref.tolist(), qd_locked[A].tolist(), errors.tolist(), integral.tolist())])
         M = self.arm.mass_matrix(q)
         b = self.arm.bias(q, qd_locked)
         tau, saturated = _saturate((M[np.ix_(A, A)] @ acc + b[A]).tolist(), self.torque_limit)

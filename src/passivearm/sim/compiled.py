@@ -24,10 +24,11 @@ import threading
 
 import numpy as np
 
-from .. import _forms, _numba_cache, references, supervisor
+from .. import _forms, _numba_cache, coupling, references, supervisor
 from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerForm, ControllerKind, PlantForm, ReferenceKind
 from ..models import two_link
 from ..supervisor import FaultRecord, fault_detail
+from . import faults, observer, sensors
 
 RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING, FAULT = 0, 1, 2, 3, 4, 5
 #: The faults the compiled supervisor finds, by the code ``FAULT_INFO[0]`` holds, with how many of
@@ -38,8 +39,9 @@ FAULT_KINDS = (("non-finite reading", 2), ("jump", 1), ("braked joint moved", 0)
 F_READING, F_JUMP, F_CREEP, F_MODEL, F_TORQUE, F_SATURATED, F_CROSSED, F_POSITION, F_VELOCITY = range(9)
 #: The injected faults the kernel applies, by code (:data:`passivearm.sim.faults.FAULT_KINDS`; a
 #: brake fault takes the Python loop): sensor faults up to ``FK_BIAS``, then motor faults.
-INJECTED = ("nan", "dropout", "freeze", "spike", "bias", "weak-motor", "dead-motor")
-FK_NAN, FK_DROPOUT, FK_FREEZE, FK_SPIKE, FK_BIAS, FK_WEAK, FK_DEAD = range(7)
+INJECTED = faults.FAULT_KINDS[:7]
+FK_NAN, FK_DROPOUT, FK_FREEZE, FK_SPIKE, FK_BIAS, FK_WEAK, FK_DEAD = (faults.NAN, faults.DROPOUT, faults.FREEZE, faults.SPIKE,
+                                                                       faults.BIAS, faults.WEAK_MOTOR, faults.DEAD_MOTOR)
 
 _KERNEL = None
 _KERNEL_LOCK = threading.Lock()
@@ -73,14 +75,17 @@ _REGISTER_LOCK = threading.Lock()
 
 def register_float_functions(*more) -> None:
     """Make the float functions the kernels share compilable in them, once per process (numba's
-    ``register_jitable``): the seed arm's equations, the references' time laws, the supervisor's
-    float monitors, the references' dispatch, and ``more`` (a kernel's own helpers)."""
+    ``register_jitable``): each stage's arithmetic as the Python cycle calls it -- the seed arm's
+    equations, the references' time laws, eq. (15), the sensors, the injected faults, the observer,
+    the supervisor's monitors -- the kernels' shared helpers, and ``more`` (a kernel's own)."""
     from numba.extending import register_jitable
 
+    stages = ((two_link, two_link.FLOAT_KERNELS), (references, references.FLOAT_REFERENCES),
+              (sensors, sensors.FLOAT_SENSING), (faults, faults.FLOAT_FAULTS), (observer, observer.FLOAT_OBSERVER),
+              (supervisor, supervisor.FLOAT_MONITORS), (coupling, ("commanded_acceleration_of",)))
     with _REGISTER_LOCK:
-        shared = [getattr(two_link, name) for name in two_link.FLOAT_KERNELS]
-        shared += [getattr(references, name) for name in references.FLOAT_REFERENCES]
-        shared += [getattr(supervisor, name) for name in supervisor.FLOAT_MONITORS] + [_reference, _observed, _stuck, _engaged]
+        shared = [getattr(module, name) for module, names in stages for name in names]
+        shared += [_reference, read_faults, _stuck, _engaged]
         for function in (*shared, *more):
             if function not in _REGISTERED:
                 register_jitable(function)
@@ -101,7 +106,8 @@ def _drop_stale_cache() -> None:
     """Remove numba's cached kernel when the equations it compiles in (``models/two_link.py``,
     ``references.py``) or this file have changed."""
     _numba_cache.drop_stale(__file__, (__file__, two_link.__file__, references.__file__, _forms.__file__,
-                                       supervisor.__file__))
+                                       supervisor.__file__, coupling.__file__, sensors.__file__, faults.__file__,
+                                       observer.__file__))
 
 
 #: The kernel's codes, plain integers numba compiles in (named in :mod:`passivearm._forms`).
@@ -110,20 +116,17 @@ VELOCITY_RAMP, QUINTIC_TO_GOAL = int(ReferenceKind.VELOCITY_RAMP), int(Reference
 OPERATIONAL, BRAKE_LOCKED = int(ControllerKind.OPERATIONAL), int(ControllerKind.BRAKE_LOCKED)
 
 
-def _observed(q, v, d, a, y, gains, disturbance, held, dt):
-    """One joint of :meth:`passivearm.sim.VelocityObserver.update` after the model's acceleration
-    ``a`` (disturbance included): the prediction from ``(q, v)`` corrected by the reading ``y``
-    (a lost one corrects nothing and reads NaN). Returns the position, velocity, disturbance and
-    the velocity read."""
-    q_pred, qd_pred = q + dt * v + 0.5 * dt * dt * a, v + dt * a
-    lost = not math.isfinite(y)
-    innovation = 0.0 if lost else y - q_pred
-    q, v = q_pred + gains[0] * innovation, qd_pred + gains[1] * innovation
-    if disturbance and not held:
-        d = d + gains[2] * innovation
-    if held:
-        v = 0.0
-    return q, v, d, math.nan if lost else v
+def read_faults(f_kind, f_joint, f_time, f_size, frozen, begun, t, qm, affected):
+    """The sensor faults in force at ``t`` on the readings ``qm`` (:meth:`FaultSchedule.read
+    <passivearm.sim.faults.FaultSchedule.read>`, fault by fault by its own float function);
+    ``affected[j]`` 1 for an encoder whose exact velocity reads NaN, 2 for one that reads zero."""
+    for f in range(f_kind.shape[0]):
+        if t + 1e-12 < f_time[f] or f_kind[f] > FK_BIAS:
+            continue
+        j = f_joint[f]
+        qm[j], channel, frozen[f], begun[f] = faults.faulty_reading_of(f_kind[f], qm[j], f_size[f], frozen[f], begun[f])
+        if channel:
+            affected[j] = channel
 
 
 def _stuck(on, t, b_kind, b_time):
@@ -213,6 +216,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
     saturated, cross = 0.0, nan  # Saturation, SingularCrossing
     n_faults = len(f_kind)
     frozen, begun = np.zeros(n_faults), np.zeros(n_faults, dtype=np.bool_)  # a freeze's reading; a spike given
+    pair, channels = np.zeros(2), np.zeros(2, dtype=np.int64)
     for p in range(len(kinds) + 1):
         final = p == len(kinds)
         if final:
@@ -235,33 +239,10 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                 qm0, qm1, qdm0, qdm1 = phi, psi, dphi, dpsi
             else:
                 qm0, qm1 = phi, psi
-                if quantum[0] > 0.0:
-                    qm0 = np.round(qm0 / quantum[0]) * quantum[0]
-                if quantum[1] > 0.0:
-                    qm1 = np.round(qm1 / quantum[1]) * quantum[1]
-                affected0, affected1 = 0, 0  # the exact velocity of a faulty encoder: 1 NaN, 2 zero
-                for f in range(n_faults):
-                    kind = f_kind[f]
-                    if t + 1e-12 < f_time[f] or kind > FK_BIAS:
-                        continue
-                    value, affected = (qm0 if f_joint[f] == 0 else qm1), 0
-                    if kind == FK_NAN:
-                        value, affected = nan, 1
-                    elif kind == FK_DROPOUT:
-                        value, affected = f_size[f], 2
-                    elif kind == FK_FREEZE:
-                        if not begun[f]:
-                            frozen[f], begun[f] = value, True
-                        value, affected = frozen[f], 2
-                    elif kind == FK_SPIKE:
-                        if not begun[f]:
-                            value, begun[f] = value + f_size[f], True
-                    else:
-                        value = value + f_size[f]
-                    if f_joint[f] == 0:
-                        qm0, affected0 = value, affected if affected else affected0
-                    else:
-                        qm1, affected1 = value, affected if affected else affected1
+                qm0, qm1 = sensors.quantized_of(qm0, quantum[0]), sensors.quantized_of(qm1, quantum[1])
+                pair[0], pair[1], channels[0], channels[1] = qm0, qm1, 0, 0
+                read_faults(f_kind, f_joint, f_time, f_size, frozen, begun, t, pair, channels)
+                qm0, qm1, affected0, affected1 = pair[0], pair[1], channels[0], channels[1]
                 if velocity_mode <= 0:
                     qdm0, qdm1 = dphi, dpsi
                     if affected0:
@@ -269,12 +250,8 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                     if affected1:
                         qdm1 = nan if affected1 == 1 else 0.0
                 elif velocity_mode == 1:
-                    if not have_previous:
-                        v0, v1 = 0.0, 0.0
-                    else:
-                        v0, v1 = (qm0 - prev0) / dt, (qm1 - prev1) / dt
-                    if alpha == alpha and have_velocity:  # a low-pass (alpha is NaN without one)
-                        v0, v1 = vel0 + alpha * (v0 - vel0), vel1 + alpha * (v1 - vel1)
+                    v0 = sensors.differenced_of(qm0, prev0, vel0, alpha, dt, have_previous, have_velocity)
+                    v1 = sensors.differenced_of(qm1, prev1, vel1, alpha, dt, have_previous, have_velocity)
                     prev0, prev1, vel0, vel1 = qm0, qm1, v0, v1
                     have_previous, have_velocity = True, True
                     qdm0, qdm1 = v0, v1
@@ -285,8 +262,10 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                     ov0, ov1 = oqd0, 0.0 if obrake else oqd1
                     a0, a1 = two_link.accelerations_of(A, B, kk, D1, D2, oq1, ov0, ov1, otorque, 0.0, obrake)
                     a0, a1 = a0 + od0, 0.0 if obrake else a1 + od1
-                    oq0, oqd0, od0, qdm0 = _observed(oq0, ov0, od0, a0, qm0, obs_gains[0], obs_disturbance, False, dt)
-                    oq1, oqd1, od1, qdm1 = _observed(oq1, ov1, od1, a1, qm1, obs_gains[1], obs_disturbance, obrake, dt)
+                    oq0, oqd0, od0, qdm0 = observer.observed_of(oq0, ov0, od0, a0, qm0, obs_gains[0], obs_disturbance, False,
+                                                                 dt)
+                    oq1, oqd1, od1, qdm1 = observer.observed_of(oq1, ov1, od1, a1, qm1, obs_gains[1], obs_disturbance, obrake,
+                                                                 dt)
             if supervised and not final:  # -- Supervisor.check_reading --
                 fk, fj, fv, fx1, fx2, fx3 = -1, -1, nan, nan, nan, nan
                 if not math.isfinite(((0.0 + qm0) + qm1) + ((0.0 + qdm0) + qdm1)):
@@ -354,7 +333,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                 sx, sy, sr, e0, e1 = rows[p, 0], rows[p, 1], rows[p, 2], rows[p, 3], rows[p, 4]
                 value, rate = two_link.coordinate_of(L, sx, sy, sr, e0, e1, qm0, qm1, qdm0, qdm1)
                 error = y_ref - value
-                a = ydd_ref + Kv * (yd_ref - rate) + Kp * error + Ki * integral
+                a = coupling.commanded_acceleration_of(ydd_ref, yd_ref, rate, error, integral, Kp, Kv, Ki)
                 if not math.isfinite(qm0 + qm1 + qdm0 + qdm1 + a):
                     if final:
                         TAU[k], APPLIED[k], MEASURE[k] = 0.0, 0.0, nan
@@ -370,7 +349,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
             else:  # BrakeLockedController: computed torque on phi with psi locked
                 measure = nan
                 error = y_ref - qm0
-                a = ydd_ref + Kv * (yd_ref - qdm0) + Kp * error + Ki * integral
+                a = coupling.commanded_acceleration_of(ydd_ref, yd_ref, qdm0, error, integral, Kp, Kv, Ki)
                 M11 = two_link.terms_of(A, B, kk, L, D1, D2, 0.0, qm1, 0.0, 0.0)[0]
                 b1 = two_link.terms_of(A, B, kk, L, D1, D2, 0.0, qm1, qdm0, 0.0)[3]
                 tau = M11 * a + b1
@@ -420,7 +399,7 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
             applied = min(max(applied, -effort), effort)
             for f in range(n_faults):  # the motor faults of FaultSchedule.torques
                 if f_kind[f] >= FK_WEAK and not t + 1e-12 < f_time[f]:
-                    applied = applied * (0.0 if f_kind[f] == FK_DEAD else f_size[f])
+                    applied = faults.faulty_torque_of(f_kind[f], applied, f_size[f])
             APPLIED[k] = applied
             if stuck:  # write_torques: a stuck brake acts from its time on
                 engage = _stuck(brakes[p] != 0, t, b_kind, b_time)

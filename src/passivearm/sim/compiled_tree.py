@@ -27,10 +27,10 @@ import threading
 
 import numpy as np
 
-from .. import _forms, _law, _numba_cache, references, supervisor
+from .. import _forms, _law, _numba_cache, coupling, references, supervisor
 from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerKind, ReferenceKind, TreeControllerForm, TreePlantForm
 from ..models import rotations, tree
-from . import compiled
+from . import compiled, faults, observer, sensors
 from .compiled import BAD_READING, DIVERGED, FAULT, NONFINITE_TORQUE, RUNNING, SINGULAR
 
 #: The true state left the arm's position (``INFO[2] == 0``) or velocity (1) limits.
@@ -53,7 +53,8 @@ def _kernel():
             compiled.register_float_functions(*_HELPERS, rotations.log3_of, rotations.exp3_of, references._smoothstep)
             _numba_cache.drop_stale(__file__, (__file__, tree.__file__, _law.__file__, references.__file__,
                                                compiled.__file__, _forms.__file__, supervisor.__file__,
-                                               rotations.__file__))
+                                               rotations.__file__, coupling.__file__, sensors.__file__, faults.__file__,
+                                               observer.__file__))
             _KERNEL = numba.njit(cache=True, nogil=True)(_run)
     return _KERNEL
 
@@ -183,19 +184,14 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                     qm[j], qdm[j] = q[j], qd[j]
             else:
                 for j in range(n):
-                    value = q[j]
-                    if quantum[j] > 0.0:
-                        value = np.round(value / quantum[j]) * quantum[j]
-                    qm[j], affected[j] = value, 0
-                _read_faults(f_kind, f_joint, f_time, f_size, frozen, begun, t, qm, affected)
+                    qm[j], affected[j] = sensors.quantized_of(q[j], quantum[j]), 0
+                compiled.read_faults(f_kind, f_joint, f_time, f_size, frozen, begun, t, qm, affected)
                 if velocity_mode <= 0:  # the exact velocity (a faulty encoder's: NaN or zero)
                     for j in range(n):
                         qdm[j] = qd[j] if affected[j] == 0 else (nan if affected[j] == 1 else 0.0)
                 elif velocity_mode == 1:
                     for j in range(n):
-                        v = (qm[j] - prev[j]) / dt if have_previous else 0.0
-                        if alpha == alpha and have_velocity:  # a low-pass (alpha is NaN without one)
-                            v = vel[j] + alpha * (v - vel[j])
+                        v = sensors.differenced_of(qm[j], prev[j], vel[j], alpha, dt, have_previous, have_velocity)
                         prev[j], vel[j], qdm[j] = qm[j], v, v
                     have_previous, have_velocity = True, True
                 elif not observing:  # VelocityObserver.update: the first reading starts it, at rest
@@ -211,16 +207,8 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                     predicted = tree.forward_dynamics(mP, mI, mR, mV, mX, mY, oq, ov, otorque, ofree)
                     for j in range(n):
                         a = predicted[j] + od[j] if ofree[j] else 0.0
-                        q_pred = oq[j] + dt * ov[j] + 0.5 * dt * dt * a
-                        qd_pred = ov[j] + dt * a
-                        lost = not math.isfinite(qm[j])  # a lost reading corrects nothing
-                        innovation = 0.0 if lost else qm[j] - q_pred
-                        oq[j], oqd[j] = q_pred + obs_gains[j, 0] * innovation, qd_pred + obs_gains[j, 1] * innovation
-                        if obs_disturbance and ofree[j]:
-                            od[j] = od[j] + obs_gains[j, 2] * innovation
-                        if not ofree[j]:
-                            oqd[j] = 0.0
-                        qdm[j] = nan if lost else oqd[j]
+                        oq[j], oqd[j], od[j], qdm[j] = observer.observed_of(oq[j], ov[j], od[j], a, qm[j], obs_gains[j],
+                                                                           obs_disturbance, ofree[j] == 0, dt)
             if supervised and not final:  # -- Supervisor.check_reading --
                 fault = _check_reading(qm, qdm, s_prev, sp, spd, sa, step_tol, sup_step, sup_lower, sup_upper,
                                        sup_velocity, dt, INFO)
@@ -322,7 +310,8 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                     errors[i] = y_ref[i] - out[0, i]
                     if ref_kinds[p, i] == ROTATION:
                         errors[i] = vector[int(ref[i, 0])]
-                    acc[i] = ydd_ref[i] + Kv * (yd_ref[i] - out[1, i]) + Kp * errors[i] + Ki * integral[i]
+                    acc[i] = coupling.commanded_acceleration_of(ydd_ref[i], yd_ref[i], out[1, i], errors[i], integral[i], Kp,
+                                                                Kv, Ki)
                     finite += acc[i]
                 if not math.isfinite(finite):
                     if final:
@@ -361,7 +350,8 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                 for i in range(r):
                     j = active[i]
                     errors[i] = y_ref[i] - qm[j]
-                    acc[i] = ydd_ref[i] + Kv * (yd_ref[i] - locked[j]) + Kp * errors[i] + Ki * integral[i]
+                    acc[i] = coupling.commanded_acceleration_of(ydd_ref[i], yd_ref[i], locked[j], errors[i], integral[i], Kp,
+                                                                Kv, Ki)
                 M = tree.mass_matrix(mP, mI, mR, mV, mX, mY, qm)
                 b = tree.inverse_dynamics(mP, mI, mR, mV, mX, mY, qm, locked, np.zeros(n))
                 for i in range(r):
@@ -449,8 +439,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                 applied[i] = min(max(min(max(value, -act_limit), act_limit), -effort[i]), effort[i])
             for f in range(n_faults):  # the motor faults of FaultSchedule.torques
                 if f_kind[f] >= compiled.FK_WEAK and not t + 1e-12 < f_time[f]:
-                    i = f_motor[f]
-                    applied[i] = applied[i] * (0.0 if f_kind[f] == compiled.FK_DEAD else f_size[f])
+                    applied[f_motor[f]] = faults.faulty_torque_of(f_kind[f], applied[f_motor[f]], f_size[f])
             for i in range(r):
                 APPLIED[k, i] = applied[i]
             if faulty:  # write_torques: a brake fault acts from its time on
@@ -620,28 +609,6 @@ def _held_law(M, b, J, Jdqd, S, E, acc, passive, active, held, zero_rows, tau, A
     return measure
 
 
-def _read_faults(f_kind, f_joint, f_time, f_size, frozen, begun, t, qm, affected):
-    """The sensor faults of :meth:`passivearm.sim.faults.FaultSchedule.read` on the readings ``qm``;
-    ``affected[j]`` 1 for an encoder whose exact velocity reads NaN, 2 for one that reads zero."""
-    for f in range(f_kind.shape[0]):
-        kind, j = f_kind[f], f_joint[f]
-        if t + 1e-12 < f_time[f] or kind > compiled.FK_BIAS:
-            continue
-        if kind == compiled.FK_NAN:
-            qm[j], affected[j] = math.nan, 1
-        elif kind == compiled.FK_DROPOUT:
-            qm[j], affected[j] = f_size[f], 2
-        elif kind == compiled.FK_FREEZE:
-            if not begun[f]:
-                frozen[f], begun[f] = qm[j], True
-            qm[j], affected[j] = frozen[f], 2
-        elif kind == compiled.FK_SPIKE:
-            if not begun[f]:
-                qm[j], begun[f] = qm[j] + f_size[f], True
-        else:
-            qm[j] = qm[j] + f_size[f]
-
-
 def _check_reading(qm, qdm, s_prev, sp, spd, sa, step_tol, sup_step, sup_lower, sup_upper, sup_velocity, dt, INFO):
     """:class:`passivearm.supervisor.ReadingChecks`' check: True with ``INFO`` written for the first
     implausible reading."""
@@ -700,7 +667,7 @@ def _supervision(supervisor, model_tree, n: int, r: int) -> dict | None:
 
 
 #: The kernel's own helpers, compiled into it (numba's ``register_jitable``).
-_HELPERS = (_refused, _system, _check_reading, _read_faults, _held_law, _brakes_at, _switch, _trajectory)
+_HELPERS = (_refused, _system, _check_reading, _held_law, _brakes_at, _switch, _trajectory)
 
 
 def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, supervisor):

@@ -43,6 +43,71 @@ FAULT_KINDS = SENSOR_FAULTS + MOTOR_FAULTS + BRAKE_FAULTS
 DEFAULT_VALUES = {"dropout": 0.0, "spike": 0.5, "bias": 0.05, "weak-motor": 0.5, "brake-slip": 0.5}
 
 
+#: The sensor and motor faults' arithmetic on floats, one fault at a time, by code (the kind's index
+#: in :data:`FAULT_KINDS`): :class:`FaultSchedule` calls these, and the compiled engines compile the
+#: same functions in (numba's ``register_jitable``).
+FLOAT_FAULTS = ("faulty_reading_of", "faulty_torque_of")
+NAN, DROPOUT, FREEZE, SPIKE, BIAS, WEAK_MOTOR, DEAD_MOTOR = range(7)
+
+
+def faulty_reading_of(code, value, size, frozen, begun):
+    """A sensor fault on one encoder's reading.
+
+    Parameters
+    ----------
+    code : int
+        :data:`NAN`, :data:`DROPOUT`, :data:`FREEZE`, :data:`SPIKE` or :data:`BIAS`.
+    value : float
+        The reading [rad or m].
+    size : float
+        The fault's value (:attr:`Fault.size`).
+    frozen : float
+        A freeze's reading, once it has begun.
+    begun : bool
+        Whether a freeze has begun, or a spike been given.
+
+    Returns
+    -------
+    reading : float
+    affected : int
+        What an exact velocity channel of that encoder reads: 0 the true velocity, 1 NaN, 2 zero.
+    frozen : float
+    begun : bool
+    """
+    if code == NAN:
+        return math.nan, 1, frozen, begun
+    if code == DROPOUT:
+        return size, 2, frozen, begun
+    if code == FREEZE:
+        if not begun:
+            frozen, begun = value, True
+        return frozen, 2, frozen, begun
+    if code == SPIKE:
+        if begun:
+            return value, 0, frozen, begun
+        return value + size, 0, frozen, True
+    return value + size, 0, frozen, begun
+
+
+def faulty_torque_of(code, tau, size):
+    """A motor fault on the torque the motor gives.
+
+    Parameters
+    ----------
+    code : int
+        :data:`WEAK_MOTOR` or :data:`DEAD_MOTOR`.
+    tau : float
+        The torque commanded [N m or N].
+    size : float
+        The fraction a weak motor gives.
+
+    Returns
+    -------
+    float
+    """
+    return tau * (0.0 if code == DEAD_MOTOR else size)
+
+
 @dataclasses.dataclass(frozen=True)
 class Fault:
     """One scheduled fault.
@@ -152,8 +217,9 @@ class FaultSchedule:
                 raise ConfigurationError(f"fault {fault}: joint {arm.joints[index]} has no brake")
             self.faults.append((fault, index))
         self.arm = arm
-        self._frozen = {}
-        self._spiked = set()
+        self.codes = [FAULT_KINDS.index(fault.kind) for fault, _ in self.faults]
+        self._frozen = [0.0] * len(self.faults)  # a freeze's reading
+        self._begun = [False] * len(self.faults)  # a freeze begun, a spike given
 
     def __bool__(self) -> bool:
         return bool(self.faults)
@@ -165,32 +231,23 @@ class FaultSchedule:
         if not self.faults:
             return q, affected
         q = np.array(q, dtype=float)
-        for k, (fault, j) in enumerate(self.faults):
-            if t + 1e-12 < fault.time or fault.kind not in SENSOR_FAULTS:
+        for k, ((fault, j), code) in enumerate(zip(self.faults, self.codes)):
+            if t + 1e-12 < fault.time or code > BIAS:
                 continue
-            if fault.kind == "nan":
-                q[j] = math.nan
-                affected[j] = "nan"
-            elif fault.kind == "dropout":
-                q[j] = fault.size
-                affected[j] = "zero"
-            elif fault.kind == "freeze":
-                q[j] = self._frozen.setdefault(k, q[j])
-                affected[j] = "zero"
-            elif fault.kind == "spike" and k not in self._spiked:
-                self._spiked.add(k)
-                q[j] += fault.size
-            elif fault.kind == "bias":
-                q[j] += fault.size
+            q[j], channel, self._frozen[k], self._begun[k] = faulty_reading_of(code, float(q[j]), fault.size,
+                                                                               self._frozen[k], self._begun[k])
+            if channel:
+                affected[j] = "nan" if channel == 1 else "zero"
         return q, affected
 
     def torques(self, t: float, tau) -> list:
         """The torques the motors give at ``t`` (order of ``arm.active``)."""
         tau = list(tau)
         active = list(self.arm.active)
-        for fault, j in self.faults:
-            if t + 1e-12 >= fault.time and fault.kind in MOTOR_FAULTS:
-                tau[active.index(j)] *= 0.0 if fault.kind == "dead-motor" else fault.size
+        for (fault, j), code in zip(self.faults, self.codes):
+            if t + 1e-12 >= fault.time and code in (WEAK_MOTOR, DEAD_MOTOR):
+                i = active.index(j)
+                tau[i] = faulty_torque_of(code, tau[i], fault.size)
         return tau
 
     def brakes(self, t: float, command) -> tuple:

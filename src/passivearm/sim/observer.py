@@ -75,6 +75,50 @@ class ObserverSettings:
 DEFAULT_OBSERVER = ObserverSettings()
 
 
+#: The observer's arithmetic on floats, one joint at a time: :class:`VelocityObserver` calls it, and
+#: the compiled engines compile the same function in (numba's ``register_jitable``).
+FLOAT_OBSERVER = ("observed_of",)
+
+
+def observed_of(q, v, d, a, y, gains, disturbance, held, dt):
+    """One joint of :meth:`VelocityObserver.update` once the model's acceleration is known: the
+    prediction from ``(q, v)`` corrected by the reading ``y`` (a lost one corrects nothing).
+
+    Parameters
+    ----------
+    q, v, d : float
+        The estimate's position [rad or m], velocity (zero for a held joint) and disturbance.
+    a : float
+        The model's acceleration with the disturbance (zero for a held joint).
+    y : float
+        The reading.
+    gains : (2,) or (3,) array_like
+        The joint's Kalman gains (:func:`kalman_gains`).
+    disturbance : bool
+        Whether the disturbance is estimated.
+    held : bool
+        The joint is braked: its velocity is zero and its disturbance frozen.
+    dt : float
+        [s].
+
+    Returns
+    -------
+    q, v, d : float
+        The new estimate.
+    velocity : float
+        The velocity read (NaN for a lost reading).
+    """
+    q_pred, qd_pred = q + dt * v + 0.5 * dt * dt * a, v + dt * a
+    lost = not math.isfinite(y)
+    innovation = 0.0 if lost else y - q_pred
+    q, v = q_pred + gains[0] * innovation, qd_pred + gains[1] * innovation
+    if disturbance and not held:
+        d = d + gains[2] * innovation
+    if held:
+        v = 0.0
+    return q, v, d, math.nan if lost else v
+
+
 def kalman_gains(dt: float, measurement_std: float, settings: ObserverSettings = DEFAULT_OBSERVER) -> np.ndarray:
     """Steady-state Kalman gains of one joint's constant-acceleration error model.
 
@@ -196,21 +240,13 @@ class VelocityObserver:
         qd[held] = 0.0
         acceleration = self.model.forward_dynamics(self.q, qd, self.torque, held) + self.disturbance
         acceleration[held] = 0.0
-        q_pred = self.q + dt * qd + 0.5 * dt * dt * acceleration
-        qd_pred = qd + dt * acceleration
         # A lost reading (NaN, inf) corrects nothing: that joint runs on its prediction, and its
         # velocity reads NaN so that whoever checks the readings sees which joint was lost.
-        lost = ~np.isfinite(y)
-        innovation = np.where(lost, 0.0, y - q_pred)
-        self.q = q_pred + self.gains[:, 0] * innovation
-        self.qd = qd_pred + self.gains[:, 1] * innovation
-        if self.settings.disturbance:
-            step = self.gains[:, 2] * innovation
-            step[held] = 0.0
-            self.disturbance = self.disturbance + step
-        self.qd[held] = 0.0
-        velocity = self.qd.copy()
-        velocity[lost] = math.nan
+        braked, estimate = set(held), self.settings.disturbance
+        rows = [observed_of(q, v, d, a, reading, gains, estimate, j in braked, dt) for j, (q, v, d, a, reading, gains)
+                in enumerate(zip(self.q.tolist(), qd.tolist(), self.disturbance.tolist(), acceleration.tolist(),
+                                 y.tolist(), self.gains))]
+        self.q, self.qd, self.disturbance, velocity = (np.array(column) for column in zip(*rows))
         return self.q.copy(), velocity
 
 

@@ -142,6 +142,54 @@ class ActuatorModel:
         return self.torque_limit is None and self.torque_noise == 0.0 and self.standard
 
 
+#: The sensors' arithmetic on floats, one encoder at a time: :class:`Sensing` calls these, and the
+#: compiled engines compile the same functions in (numba's ``register_jitable``).
+FLOAT_SENSING = ("quantized_of", "differenced_of")
+
+
+def quantized_of(value, quantum):
+    """An encoder's reading of ``value``: the nearest whole count of ``quantum`` (0: exact).
+
+    Parameters
+    ----------
+    value, quantum : float
+        [rad or m].
+
+    Returns
+    -------
+    float
+    """
+    return np.round(value / quantum) * quantum if quantum > 0.0 else value
+
+
+def differenced_of(value, previous, velocity, alpha, dt, started, filtered):
+    """The velocity by backward difference of two readings, low-passed.
+
+    Parameters
+    ----------
+    value, previous : float
+        The reading now and the previous one [rad or m].
+    velocity : float
+        The previous velocity (the low-pass's state).
+    alpha : float
+        The low-pass's weight of the new difference (NaN: no low-pass).
+    dt : float
+        [s].
+    started : bool
+        Whether there is a previous reading (a digital controller starts from rest).
+    filtered : bool
+        Whether there is a previous velocity to low-pass from.
+
+    Returns
+    -------
+    float
+    """
+    v = (value - previous) / dt if started else 0.0
+    if alpha == alpha and filtered:
+        v = velocity + alpha * (v - velocity)
+    return v
+
+
 class Sensing:
     """Runs a :class:`SensorModel` and an :class:`ActuatorModel` for one simulation (holds the rng)."""
 
@@ -199,8 +247,7 @@ class Sensing:
         if self.sensors.position_noise is not None:
             q_m = q_m + self.rng.normal(0.0, self.sensors.position_noise)
         if self.quantum is not None:
-            safe = np.where(self.quantum > 0, self.quantum, 1.0)
-            q_m = np.where(self.quantum > 0, np.round(q_m / safe) * safe, q_m)
+            q_m = np.array([quantized_of(v, quantum) for v, quantum in zip(q_m.tolist(), self.quantum.tolist())])
         if faults:
             q_m, affected = faults.read(t, q_m)
         else:
@@ -213,12 +260,12 @@ class Sensing:
                 for j, kind in affected.items():
                     qd[j] = math.nan if kind == "nan" else 0.0
             return q_m, qd
-        if self.previous is None:
-            velocity = np.zeros_like(q_m)  # a digital controller starts from rest
-        else:
-            velocity = (q_m - self.previous) / self.dt
-        if self.alpha is not None:
-            velocity = velocity if self.velocity is None else self.velocity + self.alpha * (velocity - self.velocity)
+        started, filtered = self.previous is not None, self.velocity is not None
+        previous = self.previous.tolist() if started else [0.0] * len(q_m)
+        last = self.velocity.tolist() if filtered else [0.0] * len(q_m)
+        alpha = math.nan if self.alpha is None else self.alpha
+        velocity = np.array([differenced_of(v, p, w, alpha, self.dt, started, filtered)
+                             for v, p, w in zip(q_m.tolist(), previous, last)])  # from rest at the first
         self.previous, self.velocity = q_m, velocity
         return q_m, velocity
 
