@@ -456,8 +456,7 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
         if not clock_known(plan, index, start, dt):
             return None  # its start in the run is known only as the run goes
         start += steps
-        form = getattr(phase.controller, "compiled_form", None)  # an optional capability of controllers
-        controller = form() if form is not None else None
+        controller = phase.controller.compiled_form()
         until = None
         if phase.until is not None:
             test = getattr(phase.until, "compiled_form", None)

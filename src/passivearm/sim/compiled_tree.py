@@ -694,8 +694,7 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     for steps, phase in plan:
         if steps == 0:
             return None
-        make = getattr(phase.controller, "compiled_form", None)  # an optional capability of controllers
-        controller = make() if make is not None else None
+        controller = phase.controller.compiled_form()
         if not isinstance(controller, TreeControllerForm):
             return None
         until = [NO_END_TEST] * plant.arm.n

@@ -116,11 +116,16 @@ def whole_steps(duration: float, dt: float, what: str = "duration") -> int:
 
 
 class _Basic(Controller):
-    """A controller of one's own without ``measure`` and ``mode``: NaN and None (see BasicController)."""
+    """A controller of one's own that lacks some of :class:`Controller`'s methods (``measure``,
+    ``mode``, ``compiled_form``): the defaults stand in for those (see BasicController)."""
 
     def __init__(self, controller):
         self.inner = controller
         self.arm, self.dt, self.reference_names = controller.arm, controller.dt, tuple(controller.reference_names)
+        for name in ("measure", "mode"):  # the ones it has are its own
+            own = getattr(controller, name, None)
+            if callable(own):
+                setattr(self, name, own)
 
     def initial_state(self, t, q, qd):
         return self.inner.initial_state(t, q, qd)

@@ -120,6 +120,17 @@ class Controller(Protocol):
         """
         return None
 
+    def compiled_form(self) -> Any:
+        """What the compiled engines need of this controller (:class:`passivearm._forms.ControllerForm`
+        on the seed's arm, :class:`~passivearm._forms.TreeControllerForm` on compiled tree dynamics),
+        or None where only the Python cycle can run it (the default).
+
+        Returns
+        -------
+        ControllerForm or TreeControllerForm or None
+        """
+        return None
+
 
 @runtime_checkable
 class BasicController(Protocol):
