@@ -192,3 +192,30 @@ def test_the_hardware_loop_is_the_compiled_simulation_of_the_seed_arm(faults):
                                       compiled=True, sensors=REALISTIC.sensors, actuator=REALISTIC.actuator, seed=3,
                                       faults=list(faults))
     assert (simulated.stop_kind == "fault") == bool(faults) and rows >= 50
+
+
+def test_a_controller_of_ones_own_keeps_its_measure_without_the_optional_methods():
+    """A duck-typed controller with ``measure`` but not ``compiled_form`` (nor ``mode``) is adapted:
+    the run records its own singularity measure, not the default NaN."""
+    arm = pa.TwoLinkArm()
+
+    class Own:
+        dt, reference_names = DT, ()
+
+        def __init__(self):
+            self.arm = arm
+
+        def initial_state(self, t, q, qd):
+            return 0
+
+        def step(self, state, t, q, qd):
+            return [0.0], state + 1
+
+        def desired(self, state, t):
+            return []
+
+        def measure(self, state):
+            return 0.25 + state
+
+    result = simulate(make_plant(arm), [Phase(0.01, Own(), (True,))], seed_start(arm), supervision=None)
+    np.testing.assert_array_equal(result.singularity[:-1], 0.25 + np.arange(1, 6))
