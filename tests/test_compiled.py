@@ -10,7 +10,7 @@ from passivearm.control import OperationalController, triple_pole_gains
 from passivearm.experiments import IDEAL, REALISTIC
 from passivearm.experiments.scenarios import seed_start
 from passivearm.references import Quintic, Ramp, Step, Triangle
-from passivearm.sim import IDEAL_ACTUATOR, IDEAL_SENSORS, Phase, SensorModel, make_plant, simulate
+from passivearm.sim import IDEAL_ACTUATOR, IDEAL_SENSORS, ActuatorModel, Phase, SensorModel, make_plant, simulate
 from passivearm.supervisor import Supervision
 
 MODEL = pa.TwoLinkArm(effort=20.0)
@@ -59,11 +59,11 @@ def test_the_engine_takes_only_runs_it_can_serve():
     arm = MODEL
     controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), tol=0.02)
     phase = Phase(0.1, controller, (False,))
-    noisy = SensorModel(counts_per_rev=(8192.0, 8192.0), position_noise=(1e-4, 1e-4))
+    delayed = ActuatorModel(delay=0.5)  # a computation delay: the plant integrates two parts of a sample
     refused = 0
     simulate(make_plant(arm), [phase], seed_start(arm), compiled=True)  # supervised (the default): compiled
     for kwargs, phases in [({"supervision": None, "faults": ["brake-slip=0.1:psi@0.05"]}, [phase]),
-                           ({"supervision": None, "sensors": noisy}, [phase]),
+                           ({"supervision": None, "actuator": delayed}, [phase]),
                            ({"supervision": None}, [Phase(0.1, OperationalController(
                                arm, ("y",), Ramp([0.0], [0.01]), triple_pole_gains(10.0)), (False,))])]:
         with pytest.raises(pa.ConfigurationError, match="no compiled form"):
@@ -319,3 +319,21 @@ def test_stuck_brakes_run_in_the_kernel(fault):
     expected = "braked joint moved" if "off" in fault else "model mismatch"
     assert kernel.stop_kind == "fault" and kernel.faults[0].kind == expected
     assert kernel.brakes_actual[-1, 0] == ("on" in fault)  # a brake stuck off stays off in the stop
+
+
+def test_white_position_noise_runs_in_the_kernel():
+    """Position noise on both encoders and torque noise, drawn ahead from the run's generator in the
+    Python loop's order: the same run, supervised."""
+    sensors = SensorModel(counts_per_rev=(800_000.0, 8192.0), position_noise=(1e-5, 1e-4), velocity="difference",
+                          velocity_cutoff_hz=40.0)
+    runs = []
+    for compiled in (False, True):
+        controller = OperationalController(MODEL, ("y",), Step([0.05]), triple_pole_gains(10.0), torque_limit=20.0,
+                                           tol=0.02)
+        runs.append(simulate(make_plant(MODEL), [Phase(1.0, controller, (False,))], seed_start(MODEL), sensors=sensors,
+                             actuator=REALISTIC.actuator, seed=9, compiled=compiled))
+    python, kernel = runs
+    for field in ("q", "qd", "tau", "tau_applied", "q_measured"):
+        np.testing.assert_allclose(getattr(kernel, field), getattr(python, field), rtol=0, atol=ROUND_OFF, err_msg=field)
+    assert (kernel.stopped, kernel.stop_kind) == (python.stopped, python.stop_kind)
+    assert np.std(kernel.q_measured[:-1, 1] - kernel.q[:-1, 1]) > 5e-5

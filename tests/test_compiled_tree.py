@@ -79,6 +79,18 @@ def test_realistic_sensing_and_a_heavier_plant_are_the_python_run(ur5):
     assert not np.array_equal(run.tau, run.tau_applied)  # the torque noise was applied
 
 
+def test_white_position_noise_is_the_python_run(ur5):
+    # Noise on the encoders and on the torques, drawn from the run's generator in the Python loop's
+    # order (a reading's position noise, then the command's torque noise), supervised.
+    sensors = SensorModel(counts_per_rev=(800_000.0,) * 6, position_noise=(2e-5,) * 5 + (1e-4,), velocity="difference",
+                          velocity_cutoff_hz=40.0)
+    phases = [Phase(0.6, move(ur5, UR5_START, [0.0, 0.05, 0.0, 0.0, 0.0], torque_limit=150.0), (False,))]
+    run = both(ur5, phases, UR5_START, sensors=sensors, actuator=ActuatorModel(torque_noise=0.05), seed=11,
+               supervision=Supervision())
+    assert run.stopped is None
+    assert np.std(run.q_measured[:-1, 5] - run.q[:-1, 5]) > 5e-5  # the noise reached the readings
+
+
 def test_brake_locked_then_released_with_an_impact_is_the_python_run(ur5):
     # Wrist 3 spun up by the coupling, then braked while moving (a plastic impact), the actives
     # brought to a goal with it locked.
@@ -233,7 +245,7 @@ def test_runs_the_tree_engine_cannot_serve_take_the_python_loop(ur5):
     friction = pa.load_urdf(ur5.source, passive=["wrist_3_joint"], tip="tool0", coulomb={"wrist_3_joint": 0.01})
     on_friction = Phase(0.1, move(friction, UR5_START, [0.0] * 5), (False,))
     for options, phases in (({}, [on_friction]), ({"supervision": None, "faults": ["brake-slip=0.5:wrist_3_joint@0.05"]}, [phase]),
-                            ({"supervision": None, "sensors": SensorModel(position_noise=(1e-4,) * 6)}, [phase])):
+                            ({"supervision": None, "actuator": ActuatorModel(delay=0.5)}, [phase])):
         plant_arm = phases[0].controller.arm
         with pytest.raises(pa.ConfigurationError, match="no compiled form"):
             simulate(make_plant(plant_arm), phases, UR5_START, compiled=True, **options)

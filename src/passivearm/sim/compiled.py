@@ -6,13 +6,13 @@ reference) or brake-locked (velocity ramp, or a quintic to a goal from where the
 model with closed-form kernels (:attr:`~passivearm.models.Arm.kernels`), optionally ending when a
 joint has settled (the point-to-point planner's test); the native plant on its closed-form path
 (brakes that hold, engaging a moving joint an impact); the standard sensor and actuator models
-(encoder quantization, velocity by backward difference and a first-order low-pass or by the
-model-based observer, torque noise and saturation); injected sensor and motor faults and stuck brakes (a brake that slips takes the Python loop); the supervisor's monitors (:mod:`passivearm.supervisor`) on a
+(white position noise, encoder quantization, velocity by backward difference and a first-order
+low-pass or by the model-based observer, torque noise and saturation); injected sensor and motor faults and stuck brakes (a brake that slips takes the Python loop); the supervisor's monitors (:mod:`passivearm.supervisor`) on a
 model without dry friction or stiff damping, or none (``supervision=None``). The run is then the
 same sequence of floating-point operations as the Python loop (which stays the reference:
 ``tests/test_compiled.py`` compares the two), the seed arm's equations being the very functions of
-:mod:`passivearm.models.two_link` the Python path calls, and the torque noise drawn from the run's
-generator before the kernel starts, in the order the loop draws it.
+:mod:`passivearm.models.two_link` the Python path calls, and the noise drawn from the run's
+generator before the kernel starts, consumed in the order the loop draws it.
 
 Everything else takes the Python loop.
 """
@@ -164,7 +164,8 @@ def _reference(kind, r, t):
 
 
 def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains, tols, limits, untils, q0, qd0, dt,
-         substeps, quantum, velocity_mode, alpha, noise, act_limit, effort, coulomb, smoothing, zero_rows,
+         substeps, quantum, velocity_mode, alpha, stream, position_sigma, position_noise, torque_sigma, act_limit, effort,
+         coulomb, smoothing, zero_rows,
          sup, sup_step, f_kind, f_joint, f_time, f_size, b_kind, b_time, obs_gains, obs_disturbance, Q, QD, TAU,
          APPLIED, MEASURE, REF, PHASE, STARTS, QM, ACTUAL, FAULT_INFO):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
@@ -239,6 +240,10 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
                 qm0, qm1, qdm0, qdm1 = phi, psi, dphi, dpsi
             else:
                 qm0, qm1 = phi, psi
+                if position_noise:  # Sensing.measure's white position noise
+                    qm0, qm1 = qm0 + (0.0 + position_sigma[0] * stream[draws]), qm1 + (
+                        0.0 + position_sigma[1] * stream[draws + 1])
+                    draws += 2
                 qm0, qm1 = sensors.quantized_of(qm0, quantum[0]), sensors.quantized_of(qm1, quantum[1])
                 pair[0], pair[1], channels[0], channels[1] = qm0, qm1, 0, 0
                 read_faults(f_kind, f_joint, f_time, f_size, frozen, begun, t, pair, channels)
@@ -394,8 +399,11 @@ def _run(model, plant, kinds, phase_steps, brakes, ref_kinds, refs, rows, gains,
             if velocity_mode == 2:  # Sensing.hold: the observer predicts with the command at the efforts
                 otorque, obrake = min(max(min(max(tau, -effort), effort), -act_limit), act_limit), brakes[p] != 0
             # -- the actuator (Sensing.actuate), the motor's effort (loop and plant clamp alike) --
-            applied = min(max(tau + noise[draws], -act_limit), act_limit)
-            draws += 1
+            if torque_sigma > 0.0:  # Sensing.actuate's noise
+                tau_noisy, draws = tau + (0.0 + torque_sigma * stream[draws]), draws + 1
+            else:
+                tau_noisy = tau + 0.0
+            applied = min(max(tau_noisy, -act_limit), act_limit)
             applied = min(max(applied, -effort), effort)
             for f in range(n_faults):  # the motor faults of FaultSchedule.torques
                 if f_kind[f] >= FK_WEAK and not t + 1e-12 < f_time[f]:
@@ -442,7 +450,7 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     -------
     dict or None
     """
-    if sensors.position_noise is not None or not actuator.standard:
+    if not actuator.standard:
         return None
     injected = injected_faults(schedule, supervisor, stuck=True)
     if injected is None:
@@ -473,8 +481,7 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
     if sup is None:
         return None
     total = sum(steps for steps, _ in plan)
-    measured = sensing_inputs(sensors, actuator, sensing, 2, 1, total)
-    measured["noise"] = measured["noise"][:, 0].copy()
+    measured = sensing_inputs(sensors, actuator, sensing, 2, 1, total + len(plan) + 1, total)
     measured.update(observer_inputs(sensing, 2))
     observer = sensing.observer
     if observer is not None and _constants(observer.model.kernels) != forms[0].constants:
@@ -535,22 +542,26 @@ def observer_inputs(sensing, n: int) -> dict:
     return dict(obs_gains=gains, obs_disturbance=bool(observer.settings.disturbance), velocity_mode=2)
 
 
-def sensing_inputs(sensors, actuator, sensing, n: int, r: int, total: int) -> dict:
-    """The kernels' form of the standard sensor and actuator models of a run of ``total`` samples
-    on ``n`` joints and ``r`` motors: ``velocity_mode`` (-1 ideal, 0 exact, 1 backward difference),
-    ``quantum`` (n,), ``alpha`` (the low-pass, NaN for none), ``noise`` (total, r) the torque noise
-    and ``act_limit`` the actuator's saturation."""
+def sensing_inputs(sensors, actuator, sensing, n: int, r: int, reads: int, writes: int) -> dict:
+    """The kernels' form of the standard sensor and actuator models on ``n`` joints and ``r``
+    motors: ``velocity_mode`` (-1 ideal, 0 exact, 1 backward difference), ``quantum`` (n,),
+    ``alpha`` (the low-pass, NaN for none), ``act_limit`` the actuator's saturation, and the noise:
+    ``position_sigma`` (n,) and ``torque_sigma`` (0: none) over ``stream``, the run's generator's
+    standard normals drawn ahead for at most ``reads`` readings and ``writes`` commands, consumed in
+    the order the Python loop draws them (a reading's position noise, a command's torque noise)."""
     if sensors.ideal:
         velocity_mode, quantum, alpha = -1, np.zeros(n), math.nan
     else:
         velocity_mode = 0 if sensors.velocity == "exact" else 1
         quantum = np.zeros(n) if sensing.quantum is None else np.array(sensing.quantum, dtype=float)
         alpha = math.nan if sensing.alpha is None else float(sensing.alpha)
-    noise = np.zeros((max(1, total), r))
-    if not actuator.ideal and actuator.torque_noise > 0:
-        # The Python loop draws rng.normal(0, sigma, (r,)) once a sample: the same stream, drawn ahead.
-        noise = sensing.rng.normal(0.0, actuator.torque_noise, (max(1, total), r))
-    return dict(velocity_mode=velocity_mode, quantum=quantum, alpha=alpha, noise=noise,
+    position = np.zeros(n) if sensors.position_noise is None else np.array(sensors.position_noise, dtype=float)
+    torque = float(actuator.torque_noise) if not actuator.ideal else 0.0
+    count = (reads * n if sensors.position_noise is not None else 0) + (writes * r if torque > 0 else 0)
+    # Generator.normal(0, sigma) is 0 + sigma * the next standard normal: the same stream, drawn ahead.
+    stream = sensing.rng.standard_normal(max(1, count))
+    return dict(velocity_mode=velocity_mode, quantum=quantum, alpha=alpha, stream=stream, position_sigma=position,
+                position_noise=sensors.position_noise is not None, torque_sigma=torque,
                 act_limit=math.inf if actuator.torque_limit is None else float(actuator.torque_limit))
 
 
@@ -613,7 +624,8 @@ def run_compiled(inputs: dict) -> tuple:
     QM, FAULT_INFO = np.full((n, 2), math.nan), np.full(6, math.nan)
     ACTUAL = np.zeros(n, dtype=np.bool_)
     names = ("model", "plant", "kinds", "phase_steps", "brakes", "ref_kinds", "refs", "rows", "gains", "tols",
-             "limits", "untils", "q0", "qd0", "dt", "substeps", "quantum", "velocity_mode", "alpha", "noise",
+             "limits", "untils", "q0", "qd0", "dt", "substeps", "quantum", "velocity_mode", "alpha", "stream",
+             "position_sigma", "position_noise", "torque_sigma",
              "act_limit", "effort", "coulomb", "smoothing", "zero_rows", "sup", "sup_step", "f_kind", "f_joint",
              "f_time", "f_size", "b_kind", "b_time", "obs_gains", "obs_disturbance")
     k, code, t, measure = _kernel()(*(inputs[name] for name in names), Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS,

@@ -92,7 +92,8 @@ def _system(M, J, spec, A):
 
 def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clocks, brakes, ref_kinds, refs, table, S,
          E, specs, helds, zero_rows, gains, tols, limits, untils, active, passive, effort, coulomb, smoothing, substeps, q0, qd0, dt,
-         quantum, velocity_mode, alpha, noise, act_limit, lower, upper, fastest, sup, sup_step, sup_lower, sup_upper,
+         quantum, velocity_mode, alpha, stream, position_sigma, position_noise, torque_sigma, act_limit, lower, upper,
+         fastest, sup, sup_step, sup_lower, sup_upper,
          sup_velocity, sup_effort, f_kind, f_joint, f_motor, f_time, f_size, b_kind, b_index, b_time, obs_gains,
          obs_disturbance, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE,
          STARTS, QM, ACTUAL, INFO):
@@ -184,7 +185,10 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                     qm[j], qdm[j] = q[j], qd[j]
             else:
                 for j in range(n):
-                    qm[j], affected[j] = sensors.quantized_of(q[j], quantum[j]), 0
+                    value = q[j]
+                    if position_noise:  # Sensing.measure's white position noise
+                        value, draws = value + (0.0 + position_sigma[j] * stream[draws]), draws + 1
+                    qm[j], affected[j] = sensors.quantized_of(value, quantum[j]), 0
                 compiled.read_faults(f_kind, f_joint, f_time, f_size, frozen, begun, t, qm, affected)
                 if velocity_mode <= 0:  # the exact velocity (a faulty encoder's: NaN or zero)
                     for j in range(n):
@@ -435,7 +439,10 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                     obrakes[i] = brakes[p, i] != 0
             # -- actuate (Sensing.actuate, the motors' effort) --
             for i in range(r):
-                value = tau[i] + noise[draws, i]
+                if torque_sigma > 0.0:  # Sensing.actuate's noise
+                    value, draws = tau[i] + (0.0 + torque_sigma * stream[draws]), draws + 1
+                else:
+                    value = tau[i] + 0.0
                 applied[i] = min(max(min(max(value, -act_limit), act_limit), -effort[i]), effort[i])
             for f in range(n_faults):  # the motor faults of FaultSchedule.torques
                 if f_kind[f] >= compiled.FK_WEAK and not t + 1e-12 < f_time[f]:
@@ -447,7 +454,6 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                 qd = _switch(pP, pI, pR, pV, pX, pY, q, qd, passive, held, wanted, free)
                 for i in range(npass):
                     ACTUAL[k, i] = held[i]
-            draws += 1
             # -- the plant (NativePlant's tree fast path on the true arm) --
             q_next, qd_next = tree.advance(pP, pI, pR, pV, pX, pY, q, qd, applied, active, effort, coulomb, smoothing,
                                            h, substeps, free)
@@ -682,7 +688,7 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     -------
     dict or None
     """
-    if sensors.position_noise is not None or not actuator.standard:
+    if not actuator.standard:
         return None
     faults = compiled.injected_faults(schedule, supervisor, stuck=True)
     if faults is None:
@@ -713,7 +719,7 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     supervision = _supervision(supervisor, forms[0].tree, n, r)
     if supervision is None:
         return None
-    measured = compiled.sensing_inputs(sensors, actuator, sensing, n, r, total)
+    measured = compiled.sensing_inputs(sensors, actuator, sensing, n, r, total + len(plan) + 1, total)
     measured.update(compiled.observer_inputs(sensing, n))
     observer = sensing.observer
     if observer is not None and (observer.model.tree is None or observer.model.tree.arrays[0] is not forms[0].tree[0]):
@@ -774,7 +780,7 @@ def run_tree(inputs: dict) -> tuple:
     ACTUAL = np.zeros((rows, len(inputs["passive"])), dtype=np.bool_)
     names = ("kinds", "phase_steps", "clocks", "brakes", "ref_kinds", "refs", "table", "S", "E", "specs", "helds",
              "zero_rows", "gains", "tols", "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing", "substeps", "q0", "qd0", "dt",
-             "quantum", "velocity_mode", "alpha", "noise", "act_limit", "lower", "upper", "fastest", "sup", "sup_step",
+             "quantum", "velocity_mode", "alpha", "stream", "position_sigma", "position_noise", "torque_sigma", "act_limit", "lower", "upper", "fastest", "sup", "sup_step",
              "sup_lower", "sup_upper", "sup_velocity", "sup_effort", "f_kind", "f_joint", "f_motor", "f_time", "f_size",
              "b_kind", "b_index", "b_time", "obs_gains", "obs_disturbance")
     k, code, t, measure = _kernel()(*inputs["model"], *inputs["plant"], *(inputs[name] for name in names), Q, QD, TAU,
