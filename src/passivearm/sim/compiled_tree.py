@@ -1,23 +1,26 @@
 """A whole run of a URDF arm as one compiled kernel (numba): the tree engine behind :func:`simulate`.
 
-The arm's dynamics are :mod:`passivearm.models.tree`'s recursions (the ones the Python path calls
-for a URDF arm), the coupling law is :mod:`passivearm._law`'s direct form on them, the references
-are :mod:`passivearm.references`' float functions: the kernel strings together the same compiled
-functions the Python loop calls one by one, in the cycle's order (:mod:`passivearm.sim.cycle`).
+Each stage's arithmetic is the function the Python cycle calls for it, compiled in: the arm's
+dynamics are :mod:`passivearm.models.tree`'s recursions, the coupling law :mod:`passivearm._law`'s
+direct form on them, eq. (15) :func:`passivearm.coupling.commanded_acceleration_of`, the
+references, sensors, injected faults, observer and the supervisor's monitors their modules' float
+functions (:func:`passivearm.sim.compiled.register_float_functions` names them); the kernel
+strings them together in the cycle's order (:mod:`passivearm.sim.cycle`).
 
 :func:`~passivearm.sim.simulate` hands a run to this engine when every part of it has a compiled
 form: phases whose controllers are operational (joints held or not; every position or joint
 coordinate's reference a step, triangle, quintic, velocity ramp or an optimal swing's joint
-trajectory, the rotation rows' an orientation reference) or brake-locked (such a
-reference, or a quintic to a goal from where the joints are), optionally ending when a joint has
-settled; the native plant on compiled tree dynamics with every brake holding (engaging a moving
-joint an impact; Coulomb and viscous friction; the position and velocity limits watched); the
-standard sensor and actuator models, the velocity observer; injected sensor, motor and stuck-brake
-faults; the supervisor's monitors
+trajectory, the rotation rows' an orientation reference) or brake-locked (such a reference, or a
+quintic to a goal from where the joints are), optionally ending when joints have settled, each
+phase's controller on its own clock; the native plant on compiled tree dynamics with every brake
+holding (engaging a moving joint an impact; Coulomb and viscous friction; the position and
+velocity limits watched); the standard sensor and actuator models (white position noise,
+quantization, differences and a low-pass, or the velocity observer; torque noise, saturation);
+injected sensor, motor and stuck-brake faults; the supervisor's monitors
 (:mod:`passivearm.supervisor`) on a model without dry friction or stiff damping, or none.
-Everything else -- a brake that slips, a model with dry friction
-supervised -- takes the Python loop, which stays the reference (``tests/test_compiled_tree.py`` holds the two together
-to 1e-12).
+Everything else -- a brake that slips, drives, stick-slip friction, the drive electronics, a
+supervised model with dry friction, switching and adaptive controllers -- takes the Python cycle,
+which stays the reference (``tests/test_compiled_tree.py`` holds the two together to 1e-12).
 """
 
 from __future__ import annotations
