@@ -269,7 +269,7 @@ def ptp_repeatability(plan: PTPPlan, *, runs: int = 100, variant: Variant = REAL
 
     The runs are fault-free, so by default they run unsupervised (the trajectories are the
     supervised ones wherever the supervisor would not have stopped a run). On the seed's arm with
-    ideal or realistic sensing, supervised or not, they take the compiled engine
+    ideal, realistic or observer sensing, supervised or not, they take the compiled engine
     (:mod:`passivearm.sim.compiled`, milliseconds a run) in this process; other arms and variants
     take the Python loop on ``workers`` processes.
 
