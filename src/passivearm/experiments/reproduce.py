@@ -30,6 +30,7 @@ from ..viz import (
 )
 from .ptp import PAPER_PTP_ERROR, PAPER_PTP_STD, make_ptp_plan, ptp_repeatability, run_plan, write_repeatability
 from .scenarios import (
+    COMPILED_VARIANTS,
     HARDWARE,
     HARDWARE_ASSUMPTIONS,
     IDEAL,
@@ -86,7 +87,7 @@ def _step_spread(controlled: str, target: float, payload: float, config: Config,
     spread = _spread_of("step", {"target": (target, target + config.spread_offset)},
                         {"controlled": controlled, "variant": variant, "duration": config.spread_duration,
                          "payload": payload, "window": config.spread_window}, ("final_error", "measured_error"), config,
-                        runs, engine="threads" if variant == "realistic" else "serial")
+                        runs, engine="threads" if variant in COMPILED_VARIANTS else "serial")
     spread.update(duration=config.spread_duration, window=config.spread_window)
     return spread
 
@@ -134,13 +135,12 @@ def _hardware_ptp(config: Config) -> dict:
 
 
 def _beside(pool: WorkerPool, config: Config) -> dict:
-    """Start the studies that run on the Python loop (the observer's and the hardware scenario's)
-    on the pool's workers, while this process runs the rest: ``{key: future}``."""
+    """Start the studies that run on the Python loop (the hardware scenario's: drives and stick-slip
+    friction) on the pool's workers, while this process runs the rest: ``{key: future}``."""
     futures = {}
     for name, (controlled, target, payload) in STEP_CASES.items():
-        for variant in ("hardware", "observer"):
-            futures[(name, variant)] = pool.submit(_step_spread, controlled, target, payload, config, variant,
-                                                   config.hardware_runs)
+        futures[(name, "hardware")] = pool.submit(_step_spread, controlled, target, payload, config, "hardware",
+                                                  config.hardware_runs)
     futures["ptp"] = pool.submit(_hardware_ptp, config)
     return futures  # the workers work through the queue; results are collected as they are needed
 
@@ -303,9 +303,10 @@ def _reproduce(out: pathlib.Path, config: Config, progress, extra, pool: WorkerP
                                            "our count of eq. (14) as written, and the direct form we compute."))
     tick("operation count")
 
-    # The velocity observer and the calibrated hardware scenario, from the worker processes.
-    for name in STEP_CASES:
-        metrics[name]["observer_spread"] = beside[(name, "observer")].result()
+    # The velocity observer (compiled, here) and the calibrated hardware scenario (from the workers).
+    for name, (controlled, target, payload) in STEP_CASES.items():
+        metrics[name]["observer_spread"] = _step_spread(controlled, target, payload, config, "observer",
+                                                        config.hardware_runs)
         metrics[name]["hardware"] = _hardware_entry(beside[(name, "hardware")].result())
     metrics["ptp"]["hardware"] = beside["ptp"].result()
     save(hardware_figure({name: metrics[name] for name in STEP_CASES}, PAPER), out / "hardware.png")

@@ -65,7 +65,7 @@ def robustness_sweep(controlled: str = "y", target: float | None = None, *, payl
         [s].
     variant : Variant, optional
         One of :data:`~passivearm.experiments.scenarios.VARIANTS` (default ideal); the hardware
-        scenario and the observer take the Python loop (a process pool from 16 runs).
+        scenario takes the Python loop (a process pool from 16 runs), the others a compiled engine.
     lam : float
         [1/s].
     progress : callable, optional
