@@ -232,6 +232,21 @@ def test_stuck_brakes_are_the_python_run(ur5, fault):
     assert not run.brakes_actual[-1].all() if "off" in fault else run.brakes_actual[-1].all()
 
 
+@pytest.mark.parametrize("supervision", [None, Supervision()], ids=["unsupervised", "supervised"])
+def test_a_slipping_brake_is_the_python_run(ur5, supervision):
+    # Wrist 3 braked while the arm swings (brake-locked, the coupling loading the brake), its
+    # brake holding 0.002 N m from 0.1 s on: it slips (the plant's general loop: grip, kinetic
+    # torque, slip stopping), and supervised the brake creep finds it.
+    swing = BrakeLockedController(ur5, gains=triple_pole_gains(10.0), goal=UR5_START[list(ur5.active)] + 0.3,
+                                  duration=0.5)
+    phases = [Phase(0.6, swing, (True,), "swing braked")]
+    run = both(ur5, phases, UR5_START, supervision=supervision, faults=["brake-slip=0.002:wrist_3_joint@0.1"])
+    if supervision is None:
+        assert run.stopped is None and np.ptp(run.q[:, 5]) > 1e-4, np.ptp(run.q[:, 5])  # it slipped
+    else:
+        assert run.stop_kind == "fault" and run.faults[0].kind == "braked joint moved", run.stopped
+
+
 def test_a_fault_under_realistic_sensing_unsupervised_is_the_python_run(ur5):
     sensors = SensorModel(counts_per_rev=(800_000.0,) * 5 + (8192.0,), velocity="difference", velocity_cutoff_hz=40.0)
     phases = [Phase(0.6, move(ur5, UR5_START, [0.0, 0.05, 0.05, 0.0, 0.0]), (False,))]
@@ -244,7 +259,7 @@ def test_runs_the_tree_engine_cannot_serve_take_the_python_loop(ur5):
     refused = 0
     friction = pa.load_urdf(ur5.source, passive=["wrist_3_joint"], tip="tool0", coulomb={"wrist_3_joint": 0.01})
     on_friction = Phase(0.1, move(friction, UR5_START, [0.0] * 5), (False,))
-    for options, phases in (({}, [on_friction]), ({"supervision": None, "faults": ["brake-slip=0.5:wrist_3_joint@0.05"]}, [phase]),
+    for options, phases in (({}, [on_friction]), ({"supervision": None, "actuator": ActuatorModel(dac_bits=12, dac_range=150.0)}, [phase]),
                             ({"supervision": None, "actuator": ActuatorModel(delay=0.5)}, [phase])):
         plant_arm = phases[0].controller.arm
         with pytest.raises(pa.ConfigurationError, match="no compiled form"):

@@ -506,17 +506,20 @@ def compiled_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule,
 STUCK = ("brake-stuck-off", "brake-stuck-on")
 
 
-def injected_faults(schedule, supervisor, *, stuck: bool = False) -> dict | None:
+def injected_faults(schedule, supervisor, *, stuck: bool = False, slip: bool = False) -> dict | None:
     """The kernels' form of a run's injected faults (``f_kind`` codes of :data:`INJECTED`,
     ``f_joint``, ``f_time``, ``f_size``; with ``stuck``, the stuck brakes as ``b_kind`` 1 on or 0
-    off, ``b_index`` among the passive joints, ``b_time``), or None where the Python loop must run
-    them: another brake fault, or a NaN reading unsupervised (the controller refuses it in its own
-    words)."""
+    off, ``b_index`` among the passive joints, ``b_time``; with ``slip``, the slipping brakes as
+    ``s_index``, ``s_time``, ``s_size`` their holding torque), or None where the Python loop must
+    run them: another brake fault, or a NaN reading unsupervised (the controller refuses it in its
+    own words)."""
     injected = [(INJECTED.index(fault.kind), j, fault.time, fault.size) for fault, j in schedule.faults
                 if fault.kind in INJECTED]
     brakes = [(STUCK.index(fault.kind), schedule.arm.passive.index(j), fault.time) for fault, j in schedule.faults
               if stuck and fault.kind in STUCK]
-    if len(injected) + len(brakes) != len(schedule.faults):
+    slips = [(schedule.arm.passive.index(j), fault.time, fault.size) for fault, j in schedule.faults
+             if slip and fault.kind == "brake-slip"]
+    if len(injected) + len(brakes) + len(slips) != len(schedule.faults):
         return None
     if supervisor is None and any(code == FK_NAN for code, *_ in injected):
         return None
@@ -524,6 +527,10 @@ def injected_faults(schedule, supervisor, *, stuck: bool = False) -> dict | None
                   f_joint=np.array([f[1] for f in injected], dtype=np.int64),
                   f_time=np.array([f[2] for f in injected], dtype=float),
                   f_size=np.array([f[3] for f in injected], dtype=float), schedule=schedule)
+    if slip:
+        faults.update(s_index=np.array([f[0] for f in slips], dtype=np.int64),
+                      s_time=np.array([f[1] for f in slips], dtype=float),
+                      s_size=np.array([f[2] for f in slips], dtype=float))
     if stuck:
         faults.update(b_kind=np.array([f[0] for f in brakes], dtype=np.int64),
                       b_index=np.array([f[1] for f in brakes], dtype=np.int64),

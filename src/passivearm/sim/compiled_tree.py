@@ -16,9 +16,9 @@ phase's controller on its own clock; the native plant on compiled tree dynamics 
 holding (engaging a moving joint an impact; Coulomb and viscous friction; the position and
 velocity limits watched); the standard sensor and actuator models (white position noise,
 quantization, differences and a low-pass, or the velocity observer; torque noise, saturation);
-injected sensor, motor and stuck-brake faults; the supervisor's monitors
-(:mod:`passivearm.supervisor`) on a model without dry friction or stiff damping, or none.
-Everything else -- a brake that slips, drives, stick-slip friction, the drive electronics, a
+injected sensor, motor and brake faults (a brake that slips: the plant's general loop); the
+supervisor's monitors (:mod:`passivearm.supervisor`) on a model without dry friction or stiff
+damping, or none. Everything else -- drives, stick-slip friction, the drive electronics, a
 supervised model with dry friction, switching and adaptive controllers -- takes the Python cycle,
 which stays the reference (``tests/test_compiled_tree.py`` holds the two together to 1e-12).
 """
@@ -97,7 +97,8 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
          E, specs, helds, zero_rows, gains, tols, limits, untils, active, passive, effort, coulomb, smoothing, substeps, q0, qd0, dt,
          quantum, velocity_mode, alpha, stream, position_sigma, position_noise, torque_sigma, act_limit, lower, upper,
          fastest, sup, sup_step, sup_lower, sup_upper,
-         sup_velocity, sup_effort, f_kind, f_joint, f_motor, f_time, f_size, b_kind, b_index, b_time, obs_gains,
+         sup_velocity, sup_effort, f_kind, f_joint, f_motor, f_time, f_size, b_kind, b_index, b_time, s_index, s_time,
+         s_size, obs_gains,
          obs_disturbance, Q, QD, TAU, APPLIED, MEASURE, REF, PHASE,
          STARTS, QM, ACTUAL, INFO):
     """The loop of :func:`passivearm.sim.simulate` for the supported parts (see the module docstring).
@@ -131,6 +132,9 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
     held, wanted = np.zeros(npass, dtype=np.bool_), np.zeros(npass, dtype=np.bool_)  # the brakes' state
     free = np.ones(n, dtype=np.int64)
     _brakes_at(brakes[0], 0.0, b_kind, b_index, b_time, held)  # as the arm was reset
+    grip = held.copy()  # the plant's grip: a brake that slips is engaged and not locked
+    grips = np.full(npass, math.inf)  # the brakes' holding torques (a brake-slip fault lowers one)
+    _slip_onset(0.0, s_index, s_time, s_size, grips)
     for i in range(npass):
         if held[i]:
             free[passive[i]] = 0
@@ -144,7 +148,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
     observing, obrakes = False, np.ones(npass, dtype=np.bool_)  # the velocity observer's state
     oq, oqd, od, ov, otorque, ofree = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.ones(n, np.int64)
     n_faults, affected = f_kind.shape[0], np.zeros(n, dtype=np.int64)
-    faulty = n_faults > 0 or b_kind.shape[0] > 0
+    faulty = n_faults > 0 or b_kind.shape[0] > 0 or s_index.shape[0] > 0
     frozen, begun = np.zeros(n_faults), np.zeros(n_faults, dtype=np.bool_)  # a freeze's reading; a spike given
     h = dt / substeps
     k, draws, last, phase_start, shift = 0, 0, 0, 0.0, 0.0
@@ -173,7 +177,9 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
             STARTS[p] = t
             shift = clocks[p] - t if clocks[p] == clocks[p] else 0.0  # the controller's time less the run's
             _brakes_at(brakes[p], t, b_kind, b_index, b_time, wanted)  # set_brakes, through the brake faults
-            qd = _switch(pP, pI, pR, pV, pX, pY, q, qd, passive, held, wanted, free)
+            if _slip_onset(t, s_index, s_time, s_size, grips) or _changed(held, wanted):
+                qd = _switch(pP, pI, pR, pV, pX, pY, q, qd, passive, grip, wanted, free)
+            held[:] = wanted
         steps = 0 if final else phase_steps[p]
         for step in range(steps + 1):
             if final and step > 0:
@@ -454,12 +460,18 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                 APPLIED[k, i] = applied[i]
             if faulty:  # write_torques: a brake fault acts from its time on
                 _brakes_at(brakes[p], t, b_kind, b_index, b_time, wanted)
-                qd = _switch(pP, pI, pR, pV, pX, pY, q, qd, passive, held, wanted, free)
+                if _slip_onset(t, s_index, s_time, s_size, grips) or _changed(held, wanted):
+                    qd = _switch(pP, pI, pR, pV, pX, pY, q, qd, passive, grip, wanted, free)
+                held[:] = wanted
                 for i in range(npass):
                     ACTUAL[k, i] = held[i]
             # -- the plant (NativePlant's tree fast path on the true arm) --
-            q_next, qd_next = tree.advance(pP, pI, pR, pV, pX, pY, q, qd, applied, active, effort, coulomb, smoothing,
-                                           h, substeps, free)
+            if np.isinf(grips).all():
+                q_next, qd_next = tree.advance(pP, pI, pR, pV, pX, pY, q, qd, applied, active, effort, coulomb,
+                                               smoothing, h, substeps, free)
+            else:  # the general loop: which engaged brakes grip, kinetic torque on the ones that slip
+                q_next, qd_next = _advance_slipping(pP, pI, pR, pV, pX, pY, q, qd, applied, active, passive, effort,
+                                                    coulomb, smoothing, h, substeps, held, grip, grips, free)
             total = 0.0
             for j in range(n):
                 total += q_next[j] + qd_next[j]
@@ -516,6 +528,111 @@ def _brakes_at(command, t, b_kind, b_index, b_time, out):
     for f in range(b_kind.shape[0]):
         if not t + 1e-12 < b_time[f]:
             out[b_index[f]] = b_kind[f] == 1
+
+
+def _slip_onset(t, s_index, s_time, s_size, holding):
+    """A brake-slip fault in force at ``t`` lowers its brake's holding torque: True when one changed
+    (:meth:`passivearm.sim.faults.FaultSchedule.holding`, as the simulated arm tells the plant)."""
+    changed = False
+    for f in range(s_index.shape[0]):
+        if not t + 1e-12 < s_time[f] and holding[s_index[f]] != s_size[f]:
+            holding[s_index[f]], changed = s_size[f], True
+    return changed
+
+
+def _changed(held, wanted):
+    """Whether a brake command differs from the brakes' state."""
+    for i in range(held.shape[0]):
+        if held[i] != wanted[i]:
+            return True
+    return False
+
+
+def _slip_torques(u, coulomb, smoothing, qd, before, passive, slipping, holding, tau):
+    """The plant's torques at a stage's velocities ``qd``, a slipping brake's kinetic torque against
+    its motion (the direction of its velocity at the step's start, or within it from rest)."""
+    for i in range(u.shape[0]):
+        tau[i] = u[i] - coulomb[i] * np.tanh(qd[i] / smoothing) if coulomb[i] != 0.0 else u[i]
+    for i in range(passive.shape[0]):
+        if slipping[i]:
+            j = passive[i]
+            direction = np.sign(before[j])
+            if direction == 0.0:
+                direction = np.sign(qd[j])
+            tau[j] = tau[j] - holding[i] * direction
+
+
+def _slip_stage(P, I, R, V, X, Y, x, v, slip):
+    """One RK4 stage's accelerations at ``(x, v)`` under the slipping brakes' torques (``slip``:
+    the arguments of :func:`_slip_torques` but the velocities, then the free-joint mask)."""
+    u, coulomb, smoothing, before, passive, slipping, holding, tau, free = slip
+    _slip_torques(u, coulomb, smoothing, v, before, passive, slipping, holding, tau)
+    return tree.forward_dynamics(P, I, R, V, X, Y, x, v, tau, free)
+
+
+def _advance_slipping(P, I, R, V, X, Y, q, qd, command, active, passive, effort, coulomb, smoothing, h, substeps,
+                      engaged, locked, holding, free):
+    """:meth:`passivearm.sim.plant.NativePlant.advance`'s general loop: each RK4 sub-step (the
+    stages of :func:`passivearm.sim.integrate.rk4_step`) after deciding which engaged brakes grip
+    (the reaction they must give within the holding torque), a slipping brake's kinetic torque
+    against the slip, and the slip stopped where the velocity changed sign. ``locked`` and ``free``
+    are updated; returns fresh ``(q, qd)``."""
+    n, npass = q.shape[0], passive.shape[0]
+    q, qd = q.copy(), qd.copy()
+    u, tau, before = np.zeros(n), np.zeros(n), np.zeros(n)
+    for i in range(active.shape[0]):
+        value, limit = command[i], effort[i]
+        u[active[i]] = limit if value > limit else (-limit if value < -limit else value)
+    braked, slipping = np.ones(n, dtype=np.int64), np.zeros(npass, dtype=np.bool_)
+    x, v2, v3, xd = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    half, sixth = 0.5 * h, h / 6.0
+    for _ in range(substeps):
+        for i in range(npass):  # NativePlant._update_grip
+            braked[passive[i]] = 0 if engaged[i] else 1
+        for i in range(npass):
+            j = passive[i]
+            if not engaged[i]:
+                locked[i] = False
+            elif not locked[i] and qd[j] != 0.0:
+                locked[i] = False  # still slipping
+            else:
+                for c in range(n):
+                    tau[c] = u[c] - coulomb[c] * np.tanh(qd[c] / smoothing) if coulomb[c] != 0.0 else u[c]
+                qdd = tree.forward_dynamics(P, I, R, V, X, Y, q, qd, tau, braked)
+                M = tree.mass_matrix(P, I, R, V, X, Y, q)
+                b = tree.inverse_dynamics(P, I, R, V, X, Y, q, qd, np.zeros(n))
+                reaction = b[j] - tau[j]
+                for c in range(n):
+                    reaction += M[j, c] * qdd[c]
+                locked[i] = abs(reaction) <= holding[i]
+        for j in range(n):
+            free[j] = 1
+        for i in range(npass):
+            free[passive[i]] = 0 if locked[i] else 1
+            slipping[i] = engaged[i] and not locked[i]
+        for j in range(n):
+            before[j] = qd[j]
+        slip = (u, coulomb, smoothing, before, passive, slipping, holding, tau, free)
+        k1 = _slip_stage(P, I, R, V, X, Y, q, qd, slip)
+        for j in range(n):
+            x[j], v2[j] = q[j] + half * qd[j], qd[j] + half * k1[j]
+        k2 = _slip_stage(P, I, R, V, X, Y, x, v2, slip)
+        for j in range(n):
+            x[j], v3[j] = q[j] + half * v2[j], qd[j] + half * k2[j]
+        k3 = _slip_stage(P, I, R, V, X, Y, x, v3, slip)
+        for j in range(n):
+            x[j], xd[j] = q[j] + h * v3[j], qd[j] + h * k3[j]
+        k4 = _slip_stage(P, I, R, V, X, Y, x, xd, slip)
+        for j in range(n):
+            q[j] = q[j] + sixth * (qd[j] + 2.0 * v2[j] + 2.0 * v3[j] + xd[j])
+            qd[j] = qd[j] + sixth * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+            if not free[j]:
+                qd[j] = 0.0
+        for i in range(npass):
+            j = passive[i]
+            if slipping[i] and before[j] != 0.0 and np.sign(qd[j]) != np.sign(before[j]):
+                qd[j] = 0.0  # the slip stopped within the step
+    return q, qd
 
 
 def _switch(P, I, R, V, X, Y, q, qd, passive, held, wanted, free):
@@ -676,7 +793,8 @@ def _supervision(supervisor, model_tree, n: int, r: int) -> dict | None:
 
 
 #: The kernel's own helpers, compiled into it (numba's ``register_jitable``).
-_HELPERS = (_refused, _system, _check_reading, _held_law, _brakes_at, _switch, _trajectory)
+_HELPERS = (_refused, _system, _check_reading, _held_law, _brakes_at, _switch, _trajectory, _changed, _slip_onset,
+            _slip_torques, _slip_stage, _advance_slipping)
 
 
 def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, supervisor):
@@ -693,7 +811,7 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
     """
     if not actuator.standard:
         return None
-    faults = compiled.injected_faults(schedule, supervisor, stuck=True)
+    faults = compiled.injected_faults(schedule, supervisor, stuck=True, slip=True)
     if faults is None:
         return None
     form = plant.compiled_form()
@@ -785,7 +903,7 @@ def run_tree(inputs: dict) -> tuple:
              "zero_rows", "gains", "tols", "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing", "substeps", "q0", "qd0", "dt",
              "quantum", "velocity_mode", "alpha", "stream", "position_sigma", "position_noise", "torque_sigma", "act_limit", "lower", "upper", "fastest", "sup", "sup_step",
              "sup_lower", "sup_upper", "sup_velocity", "sup_effort", "f_kind", "f_joint", "f_motor", "f_time", "f_size",
-             "b_kind", "b_index", "b_time", "obs_gains", "obs_disturbance")
+             "b_kind", "b_index", "b_time", "s_index", "s_time", "s_size", "obs_gains", "obs_disturbance")
     k, code, t, measure = _kernel()(*inputs["model"], *inputs["plant"], *(inputs[name] for name in names), Q, QD, TAU,
                                     APPLIED, MEASURE, REF, PHASE, STARTS, QM, ACTUAL, INFO)
     return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO,
