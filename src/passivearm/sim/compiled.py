@@ -583,22 +583,33 @@ def _supervision(supervisor, constants) -> dict | None:
     """The kernel's form of the run's supervisor (its monitors' thresholds and the model), or None
     where the kernel's supervisor is not the same: a model other than the seed arm the controllers
     use, or one whose prediction needs dry friction or stiff damping (the Python loop then runs)."""
-    nan, inf = math.nan, math.inf
+    inf = math.inf
     if supervisor is None:
-        off = np.array([0.0, nan, nan, 0.0, nan, 0.0, nan, 0.0, inf])
+        off = np.array(NO_MONITORS + (inf,))
         return dict(sup=off, sup_step=np.full(2, inf), supervisor=None)
-    arm, model, config = supervisor.arm, supervisor.model, supervisor.config
-    checks = supervisor.readings
+    arm, model, checks = supervisor.arm, supervisor.model, supervisor.readings
     kernels = arm.kernels
     if (model.step is not None or model.coulomb is not None or _constants(kernels) != constants
             or model.damping is not None
             or np.isfinite(np.concatenate((checks.lower, checks.upper, checks.velocity))).any()):
         return None
-    optional = [nan if v is None else float(v) for v in (config.step_tolerance, config.brake_creep,
-                                                        config.model_tolerance, config.saturation_time)]
-    sup = np.array([1.0, optional[0], optional[1], float(model.window or 0), optional[2], float(config.model_relative),
-                    optional[3], float(bool(config.crossing)), float(arm.limits.effort[arm.active[0]])])
+    sup = np.append(monitor_thresholds(supervisor), float(arm.limits.effort[arm.active[0]]))
     return dict(sup=sup, sup_step=np.array(checks.max_step, dtype=float), supervisor=supervisor)
+
+
+#: The kernels' thresholds of a run without a supervisor (``sup[0]`` 0: every monitor off).
+NO_MONITORS = (0.0, math.nan, math.nan, 0.0, math.nan, 0.0, math.nan, 0.0)
+
+
+def monitor_thresholds(supervisor) -> np.ndarray:
+    """The kernels' ``sup`` of a supervisor: on, step tolerance, brake creep, model window in
+    samples, model tolerance, relative tolerance, saturation time, crossing (NaN or 0 for a check
+    switched off)."""
+    config, model = supervisor.config, supervisor.model
+    optional = [math.nan if v is None else float(v) for v in (config.step_tolerance, config.brake_creep,
+                                                             config.model_tolerance, config.saturation_time)]
+    return np.array([1.0, optional[0], optional[1], float(model.window or 0), optional[2], float(config.model_relative),
+                     optional[3], float(bool(config.crossing))])
 
 
 def run_compiled(inputs: dict) -> tuple:

@@ -144,7 +144,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
     y_ref, yd_ref, ydd_ref = np.zeros(r), np.zeros(r), np.zeros(r)
     acc, tau, qdd, applied, locked = np.zeros(r), np.zeros(r), np.zeros(n), np.zeros(r), np.zeros(n)
     out, J, Jdqd, A = np.zeros((2, r)), np.zeros((6, n)), np.zeros(6), np.zeros((n, n))
-    turn, R_ref, vector = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3)
+    turn, R_ref, vector, still = np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3), np.zeros(n)
     observing, obrakes = False, np.ones(npass, dtype=np.bool_)  # the velocity observer's state
     oq, oqd, od, ov, otorque, ofree = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.ones(n, np.int64)
     n_faults, affected = f_kind.shape[0], np.zeros(n, dtype=np.int64)
@@ -366,7 +366,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                     acc[i] = coupling.commanded_acceleration_of(ydd_ref[i], yd_ref[i], locked[j], errors[i], integral[i], Kp,
                                                                 Kv, Ki)
                 M = tree.mass_matrix(mP, mI, mR, mV, mX, mY, qm)
-                b = tree.inverse_dynamics(mP, mI, mR, mV, mX, mY, qm, locked, np.zeros(n))
+                b = tree.inverse_dynamics(mP, mI, mR, mV, mX, mY, qm, locked, still)
                 for i in range(r):
                     total = 0.0
                     for c in range(r):
@@ -551,8 +551,7 @@ def _changed(held, wanted):
 def _slip_torques(u, coulomb, smoothing, qd, before, passive, slipping, holding, tau):
     """The plant's torques at a stage's velocities ``qd``, a slipping brake's kinetic torque against
     its motion (the direction of its velocity at the step's start, or within it from rest)."""
-    for i in range(u.shape[0]):
-        tau[i] = u[i] - coulomb[i] * np.tanh(qd[i] / smoothing) if coulomb[i] != 0.0 else u[i]
+    tree._torques(u, coulomb, smoothing, qd, tau)
     for i in range(passive.shape[0]):
         if slipping[i]:
             j = passive[i]
@@ -579,7 +578,7 @@ def _advance_slipping(P, I, R, V, X, Y, q, qd, command, active, passive, effort,
     are updated; returns fresh ``(q, qd)``."""
     n, npass = q.shape[0], passive.shape[0]
     q, qd = q.copy(), qd.copy()
-    u, tau, before = np.zeros(n), np.zeros(n), np.zeros(n)
+    u, tau, before, still = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     for i in range(active.shape[0]):
         value, limit = command[i], effort[i]
         u[active[i]] = limit if value > limit else (-limit if value < -limit else value)
@@ -596,11 +595,10 @@ def _advance_slipping(P, I, R, V, X, Y, q, qd, command, active, passive, effort,
             elif not locked[i] and qd[j] != 0.0:
                 locked[i] = False  # still slipping
             else:
-                for c in range(n):
-                    tau[c] = u[c] - coulomb[c] * np.tanh(qd[c] / smoothing) if coulomb[c] != 0.0 else u[c]
+                tree._torques(u, coulomb, smoothing, qd, tau)
                 qdd = tree.forward_dynamics(P, I, R, V, X, Y, q, qd, tau, braked)
                 M = tree.mass_matrix(P, I, R, V, X, Y, q)
-                b = tree.inverse_dynamics(P, I, R, V, X, Y, q, qd, np.zeros(n))
+                b = tree.inverse_dynamics(P, I, R, V, X, Y, q, qd, still)
                 reaction = b[j] - tau[j]
                 for c in range(n):
                     reaction += M[j, c] * qdd[c]
@@ -774,20 +772,15 @@ def _check_reading(qm, qdm, s_prev, sp, spd, sa, step_tol, sup_step, sup_lower, 
 def _supervision(supervisor, model_tree, n: int, r: int) -> dict | None:
     """The kernel's form of the run's supervisor, or None where it is not the same: a model other
     than the controllers', or one whose prediction needs dry friction or stiff damping."""
-    nan, inf = math.nan, math.inf
+    inf = math.inf
     if supervisor is None:
-        off = np.array([0.0, nan, nan, 0.0, nan, 0.0, nan, 0.0])
-        return dict(sup=off, sup_step=np.full(n, inf), sup_lower=np.full(n, -inf), sup_upper=np.full(n, inf),
+        return dict(sup=np.array(compiled.NO_MONITORS), sup_step=np.full(n, inf), sup_lower=np.full(n, -inf), sup_upper=np.full(n, inf),
                     sup_velocity=np.full(n, inf), sup_effort=np.full(r, inf), supervisor=None)
-    arm, model, config, checks = supervisor.arm, supervisor.model, supervisor.config, supervisor.readings
+    arm, model, checks = supervisor.arm, supervisor.model, supervisor.readings
     if (arm.tree is None or arm.tree.arrays[0] is not model_tree[0] or model.step is not None
             or model.coulomb is not None or model.damping is not None):
         return None
-    optional = [nan if v is None else float(v) for v in (config.step_tolerance, config.brake_creep,
-                                                        config.model_tolerance, config.saturation_time)]
-    sup = np.array([1.0, optional[0], optional[1], float(model.window or 0), optional[2], float(config.model_relative),
-                    optional[3], float(bool(config.crossing))])
-    return dict(sup=sup, sup_step=np.array(checks.max_step, dtype=float), sup_lower=np.array(checks.lower, dtype=float),
+    return dict(sup=compiled.monitor_thresholds(supervisor), sup_step=np.array(checks.max_step, dtype=float), sup_lower=np.array(checks.lower, dtype=float),
                 sup_upper=np.array(checks.upper, dtype=float), sup_velocity=np.array(checks.velocity, dtype=float),
                 sup_effort=np.array(arm.limits.effort[list(arm.active)], dtype=float), supervisor=supervisor)
 
@@ -872,7 +865,8 @@ def tree_run(plant, plan, q0, qd0, dt, sensors, actuator, sensing, schedule, sup
         limits=np.array([f.limits for f in forms], dtype=float), untils=np.array(untils, dtype=float),
         active=form.active, passive=form.passive, effort=form.effort, coulomb=form.coulomb,
         smoothing=float(form.smoothing), substeps=int(form.substeps), q0=np.array(q0, dtype=float),
-        qd0=np.array(qd0, dtype=float), dt=float(dt), **measured, lower=limits.lower.astype(float), upper=limits.upper.astype(float),
+        qd0=np.array(qd0, dtype=float), dt=float(dt), **measured, lower=limits.lower.astype(float),
+        upper=limits.upper.astype(float),
         fastest=limits.velocity.astype(float) * (1.0 + 1e-9), total=total, **supervision, **faults,
         f_motor=np.array([arm.active.index(j) if j in arm.active else -1 for j in faults["f_joint"]], dtype=np.int64))
 
@@ -900,10 +894,11 @@ def run_tree(inputs: dict) -> tuple:
     STARTS, INFO = np.full(len(inputs["kinds"]), math.nan), np.full(6, math.nan)
     ACTUAL = np.zeros((rows, len(inputs["passive"])), dtype=np.bool_)
     names = ("kinds", "phase_steps", "clocks", "brakes", "ref_kinds", "refs", "table", "S", "E", "specs", "helds",
-             "zero_rows", "gains", "tols", "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing", "substeps", "q0", "qd0", "dt",
-             "quantum", "velocity_mode", "alpha", "stream", "position_sigma", "position_noise", "torque_sigma", "act_limit", "lower", "upper", "fastest", "sup", "sup_step",
-             "sup_lower", "sup_upper", "sup_velocity", "sup_effort", "f_kind", "f_joint", "f_motor", "f_time", "f_size",
-             "b_kind", "b_index", "b_time", "s_index", "s_time", "s_size", "obs_gains", "obs_disturbance")
+             "zero_rows", "gains", "tols", "limits", "untils", "active", "passive", "effort", "coulomb", "smoothing",
+             "substeps", "q0", "qd0", "dt", "quantum", "velocity_mode", "alpha", "stream", "position_sigma",
+             "position_noise", "torque_sigma", "act_limit", "lower", "upper", "fastest", "sup", "sup_step", "sup_lower",
+             "sup_upper", "sup_velocity", "sup_effort", "f_kind", "f_joint", "f_motor", "f_time", "f_size", "b_kind",
+             "b_index", "b_time", "s_index", "s_time", "s_size", "obs_gains", "obs_disturbance")
     k, code, t, measure = _kernel()(*inputs["model"], *inputs["plant"], *(inputs[name] for name in names), Q, QD, TAU,
                                     APPLIED, MEASURE, REF, PHASE, STARTS, QM, ACTUAL, INFO)
     return int(k), int(code), float(t), float(measure), (Q, QD, TAU, APPLIED, MEASURE, REF, PHASE, STARTS, QM, INFO,
