@@ -10,7 +10,8 @@ from passivearm.control import BrakeLockedController, OperationalController, tri
 from passivearm.coordinates import coordinates
 from passivearm.models.rotations import exp3, relative_angle
 from passivearm.plan import Quintic, RotationQuintic, TaskReference, plan_ptp, ptp_errors
-from passivearm.sim import ActuatorModel, Phase, SensorModel, compiled_tree, make_plant, simulate
+from passivearm.safety import run_loop
+from passivearm.sim import ActuatorModel, Phase, SensorModel, SimulatedArm, compiled_tree, make_plant, simulate
 from passivearm.supervisor import Supervision
 
 UR5_START = np.array([0.0, -1.2, 1.2, -np.pi / 2, -np.pi / 2, 0.0])
@@ -240,7 +241,14 @@ def test_a_slipping_brake_is_the_python_run(ur5, supervision):
     swing = BrakeLockedController(ur5, gains=triple_pole_gains(10.0), goal=UR5_START[list(ur5.active)] + 0.3,
                                   duration=0.5)
     phases = [Phase(0.6, swing, (True,), "swing braked")]
-    run = both(ur5, phases, UR5_START, supervision=supervision, faults=["brake-slip=0.002:wrist_3_joint@0.1"])
+    faults = ["brake-slip=0.002:wrist_3_joint@0.1"]
+    run = both(ur5, phases, UR5_START, supervision=supervision, faults=faults)
+    # The hardware loop over the simulated arm (the Python cycle) reads and commands the same.
+    record = run_loop(SimulatedArm(make_plant(ur5), UR5_START, faults=faults), ur5, phases, supervision=supervision)
+    rows = len(record.t)
+    assert rows == len(run.t) - 1 and record.stopped == run.stopped
+    np.testing.assert_allclose(record.q_measured, run.q_measured[:rows], rtol=0, atol=ROUND_OFF)
+    np.testing.assert_allclose(record.tau, run.tau[:rows], rtol=ROUND_OFF, atol=ROUND_OFF)
     if supervision is None:
         assert run.stopped is None and np.ptp(run.q[:, 5]) > 1e-4, np.ptp(run.q[:, 5])  # it slipped
     else:
