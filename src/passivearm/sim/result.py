@@ -205,6 +205,13 @@ class SimulationResult:
             return np.column_stack([columns[f"{prefix}{joints[i]}"] for i in items]) if items else np.zeros((len(columns["t"]), 0))
 
         t = columns["t"]
+        _check_times(path, t)
+        for name in [f"brake_{joints[i]}" for i in passive] + [f"brake_actual_{joints[i]}" for i in passive]:
+            values = columns.get(name)
+            if values is not None and not np.isin(values, (0.0, 1.0)).all():
+                row = int(np.flatnonzero(~np.isin(values, (0.0, 1.0)))[0])
+                raise ConfigurationError(f"{path}: column {name!r} holds {float(values[row])} in data row {row + 1} "
+                                         f"(t = {t[row]:g} s); a brake is 1 (engaged) or 0 (released)")
         coordinates = {name: columns[name] for name in ("x", "y", "z") if name in columns}
         orientation = {name: columns[name] for name in ("rx", "ry", "rz") if name in columns}
         reference = {name[4:]: columns[name] for name in names if name.startswith("ref_")}
@@ -268,6 +275,11 @@ class SimulationResult:
 def read_csv(path) -> dict[str, np.ndarray]:
     """Read a run's CSV back as columns by name.
 
+    The file is parsed by pyarrow's CSV reader (no Python object per value: a long log reads at
+    the cost of its arrays); a file it cannot parse is read again line by line to name the line
+    and the column that is wrong. A UTF-8 byte-order mark (as spreadsheet programs write) and
+    blank lines at the end are accepted.
+
     Parameters
     ----------
     path : str or pathlib.Path
@@ -282,33 +294,73 @@ def read_csv(path) -> dict[str, np.ndarray]:
     FileNotFoundError
         No such file.
     ConfigurationError
-        An empty file, a ragged row, or a value that is not a number (naming the file, row and column).
+        An empty file, a column named twice, a ragged row, or a value that is not a number (naming
+        the file, row and column).
     """
     path = pathlib.Path(path)
     if path.is_dir():
         raise ConfigurationError(f"{path}: a folder, not a CSV file")
-    with open(path, newline="", encoding="utf-8", errors="strict") as stream:
-        reader = csv.reader(stream)
+    header = _header(path)
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    types = {name: pa.float64() for name in header}
+    try:
+        table = pacsv.read_csv(path, read_options=pacsv.ReadOptions(column_names=header, skip_rows=1),
+                               convert_options=pacsv.ConvertOptions(column_types=types, null_values=[],
+                                                                    strings_can_be_null=False))
+    except (pa.ArrowInvalid, UnicodeDecodeError):
+        _locate_bad_value(path, header)  # raises, naming the line
+        raise ConfigurationError(f"{path}: not a CSV table of numbers") from None
+    if not table.num_rows:
+        raise ConfigurationError(f"{path}: a header and no rows (a CSV of samples has at least one)")
+    return {name: table.column(i).to_numpy() for i, name in enumerate(header)}
+
+
+def _check_times(path, t: np.ndarray) -> None:
+    """Sample instants that are finite and increase, or ConfigurationError naming the first row that is not."""
+    finite = np.isfinite(t)
+    if not finite.all():
+        row = int(np.flatnonzero(~finite)[0])
+        raise ConfigurationError(f"{path}: data row {row + 1} has t = {float(t[row])}; every sample needs a finite time [s]")
+    steps = np.diff(t)
+    if (steps <= 0).any():
+        row = int(np.flatnonzero(steps <= 0)[0]) + 1
+        what = "the same t as" if steps[row - 1] == 0 else "a t before that of"
+        raise ConfigurationError(f"{path}: data row {row + 1} has {what} the row before it (t = {t[row]:g} s after "
+                                 f"{t[row - 1]:g} s); sample instants must increase")
+
+
+def _header(path: pathlib.Path) -> list[str]:
+    """The header row of a CSV file (a UTF-8 byte-order mark dropped), each name once."""
+    with open(path, newline="", encoding="utf-8-sig", errors="strict") as stream:
         try:
-            header = next(reader, None)
+            header = next(csv.reader(stream), None)
         except UnicodeDecodeError:
             raise ConfigurationError(f"{path}: not a text (UTF-8) CSV file") from None
-        if not header:
-            raise ConfigurationError(f"{path}: empty file, no header row")
-        rows = []
+    if not header:
+        raise ConfigurationError(f"{path}: empty file, no header row")
+    twice = sorted({name for name in header if header.count(name) > 1})
+    if twice:
+        raise ConfigurationError(f"{path}: column(s) {twice} appear more than once in the header (which one holds "
+                                 f"the data?)")
+    return header
+
+
+def _locate_bad_value(path: pathlib.Path, header: list[str]) -> None:
+    """Read a file the fast reader refused line by line and raise naming the first bad line."""
+    with open(path, newline="", encoding="utf-8-sig", errors="strict") as stream:
+        reader = csv.reader(stream)
+        next(reader, None)
         for number, row in _numbered(reader, path):
+            if not row:
+                continue
             if len(row) != len(header):
                 raise ConfigurationError(f"{path}: line {number} has {len(row)} fields, the header {len(header)}")
-            try:
-                rows.append([float(v) for v in row])
-            except ValueError:
-                bad = next(i for i, v in enumerate(row) if not _is_number(v))
+            bad = next((i for i, v in enumerate(row) if not _is_number(v)), None)
+            if bad is not None:
                 raise ConfigurationError(f"{path}: line {number}, column {header[bad]!r}: {row[bad]!r} is not a "
-                                         f"number") from None
-    if not rows:
-        raise ConfigurationError(f"{path}: a header and no rows (a CSV of samples has at least one)")
-    table = np.array(rows, dtype=float).reshape(len(rows), len(header))
-    return {name: table[:, i] for i, name in enumerate(header)}
+                                         f"number")
 
 
 def _numbered(reader, path):
