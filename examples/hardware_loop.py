@@ -2,7 +2,9 @@
 
 `MyArm` stands for your drivers; here it wraps the simulator (`SimulatedArm`) so that the script
 runs anywhere. On hardware, implement the five methods over your encoder, motor and brake
-drivers with a real-time clock; everything else stays as it is.
+drivers with a real-time clock, and ``emergency_stop`` over the drives' safe-torque-off and the
+brakes' relay (the loop's watchdog calls it from its own thread when a driver call hangs);
+everything else stays as it is.
 
 Run: ``.venv/bin/python examples/hardware_loop.py``
 """
@@ -16,6 +18,8 @@ from passivearm.sim import make_plant
 
 class MyArm:
     """Your drivers behind the ArmIO protocol (here: the simulator)."""
+
+    simulated = True                     # this stand-in runs on the simulator's clock: delete on hardware
 
     def __init__(self, arm, q0, faults=()):
         self._sim = SimulatedArm(make_plant(arm), q0, faults=faults)
@@ -34,6 +38,9 @@ class MyArm:
 
     def wait_until(self, t):             # on hardware: sleep (or spin) until the clock reads t
         self._sim.wait_until(t)
+
+    def emergency_stop(self):            # from any thread: zero torque, every brake (STO input, brake relay)
+        self._sim.emergency_stop()
 
 
 def main(faults=()):

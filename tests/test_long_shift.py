@@ -78,3 +78,131 @@ def test_a_long_csv_reads_without_a_python_object_per_value(tmp_path):
     tracemalloc.stop()
     np.testing.assert_allclose(np.column_stack(list(columns_read.values())), table, rtol=1e-15)
     assert peak < 3 * table.nbytes, (peak, table.nbytes)
+
+
+@pytest.mark.parametrize("dynamics", ["compiled", "pinocchio"])
+def test_the_arm_methods_refuse_non_finite_input(examples_dir, dynamics):
+    """NaN or inf into mass_matrix, bias, tip_position or forward_dynamics is refused naming the
+    argument (they returned NaN, and the seed arm's tip_position a bare 'math domain error')."""
+    arms = [pa.TwoLinkArm(), pa.load_urdf(examples_dir / "spatial6.urdf", passive=["j2"], tip="tool",
+                                          dynamics=dynamics)]
+    checked = 0
+    for arm in arms:
+        zero = np.zeros(arm.n)
+        calls = {"mass_matrix": lambda q, qd, u, arm=arm: arm.mass_matrix(q),
+                 "bias": lambda q, qd, u, arm=arm: arm.bias(q, qd),
+                 "tip_position": lambda q, qd, u, arm=arm: arm.tip_position(q),
+                 "forward_dynamics": lambda q, qd, u, arm=arm: arm.forward_dynamics(q, qd, u)}
+        for name, call in calls.items():
+            assert np.isfinite(call(zero, zero, zero)).all()
+            for argument in ("q", "qd", "u"):
+                if (name in ("mass_matrix", "tip_position") and argument != "q") or (name == "bias" and argument == "u"):
+                    continue
+                for bad in (np.nan, np.inf, -np.inf):
+                    values = {"q": zero.copy(), "qd": zero.copy(), "u": zero.copy()}
+                    values[argument][0] = bad
+                    with pytest.raises(ConfigurationError, match=rf"^{argument} must be finite"):
+                        call(values["q"], values["qd"], values["u"])
+                    checked += 1
+    assert checked == 2 * 3 * (1 + 2 + 1 + 3)
+
+
+def test_joint_space_control_of_a_fifty_joint_chain_is_not_refused(tmp_path):
+    """Joint control of a 50-link chain's 25 active joints is never singular (det A = det M_PP > 0),
+    but its Hadamard ratio underflows (1e-80) and its row-normalised A has cond 3e6: the law refused
+    it as a dynamic singular point. The conditioning is now judged against the arm's own passive
+    inertia's; the torques give the requested accelerations (Pinocchio's ABA), on the law and over
+    a simulated move."""
+    from passivearm.models.chain import serial_chain_urdf
+
+    n = 50
+    path = tmp_path / "chain.urdf"
+    path.write_text(serial_chain_urdf("chain", [(f"j{i}", "0 0 1", "0 0 0", 0.3, 1.0) for i in range(n)]))
+    arm = pa.load_urdf(path, passive=[f"j{i}" for i in range(1, n, 2)], tip="tool", allow_underactuated=True)
+    names = tuple(f"q:{arm.joints[j]}" for j in arm.active)
+    rng = np.random.default_rng(7)
+    for q in (np.zeros(n), rng.uniform(-1, 1, n)):
+        qd, acc = rng.normal(size=n), rng.normal(size=arm.r)
+        assert abs(pa.dynamic_singularity(arm, q, names)) < 1e-60
+        tau = pa.coupling_torque(arm, q, qd, acc, controlled=names)
+        u = np.zeros(n)
+        u[list(arm.active)] = tau
+        qdd = arm.forward_dynamics(q, qd, u)
+        np.testing.assert_allclose(qdd[list(arm.active)], acc, atol=1e-7)
+        np.testing.assert_allclose(qdd[list(arm.passive)], pa.coupled_motion(arm, q, qd, acc, names).qdd[list(arm.passive)],
+                                   atol=1e-7)
+    from passivearm.experiments.move import move_scenario
+
+    result = move_scenario(arm, names, np.full(arm.r, 0.05), start=np.zeros(n), duration=0.2, hold=0.1).result
+    assert result.stopped is None, result.stopped
+    np.testing.assert_allclose(result.q[-1, list(arm.active)], 0.05, atol=1e-3)
+
+
+def test_a_command_removes_a_killed_commands_temporaries_and_no_folder_of_its_own_is_left_on_bad_input(tmp_path):
+    """A step killed while writing its CSV left ``.trajectory.partial-XXXX.csv``: the next command
+    into the folder removes it (files of one's own stay). Bad input with a new nested ``--out
+    a/b/c`` leaves none of a, b, c (it removed c only)."""
+    from passivearm.cli import main
+
+    out = tmp_path / "run"
+    out.mkdir()
+    left = out / ".trajectory.partial-k3j9x2qz.csv"
+    left.write_text("t,q_phi\n0,")
+    mine = out / "notes.txt"
+    mine.write_text("my notes")
+    assert main(["step", "--controlled", "y", "--target", "0.05", "--duration", "0.1", "--out", str(out)]) == 0
+    assert not left.exists() and mine.read_text() == "my notes" and (out / "trajectory.csv").is_file()
+    assert not list(out.glob(".*partial*"))
+    nested = tmp_path / "a" / "b" / "c"
+    assert main(["step", "--controlled", "y", "--target", "nan", "--out", str(nested)]) == 2
+    assert not (tmp_path / "a").exists()
+    (tmp_path / "kept").mkdir()
+    assert main(["step", "--controlled", "q", "--out", str(tmp_path / "kept" / "x" / "y")]) == 2
+    assert (tmp_path / "kept").is_dir() and not (tmp_path / "kept" / "x").exists()
+
+
+@pytest.mark.parametrize("faults", [(), ("nan:psi@0.9",)], ids=["to the end", "stopped by a fault"])
+def test_a_run_recorded_to_a_file_as_it_goes_writes_the_in_memory_record(tmp_path, monkeypatch, faults):
+    """The seed's PTP plan (brakes switched between phases) over the simulated arm, its record
+    written to a CSV file in blocks of 64 rows (4 096 normally): the file is byte for byte the
+    in-memory record's to_csv, the result holds the last rows with their times, and its timing is
+    the whole run's; no temporary file is left."""
+    from passivearm.experiments import make_ptp_plan
+    from passivearm.safety import SimulatedArm, run_loop
+    from passivearm.sim import make_plant, record
+
+    monkeypatch.setattr(record, "BLOCK_ROWS", 64)
+    plan = make_ptp_plan(None)
+
+    def run(**to):
+        io = SimulatedArm(make_plant(plan.arm), plan.q0, faults=faults)
+        return run_loop(io, plan.arm, plan.phases(), **to)
+
+    memory, path = run(), tmp_path / "shift" / "log.csv"
+    disk = run(record_to=path)
+    assert disk.recorded_to == path and memory.recorded_to is None
+    assert path.read_text() == memory.to_csv(tmp_path / "memory.csv").read_text()
+    assert 32 <= len(disk.t) <= 64 and len(memory.t) > 6 * 64
+    np.testing.assert_array_equal(disk.t, memory.t[-len(disk.t):])
+    np.testing.assert_array_equal(disk.q, memory.q[-len(disk.t):])
+    assert disk.timing == memory.timing and disk.stopped == memory.stopped
+    assert (memory.stopped is None) == (not faults)
+    assert sorted(p.name for p in path.parent.iterdir()) == ["log.csv"]
+
+
+def test_an_in_memory_record_has_the_simulators_cap():
+    from passivearm.control import OperationalController, triple_pole_gains
+    from passivearm.plan import Step
+    from passivearm.safety import SimulatedArm, run_loop
+    from passivearm.sim import Phase, make_plant
+    from passivearm.sim.loop import MAX_SAMPLES
+
+    arm = pa.TwoLinkArm()
+    controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0))
+    long = [Phase((MAX_SAMPLES + 1) * 0.002, controller, (False,))]
+    io = SimulatedArm(make_plant(arm), [0.0, 1.0])
+    with pytest.raises(ConfigurationError, match=r"2000001 samples .* longer than the 2000000 samples one result "
+                                                 r"holds; .* record it to a file"):
+        run_loop(io, arm, long)
+    with pytest.raises(ConfigurationError, match=r"longer than the 2000000 samples one result holds"):
+        pa.sim.simulate(make_plant(arm), long, [0.0, 1.0])

@@ -120,14 +120,20 @@ def test_readings_that_are_not_two_vectors_of_numbers_are_a_fault(reading):
     assert io.calls[-2:] == STOP_CALLS
 
 
-@pytest.mark.parametrize("failing, lost", [(1, "write_torques failed"), (2, "set_brakes failed")])
-def test_a_driver_that_keeps_failing_in_the_stop_still_returns_the_record_with_both_reasons(failing, lost):
+@pytest.mark.parametrize("failing, lost, state", [
+    (1, "write_torques failed", "the motors may still hold their last torque, brakes engaged"),
+    (2, "set_brakes failed", "the motors may still hold their last torque, the brakes may not be engaged")])
+def test_a_driver_that_keeps_failing_in_the_stop_still_returns_the_record_with_both_reasons(failing, lost, state):
+    """The record says which of the torque and the brakes is known to be safe (a dead write_torques
+    with the brakes engaged said only "the brakes may not be engaged"); the driver's emergency stop
+    is tried last and fails the same way."""
     arm = pa.TwoLinkArm()
     io = Logging(arm, fail_stop=failing, faults=["nan:psi@0.3"])
     record = run_loop(io, arm, _step(arm))
     assert len(record.t) == 150  # the samples until the fault
     assert "non-finite reading" in record.stopped and lost in record.stopped  # the cause and the failed stop
-    assert "brakes may not be engaged" in record.stopped and "brakes engaged, motors off" not in record.stopped
+    assert record.stopped.endswith(state) and "brakes engaged, motors off" not in record.stopped
+    assert "emergency_stop failed too" in record.stopped
     assert ("brakes", (True,)) in io.calls[-3:]  # the brakes were still commanded after a failed zero torque
 
 

@@ -316,3 +316,33 @@ def test_scenario_settings_take_what_goes_with_the_scenario_and_refuse_the_rest(
                                        ("walk", {}, "scenario must be one of")):
         with pytest.raises(ConfigurationError, match=message):
             scenario_settings(scenario, **options)
+
+
+def test_chunks_that_do_not_prove_themselves_are_run_again_on_resume(tmp_path, serial):
+    """A chunk edited to a valid Parquet file with one wrong value, one truncated, one of garbage
+    bytes and one rewritten without its digest: each is named in a warning and run again, and the
+    resumed table is the serial one (the edited value was taken as it was before)."""
+    import pyarrow.parquet as pq
+
+    out = tmp_path / "sweep"
+    sweep(SPEC, engine="serial", chunk_size=3, out=out)
+    chunks = sorted((out / "chunks").glob("chunk-*.parquet"))
+    assert len(chunks) == 4
+    edited = pd.read_parquet(chunks[0])
+    edited.loc[1, "final_error"] *= 1.5  # one wrong value, a valid file with its metadata kept
+    table = pq.read_table(chunks[0])
+    pq.write_table(type(table).from_pandas(edited, preserve_index=False).replace_schema_metadata(table.schema.metadata),
+                   chunks[0])
+    chunks[1].write_bytes(chunks[1].read_bytes()[:200])
+    chunks[2].write_bytes(b"not parquet at all")
+    pd.read_parquet(chunks[3]).to_parquet(chunks[3], index=False)  # content right, digest gone
+    with pytest.warns(UserWarning) as caught:
+        resumed = sweep(SPEC, engine="serial", chunk_size=3, out=out, resume=True)
+    said = [str(w.message) for w in caught]
+    for path, why in zip(chunks, ("do not match its digest", "not a readable Parquet", "not a readable Parquet",
+                                  "no digest")):
+        assert any(path.name in line and why in line and "again" in line for line in said), (path.name, said)
+    pd.testing.assert_frame_equal(resumed, serial, check_exact=True)
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), serial, check_exact=True)
+    again = sweep(SPEC, engine="serial", chunk_size=3, out=out, resume=True)  # every chunk proves itself now
+    pd.testing.assert_frame_equal(again, serial, check_exact=True)

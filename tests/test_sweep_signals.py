@@ -138,20 +138,19 @@ def test_sigint_to_a_dask_sweep_prints_one_line(tmp_path):
     assert _gone(tree), f"processes left: {_alive(tree)}"
 
 
-def test_resume_refuses_a_chunk_that_is_not_its_own(tmp_path):
+def test_resume_runs_again_a_chunk_that_is_not_its_own(tmp_path):
     """A chunk replaced by a copy of another (100 run indices duplicated and 100 missing, exit 0
-    before) is refused, naming the file; temporaries a killed command left are removed."""
+    before) fails its digest: a warning names the file and its runs are run again; temporaries a
+    killed command left are removed."""
     out = tmp_path / "sweep"
     spec = SweepSpec("step", {"payload": (0.0, 0.5)}, runs=6, seed=5, settings={"controlled": "y", "duration": 0.2})
     sweep(spec, out, engine="serial", chunk_size=2)
     chunks = sorted((out / "chunks").glob("chunk-*.parquet"))
     chunks[1].write_bytes(chunks[0].read_bytes())
-    (out / ".sweep.abc123.csv").write_text("half a table")
-    with pytest.raises(ValueError, match=r"chunk-000001.parquet: holds runs 0..1 .*this chunk is runs 2..3"):
-        sweep(spec, out, engine="serial", chunk_size=2, resume=True)
-    assert not (out / ".sweep.abc123.csv").exists()
-    chunks[1].unlink()
-    table = sweep(spec, out, engine="serial", chunk_size=2, resume=True)
+    (out / ".sweep.partial-abc123.csv").write_text("half a table")
+    with pytest.warns(UserWarning, match=r"chunk-000001.parquet: .*do not match its digest.*runs 2..3 again"):
+        table = sweep(spec, out, engine="serial", chunk_size=2, resume=True)
+    assert not (out / ".sweep.partial-abc123.csv").exists()
     pd.testing.assert_frame_equal(table, sweep(spec, engine="serial"))
 
 

@@ -42,6 +42,43 @@ def _umask() -> int:
     return mask
 
 
+#: What the name of a file being written carries until it is complete (``.NAME.partial-XXXXXXXX.csv``).
+PARTIAL = ".partial-"
+
+
+def remove_partials(folder) -> list:
+    """Remove the files a killed command left under their temporary names in ``folder`` (never
+    complete, never listed); call it only with the folder locked (:func:`output_folder`).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files removed.
+    """
+    removed = []
+    for path in pathlib.Path(folder).glob(f".*{PARTIAL}*"):
+        if path.is_file() and not path.is_symlink():
+            path.unlink()
+            removed.append(path)
+    return removed
+
+
+def partial_name(path) -> pathlib.Path:
+    """A new temporary name next to ``path`` for a file written over time (:func:`complete` renames it)."""
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.stem}{PARTIAL}", suffix=path.suffix, dir=path.parent)
+    os.close(handle)
+    return pathlib.Path(temporary)
+
+
+def complete(temporary, path) -> None:
+    """Give the finished ``temporary`` an ordinary file's permissions and rename it to ``path``."""
+    os.chmod(temporary, 0o666 & ~_umask())
+    os.replace(temporary, path)
+    written(path)
+
+
 @contextlib.contextmanager
 def atomic_path(path):
     """Yield a temporary path next to ``path``; on success it is renamed to ``path``, else removed.
@@ -49,15 +86,10 @@ def atomic_path(path):
     The file gets the permissions an ordinary ``open(path, "w")`` would give (0666 less the umask),
     not the private 0600 of a temporary file.
     """
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(handle)
+    temporary = partial_name(path)
     try:
-        yield pathlib.Path(temporary)
-        os.chmod(temporary, 0o666 & ~_umask())
-        os.replace(temporary, path)
-        written(path)
+        yield temporary
+        complete(temporary, path)
     finally:
         if os.path.exists(temporary):
             os.unlink(temporary)
@@ -93,12 +125,13 @@ def output_folder(path, name: str = "out"):
     if not path or not str(path).strip():
         raise ConfigurationError(f"{name} is empty (an unset shell variable?); name the output folder")
     out = pathlib.Path(path)
-    created = not out.exists()
+    created = _missing_ancestors(out)  # the folders this command makes, deepest first
     try:
         out.mkdir(parents=True, exist_ok=True)
         tempfile.NamedTemporaryFile(dir=out, prefix=".write-test-").close()
         lock = os.open(out, os.O_RDONLY | os.O_DIRECTORY)  # the folder itself is locked: no lock file in it
     except OSError as exc:
+        _remove_empty(created)
         raise OSError(f"cannot write to output folder {str(path)!r}: {exc.strerror or exc}") from None
     try:
         fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -107,14 +140,32 @@ def output_folder(path, name: str = "out"):
         raise ConfigurationError(f"another passivearm command is writing into {path}; wait for it or use another "
                                  f"folder") from None
     try:
+        remove_partials(out)  # a killed command's temporaries: nobody else holds the folder now
         yield out
     except BaseException:
-        if created:
-            with contextlib.suppress(OSError):
-                out.rmdir()  # only if empty
+        _remove_empty(created)
         raise
     finally:
         os.close(lock)  # closing releases the lock
+
+
+def _missing_ancestors(folder: pathlib.Path) -> list:
+    """``folder`` and those of its parents that do not exist yet, deepest first."""
+    missing = []
+    for candidate in (folder, *folder.parents):
+        if candidate.exists() or candidate.is_symlink():
+            break
+        missing.append(candidate)
+    return missing
+
+
+def _remove_empty(folders: list) -> None:
+    """Remove the folders (deepest first) that are still empty; stop at the first that is not."""
+    for folder in folders:
+        try:
+            folder.rmdir()
+        except OSError:
+            return
 
 
 #: The file in an output folder that lists what the latest command wrote there.

@@ -179,6 +179,16 @@ def shaped(value, length: int, name: str) -> np.ndarray:
     return array.astype(float)
 
 
+def finite_shaped(value, length: int, name: str) -> np.ndarray:
+    """``value`` as a finite float vector of ``length`` entries, or ConfigurationError naming it:
+    what the arm's own methods take (NaN or inf in gives no silent NaN out)."""
+    array = shaped(value, length, name)
+    total = sum(array.tolist())  # one float sum: NaN or inf anywhere makes it non-finite
+    if total - total != 0.0 and not np.isfinite(array).all():
+        raise ConfigurationError(f"{name} must be finite, got {array.tolist()}")
+    return array
+
+
 def conforms(value, protocol) -> bool:
     """``isinstance(value, protocol)`` for a runtime-checkable Protocol, at once for a class that
     names the protocol among its bases (the check of every member takes tens of microseconds,

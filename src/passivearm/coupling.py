@@ -342,7 +342,8 @@ def _tree_law(arm: Arm, layout: _Layout, q, qd, acc, tol: float, tau: np.ndarray
         measure = law.tree_motion(*layout.tree, q, qd, acc, tau, layout.qdd)
     if not abs(measure) >= tol:
         _checks.fast_state(q, qd, acc, len(layout.qdd), len(tau))  # raises for a wrong shape or a non-finite input
-        if _refused(measure, lambda: _system(arm, layout, q), tol):
+        if _refused(measure, lambda: _system(arm, layout, q), tol,
+                    lambda: passive_rcond_of(arm.mass_matrix(q), layout.passive)):
             raise _singular(measure, q, layout.coords.names)
     return measure
 
@@ -400,12 +401,31 @@ def _measure(A: np.ndarray, tip_rows, det: float) -> float:
     return det / scale if scale > 0.0 else 0.0
 
 
-def _refused(measure: float, A, tol: float) -> bool:
+def passive_rcond_of(M, free_passive):
+    """The reciprocal condition number of the released passive joints' inertia block
+    ``M[P, P]`` with its diagonal scaled to 1 (1 for one joint): how ill-conditioned the coupling
+    is by the arm's own make, whatever the controlled coordinates. A long chain's is small
+    (5e-7 for 25 passive joints of a 50-link chain) and never zero (``M`` is positive definite).
+    Loops and ``np.linalg`` only: the tree kernel compiles it in."""
+    k = free_passive.shape[0]
+    if k <= 1:
+        return 1.0
+    block = np.empty((k, k))
+    for i in range(k):
+        for j in range(k):
+            block[i, j] = M[free_passive[i], free_passive[j]] / np.sqrt(M[free_passive[i], free_passive[i]]
+                                                                        * M[free_passive[j], free_passive[j]])
+    return 1.0 / np.linalg.cond(block)
+
+
+def _refused(measure: float, A, tol: float, reference=1.0) -> bool:
     """Whether the law refuses a state of singularity measure ``measure`` (:data:`SINGULARITY_TOL`):
     ``|measure| < tol`` and, for a system above 2 x 2, the reciprocal condition number of ``A``
-    with its rows normalized under ``tol`` as well. ``A`` may be a callable giving the matrix
-    (built only in this rare case). A measure of 0 (a tip coordinate that does not move) or NaN
-    is always refused."""
+    with its rows normalized under ``tol`` times ``reference``, the reciprocal condition number
+    the arm's passive inertia has by itself (:func:`passive_rcond_of`; 1 for one passive joint), so
+    that a long chain that is well conditioned for its kind is served. ``A`` and ``reference`` may
+    be callables giving them (computed only in this rare case). A measure of 0 (a tip coordinate
+    that does not move) or NaN is always refused."""
     if abs(measure) >= tol:
         return False
     if not measure or not _isfinite(measure):
@@ -414,7 +434,8 @@ def _refused(measure: float, A, tol: float) -> bool:
     if len(A) <= 2:  # unit rows: 1 / cond = s_min / s_max <= s_min <= s_min s_max = |measure|
         return True
     rows = A / np.linalg.norm(A, axis=1)[:, None]
-    return not 1.0 / np.linalg.cond(rows) >= tol
+    reference = reference() if callable(reference) else reference
+    return not 1.0 / np.linalg.cond(rows) >= tol * reference
 
 
 def _system(arm: Arm, layout: _Layout, q) -> np.ndarray:
@@ -505,7 +526,7 @@ def _held_motion(arm: Arm, q, qd, acc, controlled, held, tol: float) -> CoupledM
     lu, piv, det = _lu(A)
     tip_rows = [(i - len(arm.passive) + len(free_passive), shortest) for i, shortest in layout.tip_rows]
     measure = _measure(A, tip_rows, det)
-    if _refused(measure, A, tol):
+    if _refused(measure, A, tol, lambda: passive_rcond_of(M, np.array(free_passive, dtype=np.int64))):
         raise _singular(measure, q, coords.names)
     qdd = np.zeros(arm.n)
     qdd[free] = dgetrs(lu, piv, rhs)[0]
@@ -570,7 +591,7 @@ def _motion(arm: Arm, layout: _Layout, q, qd, acc, tol: float, compiled: bool) -
         measure = (_LAW or _law()).direct_form(M, b, J, Jdqd, acc, layout.spec, layout.zero_row, _ZERO_ROW, tau, qdd)
         if not (abs(measure) >= tol and _isfinite(sum(tau.tolist()))):
             _checks.fast_state(q, qd, acc, n, r)  # raises for a non-finite input
-            if _refused(measure, lambda: _system(arm, layout, q), tol):
+            if _refused(measure, lambda: _system(arm, layout, q), tol, lambda: passive_rcond_of(M, layout.passive)):
                 raise _singular(measure, q, layout.coords.names)
         return CoupledMotion(tau, qdd, measure)
     M, b, J, Jdqd = arm.terms(q, qd)
@@ -585,7 +606,7 @@ def _motion(arm: Arm, layout: _Layout, q, qd, acc, tol: float, compiled: bool) -
     w[n + 6:] = acc
     lu, piv, qdd, _ = dgesv(A, layout.R @ w)
     measure = _measure(A, layout.tip_rows, _lu_det(lu, piv))
-    if _refused(measure, A, tol):
+    if _refused(measure, A, tol, lambda: passive_rcond_of(M, layout.passive)):
         raise _singular(measure, q, layout.coords.names)
     return CoupledMotion((M @ qdd + b)[layout.active], qdd, measure)
 

@@ -102,6 +102,10 @@ class Supervision:
         Readings may pass the position limits by this much before it is a fault [rad] (default 1e-3).
     period_tolerance : float or None
         On hardware, the largest overrun of the loop period as a fraction of it (default 0.5).
+    watchdog : float or None
+        On hardware, how long a driver call or the loop's own computation may run past its due
+        before the watchdog makes the arm safe from its own thread, in periods (default 5: 10 ms
+        at 2 ms; :mod:`passivearm.sim.watchdog`). None: no watchdog.
     """
 
     max_speed: float = 50.0
@@ -115,10 +119,11 @@ class Supervision:
     crossing: bool = True
     limit_margin: float = 1e-3
     period_tolerance: float | None = 0.5
+    watchdog: float | None = 5.0
 
     def __post_init__(self):
         for name in ("max_speed", "jump_factor", "step_tolerance", "brake_creep", "model_window", "model_tolerance", "model_relative",
-                     "saturation_time", "limit_margin", "period_tolerance"):
+                     "saturation_time", "limit_margin", "period_tolerance", "watchdog"):
             value = getattr(self, name)
             if value is None:
                 continue

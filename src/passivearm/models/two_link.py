@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from .._checks import shaped
+from .._checks import finite_shaped
 from ..errors import ModelError, UnreachableError
 from .base import Arm, Terms
 from .limits import JointLimits
@@ -383,16 +383,16 @@ class TwoLinkArm(Arm):
 
     # -- the Arm interface -------------------------------------------------------------------
     def mass_matrix(self, q) -> np.ndarray:
-        q = shaped(q, 2, "q")
+        q = finite_shaped(q, 2, "q")
         M11, M12, M22 = self._kernels.terms(0.0, float(q[1]), 0.0, 0.0)[:3]
         return np.array([[M11, M12], [M12, M22]])
 
     def bias(self, q, qd) -> np.ndarray:
-        q, qd = shaped(q, 2, "q"), shaped(qd, 2, "qd")
+        q, qd = finite_shaped(q, 2, "q"), finite_shaped(qd, 2, "qd")
         return np.array(self._kernels.terms(0.0, float(q[1]), float(qd[0]), float(qd[1]))[3:5])
 
     def tip_position(self, q) -> np.ndarray:
-        q = shaped(q, 2, "q")
+        q = finite_shaped(q, 2, "q")
         phi, psi = float(q[0]), float(q[1])
         L = self.L
         return np.array([L * math.cos(phi) + L * math.cos(phi + psi), L * math.sin(phi) + L * math.sin(phi + psi), 0.0])
@@ -409,7 +409,7 @@ class TwoLinkArm(Arm):
         -------
         R : (3, 3) ndarray
         """
-        q = shaped(q, 2, "q")
+        q = finite_shaped(q, 2, "q")
         angle = float(q[0]) + float(q[1])
         c, s = math.cos(angle), math.sin(angle)
         return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -427,21 +427,21 @@ class TwoLinkArm(Arm):
         (3,) ndarray
             [rad].
         """
-        q = shaped(q, 2, "q")
+        q = finite_shaped(q, 2, "q")
         return np.array([0.0, 0.0, float(q[0]) + float(q[1])])
 
     def tip_spatial_jacobian(self, q) -> np.ndarray:
-        q = shaped(q, 2, "q")
+        q = finite_shaped(q, 2, "q")
         t = self.scalar_terms(float(q[0]), float(q[1]), 0.0, 0.0)
         return np.array([[t[5], t[6]], [t[7], t[8]], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [1.0, 1.0]])
 
     def tip_spatial_jdot_qd(self, q, qd) -> np.ndarray:
-        q, qd = shaped(q, 2, "q"), shaped(qd, 2, "qd")
+        q, qd = finite_shaped(q, 2, "q"), finite_shaped(qd, 2, "qd")
         t = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))
         return np.array([t[9], t[10], 0.0, 0.0, 0.0, 0.0])
 
     def terms(self, q, qd):
-        q, qd = shaped(q, 2, "q"), shaped(qd, 2, "qd")
+        q, qd = finite_shaped(q, 2, "q"), finite_shaped(qd, 2, "qd")
         t = self.scalar_terms(float(q[0]), float(q[1]), float(qd[0]), float(qd[1]))
         return Terms(
             np.array([[t[0], t[1]], [t[1], t[2]]]), np.array([t[3], t[4]]),
@@ -588,7 +588,7 @@ class TwoLinkArm(Arm):
         )
 
     def forward_dynamics(self, q, qd, u, held=()) -> np.ndarray:
-        q, qd, u = shaped(q, 2, "q"), shaped(qd, 2, "qd"), shaped(u, 2, "u")
+        q, qd, u = finite_shaped(q, 2, "q"), finite_shaped(qd, 2, "qd"), finite_shaped(u, 2, "u")
         if not held or tuple(held) == (1,):
             return np.array(self._kernels.accelerations(float(q[1]), float(qd[0]), float(qd[1]), float(u[0]),
                                                         float(u[1]), bool(held)))

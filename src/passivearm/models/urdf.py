@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _checks
-from .._checks import shaped
+from .._checks import finite_shaped
 from ..errors import ConfigurationError, ModelError
 from .base import Arm, Terms, check_passive_count
 from .limits import JointLimits
@@ -350,13 +350,13 @@ class PinocchioArm(Arm):
         return upper + np.triu(upper, 1).T
 
     def mass_matrix(self, q) -> np.ndarray:
-        q = shaped(q, self.n, "q")
+        q = finite_shaped(q, self.n, "q")
         if self._tree is not None:
             return self._kernels.mass_matrix(*self._tree.arrays, q)
         return self._full(pin.crba(self._model, self._data, q))
 
     def bias(self, q, qd) -> np.ndarray:
-        q, qd = shaped(q, self.n, "q"), shaped(qd, self.n, "qd")
+        q, qd = finite_shaped(q, self.n, "q"), finite_shaped(qd, self.n, "qd")
         if self._tree is not None:
             return self._kernels.inverse_dynamics(*self._tree.arrays, q, qd, self._zero)
         return pin.nle(self._model, self._data, q, qd) + self._friction * qd
@@ -364,19 +364,19 @@ class PinocchioArm(Arm):
     def tip_position(self, q) -> np.ndarray:
         if self._tree is not None:
             return self.tip_state(q)[0]
-        pin.framesForwardKinematics(self._model, self._data, shaped(q, self.n, "q"))
+        pin.framesForwardKinematics(self._model, self._data, finite_shaped(q, self.n, "q"))
         return self._data.oMf[self._tip_id].translation.copy()
 
     def tip_rotation(self, q) -> np.ndarray:
         if self._tree is not None:
             return self.tip_state(q)[1]
-        pin.framesForwardKinematics(self._model, self._data, shaped(q, self.n, "q"))
+        pin.framesForwardKinematics(self._model, self._data, finite_shaped(q, self.n, "q"))
         return self._data.oMf[self._tip_id].rotation.copy()
 
     def tip_spatial_jacobian(self, q) -> np.ndarray:
         if self._tree is not None:
             return self.tip_state(q)[2]
-        J = pin.computeFrameJacobian(self._model, self._data, shaped(q, self.n, "q"), self._tip_id,
+        J = pin.computeFrameJacobian(self._model, self._data, finite_shaped(q, self.n, "q"), self._tip_id,
                                      pin.LOCAL_WORLD_ALIGNED)
         return np.array(J).reshape(6, self._model.nv)  # a copy; (6, 1) for a one-joint arm (eigenpy gives (6,))
 
@@ -384,7 +384,7 @@ class PinocchioArm(Arm):
         if self._tree is None:
             return super().tip_state(q)
         P, I, R, V = self._tree.arrays[:4]
-        return self._kernels.tip_state(P, I, R, V, shaped(q, self.n, "q"))
+        return self._kernels.tip_state(P, I, R, V, finite_shaped(q, self.n, "q"))
 
     def tip_series(self, q) -> tuple[dict, dict]:
         if self._tree is None:
@@ -399,7 +399,7 @@ class PinocchioArm(Arm):
                 {"rx": vectors[:, 0], "ry": vectors[:, 1], "rz": vectors[:, 2]})
 
     def tip_spatial_jdot_qd(self, q, qd) -> np.ndarray:
-        q, qd = shaped(q, self.n, "q"), shaped(qd, self.n, "qd")
+        q, qd = finite_shaped(q, self.n, "q"), finite_shaped(qd, self.n, "qd")
         if self._tree is not None:
             return self.terms(q, qd).Jdqd
         pin.forwardKinematics(self._model, self._data, q, qd, self._zero)
@@ -407,7 +407,7 @@ class PinocchioArm(Arm):
         return np.concatenate([acc.linear, acc.angular])
 
     def terms(self, q, qd) -> Terms:
-        q, qd = shaped(q, self.n, "q"), shaped(qd, self.n, "qd")
+        q, qd = finite_shaped(q, self.n, "q"), finite_shaped(qd, self.n, "qd")
         if self._tree is not None:
             return Terms(*self._kernels.terms(*self._tree.arrays, q, qd))
         model, data = self._model, self._data
@@ -476,7 +476,7 @@ class PinocchioArm(Arm):
         return float(pin.computePotentialEnergy(self._model, self._data, np.asarray(q, dtype=float)))
 
     def forward_dynamics(self, q, qd, u, held=()) -> np.ndarray:
-        q, qd, u = shaped(q, self.n, "q"), shaped(qd, self.n, "qd"), shaped(u, self.n, "u")
+        q, qd, u = finite_shaped(q, self.n, "q"), finite_shaped(qd, self.n, "qd"), finite_shaped(u, self.n, "u")
         if self._tree is not None:
             free = self._all_free
             if held:

@@ -82,7 +82,7 @@ def register_float_functions(*more) -> None:
 
     stages = ((two_link, two_link.FLOAT_KERNELS), (references, references.FLOAT_REFERENCES),
               (sensors, sensors.FLOAT_SENSING), (faults, faults.FLOAT_FAULTS), (observer, observer.FLOAT_OBSERVER),
-              (supervisor, supervisor.FLOAT_MONITORS), (coupling, ("commanded_acceleration_of",)))
+              (supervisor, supervisor.FLOAT_MONITORS), (coupling, ("commanded_acceleration_of", "passive_rcond_of")))
     with _REGISTER_LOCK:
         shared = [getattr(module, name) for module, names in stages for name in names]
         shared += [_reference, read_faults, _stuck, _engaged]

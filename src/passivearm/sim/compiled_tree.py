@@ -62,8 +62,9 @@ def _kernel():
     return _KERNEL
 
 
-def _refused(A, measure, tol):
-    """:func:`passivearm.coupling._refused` on the direct form's system ``A`` (n, n)."""
+def _refused(A, measure, tol, M, passive, held):
+    """:func:`passivearm.coupling._refused` on the direct form's system ``A`` (n, n), its
+    reference the released passive joints' inertia (``passive`` less the ``held`` ones) in ``M``."""
     if abs(measure) >= tol:
         return False
     if measure == 0.0 or not math.isfinite(measure):
@@ -76,7 +77,12 @@ def _refused(A, measure, tol):
         norm = np.sqrt(np.sum(A[i] * A[i]))
         for j in range(n):
             rows[i, j] = A[i, j] / norm
-    return not 1.0 / np.linalg.cond(rows) >= tol
+    free, m = np.empty(passive.shape[0], dtype=np.int64), 0
+    for i in range(passive.shape[0]):
+        if not held[passive[i]]:
+            free[m] = passive[i]
+            m += 1
+    return not 1.0 / np.linalg.cond(rows) >= tol * coupling.passive_rcond_of(M, free[:m])
 
 
 def _system(M, J, spec, A):
@@ -347,7 +353,7 @@ def _run(mP, mI, mR, mV, mX, mY, pP, pI, pR, pV, pX, pY, kinds, phase_steps, clo
                 if not abs(measure) >= tols[p]:
                     if not holding[p]:
                         _system(mY[:n], J, specs[p], A)
-                    if _refused(system, measure, tols[p]):
+                    if _refused(system, measure, tols[p], mY[:n], passive, helds[p]):
                         if final:  # the last sample records no torque
                             for i in range(r):
                                 TAU[k, i], APPLIED[k, i] = 0.0, 0.0

@@ -29,7 +29,8 @@ from ..models.base import Arm
 from ..supervisor import FaultRecord, Supervisor
 from .plant import model_step
 from .protocols import ArmIO, BasicController, Controller
-from .stops import ArmStopped, Stop, StopKind, fault_stop, stop_reason
+from .stops import SAFE_STATE, ArmStopped, Stop, StopKind, fault_stop, stop_reason
+from .watchdog import NO_WATCHDOG, WatchdogTripped, monotonic
 
 
 @dataclasses.dataclass(frozen=True)
@@ -353,16 +354,18 @@ class Outcome(NamedTuple):
     shift: float = 0.0
 
 
-def drive(io: ArmIO, cycle: ControlCycle, plan: list, recorder: Recorder) -> Outcome:
+def drive(io: ArmIO, cycle: ControlCycle, plan: list, recorder: Recorder, watchdog=NO_WATCHDOG) -> Outcome:
     """Run ``plan`` over ``io``, one sample every ``cycle.dt`` from the clock's time at the call.
 
     Never raises for what happens during the run: an exception from the driver, a stop the arm
-    raises (:class:`~passivearm.sim.stops.ArmStopped`), Ctrl-C or a signal the caller turned into
-    :class:`Interrupted` is the returned Stop. The caller makes the arm safe (:func:`safe_stop`).
+    raises (:class:`~passivearm.sim.stops.ArmStopped`), a clock fault, a call the ``watchdog``
+    (:class:`~passivearm.sim.watchdog.Watchdog`) found hung, Ctrl-C or a signal the caller turned
+    into :class:`Interrupted` is the returned Stop. The caller makes the arm safe (:func:`safe_stop`).
     """
-    k, p, controller, state, dt, shift = 0, 0, None, None, cycle.dt, 0.0
+    k, p, controller, state, dt, shift, dog = 0, 0, None, None, cycle.dt, 0.0, watchdog
     try:
-        start = _now(io.now())
+        clock = LoopClock(io, dt, dog)
+        start = clock.start
         for p, (steps, phase) in enumerate(plan):
             cycle.begin_phase()
             recorder.begin(k * dt, phase)
@@ -370,10 +373,14 @@ def drive(io: ArmIO, cycle: ControlCycle, plan: list, recorder: Recorder) -> Out
             shift = 0.0 if phase.clock is None else phase.clock - k * dt  # the controller's time less the run's
             for step in range(steps):
                 t = k * dt
-                lateness = _wait(io, start + t)
+                lateness = clock.wait(start + t)
                 if step == 0:  # brakes switch at the phase's first sample instant, before it is read
+                    dog.enter("set_brakes()")
                     io.set_brakes(phase.brakes)
-                reading = cycle.read(t, io.read(), phase.brakes, lateness)
+                dog.enter("read()")
+                raw = io.read()
+                dog.enter("the controller")
+                reading = cycle.read(t, raw, phase.brakes, lateness)
                 if isinstance(reading, Stop):
                     return Outcome(reading, k, p, controller, state)
                 if step == 0:
@@ -386,20 +393,40 @@ def drive(io: ArmIO, cycle: ControlCycle, plan: list, recorder: Recorder) -> Out
                 command = cycle.control(controller, state, t, *reading, clock=t + shift)
                 if isinstance(command, Stop):
                     return Outcome(command, k, p, controller, state)
+                dog.enter("write_torques()")
                 io.write_torques(command.tau)
+                dog.enter("the controller")
                 cycle.commanded(command.tau, phase.brakes)
                 recorder.sample(t, *reading, command, p, phase.brakes, ref, lateness)
                 state = command.state
                 k += 1
-        _wait(io, start + k * dt)
+        clock.wait(start + k * dt)
+        dog.idle()
         return Outcome(None, k, p, controller, state, shift)
-    except ArmStopped as exc:
-        return Outcome(Stop(exc.kind, stop_reason(exc.what)), k, p, controller, state)
+    except WatchdogTripped as exc:
+        return Outcome(_hung(exc, k * dt), k, p, controller, state)
+    except ClockError as exc:
+        return Outcome(Stop(StopKind.DRIVER, stop_reason(f"{exc} at t = {k * dt:.3f} s"), lateness=exc.lateness), k, p,
+                       controller, state)
     except (KeyboardInterrupt, Interrupted) as exc:
-        return Outcome(interrupted(exc, f"at t = {k * dt:.3f} s"), k, p, controller, state)
+        stop = interrupted(exc, f"at t = {k * dt:.3f} s")
+        if dog.hang is not None:  # the signal ended a hung call: both are the record's
+            hung = _hung(WatchdogTripped(dog.hang, monotonic() - dog.since), k * dt)
+            stop = dataclasses.replace(stop, reason=f"{hung.reason.removesuffix(f'; {SAFE_STATE}')}; then {stop.reason}")
+        return Outcome(stop, k, p, controller, state)
     except Exception as exc:  # whatever fails, the arm must end braked
+        if dog.hang is not None:  # a hung call that ended in an exception: the hang is what happened
+            return Outcome(_hung(WatchdogTripped(dog.hang, monotonic() - dog.since), k * dt), k, p, controller, state)
+        if isinstance(exc, ArmStopped):
+            return Outcome(Stop(exc.kind, stop_reason(exc.what)), k, p, controller, state)
         return Outcome(Stop(StopKind.DRIVER, stop_reason(f"{type(exc).__name__} at t = {k * dt:.3f} s: {exc}")), k, p,
                        controller, state)
+
+
+def _hung(exc: WatchdogTripped, t: float) -> Stop:
+    """The stop of a call the watchdog found hung at run time ``t`` [s]."""
+    hint = " (the driver's clock may have stalled)" if exc.hang.call == "wait_until()" else ""
+    return Stop(StopKind.WATCHDOG, stop_reason(f"at t = {t:.3f} s {exc.what()}{hint}"), hang=exc.hang)
 
 
 def interrupted(exc: BaseException, when: str) -> Stop:
@@ -409,16 +436,61 @@ def interrupted(exc: BaseException, when: str) -> Stop:
     return Stop(StopKind.INTERRUPTED, stop_reason(f"{what} {when}"), signal=signum)
 
 
-def _wait(io: ArmIO, scheduled: float) -> float:
-    """Wait for a sample instant; how late it started [s]. A clock that is not finite or went
-    backwards is a driver fault at once."""
-    io.wait_until(scheduled)
-    now = io.now()
-    if type(now) is not float or not now - now == 0.0:  # the usual float checked in one line, else in full
-        now = _now(now)
-    if now < scheduled - 1e-9 * (scheduled if scheduled > 1.0 else 1.0):
-        raise ClockError(f"the clock went back: it reads {now:.6f} s after waiting for {scheduled:.6f} s")
-    return now - scheduled if now > scheduled else 0.0
+#: The latest a sample may start, in periods, supervised or not: the samples a later one would
+#: have to catch up on would run back to back, with no time between them.
+MAX_LATE_PERIODS = 5.0
+
+
+class LoopClock:
+    """The driver's clock as the loop keeps it: the run's start, each sample's wait and lateness,
+    and clock faults named as they are -- a clock that went back, one that stalled, one that
+    jumped forward, a loop that fell behind its clock -- measured against the computer's own
+    clock (:data:`passivearm.sim.watchdog.monotonic`).
+
+    Parameters
+    ----------
+    io : ArmIO
+    dt : float
+        The period [s].
+    watchdog : Watchdog or Unwatched
+        Told of each wait and clock reading.
+    """
+
+    def __init__(self, io: ArmIO, dt: float, watchdog=NO_WATCHDOG):
+        self.io, self.dt, self.dog = io, dt, watchdog
+        self.late_limit = MAX_LATE_PERIODS * dt
+        watchdog.enter("now()")
+        self.start = self.last = _now(io.now())
+        self.wall = monotonic()
+
+    def wait(self, scheduled: float) -> float:
+        """Wait for a sample instant; how late it started [s]. A clock fault is a ClockError."""
+        dog, last = self.dog, self.last
+        dog.enter("wait_until()", scheduled - last if scheduled > last else 0.0)
+        self.io.wait_until(scheduled)
+        dog.enter("now()")
+        now = self.io.now()
+        if type(now) is not float or not now - now == 0.0:  # the usual float checked in one line, else in full
+            now = _now(now)
+        wall, before = monotonic(), self.wall
+        self.last, self.wall = now, wall
+        if now < scheduled - 1e-9 * (scheduled if scheduled > 1.0 else 1.0):
+            if now < last:
+                raise ClockError(f"the clock went back by {last - now:.6f} s: it read {last:.6f} s, then {now:.6f} s "
+                                 f"(waiting for {scheduled:.6f} s)")
+            if now == last and wall - before > self.dt:
+                raise ClockError(f"the clock stalled: it read {now:.6f} s twice, {(wall - before) * 1e3:.1f} ms apart "
+                                 f"on the computer's clock (waiting for {scheduled:.6f} s)")
+            raise ClockError(f"wait_until({scheduled:.6f}) returned at {now:.6f} s, before the instant it was given")
+        late = now - scheduled if now > scheduled else 0.0
+        if late > self.late_limit:
+            advanced, elapsed = now - last, wall - before
+            if advanced - elapsed > self.dt:
+                raise ClockError(f"the clock jumped forward by {advanced - elapsed:.3f} s (it advanced {advanced:.3f} s "
+                                 f"while the computer's clock advanced {elapsed:.3f} s)", late)
+            raise ClockError(f"the sample started {late * 1e3:.1f} ms late ({late / self.dt:.1f} periods): the loop fell "
+                             f"behind its clock, and the samples it missed would run back to back", late)
+        return late
 
 
 def _now(now) -> float:
@@ -429,7 +501,12 @@ def _now(now) -> float:
 
 
 class ClockError(RuntimeError):
-    """The driver's clock is not finite or went backwards."""
+    """The driver's clock is not finite, went back, stalled or jumped forward; ``lateness`` is how
+    late the sample it stopped started [s], where it started late."""
+
+    def __init__(self, what: str, lateness: float | None = None):
+        super().__init__(what)
+        self.lateness = lateness
 
 
 def safe_stop(io: ArmIO, arm: Arm) -> list:

@@ -87,9 +87,7 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     arm = plant.arm
     plan = plan_of(phases, arm, dt)
     total = sum(steps for steps, _ in plan)
-    if total > MAX_SAMPLES:
-        raise ConfigurationError(f"a run of {total} samples ({total * dt:g} s at dt = {dt:g} s) is longer than the "
-                                 f"{MAX_SAMPLES} samples one result holds; split it into shorter runs")
+    check_length(total, dt)
     model = plan[0][1].controller.arm or arm  # the supervisor and an observer predict with the controller's model
     io = SimulatedArm(plant, q0, qd0, dt=dt, sensors=sensors, actuator=actuator, seed=seed, faults=faults,
                       brakes=plan[0][1].brakes, model=model)
@@ -106,6 +104,14 @@ def simulate(plant, phases, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors: Se
     outcome = drive(io, ControlCycle(model, dt, supervisor), plan, record)
     record.final(outcome)
     return record.result(outcome.stop)
+
+
+def check_length(total: int, dt: float, other: str = "") -> None:
+    """ConfigurationError for a run of ``total`` samples that one in-memory result cannot hold
+    (:data:`MAX_SAMPLES`); ``other`` names another way to run it."""
+    if total > MAX_SAMPLES:
+        raise ConfigurationError(f"a run of {total} samples ({total * dt:g} s at dt = {dt:g} s) is longer than the "
+                                 f"{MAX_SAMPLES} samples one result holds; split it into shorter runs{other}")
 
 
 class _SimulationRecord(RunRecord):

@@ -271,10 +271,21 @@ class Plant(Protocol):
 @runtime_checkable
 class ArmIO(Protocol):
     """The arm as the loop sees it (your drivers, or :class:`~passivearm.sim.SimulatedArm`):
-    implement these five methods.
+    implement these five methods, and ``emergency_stop()`` where the hardware allows it.
 
     The loop copies what :meth:`read` returns (a driver may reuse its buffers) and checks its
     shape, type and finiteness every sample; it writes only finite torques.
+
+    Two optional members:
+
+    - ``emergency_stop()``: zero torque on every motor and every brake engaged, callable from any
+      thread while another call of the driver is in progress (a drive's safe-torque-off input and
+      the brakes' relay, or the bus's own emergency command), latched: a command that arrives after
+      it (a hung write that completes) is not obeyed. The loop's watchdog calls it when a
+      driver call hangs (:mod:`passivearm.sim.watchdog`); without it, ``run_loop`` warns at start
+      that nothing can stop the arm during a hung call.
+    - ``simulated = True``: the driver's clock is a simulation's, not the computer's (the
+      watchdog, which measures on the computer's clock, is not armed).
     """
 
     def read(self) -> tuple[np.ndarray, np.ndarray]:

@@ -81,6 +81,14 @@ class SimulationResult:
     signal : int or None
         The signal that interrupted the run (``signal.SIGINT`` for Ctrl-C, ``SIGTERM``,
         ``SIGHUP``); a program exits with ``128 + signal`` after it.
+    stop_lateness : float or None
+        A run on a clock that stopped for its timing (a period overrun, a clock that jumped
+        forward): how late that last sample started [s] (it has no row; :attr:`timing` counts it).
+    run_timing : dict or None
+        A run recorded to a file as it went (``run_loop(record_to=)``): :attr:`timing` of the whole
+        run, of which the result holds only the last samples.
+    recorded_to : pathlib.Path or None
+        That file (every row of the run, the CSV schema of :meth:`to_csv`).
     """
 
     joints: tuple
@@ -106,6 +114,9 @@ class SimulationResult:
     measured: dict = dataclasses.field(default_factory=dict)
     lateness: np.ndarray | None = None
     signal: int | None = None
+    stop_lateness: float | None = None
+    run_timing: dict | None = None
+    recorded_to: pathlib.Path | None = None
 
     def __post_init__(self):
         if self.stop_kind not in STOP_KINDS + (None,):
@@ -127,11 +138,12 @@ class SimulationResult:
     @property
     def timing(self) -> dict:
         """A run on a clock: ``{"samples", "max_lateness", "mean_lateness", "overruns"}`` [s] (an
-        overrun is a sample that started a whole period late or more); a simulation is never late."""
-        late = self.lateness if self.lateness is not None else np.zeros(len(self.t))
-        return {"samples": int(len(late)), "max_lateness": float(late.max()) if late.size else 0.0,
-                "mean_lateness": float(late.mean()) if late.size else 0.0,
-                "overruns": int(np.sum(late >= self.dt)) if late.size and self.dt > 0 else 0}
+        overrun is a sample that started a whole period late or more; the sample a run stopped at
+        for its timing counts as one); a simulation is never late."""
+        if self.run_timing is not None:
+            return dict(self.run_timing)
+        return timing_of(self.lateness if self.lateness is not None else np.zeros(len(self.t)), self.dt,
+                         self.stop_lateness)
 
     # -- CSV ---------------------------------------------------------------------------------
     @property
@@ -270,6 +282,38 @@ class SimulationResult:
         from ..viz.plots import plot_response
 
         return plot_response(self, names, ax=ax)
+
+
+def timing_of(lateness, dt: float, stop_lateness: float | None = None, before=(0, 0.0, 0.0, 0)) -> dict:
+    """``{"samples", "max_lateness", "mean_lateness", "overruns"}`` of a run on a clock [s]: an
+    overrun is a sample that started a whole period late or more, and the sample a run stopped at
+    for its lateness (a period overrun, a clock that jumped) counts too, as a sample and an overrun.
+
+    Parameters
+    ----------
+    lateness : (N,) array_like or None
+        Each sample's lateness [s].
+    dt : float
+        The period [s].
+    stop_lateness : float or None
+        The lateness of the sample the run stopped at for its timing [s].
+    before : (int, float, float, int)
+        Samples, summed lateness, largest lateness and overruns of rows no longer held (a record
+        written to a file as it goes).
+
+    Returns
+    -------
+    dict
+    """
+    late = np.zeros(0) if lateness is None else np.asarray(lateness, dtype=float)
+    samples, total, worst, overruns = before
+    samples, total = samples + late.size, total + float(late.sum())
+    worst = max(worst, float(late.max()) if late.size else 0.0)
+    overruns += int(np.sum(late >= dt)) if dt > 0 else 0
+    if stop_lateness is not None:
+        samples, total, worst, overruns = samples + 1, total + stop_lateness, max(worst, stop_lateness), overruns + 1
+    return {"samples": int(samples), "max_lateness": worst, "mean_lateness": total / samples if samples else 0.0,
+            "overruns": int(overruns)}
 
 
 def read_csv(path) -> dict[str, np.ndarray]:

@@ -68,6 +68,9 @@ class SimulatedArm(ArmIO):
         (after motor faults) [N m or N].
     """
 
+    #: Its clock is the simulation's (no watchdog on the computer's clock).
+    simulated = True
+
     def __init__(self, plant, q0, qd0=None, *, dt: float = DEFAULT_DT, sensors=IDEAL_SENSORS, actuator=IDEAL_ACTUATOR,
                  seed=None, faults=(), brakes=None, model=None):
         if not _checks.conforms(plant, Plant):
@@ -99,6 +102,7 @@ class SimulatedArm(ArmIO):
         self.intended = self.applied = self._previous = [0.0] * arm.r
         self._before = self.state
         self.samples = 0  # the clock is samples * dt: no drift over a long run
+        self._stopped = False  # emergency_stop() latched
 
     @property
     def tau(self) -> list:
@@ -114,7 +118,7 @@ class SimulatedArm(ArmIO):
         return self.sensing.measure(*self.plant.readings(self.state), self.clock, self.faults)
 
     def write_torques(self, tau) -> None:
-        tau = [float(v) for v in tau]
+        tau = [0.0] * self.arm.r if self._stopped else [float(v) for v in tau]
         sensing = self.sensing
         if sensing.observer is not None:  # the observer predicts with the command the motors were given
             sensing.hold(self._clamped(tau), self.command)
@@ -128,11 +132,18 @@ class SimulatedArm(ArmIO):
             self.applied = self.intended
 
     def set_brakes(self, engaged) -> None:
-        self.command = tuple(bool(b) for b in engaged)
+        self.command = (True,) * len(self.arm.passive) if self._stopped else tuple(bool(b) for b in engaged)
         self._switch(self.faults.brakes(self.clock, self.command))
 
     def now(self) -> float:
         return self.clock
+
+    def emergency_stop(self) -> None:
+        """Zero torque and every brake engaged, latched for the rest of the run (what a drive's
+        safe-torque-off and the brakes' relay do: a command that arrives after it is not obeyed)."""
+        self._stopped = True
+        self.write_torques([0.0] * self.arm.r)
+        self.set_brakes((True,) * len(self.arm.passive))
 
     def wait_until(self, t: float) -> None:
         dt = self.dt

@@ -21,7 +21,9 @@ class StopKind(enum.StrEnum):
     ``FAULT`` a fault the supervisor detected; ``LIMIT`` the true state left a position or
     velocity limit (simulation); ``DIVERGED`` the simulated motion stopped being finite;
     ``CONTROLLER`` the controller could not give a finite torque; ``DRIVER`` the arm's driver
-    (:class:`~passivearm.sim.protocols.ArmIO`) raised; ``INTERRUPTED`` Ctrl-C or a termination
+    (:class:`~passivearm.sim.protocols.ArmIO`) raised or its clock failed (went back, stalled,
+    jumped forward); ``WATCHDOG`` a driver call or the loop's own computation hung past the
+    watchdog's bound (:mod:`passivearm.sim.watchdog`); ``INTERRUPTED`` Ctrl-C or a termination
     signal.
     """
 
@@ -32,6 +34,7 @@ class StopKind(enum.StrEnum):
     CONTROLLER = "controller"
     DRIVER = "driver"
     INTERRUPTED = "interrupted"
+    WATCHDOG = "watchdog"
 
 
 def stop_reason(what: str) -> str:
@@ -62,12 +65,19 @@ class Stop:
         The supervisor's record, for a detected fault.
     signal : int or None
         The signal that interrupted the run (``SIGINT`` for Ctrl-C), for an interruption.
+    lateness : float or None
+        How late the sample the run stopped at started [s], for a stop on the loop's timing (a
+        period overrun, a clock that jumped forward): that sample counts in the run's timing.
+    hang : Hang or None
+        The call the watchdog found hung (:class:`~passivearm.sim.watchdog.Hang`).
     """
 
     kind: StopKind
     reason: str
     fault: object = None
     signal: int | None = None
+    lateness: float | None = None
+    hang: object = None
 
 
 def fault_stop(fault) -> Stop:
@@ -84,7 +94,7 @@ def fault_stop(fault) -> Stop:
     Stop
     """
     kind = StopKind.SINGULAR if fault.kind == "singular point crossed" else StopKind.FAULT
-    return Stop(kind, stop_reason(str(fault)), fault)
+    return Stop(kind, stop_reason(str(fault)), fault, lateness=fault.value if fault.kind == "period overrun" else None)
 
 
 class ArmStopped(Exception):

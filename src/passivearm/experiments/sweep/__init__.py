@@ -109,7 +109,7 @@ def sweep(spec: SweepSpec, out=None, *, engine: str = "auto", workers: int | Non
     def collect(number, rows):
         nonlocal finished
         if out is not None:
-            _write_chunk(out, number, rows, spec.columns)
+            _write_chunk(out, number, rows, spec, chunks[number])
         done[number] = rows
         finished += len(rows)
         if progress:
@@ -167,8 +167,10 @@ def _finished_chunks(out, spec, chunks, chunk_size, resume) -> dict:
     for number in range(len(chunks)):
         path = _chunk_path(out, number)
         if path.exists():
-            done[number] = _read_chunk(path, spec, chunks[number])
-            _atomic.written(path)  # still part of this folder's output
+            rows = _read_chunk(path, spec, chunks[number])
+            if rows is not None:
+                done[number] = rows
+                _atomic.written(path)  # still part of this folder's output
     return done
 
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import pathlib
+import warnings
 
 from ... import _atomic
 from ..._atomic import atomic_path
@@ -19,46 +21,64 @@ def _chunk_path(out: pathlib.Path, number: int) -> pathlib.Path:
     return out / "chunks" / f"chunk-{number:06d}.parquet"
 
 
-def _write_chunk(out: pathlib.Path, number: int, rows: list[dict], columns) -> None:
+#: The key of a chunk's Parquet metadata that holds the digest of its content and settings.
+DIGEST_KEY = b"passivearm.digest"
+
+
+def _digest(table, spec: SweepSpec, runs: range) -> str:
+    """SHA-256 of a chunk's content (every value, in order, with the column names) and of the
+    settings it was run with (the sweep's spec and the chunk's runs)."""
     import pandas as pd
 
-    path = _chunk_path(out, number)
-    with atomic_path(path) as tmp:
-        pd.DataFrame(rows, columns=list(columns)).to_parquet(tmp, index=False)
+    digest = hashlib.sha256(json.dumps({"spec": spec.as_json(), "runs": [runs.start, runs.stop]},
+                                       sort_keys=True).encode())
+    digest.update(json.dumps(list(table.columns)).encode())
+    digest.update(pd.util.hash_pandas_object(table, index=False).to_numpy().tobytes())
+    return digest.hexdigest()
 
 
-def _read_chunk(path: pathlib.Path, spec: SweepSpec, runs: range) -> list[dict]:
-    """A finished chunk's rows, checked: its columns, its run indices and each run's parameters
-    and noise seed are those of ``spec`` (a chunk copied from another, or from another sweep, is
-    refused, not merged)."""
+def _write_chunk(out: pathlib.Path, number: int, rows: list[dict], spec: SweepSpec, runs: range) -> None:
+    """A finished chunk as Parquet, written atomically, its digest in the file's metadata."""
     import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    frame = pd.DataFrame(rows, columns=list(spec.columns))
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    table = table.replace_schema_metadata({**(table.schema.metadata or {}), DIGEST_KEY: _digest(frame, spec, runs).encode()})
+    with atomic_path(_chunk_path(out, number)) as tmp:
+        pq.write_table(table, tmp)
+
+
+def _read_chunk(path: pathlib.Path, spec: SweepSpec, runs: range) -> list[dict] | None:
+    """A finished chunk's rows, or None (with a warning saying why, so that its runs are run
+    again) where it does not prove itself: unreadable or truncated, no digest, a digest that its
+    content or this sweep's settings do not match (a value edited, a chunk of another sweep)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
 
     try:
-        table = pd.read_parquet(path)
-    except (OSError, ValueError) as exc:
-        raise ConfigurationError(f"{path}: not a readable chunk ({exc}); remove it and resume to run it again") from None
-    if list(table.columns) != list(spec.columns):
-        raise ConfigurationError(f"{path}: its columns are not this sweep's; remove it and resume to run it again")
-    if table["run"].tolist() != list(runs):
-        raise ConfigurationError(f"{path}: holds runs {table['run'].min()}..{table['run'].max()} ({len(table)} rows), "
-                                 f"this chunk is runs {runs.start}..{runs.stop - 1}; remove it and resume to run "
-                                 f"it again")
-    rows = table.to_dict("records")
-    for row in rows:
-        params, noise_seed = spec.parameters(int(row["run"]))
-        if int(row["noise_seed"]) != noise_seed or any(row[name] != value for name, value in params.items()):
-            raise ConfigurationError(f"{path}: run {row['run']} was not run with this sweep's parameters; remove the "
-                                     f"chunk and resume to run it again")
-    return rows
+        table = pq.read_table(path)
+        frame = table.to_pandas()
+    except (OSError, ValueError, pa.ArrowException) as exc:
+        return _rerun(path, runs, f"it is not a readable Parquet file ({' '.join(str(exc).split())[:120]})")
+    stored = (table.schema.metadata or {}).get(DIGEST_KEY)
+    if stored is None:
+        return _rerun(path, runs, "it carries no digest (written by another program, or edited)")
+    if list(frame.columns) != list(spec.columns) or stored.decode() != _digest(frame, spec, runs):
+        return _rerun(path, runs, "its content or settings do not match its digest (edited, or another sweep's)")
+    return frame.to_dict("records")
+
+
+def _rerun(path: pathlib.Path, runs: range, why: str) -> None:
+    warnings.warn(f"{path}: {why}; running its runs {runs.start}..{runs.stop - 1} again", stacklevel=3)
+    path.unlink(missing_ok=True)
 
 
 def _remove_temporaries(out: pathlib.Path) -> None:
     """Files a killed command left under their temporary names (never complete, never listed)."""
-    for folder, stems in ((out, ("sweep",)), (out / "chunks", ("chunk-",))):
-        for stem in stems:
-            for path in folder.glob(f".{stem}*"):
-                if path.is_file():
-                    path.unlink()
+    for folder in (out, out / "chunks"):
+        _atomic.remove_partials(folder)
 
 
 def _prepare(out: pathlib.Path, spec: SweepSpec, chunk_size: int, resume: bool) -> None:
