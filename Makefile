@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test docs bench clean
+.PHONY: venv demo test test-fast docs bench clean
 
 venv: $(STAMP)
 
@@ -19,7 +19,11 @@ demo: venv
 
 test: venv
 	$(BIN)/ruff check src tests examples benchmarks
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q --durations=20
+
+# A developer's loop: every test but those marked slow.
+test-fast: venv
+	MPLBACKEND=Agg $(BIN)/python -m pytest -q -m "not slow"
 
 docs: venv
 	MPLBACKEND=Agg $(BIN)/sphinx-build -E -q -W --keep-going -b html docs/sphinx build/docs

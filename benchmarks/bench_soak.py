@@ -1,7 +1,8 @@
 """A long shift of the hardware loop: memory and lateness over 10^6 samples of ``run_loop``.
 
-The seed's supervised y step held for the whole shift, over a :class:`SimulatedArm` put on the
-computer's clock (``now`` is ``time.monotonic``, ``wait_until`` spins to the deadline and then
+The seed's supervised point-to-point move there and back (section 2.2: brakes engaged and
+released at every period change), again and again for the whole shift, over a
+:class:`SimulatedArm` put on the computer's clock (``now`` is ``time.monotonic``, ``wait_until`` spins to the deadline and then
 steps the simulation one period, as an arm whose bus is free), its record written to a CSV file
 as it goes (``record_to``). Each 10^5 samples the process's resident memory is read
 (``/proc/self/statm``); every sample's lateness is the record's.
@@ -11,15 +12,16 @@ Printed, each against a stated reference measured in this process:
   the same loop keeping its record in memory for 10^5 samples (target: flat, the ratio near 0);
 - lateness p50, p99, p99.9 and max against the period, the overruns (samples a period late).
 
-The default period is 0.25 ms (4 kHz: the 10^6 samples take about 250 s), so that a shift's worth
-of samples fits a benchmark run; the period check is off (a shared machine delays a sample now and
-then; the loop's own limit of 5 periods late stays). Run on a quiet machine:
+The default period is 1 ms (1 kHz, the rate of Franka's FCI and KUKA's FRI: the 10^6 samples take
+about 17 minutes); the period check is off (a shared machine delays a sample now and then; the
+loop's own limit of 5 periods late stays). Run on a quiet machine:
 ``.venv/bin/python benchmarks/bench_soak.py [--samples N] [--dt S]``
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import pathlib
 import tempfile
@@ -28,13 +30,15 @@ import time
 import numpy as np
 
 from passivearm import TwoLinkArm
-from passivearm.control import OperationalController, triple_pole_gains
 from passivearm.experiments import seed_start
-from passivearm.plan import Step
+from passivearm.experiments.ptp import PTP_GOAL, PTP_TORQUE_LIMIT
+from passivearm.plan import plan_ptp
 from passivearm.safety import SimulatedArm, Supervision, run_loop
-from passivearm.sim import Phase, make_plant
+from passivearm.sim import cycle, make_plant
 
 PAGE = os.sysconf("SC_PAGE_SIZE")
+#: The watchdog's bound [periods] (``--late-limit``).
+LIMIT = [5.0]
 EVERY = 100_000
 
 
@@ -69,20 +73,31 @@ class WallClockArm(SimulatedArm):
 
 
 def shift(samples: int, dt: float, record_to=None):
+    """The PTP move there and back, repeated until at least ``samples`` samples (a period ends when
+    its joints settle, so a move takes about 0.8 of its planned time)."""
     arm = TwoLinkArm()
-    controller = OperationalController(arm, ("y",), Step([0.05]), triple_pole_gains(10.0), dt=dt)
-    io = WallClockArm(make_plant(arm), seed_start(arm), dt=dt, samples=samples)
+    q0 = seed_start(arm)
+    there = plan_ptp(arm, q0, PTP_GOAL, dt=dt, torque_limit=PTP_TORQUE_LIMIT)
+    back = plan_ptp(arm, np.array(PTP_GOAL, dtype=float), q0, dt=dt, torque_limit=PTP_TORQUE_LIMIT)
+    cycle_phases = there.phases() + back.phases()
+    planned = sum(phase.duration for phase in cycle_phases)
+    phases = cycle_phases * math.ceil(1.4 * samples * dt / planned)
+    io = WallClockArm(make_plant(arm), q0, dt=dt, samples=round(sum(p.duration for p in phases) / dt) + 1)
     before = resident()
-    record = run_loop(io, arm, [Phase(samples * dt, controller, (False,), "hold")], dt=dt,
-                      supervision=Supervision(period_tolerance=None), record_to=record_to)
+    record = run_loop(io, arm, phases, dt=dt, supervision=Supervision(period_tolerance=None, watchdog=LIMIT[0]),
+                      record_to=record_to)
     return record, before, io.memory, io.late[:io.waits]
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--samples", type=int, default=1_000_000)
-    parser.add_argument("--dt", type=float, default=0.00025)
+    parser.add_argument("--dt", type=float, default=0.001)
+    parser.add_argument("--late-limit", type=int, default=cycle.MAX_LATE_PERIODS,
+                        help="periods late that end the run, and the watchdog's bound (default %(default)s, the "
+                             "loop's own; a machine with other work on it may need more to finish the shift)")
     args = parser.parse_args()
+    cycle.MAX_LATE_PERIODS = LIMIT[0] = args.late_limit
     shift(1000, args.dt)  # everything loaded and compiled once
     in_memory, start, _, _ = shift(EVERY, args.dt)
     grown_in_memory = resident() - start  # what 10^5 samples kept in memory cost
@@ -94,11 +109,14 @@ def main() -> None:
         took = time.perf_counter() - began
         size = path.stat().st_size
     timing = record.timing
+    print(f"the loop's limit: {args.late_limit} periods late; the watchdog's bound: {args.late_limit} periods")
     print(f"{timing['samples']} samples at dt = {args.dt * 1e3:g} ms in {took:.0f} s; stopped: {record.stopped}")
     print(f"record file {size / 1e6:.0f} MB; {len(record.t)} samples held in memory at the end")
     print("resident memory [MB] after N samples: "
           + ", ".join(f"{n // 1000}k {rss / 1e6:.1f}" for n, rss in memory))
-    growth = memory[-1][1] - memory[0][1] if len(memory) > 1 else 0
+    if len(memory) < 2:
+        raise SystemExit(f"the shift stopped after {timing['samples']} samples: no memory to compare")
+    growth = memory[-1][1] - memory[0][1]
     print(f"growth from {memory[0][0] // 1000}k to {memory[-1][0] // 1000}k samples: {growth / 1e6:.2f} MB; "
           f"the in-memory record grew {grown_in_memory / 1e6:.1f} MB over 10^5 samples "
           f"(ratio, per sample: {growth / max(1, memory[-1][0] - memory[0][0]) / (grown_in_memory / EVERY):.3f})")

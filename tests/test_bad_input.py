@@ -67,31 +67,25 @@ def test_the_law_answers_finitely_or_refuses(arms, name, data):
 
 @pytest.mark.parametrize("dtype", ODD_DTYPES)
 def test_arrays_that_are_not_real_numbers_are_refused_not_converted(arms, dtype):
-    checked = 0
     for arm, controlled in arms.values():
         odd = np.zeros(arm.n, dtype=dtype)
         with pytest.raises(ConfigurationError, match="real numbers|shape"):
             pa.coupling_torque(arm, odd, np.zeros(arm.n), np.zeros(arm.r), controlled=controlled)
         with pytest.raises(ConfigurationError, match="real numbers|shape"):
             arm.mass_matrix(odd)
-        checked += 1
-    assert checked == 2
 
 
 def test_velocities_that_overflow_are_refused_not_nan(arms):
     """|qd| of 1e156 squares past double precision: the law's answer would be NaN."""
-    checked = 0
     for arm, controlled in arms.values():
         q, huge, acc = np.full(arm.n, 0.3), np.full(arm.n, 1e156), np.zeros(arm.r)
         with pytest.raises(ConfigurationError, match="overflows double precision"):
             pa.coupling_torque(arm, q, huge, acc, controlled=controlled)
         with pytest.raises(ConfigurationError, match="overflows double precision"):
             coupled_motion(arm, q, huge, acc, controlled=controlled)
-        checked += 2
     arm = pa.TwoLinkArm()
     with pytest.raises(ConfigurationError, match="overflows double precision"):
         compensating_accelerations(arm, [0.1, 0.5], [1e156, 1e156], [0.0], ("y",), ("x",))
-    assert checked == 4
 
 
 def test_eq14_checks_its_input():

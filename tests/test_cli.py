@@ -205,12 +205,12 @@ def test_a_refused_run_leaves_no_empty_output_folder(tmp_path, capsys):
 
 
 def test_ctrl_c_exits_130_with_one_line(monkeypatch, tmp_path, capsys):
-    import passivearm.cli.commands as commands
+    import passivearm.experiments.scenarios as scenarios  # the step command imports it when it runs
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(commands, "step_scenario", interrupted)
+    monkeypatch.setattr(scenarios, "step_scenario", interrupted)
     assert main(["step", "--controlled", "y", "--target", "0.05", "--out", str(tmp_path / "x")]) == 130
     err = capsys.readouterr().err
     assert err.strip() == "passivearm: interrupted; brakes engaged, motors off"

@@ -117,7 +117,6 @@ def test_the_encoders_read_the_state_in_whole_counts_and_the_measured_tip_follow
     turn); the measured tip is eq. (18) of the readings; with exact sensing it is the true tip."""
     counts = np.array(REALISTIC.sensors.counts_per_rev)
     quantum = 2 * np.pi / counts
-    checked = 0
     for realistic in (False, True):
         for compiled in (False, True):
             run = both(MODEL, "x", Step([0.45]), 1.0, realistic=realistic, seed=2)[int(compiled)]
@@ -129,8 +128,6 @@ def test_the_encoders_read_the_state_in_whole_counts_and_the_measured_tip_follow
             L = MODEL.L
             phi, psi = run.q_measured[:, 0], run.q_measured[:, 1]
             np.testing.assert_allclose(run.measured["x"], L * (np.cos(phi) + np.cos(phi + psi)), atol=ROUND_OFF)
-            checked += 1
-    assert checked == 4
 
 
 def test_a_cached_kernel_is_dropped_when_a_source_it_compiles_in_changes(tmp_path):

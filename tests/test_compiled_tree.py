@@ -11,7 +11,7 @@ from passivearm.coordinates import coordinates
 from passivearm.models.rotations import exp3, relative_angle
 from passivearm.plan import Quintic, RotationQuintic, TaskReference, plan_ptp, ptp_errors
 from passivearm.safety import run_loop
-from passivearm.sim import ActuatorModel, Phase, SensorModel, SimulatedArm, compiled_tree, make_plant, simulate
+from passivearm.sim import ActuatorModel, Phase, SensorModel, SimulatedArm, make_plant, simulate
 from passivearm.supervisor import Supervision
 
 UR5_START = np.array([0.0, -1.2, 1.2, -np.pi / 2, -np.pi / 2, 0.0])
@@ -107,10 +107,10 @@ def test_brake_locked_then_released_with_an_impact_is_the_python_run(ur5):
 def test_a_stock_ur5_ptp_plan_is_the_python_run(robots):
     arm = pa.load_urdf(robots.urdf("ur5"), passive=["wrist_2_joint"], tip="tool0")
     plan = plan_ptp(arm, [0.0, -1.2, 1.2, 0.0, 0.0, 0.0], [0.3, -1.0, 1.0, 0.0, 0.8, 0.0])
-    phases = plan.phases()
-    assert compiled_tree.tree_run is not None
-    run = both(arm, phases, np.array([0.0, -1.2, 1.2, 0.0, 0.0, 0.0]))
+    start = np.array([0.0, -1.2, 1.2, 0.0, 0.0, 0.0])
+    run = both(arm, plan.phases(), start)  # compiled=True: the tree engine takes the whole plan, or refuses
     assert run.stopped is None and run.brakes[-1].all()
+    assert np.abs(run.q[-1] - plan.goal).max() < 1e-3  # the plan reached its goal, braked
 
 
 def test_sequential_release_is_the_python_run(examples_dir):
@@ -180,7 +180,6 @@ def test_orientation_moves_are_the_python_run(ur5):
     names = ("x", "y", "z", "rx", "ry")
     R0, p0 = ur5.tip_rotation(UR5_START), ur5.tip_position(UR5_START)
     position = Quintic(p0.tolist(), (p0 + [0.0, 0.05, 0.0]).tolist(), 1.0)
-    checked = 0
     for rotation in (RotationQuintic(R0, exp3([0.0, 0.2, 0.0]) @ R0, 1.0), R0):
         reference = TaskReference(names, scalar=position, rotation=rotation)
         controller = OperationalController(ur5, names, reference, triple_pole_gains(8.0), tol=1e-3)
@@ -190,8 +189,6 @@ def test_orientation_moves_are_the_python_run(ur5):
         reached = ur5.tip_rotation(run.q[-1])
         goal = rotation.rotation_at(1.0)[0] if hasattr(rotation, "rotation_at") else R0
         assert relative_angle(reached, goal) < 1e-3
-        checked += 1
-    assert checked == 2
 
 
 @pytest.mark.parametrize("supervision", [None, Supervision()], ids=["unsupervised", "supervised"])

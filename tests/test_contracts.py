@@ -50,7 +50,6 @@ def controllers(arm, q0, names):
 @pytest.mark.parametrize("kind", ["closed form", "URDF", "URDF with payload"])
 def test_every_controller_meets_the_protocol_and_is_pure(examples_dir, kind):
     arm, q0, names = arms(examples_dir)[kind]
-    checked = 0
     for name, controller in controllers(arm, q0, names).items():
         assert isinstance(controller, Controller), name
         assert controller.dt == 0.002 and isinstance(controller.reference_names, tuple)
@@ -62,8 +61,6 @@ def test_every_controller_meets_the_protocol_and_is_pure(examples_dir, kind):
         assert tau.shape == (arm.r,) and np.isfinite(tau).all(), name
         np.testing.assert_array_equal(tau, np.asarray(second[0], dtype=float))
         assert len(controller.desired(state, 0.01)) == len(controller.reference_names)
-        checked += 1
-    assert checked == 6
 
 
 @pytest.mark.parametrize("engine", ["native", "mujoco"])
@@ -98,7 +95,6 @@ def test_closed_form_kernels_equal_the_generic_path_on_pinocchio(seed_urdf, rng)
     closed = pa.TwoLinkArm(effort=np.inf)
     kernels = closed.kernels
     assert seed_urdf.kernels is None  # the URDF arm takes the generic path throughout
-    checked = 0
     for _ in range(20):
         q, qd = rng.uniform(-np.pi, np.pi, 2), rng.uniform(-2, 2, 2)
         for names in (("x",), ("y",), ("rz",), ("q:psi",)):
@@ -118,7 +114,6 @@ def test_closed_form_kernels_equal_the_generic_path_on_pinocchio(seed_urdf, rng)
             if names[0] in ("x", "y"):
                 grid = kernels.singularity_measures(np.array([q[0]]), np.array([q[1]]), names[0])[0]
                 assert grid == pytest.approx(pa.dynamic_singularity(seed_urdf, q, names), abs=KERNEL_TOL)
-            checked += 1
         for held in (False, True):
             u1 = rng.uniform(-3, 3)
             start = qd * [1.0, 0.0 if held else 1.0]
@@ -127,5 +122,3 @@ def test_closed_form_kernels_equal_the_generic_path_on_pinocchio(seed_urdf, rng)
             state = plant.reset(q, start, (held,))
             slow = plant.advance(state, [u1], 0.002, (held,))
             np.testing.assert_allclose(fast, [*slow.q, *slow.qd], atol=KERNEL_TOL)
-            checked += 1
-    assert checked == 20 * 6

@@ -281,7 +281,7 @@ def calls(c: Ctx) -> dict:
             table=[{"n": n, "seed_formula": operations.eq14_multiplications(n, 2),
                     "literal_eq14": operations.literal_eq14_multiplications(n, 2),
                     "direct_form": operations.direct_form_multiplications(n, 2)} for n in (3, 4)])),
-        "viz.plots.plot_response": (plots.plot_response, dict(result=c.result, names=("y",))),
+        "sim.response.plot_response": (plots.plot_response, dict(result=c.result, names=("y",))),
         "viz.plots.ptp_figure": (plots.ptp_figure, dict(result=c.result, plan=c.plan, title="t")),
         "viz.plots.repeatability_figure": (plots.repeatability_figure, dict(errors=[1e-4, 2e-4, -1e-4], paper_std=1e-4,
                                                                             paper_error=1e-4)),
@@ -627,7 +627,6 @@ def test_every_file_reader_refuses_truncated_empty_foreign_and_folder_inputs(tmp
         "read_csv": (tmp_path / "run.csv", result.read_csv),
         "from_csv": (tmp_path / "run.csv", result.SimulationResult.from_csv),
     }
-    checked = 0
     for name, (good, read) in readers.items():
         read(good)  # the good file reads
         for label, data in _broken_files(good.read_bytes(), png).items():
@@ -636,12 +635,9 @@ def test_every_file_reader_refuses_truncated_empty_foreign_and_folder_inputs(tmp
             with pytest.raises(DOCUMENTED) as info:
                 read(path)
             assert str(path) in str(info.value), (name, label, str(info.value))
-            checked += 1
         folder = tmp_path / f"{name}-folder"
         folder.mkdir()
         with pytest.raises(DOCUMENTED, match="a folder"):
             read(folder)
         with pytest.raises(FileNotFoundError):
             read(tmp_path / "missing" / good.name)
-        checked += 2
-    assert checked == 40

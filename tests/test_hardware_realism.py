@@ -37,7 +37,6 @@ def held_torque(arm, q, tau_phi):
 def test_a_stuck_joint_stays_exactly_still_below_its_static_level_and_breaks_away_above(arm):
     q = np.array([0.2, 1.0])
     need = abs(held_torque(arm, q, 1.0))  # per N m on phi, what holding psi takes
-    checked = 0
     for static, moves in ((1.2 * need, False), (0.8 * need, True)):
         plant = make_plant(arm, stick_slip={"psi": StickSlip(static=static, kinetic=0.5 * static)})
         state = plant.reset(q, np.zeros(2), (False,))
@@ -47,8 +46,6 @@ def test_a_stuck_joint_stays_exactly_still_below_its_static_level_and_breaks_awa
             assert abs(state.q[1] - q[1]) > 1e-6 and 1 not in state.stuck
         else:
             assert state.q[1] == q[1] and state.qd[1] == 0.0 and 1 in state.stuck  # exactly, as a braked joint
-        checked += 1
-    assert checked == 2
 
 
 def test_breakaway_accelerates_with_the_kinetic_level(arm):

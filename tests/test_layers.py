@@ -36,9 +36,7 @@ def imports(path: pathlib.Path, package: str):
 
 
 #: Function-level imports of the package that remain, each for a stated reason.
-FUNCTION_LEVEL = {
-    ("sim", "viz"): "SimulationResult.plot hands over to viz (matplotlib only when a plot is asked for)",
-}
+FUNCTION_LEVEL = {}
 
 
 def test_no_room_imports_a_room_above_it():
@@ -93,3 +91,48 @@ def test_no_module_outside_models_branches_on_the_arm_type_or_reads_its_private_
                 assert not private and node.attr != "__dict__", f"{path.name}:{node.lineno}: {ast.unparse(node)}"
         checked += 1
     assert checked >= 40
+
+
+def _module_graph() -> dict:
+    """Every module of the package and the package modules it imports anywhere: at module level,
+    inside functions and under ``TYPE_CHECKING`` (a cycle through any of them is a cycle)."""
+    names = {}
+    for path in SRC.rglob("*.py"):
+        parts = list(path.relative_to(SRC).with_suffix("").parts)
+        is_package = parts[-1] == "__init__"
+        names[".".join(["passivearm"] + (parts[:-1] if is_package else parts))] = (path, is_package)
+    graph = {}
+    for name, (path, is_package) in names.items():
+        package = name if is_package else name.rpartition(".")[0]
+        edges = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not (isinstance(node, ast.ImportFrom) and node.level):
+                continue
+            base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1])
+            target = f"{base}.{node.module}" if node.module else base
+            for alias in node.names:  # `from . import x` names a module; `from .m import f` names m
+                edges.add(f"{target}.{alias.name}" if f"{target}.{alias.name}" in names else target)
+        graph[name] = {edge for edge in edges if edge in names and edge != name}
+    return graph
+
+
+def test_no_module_of_the_package_imports_itself_through_others():
+    """No cycle of imports between the package's modules, with function-level and type-checking
+    imports counted (a cycle is what makes a module's import order matter)."""
+    graph = _module_graph()
+    cycles, state = [], {}
+
+    def visit(module, path):
+        state[module] = "open"
+        for target in sorted(graph[module]):
+            if state.get(target) == "open":
+                cycles.append(" -> ".join(path[path.index(target):] + [target]))
+            elif target not in state:
+                visit(target, path + [target])
+        state[module] = "done"
+
+    for module in sorted(graph):
+        if module not in state:
+            visit(module, [module])
+    assert len(graph) > 80 and sum(map(len, graph.values())) > 250
+    assert not cycles, "import cycles:\n" + "\n".join(cycles)

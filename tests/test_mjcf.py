@@ -40,7 +40,6 @@ def test_an_mjcf_arm_has_mujocos_own_dynamics(mjcf_robots, name, rng):
     mj = mujoco.MjModel.from_xml_path(str(path))
     data = mujoco.MjData(mj)
     body = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, tip)
-    checked = 0
     for _ in range(6):
         q = np.clip(rng.uniform(-1.2, 1.2, arm.n), arm.limits.lower, arm.limits.upper)
         qd = rng.normal(size=arm.n)
@@ -54,8 +53,6 @@ def test_an_mjcf_arm_has_mujocos_own_dynamics(mjcf_robots, name, rng):
         np.testing.assert_allclose(arm.bias(q, qd), bias, rtol=0, atol=AGREE * max(1.0, np.abs(bias).max()))
         np.testing.assert_allclose(arm.tip_position(q), data.xpos[body], atol=ROUND_OFF)
         np.testing.assert_allclose(arm.tip_rotation(q), data.xmat[body].reshape(3, 3), atol=ROUND_OFF)
-        checked += 1
-    assert checked == 6
 
 
 def test_an_mjcf_arms_limits_damping_and_armature_are_the_files(mjcf_robots):

@@ -65,15 +65,13 @@ def test_the_optimizers_dynamics_are_pinocchios(robots, rng, name, passive, tip)
                        armature={first: 0.3, passive: 0.05})
     f = inverse_dynamics_function(arm)
     reference = arm.with_dynamics("pinocchio")
-    checked = 0
     for _ in range(10):
         q, v, a = rng.uniform(-1.5, 1.5, (3, arm.n))
         tau = np.asarray(f(q, v, a)).ravel()
         expected = reference.mass_matrix(q) @ a + reference.bias(q, v)
         np.testing.assert_allclose(tau, expected, rtol=0, atol=ROUND_OFF * max(1.0, np.abs(expected).max()))
         np.testing.assert_allclose(reference.forward_dynamics(q, v, tau), a, rtol=0, atol=1e-8)
-        checked += 1
-    assert checked == 10 and not np.allclose(np.asarray(f(q, v, np.zeros(arm.n))).ravel(), 0.0)
+    assert not np.allclose(np.asarray(f(q, v, np.zeros(arm.n))).ravel(), 0.0)
 
 
 def test_the_trajectory_is_the_integral_of_its_piecewise_linear_accelerations(rng):

@@ -353,7 +353,7 @@ def test_the_simulated_arms_float_limit_check_agrees_with_the_array_one(rng, see
     arm = seed_urdf.with_limits({"phi": {"lower": -1.0, "upper": 2.0, "velocity": 3.0}})
     limits = arm.limits
     io = SimulatedArm(make_plant(arm), [0.0, 0.0])
-    checked = stopped = 0
+    stopped = 0
     edges = [-1.0, 2.0, -1.0 - 2.1 * LIMIT_SLACK, 2.0 + 2.1 * LIMIT_SLACK, -1.0 - 0.5 * LIMIT_SLACK, 2.0 * (1 + 0.5 * LIMIT_SLACK)]
     for k in range(400):
         q = rng.uniform(-1.5, 2.5, 2) if k >= len(edges) else np.array([edges[k], 0.0])
@@ -367,8 +367,7 @@ def test_the_simulated_arms_float_limit_check_agrees_with_the_array_one(rng, see
             stopped += 1
         else:
             assert inside
-        checked += 1
-    assert checked == 400 and 0 < stopped < 400
+    assert 0 < stopped < 400
 
 
 def test_a_quintic_answers_each_instant_afresh():

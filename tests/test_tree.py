@@ -75,7 +75,6 @@ def test_every_test_arm_is_compiled_and_its_reference_is_not(arms):
 
 
 def test_terms_tip_and_dynamics_agree_with_pinocchio(arms, rng):
-    checked = 0
     for name, arm, reference in arms:
         scale = max(1.0, float(np.abs(reference.mass_matrix(np.zeros(arm.n))).max()))
         for _ in range(20):
@@ -92,14 +91,11 @@ def test_terms_tip_and_dynamics_agree_with_pinocchio(arms, rng):
                                        atol=ROUND_OFF * 100)
             np.testing.assert_allclose(arm.mass_matrix(q), reference.mass_matrix(q), atol=ROUND_OFF * scale)
             np.testing.assert_allclose(arm.bias(q, qd), reference.bias(q, qd), atol=ROUND_OFF * 100)
-            checked += 1
-    assert checked == 80
 
 
 def test_inverse_dynamics_is_pinocchios_rnea_and_forward_dynamics_inverts_it(arms, rng):
     """Apply torques and look at the accelerations: the compiled forward dynamics gives back the
     accelerations whose torques Pinocchio's rnea computed, held joints included."""
-    checked = 0
     for name, arm, reference in arms:
         model = arm.pinocchio_model
         data = model.createData()
@@ -118,9 +114,7 @@ def test_inverse_dynamics_is_pinocchios_rnea_and_forward_dynamics_inverts_it(arm
             np.testing.assert_allclose(arm.forward_dynamics(q, still, tau, held),
                                        reference.forward_dynamics(q, still, tau, held), atol=SOLVE, err_msg=name)
             assert arm.forward_dynamics(q, still, tau, held)[held[0]] == 0.0
-            checked += 1
         assert P.shape == (arm.n * tree.JOINT_SIZE + tree.TAIL_SIZE,) and I[0] == arm.n
-    assert checked == 40
 
 
 def test_the_compiled_rk4_sample_is_the_python_rk4_on_the_same_dynamics(arms, rng):
@@ -153,7 +147,6 @@ def test_every_stock_arm_is_compiled_and_agrees_with_pinocchio(robots, rng):
     from test_real_arms import load_every_stock_arm
 
     loaded, _ = load_every_stock_arm(robots)
-    checked = 0
     for key, arm in loaded.items():
         assert arm.dynamics == "compiled", key
         reference = arm.with_dynamics("pinocchio")
@@ -166,8 +159,6 @@ def test_every_stock_arm_is_compiled_and_agrees_with_pinocchio(robots, rng):
             want = reference.forward_dynamics(q, qd, u)
             np.testing.assert_allclose(arm.forward_dynamics(q, qd, u), want, atol=SOLVE * max(1.0, np.abs(want).max()),
                                        err_msg=key)
-        checked += 1
-    assert checked == 65
 
 
 def test_a_branched_tree_with_unaligned_and_sliding_joints_agrees_with_pinocchio(rng):

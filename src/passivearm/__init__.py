@@ -4,56 +4,31 @@ The method is Arai & Tachi's: r actuators drive r controlled operational coordin
 passive joints follow through the arm's dynamic coupling, and brakes hold them otherwise.
 """
 
-from ._version import __version__ as __version__
-from .coordinates import CoordinateSet, coordinate_names, coordinates
-from .coupling import (
-    SINGULARITY_TOL,
-    CoupledMotion,
-    CouplingLaw,
-    compensating_accelerations,
-    coupled_motion,
-    coupling_torque,
-    dynamic_singularity,
-    eq14_torque,
-)
-from .errors import (
-    ConfigurationError,
-    CoordinateError,
-    DynamicSingularityError,
-    ModelError,
-    PassiveArmError,
-    UnreachableError,
-)
-from .models import Arm, ArmFile, PinocchioArm, Terms, TwoLinkArm, load_arm, load_urdf, serial_chain_urdf
-from .plan import inverse_kinematics
-from .progress import progress_bar
+import lazy_loader
 
-__all__ = [
-    "Arm",
-    "ConfigurationError",
-    "CoordinateError",
-    "CoordinateSet",
-    "CoupledMotion",
-    "CouplingLaw",
-    "DynamicSingularityError",
-    "ModelError",
-    "PassiveArmError",
-    "PinocchioArm",
-    "SINGULARITY_TOL",
-    "Terms",
-    "TwoLinkArm",
-    "UnreachableError",
-    "compensating_accelerations",
-    "coordinate_names",
-    "coordinates",
-    "coupled_motion",
-    "coupling_torque",
-    "dynamic_singularity",
-    "eq14_torque",
-    "inverse_kinematics",
-    "load_arm",
-    "ArmFile",
-    "load_urdf",
-    "progress_bar",
-    "serial_chain_urdf",
-]
+from ._version import __version__ as __version__
+
+#: The subpackages and modules a user reaches as attributes (``pa.sim.simulate``), loaded on first use.
+SUBPACKAGES = ("analysis", "control", "experiments", "models", "plan", "report", "safety", "sim", "supervisor", "viz")
+
+# Each name is loaded from its module on first use (SPEC 1): importing the package loads none of them.
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submodules=SUBPACKAGES,
+    submod_attrs={
+        "coordinates": ["CoordinateSet", "coordinate_names", "coordinates"],
+        "coupling": [
+            "SINGULARITY_TOL", "CoupledMotion", "CouplingLaw", "compensating_accelerations", "coupled_motion",
+            "coupling_torque", "dynamic_singularity", "eq14_torque",
+        ],
+        "errors": [
+            "ConfigurationError", "CoordinateError", "DynamicSingularityError", "ModelError", "PassiveArmError",
+            "UnreachableError",
+        ],
+        "models": [
+            "Arm", "ArmFile", "PinocchioArm", "Terms", "TwoLinkArm", "load_arm", "load_urdf", "serial_chain_urdf",
+        ],
+        "plan": ["inverse_kinematics"],
+        "progress": ["progress_bar"],
+    },
+)

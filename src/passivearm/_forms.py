@@ -9,6 +9,11 @@ from __future__ import annotations
 import dataclasses
 import enum
 
+#: How a compiled run ended, the kernels' return code: still running at its last sample, at a
+#: dynamic singular point, a non-finite torque, the motion diverged, a reading it cannot use, a
+#: fault the supervisor found, the true state out of the arm's limits (the tree engine).
+RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING, FAULT, LIMIT = range(7)
+
 
 class ReferenceKind(enum.IntEnum):
     """The references the kernel computes, each by the reference's own float function."""

@@ -662,13 +662,18 @@ def coupling_torque(arm: Arm, q, qd, acc, controlled=("y",), *, tol: float = SIN
     """
     _tol(tol)
     layout = _layout(arm, controlled)  # checks the names also when joints are held
+    if not held and layout.kernels is not None:  # the seed's arm on floats: one finite test of the float
+        tau = _scalar(arm, q, qd, acc, layout, tol)[0]
+        return _array((tau,)) if tau - tau == 0.0 else _finite(_array((tau,)), qd, acc)
     return _finite(_torque(arm, None if held else layout, controlled, held, q, qd, acc, tol, HAVE_COMPILED), qd, acc)
 
 
 def _finite(result: np.ndarray, qd, acc) -> np.ndarray:
     """``result``, or ConfigurationError where finite input overflowed (|qd| of 1e155 squares past
-    double precision): a request the law cannot serve, never a silent NaN."""
-    if np.isfinite(result).all():
+    double precision): a request the law cannot serve, never a silent NaN. The sum of a few floats
+    is finite exactly when each is, but where it overflows: that case is checked in full."""
+    total = sum(result.tolist())
+    if total - total == 0.0 or np.isfinite(result).all():
         return result
     raise ConfigurationError(f"the result is not finite ({np.asarray(result).tolist()}): the input overflows double "
                              f"precision (largest |qd| {np.max(np.abs(np.asarray(qd, dtype=float))):.3g}, largest "

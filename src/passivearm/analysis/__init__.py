@@ -1,12 +1,16 @@
 """Analysis of runs: metrics, singularity maps, repeatability, operation counts."""
 
-from .metrics import StepMetrics, TrackingMetrics, max_deviation, step_metrics, tracking_metrics
-from .operations import direct_form_multiplications, eq14_multiplications, literal_eq14_multiplications
-from .singularity import JointSingularityMap, SingularityMap, joint_singularity_map, singularity_map, two_link_measure
-from .sweeps import Repeatability, repeatability
+import lazy_loader
 
-__all__ = [
-    "JointSingularityMap", "Repeatability", "SingularityMap", "StepMetrics", "TrackingMetrics",
-    "direct_form_multiplications", "eq14_multiplications", "joint_singularity_map", "literal_eq14_multiplications",
-    "max_deviation", "repeatability", "singularity_map", "step_metrics", "tracking_metrics", "two_link_measure",
-]
+# Each name is loaded from its module on first use (SPEC 1): importing the package loads none of them.
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "metrics": ["StepMetrics", "TrackingMetrics", "max_deviation", "step_metrics", "tracking_metrics"],
+        "operations": ["direct_form_multiplications", "eq14_multiplications", "literal_eq14_multiplications"],
+        "singularity": [
+            "JointSingularityMap", "SingularityMap", "joint_singularity_map", "singularity_map", "two_link_measure",
+        ],
+        "sweeps": ["Repeatability", "repeatability"],
+    },
+)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import signal
 import sys
 import warnings
@@ -14,8 +15,8 @@ from .._atomic import MANIFEST as MANIFEST
 from .._atomic import output_folder
 from .._signals import TERMINATION_SIGNALS, Interrupted, exit_status, signals_raise
 from .._version import __version__
+from .._words import SweepStopped
 from ..errors import PassiveArmError
-from ..experiments.sweep import SweepStopped
 from ..sim.stops import SAFE_STATE
 from . import commands  # noqa: F401  (declares the commands)
 from ._common import DECLARED, _fail, _Parser, _UsageError, declare
@@ -34,9 +35,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     """Run the command line; returns the exit status: 0 done, 2 bad input or a refused plan (one
     line on stderr), 3 a run that stopped early (the reason on stderr), 130 interrupted."""
-    import matplotlib
-
-    matplotlib.use("Agg")  # the command line writes figures to files; the library leaves the backend alone
+    if "matplotlib" in sys.modules:  # the command line writes figures to files; the library leaves the backend alone
+        sys.modules["matplotlib"].use("Agg")
+    else:  # matplotlib is loaded only by a command that draws, and then takes this
+        os.environ["MPLBACKEND"] = "Agg"
     with warnings.catch_warnings():  # restores showwarning
         warnings.showwarning = _one_line_warning
         status = _dispatch(argv)

@@ -4,17 +4,21 @@ commands take, the arm a command loads, its output folder, its progress bar and 
 from __future__ import annotations
 
 import argparse
+import importlib
 import math
 import sys
 
-import numpy as np
-
+from .._words import ELBOWS, FAULT_KINDS
+from .._words import START_XY as START_XY
 from ..errors import ConfigurationError, PassiveArmError
-from ..experiments import START_XY as START_XY
-from ..experiments import VARIANTS
-from ..models.load import ArmFile, parse_named
-from ..plan.ik import ELBOWS
-from ..sim.faults import FAULT_KINDS, parse_fault
+
+
+def later(module: str, name: str):
+    """``module.name``, imported when it is first called: a command loads what it uses, ``--help`` nothing."""
+    return lambda *args, **kwargs: getattr(importlib.import_module(module), name)(*args, **kwargs)
+
+
+parse_named = later("passivearm.models.load", "parse_named")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -140,7 +144,7 @@ DURATION = Arg("--duration", type=_positive, default=3.0, help="run length [s] (
 LAM = Arg("--lam", type=_positive, default=10.0, help="triple pole magnitude lambda [1/s] (default %(default)s)")
 TARGET = Arg("--target", type=_finite, default=None, help="target [m] (default 0.05 for y, 0.45 for x)")
 GUARD = Arg("--guard", type=_positive, default=1e-3, help="stop below this |singularity measure| (default 1e-3)")
-FAULT = Arg("--fault", action="append", type=_parsed(parse_fault), default=[], metavar="KIND[=V][:JOINT]@T",
+FAULT = Arg("--fault", action="append", type=_parsed(later("passivearm.sim.faults", "parse_fault")), default=[], metavar="KIND[=V][:JOINT]@T",
             help=f"inject a fault at T seconds (repeatable); kinds: {', '.join(FAULT_KINDS)}")
 
 
@@ -159,6 +163,7 @@ def _variant(args):
     """The sensing variant the flags ask for (:data:`passivearm.experiments.VARIANTS`)."""
     if args.hardware and args.observer:
         raise ConfigurationError("--hardware and --observer are different sensing chains; give one")
+    from ..experiments.scenarios import VARIANTS
     return VARIANTS[next((name for name in ("hardware", "observer", "realistic") if getattr(args, name)), "ideal")]
 
 
@@ -199,8 +204,9 @@ def _needs_urdf(handler):
     return run
 
 
-def _arm_file(args) -> ArmFile:
-    """The arm file the URDF options describe."""
+def _arm_file(args):
+    """The arm file the URDF options describe (an :class:`~passivearm.models.load.ArmFile`)."""
+    from ..models.load import ArmFile
     if not args.passive or not args.tip:
         raise ConfigurationError("--urdf needs --passive JOINT [JOINT ...] and --tip FRAME")
     return ArmFile.from_pairs(args.urdf, args.passive, args.tip, **{key: getattr(args, key) for key in (
@@ -208,7 +214,7 @@ def _arm_file(args) -> ArmFile:
         "xacro_args", "packages")})
 
 
-def _start(args, arm) -> np.ndarray:
+def _start(args, arm):
     """``--start`` or the arm's home posture (zero where the limits allow, else mid-range), said aloud."""
     if args.start is None:
         q0 = arm.limits.home()
@@ -217,6 +223,7 @@ def _start(args, arm) -> np.ndarray:
         return q0
     if len(args.start) != arm.n:
         raise ConfigurationError(f"--start needs {arm.n} joint values for {list(arm.joints)}, got {len(args.start)}")
+    import numpy as np
     return np.array(args.start)
 
 

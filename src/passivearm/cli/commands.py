@@ -8,22 +8,16 @@ import functools
 import pathlib
 import time
 
-from ..bench import report
+from .._words import PLANNERS
 from ..errors import ConfigurationError
-from ..experiments import coupling_summary, make_arm_ptp_plan, make_ptp_plan, map_study, move_scenario
-from ..experiments import ptp_repeatability, robustness_sweep, robustness_table, run_plan, step_scenario
-from ..experiments import track_scenario, write_repeatability, write_robustness
-from ..experiments.sweep import SweepSpec, auto_engine, parse_vary, summary, sweep, write_figure
-from ..experiments.sweep.spec import sweep_spec
-from ..models.rotations import rotation_from_quaternion, rotation_from_rpy
-from ..plan.planners import PLANNERS
 from ..progress import progress_bar
 from ..report import markdown_table
 from ._common import (
     CONTROLLED, DURATION, ELBOW, ENGINE, FAULT, GIF, GUARD, LAM, OUT, PAYLOAD, SEED, SENSING, START, START_XY,
     TARGET, Arg, OneOf, _arm_file, _finite, _lines, _nonnegative, _parsed, _positive, _show,
-    _start, _stopped, _variant, _whole, _wrote, command,
+    _start, _stopped, _variant, _whole, _wrote, command, later,
 )
+# Each handler imports the library it runs: --help loads no physics.
 
 # -- the seed's arm --------------------------------------------------------------------------------
 
@@ -33,6 +27,7 @@ from ._common import (
          ELBOW(help="elbow posture (default down: psi > 0)"), PAYLOAD(help="tip payload [kg]"),
          Arg("--acc", type=_finite, default=1.0, help="desired acceleration of the controlled coordinate [m/s^2]"))
 def _coupling(args) -> int:
+    from ..experiments.scenarios import coupling_summary
     _lines(coupling_summary(args.x, args.y, elbow=args.elbow, payload=args.payload, acceleration=args.acc))
     return 0
 
@@ -46,6 +41,7 @@ RUN = (CONTROLLED(default=None, required=True, help="the controlled tip coordina
 @command("step", "the seed's Fig. 5: step response from x = 0.4 m, y = 0 at rest",
          TARGET(required=True, help="target of the controlled coordinate [m]"), RUN)
 def _step(args) -> int:
+    from ..experiments.scenarios import step_scenario
     return _scenario(args, "step", functools.partial(step_scenario, args.controlled, args.target))
 
 
@@ -53,6 +49,7 @@ def _step(args) -> int:
          Arg("--amplitude", type=_finite, default=0.05, help="peak change of the controlled coordinate [m]"),
          Arg("--rise", type=_positive, default=1.0, help="time of the constant-velocity rise [s]"), RUN)
 def _track(args) -> int:
+    from ..experiments.scenarios import track_scenario
     return _scenario(args, "track", functools.partial(track_scenario, args.controlled, amplitude=args.amplitude,
                                                       rise=args.rise))
 
@@ -72,7 +69,6 @@ def _scenario(args, name: str, scenario) -> int:
 def _reproduce(args) -> int:
     from ..experiments.reproduce import FULL, QUICK, reproduce  # these three bring matplotlib: imported when run
     from ..experiments.switching_adaptive import TASKS
-
     out, start = args.out, time.perf_counter()
     with progress_bar("reproduce", unit="task") as bar:  # a progress bar on a terminal only
         metrics = reproduce(out, config=QUICK if args.quick else FULL, progress=None if args.quiet else bar, extra=TASKS)
@@ -86,6 +82,7 @@ def _reproduce(args) -> int:
          Arg("--scales", nargs="+", type=_positive, default=[0.8, 1.0, 1.2], help="plant mass/inertia/friction scales"),
          DURATION, SENSING("the realistic sensors and actuators"), OUT("results/robustness"))
 def _robustness(args) -> int:
+    from ..experiments.robustness import robustness_sweep, robustness_table, write_robustness
     with progress_bar("robustness") as bar:
         rows = robustness_sweep(args.controlled, args.target, payloads=args.payloads, scales=args.scales,
                                 duration=args.duration, variant=_variant(args), progress=bar)
@@ -98,6 +95,7 @@ def _robustness(args) -> int:
 @command("bench", "speed ratios measured in one process (coupling law, loop, PTP study)",
          Arg("sections", nargs="*", metavar="{coupling,loop,ptp}", help="which measurements (default all)"))
 def _bench(args) -> int:
+    from ..bench import report
     _lines(report(args.sections))
     return 0
 
@@ -108,7 +106,6 @@ def _bench(args) -> int:
              "(default q:psi q:phi x)"), OUT("results/switch"))
 def _switch(args) -> int:
     from ..experiments.switching_adaptive import switching_scenario
-
     _show(switching_scenario(args.goal_y, candidates=tuple((name,) for name in args.candidates)), args.out)
     return 0
 
@@ -118,7 +115,6 @@ def _switch(args) -> int:
          OUT("results/adapt"))
 def _adapt(args) -> int:
     from ..experiments.switching_adaptive import adaptive_scenario
-
     _show(adaptive_scenario(args.controlled, payload=args.payload, duration=args.duration, variant=_variant(args),
                             seed=args.seed), args.out)
     return 0
@@ -140,6 +136,7 @@ def _adapt(args) -> int:
              "passive joints swing on an optimal coupled motion (CasADi/IPOPT; for passive joints that carry gravity, "
              "URDF arms); auto (default): periods where feasible, else optimal"), FAULT, arm="optional")
 def _ptp(args) -> int:
+    from ..experiments.ptp import make_arm_ptp_plan, make_ptp_plan, ptp_repeatability, run_plan, write_repeatability
     out, variant = args.out, _variant(args)
     if args.urdf:  # the plan on the URDF arm, or on the seed's (a joint or a tip goal)
         if args.goal is None and args.goal_xy is None:
@@ -183,6 +180,8 @@ def _ptp(args) -> int:
          SENSING("encoders (the seed's resolutions), velocity by differences, torque noise, passive friction"), SEED,
          ENGINE, FAULT, OUT("results/move"), arm="required")
 def _move(args) -> int:
+    from ..experiments.move import move_scenario
+    from ..models.rotations import rotation_from_quaternion, rotation_from_rpy
     out, arm = args.out, _arm_file(args).load()
     q0, variant = _start(args, arm), _variant(args)
     orientation = (rotation_from_rpy(*args.to_rpy, name="--to-rpy") if args.to_rpy is not None else
@@ -204,6 +203,7 @@ def _move(args) -> int:
          Arg("--base", nargs="+", type=_finite, help="the other joints' posture [rad] (default home: zero or mid-range)"),
          arm="optional")
 def _singularity_map(args) -> int:
+    from ..experiments.maps import map_study
     if args.urdf and not (args.controlled and args.joints):
         raise ConfigurationError("--urdf needs --passive, --tip, --controlled and --joints")
     _show(map_study(_arm_file(args).load() if args.urdf else None, args.controlled, args.joints, base=args.base,
@@ -216,7 +216,7 @@ def _singularity_map(args) -> int:
 @command("sweep", "a scenario over many runs: random or grid parameters, one row of metrics each",
          Arg("scenario", choices=("step", "track", "ptp", "move"),
              help="the seed arm's step, track or ptp, or a move of your URDF arm (--urdf ...)"),
-         Arg("--vary", action="append", type=_parsed(functools.partial(parse_vary, grid=True)), default=[],
+         Arg("--vary", action="append", type=_parsed(functools.partial(later("passivearm.experiments.sweep.spec", "parse_vary"), grid=True)), default=[],
              metavar="NAME=LOW:HIGH", help="a parameter drawn uniformly from LOW to HIGH (with --grid: V1,V2,... or "
              "LOW:HIGH:STEPS); payload [kg], mass-scale, passive-friction [N m], lam [1/s], target [m], amplitude [m]"),
          Arg("--runs", type=_whole(1, 10**7), default=100, help="random runs (default 100)"),
@@ -244,6 +244,7 @@ def _singularity_map(args) -> int:
          Arg("--format", choices=("parquet", "csv"), default="parquet", help="table format (default parquet)"),
          OUT("results/sweep"), arm="optional")
 def _sweep(args) -> int:
+    from ..experiments.sweep import auto_engine, summary, sweep, write_figure
     spec, out = _sweep_spec(args), args.out  # the folder, created and locked
     engine = ("serial" if args.serial else "processes" if args.processes
               else "dask" if args.workers or args.scheduler else auto_engine(spec))
@@ -259,8 +260,10 @@ def _sweep(args) -> int:
     return 0
 
 
-def _sweep_spec(args) -> SweepSpec:
-    """The sweep the options describe; a move sweep's arm is checked here, loaded once, before any worker starts."""
+def _sweep_spec(args):
+    """The sweep the options describe (a :class:`~passivearm.experiments.sweep.SweepSpec`); a move sweep's
+    arm is checked here, loaded once, before any worker starts."""
+    from ..experiments.sweep.spec import sweep_spec
     arm_file = _arm_file(args) if args.urdf else None
     start = _start(args, arm_file.load()) if arm_file and args.scenario == "move" else args.start
     return sweep_spec(args.scenario, args.vary, runs=args.runs, seed=args.seed, grid=args.grid, arm_file=arm_file,

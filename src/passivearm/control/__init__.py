@@ -1,23 +1,14 @@
 """Controllers: gains, the operational-space law with PID, brake-locked control, replay."""
 
-from .adaptive import AdaptiveController, PayloadEstimator, estimate_history, payload_regressor
-from .controllers import BrakeLockedController, OperationalController, PIDState, TorqueSequence
-from .gains import Gains, pole_placement_gains, triple_pole_gains
-from .switching import Segment, SequenceController, SwitchingController
+import lazy_loader
 
-__all__ = [
-    "AdaptiveController",
-    "PayloadEstimator",
-    "payload_regressor",
-    "estimate_history",
-    "BrakeLockedController",
-    "Gains",
-    "OperationalController",
-    "PIDState",
-    "Segment",
-    "SequenceController",
-    "SwitchingController",
-    "TorqueSequence",
-    "pole_placement_gains",
-    "triple_pole_gains",
-]
+# Each name is loaded from its module on first use (SPEC 1): importing the package loads none of them.
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "adaptive": ["AdaptiveController", "PayloadEstimator", "estimate_history", "payload_regressor"],
+        "controllers": ["BrakeLockedController", "OperationalController", "PIDState", "TorqueSequence"],
+        "gains": ["Gains", "pole_placement_gains", "triple_pole_gains"],
+        "switching": ["Segment", "SequenceController", "SwitchingController"],
+    },
+)

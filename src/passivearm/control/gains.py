@@ -56,6 +56,8 @@ def triple_pole_gains(lam: float) -> Gains:
     lam = float(lam)
     if not math.isfinite(lam) or lam <= 0.0:
         raise ConfigurationError(f"the pole magnitude lam must be positive and finite [1/s], got {lam}")
+    if lam * lam * lam == 0.0:  # Ki underflows: an integral gain of zero is not the seed's triple pole
+        raise ConfigurationError(f"the pole magnitude lam = {lam:g} 1/s is too small: lam^3 underflows double precision")
     return Gains(3.0 * lam, 3.0 * lam * lam, lam * lam * lam)  # a product overflows to inf, which Gains refuses
 
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import _checks
 from .._defaults import DEFAULT_DT
+from .._words import START_XY as START_XY  # the seed's start posture for the Cartesian experiments (section 5.2) [m]
 from ..analysis.metrics import FINAL_WINDOW, max_deviation, step_metrics, tracking_metrics
 from ..control import OperationalController, triple_pole_gains
 from ..errors import ConfigurationError, UnreachableError
@@ -34,8 +35,6 @@ from ..sim import (
 )
 from ..sim.loop import DEFAULT_SUPERVISION
 
-#: The seed's start posture for the Cartesian experiments (section 5.2) [m].
-START_XY = (0.4, 0.0)
 #: Default pole magnitude of the triple pole [1/s] (the seed does not give its value).
 DEFAULT_LAMBDA = 10.0
 DT = DEFAULT_DT

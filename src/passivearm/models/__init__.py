@@ -1,9 +1,15 @@
 """Arm models behind one interface: closed form (the seed's arm) and Pinocchio (URDF)."""
 
-from .base import Arm, Terms
-from .chain import EXAMPLE_ARMS, serial_chain_urdf
-from .load import ArmFile, load_arm
-from .two_link import TwoLinkArm
-from .urdf import PinocchioArm, load_urdf
+import lazy_loader
 
-__all__ = ["Arm", "ArmFile", "EXAMPLE_ARMS", "Terms", "TwoLinkArm", "PinocchioArm", "load_arm", "load_urdf", "serial_chain_urdf"]
+# Each name is loaded from its module on first use (SPEC 1): importing the package loads none of them.
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "base": ["Arm", "Terms"],
+        "chain": ["EXAMPLE_ARMS", "serial_chain_urdf"],
+        "load": ["ArmFile", "load_arm"],
+        "two_link": ["TwoLinkArm"],
+        "urdf": ["PinocchioArm", "load_urdf"],
+    },
+)

@@ -13,15 +13,16 @@ import math
 import re
 import warnings
 
-import mujoco
+import lazy_loader
 import numpy as np
 import pinocchio as pin
-import scipy.linalg
 
 from ..errors import ModelError
 from .base import Arm
 from .two_link import TwoLinkArm
 from .urdf import PinocchioArm
+
+mujoco = lazy_loader.load("mujoco")  # loaded when a MuJoCo model is built
 
 _TIP_SITE = "tip"
 
@@ -131,6 +132,8 @@ def damping_rate(arm: Arm) -> float:
     gamma = getattr(arm, "friction", None)
     if gamma is None or not np.any(gamma):
         return 0.0
+    import scipy.linalg
+
     return float(scipy.linalg.eigvalsh(np.diag(np.asarray(gamma, dtype=float)), arm.mass_matrix(arm.limits.home()))[-1])
 
 

@@ -340,9 +340,13 @@ class TwoLinkArm(Arm):
             raise ModelError(f"TwoLinkArm: L = {self.L:g} m with m1 = {self.m1:g}, m2 = {self.m2:g} kg gives link "
                              f"inertias that underflow double precision; use SI units of a real arm")
         # Eq. (17) with the tip mass: M11 = A + 2 k cos(psi), M12 = B + k cos(psi), M22 = B.
-        object.__setattr__(self, "_kernels", TwoLinkKernels(
-            L2 * (self.m1 / 3 + 4 * self.m2 / 3 + 2 * self.payload) + self.JM,
-            L2 * (self.m2 / 3 + self.payload), L2 * (self.m2 / 2 + self.payload), self.L, self.D1, self.D2))
+        A = L2 * (self.m1 / 3 + 4 * self.m2 / 3 + 2 * self.payload) + self.JM
+        B, k = L2 * (self.m2 / 3 + self.payload), L2 * (self.m2 / 2 + self.payload)
+        if not math.isfinite(A + 2 * k + self.D1 + self.D2):  # M11 at psi = 0 is the largest entry
+            raise ModelError(f"TwoLinkArm: m1 = {self.m1:g}, m2 = {self.m2:g}, payload = {self.payload:g} kg, "
+                             f"L = {self.L:g} m, JM = {self.JM:g} kg m^2 give a mass matrix that overflows double "
+                             f"precision; use SI units of a real arm")
+        object.__setattr__(self, "_kernels", TwoLinkKernels(A, B, k, self.L, self.D1, self.D2))
         inf = math.inf  # no position or velocity limits (the seed's joints turn freely); the motor's effort
         object.__setattr__(self, "_limits", JointLimits((-inf, -inf), (inf, inf), (inf, inf), (self.effort, inf)))
 

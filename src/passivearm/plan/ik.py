@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from .. import _checks
+from .._words import ELBOWS as ELBOWS
 from ..coordinates import coordinates
 from ..errors import ConfigurationError, UnreachableError
 from ..models.base import Arm
-
-ELBOWS = ("down", "up")
 
 
 def inverse_kinematics(arm: Arm, target, *, elbow: str = "down", names=("x", "y"), q0=None, tol: float = 1e-10) -> np.ndarray:
@@ -58,6 +56,8 @@ def inverse_kinematics(arm: Arm, target, *, elbow: str = "down", names=("x", "y"
         return closed
     coords = coordinates(arm, names)
     start = np.zeros(arm.n) if q0 is None else _checks.vector(q0, arm.n, "q0")
+    from scipy.optimize import least_squares  # loaded for the arms without a closed form
+
     result = least_squares(
         lambda q: coords.value(arm, q) - target,
         start,

@@ -7,13 +7,11 @@ from functools import partial
 
 from .. import _checks
 from .._defaults import DEFAULT_DT, PTP_LAMBDA
+from .._words import PLANNERS as PLANNERS  # the planners of plan_ptp
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..models.base import Arm
 from .optimal import optimal_release, plan_optimal_ptp
 from .ptp import CRUISE_VELOCITIES, MOVE_DURATIONS, PTPPlan, plan_periods
-
-#: The planners of :func:`plan_ptp`.
-PLANNERS = ("auto", "periods", "optimal")
 
 
 def plan_ptp(arm: Arm, q0, goal, *, planner: str = "auto", lam: float = PTP_LAMBDA, dt: float = DEFAULT_DT, torque_limit=None,

@@ -25,12 +25,17 @@ import threading
 import numpy as np
 
 from .. import _forms, _numba_cache, coupling, references, supervisor
+from .._forms import BAD_READING as BAD_READING
+from .._forms import DIVERGED as DIVERGED
+from .._forms import FAULT as FAULT
 from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerForm, ControllerKind, PlantForm, ReferenceKind
+from .._forms import NONFINITE_TORQUE as NONFINITE_TORQUE
+from .._forms import RUNNING as RUNNING
+from .._forms import SINGULAR as SINGULAR
 from ..models import two_link
 from ..supervisor import FaultRecord, fault_detail
 from . import faults, observer, sensors
 
-RUNNING, SINGULAR, NONFINITE_TORQUE, DIVERGED, BAD_READING, FAULT = 0, 1, 2, 3, 4, 5
 #: The faults the compiled supervisor finds, by the code ``FAULT_INFO[0]`` holds, with how many of
 #: ``FAULT_INFO[3:]`` their sentence takes (:func:`passivearm.supervisor.fault_detail`).
 FAULT_KINDS = (("non-finite reading", 2), ("jump", 1), ("braked joint moved", 0), ("model mismatch", 3),

@@ -31,13 +31,19 @@ import threading
 import numpy as np
 
 from .. import _forms, _law, _numba_cache, coupling, references, supervisor
-from .._forms import NO_END_TEST, REFERENCE_PARAMETERS, ControllerKind, ReferenceKind, TreeControllerForm, TreePlantForm
+from .._forms import (
+    LIMIT,  # the true state left the arm's position (``INFO[2] == 0``) or velocity (1) limits
+    NO_END_TEST,
+    REFERENCE_PARAMETERS,
+    ControllerKind,
+    ReferenceKind,
+    TreeControllerForm,
+    TreePlantForm,
+)
 from ..models import rotations, tree
 from . import compiled, faults, observer, sensors
 from .compiled import BAD_READING, DIVERGED, FAULT, NONFINITE_TORQUE, RUNNING, SINGULAR
 
-#: The true state left the arm's position (``INFO[2] == 0``) or velocity (1) limits.
-LIMIT = 6
 OPERATIONAL, BRAKE_LOCKED = int(ControllerKind.OPERATIONAL), int(ControllerKind.BRAKE_LOCKED)
 QUINTIC, QUINTIC_TO_GOAL = int(ReferenceKind.QUINTIC), int(ReferenceKind.QUINTIC_TO_GOAL)
 ROTATION, TRAJECTORY = int(ReferenceKind.ROTATION), int(ReferenceKind.TRAJECTORY)

@@ -33,12 +33,12 @@ import math
 
 import numpy as np
 
+from .._words import BRAKE_FAULTS as BRAKE_FAULTS
+from .._words import FAULT_KINDS as FAULT_KINDS
+from .._words import MOTOR_FAULTS as MOTOR_FAULTS
+from .._words import SENSOR_FAULTS as SENSOR_FAULTS
 from ..errors import ConfigurationError
 
-SENSOR_FAULTS = ("nan", "dropout", "freeze", "spike", "bias")
-MOTOR_FAULTS = ("weak-motor", "dead-motor")
-BRAKE_FAULTS = ("brake-stuck-off", "brake-stuck-on", "brake-slip")
-FAULT_KINDS = SENSOR_FAULTS + MOTOR_FAULTS + BRAKE_FAULTS
 #: Default VALUE of the kinds that take one.
 DEFAULT_VALUES = {"dropout": 0.0, "spike": 0.5, "bias": 0.05, "weak-motor": 0.5, "brake-slip": 0.5}
 

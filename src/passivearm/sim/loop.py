@@ -8,10 +8,9 @@ import numpy as np
 
 from .. import _checks
 from .._defaults import DEFAULT_DT
+from .._forms import DIVERGED, FAULT, LIMIT, NONFINITE_TORQUE, RUNNING, SINGULAR
 from ..errors import ConfigurationError, DynamicSingularityError
 from ..supervisor import Supervision
-from .compiled import DIVERGED, FAULT, NONFINITE_TORQUE, RUNNING, SINGULAR, compiled_run, fault_of, run_compiled
-from .compiled_tree import LIMIT, run_tree, tree_run
 from .cycle import ControlCycle, Phase, drive, plan_of, safe_stop, supervisor_for, whole_steps
 from .plant import PlantState
 from .protocols import Plant
@@ -150,11 +149,16 @@ class _SimulationRecord(RunRecord):
 def _engine(plant, plan, io, dt, sensors, actuator, supervisor):
     """``(run, inputs)`` of the compiled engine that serves this run (the seed arm's kernel or the
     tree kernel), or None."""
-    for build, run in ((compiled_run, run_compiled), (tree_run, run_tree)):
-        inputs = build(plant, plan, io.state.q, io.state.qd, dt, sensors, actuator, io.sensing, io.faults, supervisor)
-        if inputs is not None:
-            return run, inputs
-    return None
+    from .compiled import compiled_run, run_compiled  # each kernel loads on the first run it serves
+
+    given = (plant, plan, io.state.q, io.state.qd, dt, sensors, actuator, io.sensing, io.faults, supervisor)
+    inputs = compiled_run(*given)
+    if inputs is not None:
+        return run_compiled, inputs
+    from .compiled_tree import run_tree, tree_run
+
+    inputs = tree_run(*given)
+    return None if inputs is None else (run_tree, inputs)
 
 
 def _compiled_result(plant, plan, run, fast: dict, dt: float, progress) -> SimulationResult:
@@ -197,6 +201,8 @@ def _stop(plant, code: int, k: int, t: float, measure: float, Q, QD, QM, TAU, IN
           BRAKES) -> Stop:
     """The stop a compiled run ended with, worded as the Python loop words it."""
     if code == FAULT:  # the supervisor's, as every driver stops on it
+        from .compiled import fault_of
+
         return fault_stop(fault_of(fast, t, INFO))
     where = np.round(Q[k], 4).tolist()
     if code == LIMIT:  # the state after the sample left a limit (unless the integration was unstable before it)

@@ -30,7 +30,6 @@ import dataclasses
 import math
 
 import numpy as np
-import scipy.linalg
 
 from .. import _checks
 from ..errors import ConfigurationError
@@ -146,6 +145,8 @@ def kalman_gains(dt: float, measurement_std: float, settings: ObserverSettings =
     H = np.zeros((1, len(F)))
     H[0, 0] = 1.0
     R = np.array([[std * std]])
+    import scipy.linalg  # loaded when an observer is designed
+
     P = scipy.linalg.solve_discrete_are(F.T, H.T, Q, R)  # the a priori covariance
     return (P @ H.T / (H @ P @ H.T + R))[:, 0]
 

@@ -34,7 +34,7 @@ import dataclasses
 import math
 from typing import NamedTuple
 
-import mujoco
+import lazy_loader
 import numpy as np
 
 from .. import _checks
@@ -47,6 +47,8 @@ from .drives import DrivenArm, advance_drives, drives_of
 from .friction import StickSlip, advance_stick_slip, stick_slip_of
 from .integrate import rk4_step
 from .protocols import Plant
+
+mujoco = lazy_loader.load("mujoco")  # loaded when a MuJoCo plant is made
 
 _COULOMB_SMOOTHING = 1e-3  # rad/s: Coulomb friction is -Fc tanh(qd / this)
 

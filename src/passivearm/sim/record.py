@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import _atomic
 from .cycle import Recorder
-from .result import SimulationResult, timing_of
+from .result import SimulationResult, timing_of, write_rows
 
 #: How often a run reports its progress [samples].
 PROGRESS_EVERY = 500
@@ -24,14 +24,16 @@ BLOCK_ROWS = 4096
 
 
 class RunRecord(Recorder):
-    """The rows of one run, sample by sample, into arrays allocated before the first sample (the
+    """The rows of one run, sample by sample, into one array allocated before the first sample (the
     readings stand for the state: hardware).
 
     In memory (``path`` None) the record holds every row of the run (``total`` samples and a final
-    row). Written to ``path`` it holds :data:`BLOCK_ROWS` rows and appends each full block to the
-    CSV file (the schema of :meth:`SimulationResult.to_csv`, written under a temporary name and
-    renamed when the run ends), so that a run of any length takes the same memory; its result
-    then holds the last one or two blocks, its ``timing`` the whole run's.
+    row). Written to ``path`` it holds :data:`BLOCK_ROWS` rows; each time they fill, the older half
+    goes as raw numbers to a spool file next to ``path``, written by a thread of its own, so that
+    the loop never formats text nor waits on the disk and a run of any length takes the same
+    memory. When the run ends the spool becomes the CSV file (the schema of
+    :meth:`SimulationResult.to_csv`, under a temporary name, renamed when complete); the result
+    then holds the last rows, its ``timing`` the whole run's.
 
     Parameters
     ----------
@@ -55,18 +57,20 @@ class RunRecord(Recorder):
         self._where = [[self.columns.index(name) for name in phase] for phase in self.names]
         self.last_brakes = plan[-1][1].brakes
         self.marks = []
-        n, r, b = arm.n, arm.r, len(arm.passive)
         self.path = None if path is None else pathlib.Path(path)
         capacity = total + 1 if path is None else BLOCK_ROWS
-        self.Q, self.QD, self.QM = (np.empty((capacity, n)) for _ in range(3))
-        self.TAU, self.APPLIED = np.empty((capacity, r)), np.empty((capacity, r))
-        self.BRAKES, self.ACTUAL = np.empty((capacity, b), dtype=bool), np.empty((capacity, b), dtype=bool)
-        self.MEASURE, self.LATE = np.empty(capacity), np.empty(capacity)
-        self.REF = np.full((capacity, len(self.columns)), math.nan)
+        n, r, b = arm.n, arm.r, len(arm.passive)
+        widths = (n, n, n, r, r, b, b, 1, 1)
+        self.rows = np.empty((capacity, sum(widths)))  # each row's numbers side by side, but the references
+        edges = np.cumsum((0, *widths))
+        (self.Q, self.QD, self.QM, self.TAU, self.APPLIED, self.BRAKES, self.ACTUAL, measure,
+         late) = (self.rows[:, a:z] for a, z in zip(edges[:-1], edges[1:]))
+        self.MEASURE, self.LATE = measure[:, 0], late[:, 0]
+        self.REF = np.full((capacity, len(self.columns)), math.nan)  # a phase without the coordinate: NaN
         self.k = 0  # rows held
         self.first = 0  # the run's index of the first row held
-        self._stream = None
-        self._late = [0, 0.0, 0.0, 0]  # samples, sum, max, overruns of the rows already written
+        self._spool = None
+        self._late = [0, 0.0, 0.0, 0]  # samples, sum, max, overruns of the rows already spooled
 
     def begin(self, t, phase) -> None:
         self.marks.append((t, phase.label))
@@ -86,10 +90,10 @@ class RunRecord(Recorder):
                 self.progress(done, self.total)
 
     def row(self, q, qd, tau, applied, brakes, actual, measure, ref, q_m, lateness: float = 0.0) -> None:
-        """Append one row (copied into the record's arrays)."""
+        """Append one row (copied into the record's array)."""
         k = self.k
-        if k == len(self.Q):
-            self._write_block()
+        if k == len(self.rows):
+            self._spool_older_half()
             k = self.k
         self.Q[k], self.QD[k], self.QM[k] = q, qd, q_m
         self.TAU[k], self.APPLIED[k] = tau, applied
@@ -111,10 +115,8 @@ class RunRecord(Recorder):
         stop_late = None if stop is None else stop.lateness
         run_timing = None
         if self.path is not None:
-            held = self.LATE[:self.k]
-            samples, total, worst, overruns = self._late
-            run_timing = timing_of(held, self.dt, stop_late, (samples, total, worst, overruns))
-            self._write_block(final=True)
+            run_timing = timing_of(self.LATE[:self.k], self.dt, stop_late, tuple(self._late))
+            self._write_file()
         detected = () if stop is None or stop.fault is None else (stop.fault,)
         return self._held(self.k, marks=self.marks, stopped=None if stop is None else stop.reason,
                           stop_kind=None if stop is None else stop.kind.value, detected=detected,
@@ -123,45 +125,98 @@ class RunRecord(Recorder):
 
     def _held(self, rows: int, *, marks=(), stopped=None, stop_kind=None, detected=(), **more) -> SimulationResult:
         """The first ``rows`` rows held, as a result."""
-        return result_of(self.arm, self.dt, self.Q[:rows], self.QD[:rows], self.TAU[:rows], self.APPLIED[:rows],
-                         self.BRAKES[:rows], self.ACTUAL[:rows], self.MEASURE[:rows],
-                         {name: self.REF[:rows, i] for i, name in enumerate(self.columns)}, marks, stopped, stop_kind,
-                         detected, self.QM[:rows], first=self.first, **more)
+        return self._result_of(self.rows[:rows], self.REF[:rows], self.first, marks, stopped, stop_kind, detected,
+                               **more)
 
-    def _write_block(self, final: bool = False) -> None:
-        """Append rows to the file: all those held at the end (``final``, then the file is renamed
-        into place), else the older half, the newer half kept in memory as the result's window."""
-        k = self.k
-        rows = k if final else k - BLOCK_ROWS // 2
-        if self._stream is None:
-            self._open()
-        block = self._held(rows)
-        self._writer.writerows([repr(v) for v in row] for row in block.table().tolist())
-        if final:
-            self._stream.close()
-            self._stream = None
-            _atomic.complete(self._partial, self.path)
-            return
+    def _result_of(self, rows, REF, first: int, marks=(), stopped=None, stop_kind=None, detected=(), **more):
+        """A result of ``rows`` (in the record's layout) and their references, the first of them the run's
+        ``first``."""
+        n, r, b = self.arm.n, self.arm.r, len(self.arm.passive)
+        Q, QD, QM, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, _ = np.split(rows, np.cumsum((n, n, n, r, r, b, b, 1)), axis=1)
+        return result_of(self.arm, self.dt, Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE[:, 0],
+                         {name: REF[:, i] for i, name in enumerate(self.columns)}, marks, stopped, stop_kind,
+                         detected, QM, first=first, **more)
+
+    def _spool_older_half(self) -> None:
+        """Hand the older half of the rows held to the spool (a copy), keep the newer half."""
+        rows, k = self.k - BLOCK_ROWS // 2, self.k
+        if self._spool is None:
+            self._spool = _Spool(_atomic.partial_name(self.path.with_suffix(".spool")))
+        self._spool.put(np.hstack((self.rows[:rows], self.REF[:rows])))
         late = self.LATE[:rows]
         samples, total, worst, overruns = self._late
-        self._late = [samples + rows, total + float(late.sum()), max(worst, float(late.max()) if rows else 0.0),
-                      overruns + int(np.sum(late >= self.dt))]
-        for series in (self.Q, self.QD, self.QM, self.TAU, self.APPLIED, self.BRAKES, self.ACTUAL, self.MEASURE,
-                       self.LATE, self.REF):
-            series[:k - rows] = series[rows:k]
+        self._late = [samples + rows, total + float(late.sum()), max(worst, float(late.max())),
+                      overruns + int(np.count_nonzero(late >= self.dt))]
+        self.rows[:k - rows], self.REF[:k - rows] = self.rows[rows:k], self.REF[rows:k]
         self.REF[k - rows:] = math.nan
         self.first += rows
         self.k = k - rows
 
-    def _open(self) -> None:
-        """The file under its temporary name, its header written."""
-        import csv
+    def _write_file(self) -> None:
+        """The CSV file from the spooled rows and those held, under a temporary name, then renamed."""
+        partial, first, width = _atomic.partial_name(self.path), 0, self.rows.shape[1]
+        spool, self._spool = self._spool, None
+        try:
+            with open(partial, "w", newline="") as stream:
+                if spool is not None:
+                    for block in _blocks(spool.close(), width + self.REF.shape[1]):
+                        write_rows(stream, self._result_of(block[:, :width], block[:, width:], first), first == 0)
+                        first += len(block)
+                write_rows(stream, self._held(self.k), first == 0)
+            _atomic.complete(partial, self.path)
+        finally:
+            partial.unlink(missing_ok=True)
+            if spool is not None:
+                spool.path.unlink(missing_ok=True)
 
-        header = self._held(0).columns
-        self._partial = _atomic.partial_name(self.path)
-        self._stream = open(self._partial, "w", newline="")
-        self._writer = csv.writer(self._stream)
-        self._writer.writerow(header)
+
+#: The rows converted from the spool to CSV at a time.
+CONVERT_ROWS = 65536
+
+
+def _blocks(path: pathlib.Path, width: int):
+    """The spool's rows, :data:`CONVERT_ROWS` at a time."""
+    rows = np.memmap(path, dtype=float, mode="r").reshape(-1, width) if path.stat().st_size else np.empty((0, width))
+    for start in range(0, len(rows), CONVERT_ROWS):
+        yield np.array(rows[start:start + CONVERT_ROWS])
+    del rows
+
+
+class _Spool:
+    """Blocks of raw rows appended to a file by a thread of its own: the loop hands a block over and
+    goes on (a write that fails is raised at the next block or at the close)."""
+
+    def __init__(self, path: pathlib.Path):
+        import queue
+        import threading
+
+        self.path, self.error = path, None
+        self._stream = open(path, "wb")
+        self._blocks = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._write, name="passivearm-record", daemon=True)
+        self._thread.start()
+
+    def put(self, block: np.ndarray) -> None:
+        if self.error is not None:
+            raise self.error
+        self._blocks.put(block)
+
+    def _write(self) -> None:
+        while (block := self._blocks.get()) is not None:
+            if self.error is None:
+                try:
+                    self._stream.write(memoryview(block).cast("B"))
+                except OSError as error:
+                    self.error = error
+
+    def close(self) -> pathlib.Path:
+        """Every block written, the file closed; its path."""
+        self._blocks.put(None)
+        self._thread.join()
+        self._stream.close()
+        if self.error is not None:
+            raise self.error
+        return self.path
 
 
 def result_of(arm, dt, Q, QD, TAU, APPLIED, BRAKES, ACTUAL, MEASURE, REF, phase_marks, stopped, stop_kind, detected,

@@ -187,10 +187,7 @@ class SimulationResult:
         path = pathlib.Path(path)
         with atomic_path(path) as temporary:
             with open(temporary, "w", newline="") as stream:
-                writer = csv.writer(stream)
-                writer.writerow(self.columns)
-                for row in self.table():
-                    writer.writerow([repr(float(v)) for v in row])
+                write_rows(stream, self)
         return path
 
     @classmethod
@@ -266,20 +263,9 @@ class SimulationResult:
                                  f"{list(self.coordinates) + list(self.orientation)} and q:<joint>")
 
     def plot(self, names=None, *, ax=None):
-        """Controlled coordinates (solid) against their references (dotted); see :func:`passivearm.viz.plot_response`.
-
-        Parameters
-        ----------
-        names : sequence of str, optional
-            Coordinates to draw (default the run's references).
-        ax : matplotlib.axes.Axes, optional
-            Where to draw (default a new figure).
-
-        Returns
-        -------
-        matplotlib.axes.Axes
-        """
-        from ..viz.plots import plot_response
+        """Controlled coordinates (solid) against their references (dotted): this run's
+        :func:`~passivearm.sim.response.plot_response` (``names`` and ``ax`` as there); its axes."""
+        from .response import plot_response
 
         return plot_response(self, names, ax=ax)
 
@@ -314,6 +300,24 @@ def timing_of(lateness, dt: float, stop_lateness: float | None = None, before=(0
         samples, total, worst, overruns = samples + 1, total + stop_lateness, max(worst, stop_lateness), overruns + 1
     return {"samples": int(samples), "max_lateness": worst, "mean_lateness": total / samples if samples else 0.0,
             "overruns": int(overruns)}
+
+
+def write_rows(stream, result: SimulationResult, header: bool = True) -> None:
+    """Append ``result``'s rows to the open text ``stream`` as CSV, its header first (``header``): each
+    value the shortest decimal that reads back as the same double (pyarrow's writer, no Python float
+    per value)."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    if header:
+        csv.writer(stream).writerow(result.columns)
+    table = result.table()
+    if not len(table):
+        return
+    sink = pa.BufferOutputStream()
+    pacsv.write_csv(pa.table([pa.array(column) for column in table.T], names=[str(i) for i in range(table.shape[1])]),
+                    sink, pacsv.WriteOptions(include_header=False))
+    stream.write(sink.getvalue().to_pybytes().decode("ascii"))
 
 
 def read_csv(path) -> dict[str, np.ndarray]:

@@ -3,27 +3,17 @@
 Nothing here chooses a matplotlib backend: that is the user's (the command line picks Agg).
 """
 
-from .plots import (
-    animate,
-    arm_figure,
-    hardware_figure,
-    joint_singularity_figure,
-    operation_count_figure,
-    plot_response,
-    ptp_figure,
-    repeatability_figure,
-    robustness_figure,
-    run_figure,
-    save,
-    singularity_figure,
-    step_figure,
-    stick_diagram,
-    sweep_figure,
-)
-from .switching_adaptive import adaptive_figure, switching_figure
+import lazy_loader
 
-__all__ = [
-    "adaptive_figure", "animate", "arm_figure", "hardware_figure", "joint_singularity_figure", "operation_count_figure", "plot_response",
-    "ptp_figure", "repeatability_figure", "robustness_figure", "run_figure", "save", "singularity_figure", "step_figure", "stick_diagram",
-    "sweep_figure", "switching_figure",
-]
+# Each name is loaded from its module on first use (SPEC 1): importing the package loads none of them.
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "plots": [
+            "animate", "arm_figure", "hardware_figure", "joint_singularity_figure", "operation_count_figure",
+            "plot_response", "ptp_figure", "repeatability_figure", "robustness_figure", "run_figure", "save",
+            "singularity_figure", "step_figure", "stick_diagram", "sweep_figure",
+        ],
+        "switching_adaptive": ["adaptive_figure", "switching_figure"],
+    },
+)

@@ -10,9 +10,8 @@ import numpy as np
 from .. import _checks
 from .._atomic import atomic_path
 from ..errors import ConfigurationError
-
-_UNITS = {"x": "m", "y": "m", "z": "m"}
-
+from ..sim.response import mark_phases as _mark_phases
+from ..sim.response import plot_response as plot_response
 
 #: The longest interval between drawn postures [s] (a day).
 MAX_EVERY = 86400.0
@@ -44,62 +43,11 @@ def _inputs(**given) -> None:
             _checks.finite_scalar(value, name, positive=True)
 
 
-def _unit(name: str) -> str:
-    return _UNITS.get(name, "rad")
-
-
-#: Phase labels longer than this are shortened to their part before the first colon on plots.
-_LABEL_CHARACTERS = 32
-
-
-def _mark_phases(ax, result):
-    for start, label in result.phases[1:]:
-        ax.axvline(start, color="0.6", lw=0.8, ls="--")
-        if len(label) > _LABEL_CHARACTERS:
-            label = label.split(":")[0]
-        note = ax.annotate(label, (start, 1.0), xycoords=("data", "axes fraction"), xytext=(3, -12),
-                           textcoords="offset points", fontsize=8, color="0.4", annotation_clip=True)
-        note.set_in_layout(False)  # a label never shrinks the panel
-
-
 def _finish(axes, result):
     """Grid and phase marks on every panel."""
     for ax in axes:
         ax.grid(True, alpha=0.3)
         _mark_phases(ax, result)
-
-
-def plot_response(result, names=None, *, ax=None):
-    """The controlled coordinates (solid) and their references (dotted) against time.
-
-    Parameters
-    ----------
-    result : SimulationResult
-        The run.
-    names : sequence of str, optional
-        Coordinates to draw (default the run's references).
-    ax : matplotlib.axes.Axes, optional
-        Where to draw (default a new figure).
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-    """
-    _inputs(result=result)
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 3.6), constrained_layout=True)
-    names = list(result.reference) if names is None else list(names)
-    for name in names:
-        line, = ax.plot(result.t, result.coordinate(name), lw=1.6, label=f"{name} (measured)")
-        if name in result.reference:
-            ax.plot(result.t, result.reference[name], ls=":", lw=1.6, color=line.get_color(), label=f"{name} reference")
-    unit = _unit(names[0]) if names else "m"
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel(f"{', '.join(names)} [{unit}]")
-    ax.grid(True, alpha=0.3)
-    _mark_phases(ax, result)
-    ax.legend(loc="best", fontsize=8)
-    return ax
 
 
 def step_figure(result, controlled: str, compensating: str, *, title: str, target: float | None = None,

@@ -10,6 +10,7 @@ import os
 import threading
 
 from ..._pool import WorkerDied, WorkerPool, finished, stderr_to_devnull
+from ..._words import SweepStopped as SweepStopped
 from .runners import compiled_runs, run_chunk
 from .spec import SweepSpec
 
@@ -44,18 +45,6 @@ def _run_threads(spec, chunks, todo, workers, collect) -> None:
             raise
 
 
-class SweepStopped(RuntimeError):
-    """A sweep that ended before its last chunk (a worker process died); what was done is kept.
-
-    Attributes
-    ----------
-    kept : int
-        Runs whose rows are on disk (``resume=True`` continues from them).
-    """
-
-    def __init__(self, message: str, kept: int):
-        super().__init__(message)
-        self.kept = kept
 
 
 def _run_pool(spec, chunks, todo, workers, collect) -> None:
