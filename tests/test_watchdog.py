@@ -19,11 +19,15 @@ from passivearm.safety import SafetyWarning, SimulatedArm, Supervision, run_loop
 from passivearm.sim import Phase, make_plant
 
 DT = 0.002
-#: The watchdog's bound at the default Supervision().watchdog of 5 periods [s].
-BOUND = 5 * DT
-#: The default supervisor without the period check: on a shared test machine an ordinary sample
-#: may start half a period late; the watchdog and the clock's checks stay.
-RELAXED = Supervision(period_tolerance=None)
+#: The watchdog's bound here [periods]: 50 (0.1 s), not the default 5, since a test machine shared
+#: with other tests stalls a process for more than 10 ms now and then; the hangs are 0.3 s.
+PERIODS = 50.0
+BOUND = PERIODS * DT
+#: The supervisor's checks but the period check (on a shared machine an ordinary sample may start
+#: half a period late), with that watchdog.
+RELAXED = Supervision(period_tolerance=None, watchdog=PERIODS)
+#: The default supervisor with that watchdog.
+SUPERVISED = Supervision(watchdog=PERIODS)
 
 
 def _step(arm, duration=0.4):
@@ -103,7 +107,7 @@ def test_a_call_that_hangs_for_a_while_is_stopped_by_the_watchdog_during_the_han
 
 
 def test_a_call_that_hangs_for_good_is_stopped_and_named_when_the_test_ends_it():
-    """read() blocks until the test resets the bus (a second after the emergency stop): the arm
+    """read() blocks until the test resets the bus (0.2 s after the emergency stop): the arm
     was made safe during the hang; the record names read() and the hang, not the bus error."""
     arm = pa.TwoLinkArm()
     release = threading.Event()
@@ -120,12 +124,12 @@ def test_a_call_that_hangs_for_good_is_stopped_and_named_when_the_test_ends_it()
     record = run_loop(io, arm, _step(arm), dt=DT, supervision=RELAXED)
     ender.join()
     assert len(io.stops) == 1 and io.hung[0] + BOUND <= io.stops[0][0] < io.hung[1]
-    assert record.stop_kind == "watchdog" and "read() hung for 0.2" in record.stopped, record.stopped
+    assert record.stop_kind == "watchdog" and "read() hung for 0.3" in record.stopped, record.stopped
 
 
 def test_a_driver_without_emergency_stop_is_warned_of_and_the_record_says_nothing_could_stop_the_arm():
     arm = pa.TwoLinkArm()
-    io = WallArm(arm, hang="read", lasting=0.1, emergency=False)
+    io = WallArm(arm, hang="read", lasting=0.3, emergency=False)
     with pytest.warns(SafetyWarning, match="has no emergency_stop"):
         record = run_loop(io, arm, _step(arm), dt=DT, supervision=RELAXED)
     assert record.stop_kind == "watchdog"
@@ -136,7 +140,7 @@ def test_no_watchdog_without_supervision_and_none_on_a_simulated_clock():
     """Supervision(watchdog=None) and a SimulatedArm (its clock is the simulation's): a hang is
     not watched (the loop then falls behind its clock, which stops it, naming that)."""
     arm = pa.TwoLinkArm()
-    io = WallArm(arm, hang="read", lasting=0.05)
+    io = WallArm(arm, hang="read", lasting=0.3)
     record = run_loop(io, arm, _step(arm), dt=DT, supervision=Supervision(watchdog=None, period_tolerance=None))
     assert not io.stops and record.stop_kind == "driver" and "fell behind its clock" in record.stopped
     simulated = SimulatedArm(make_plant(arm), seed_start(arm), dt=DT)
@@ -166,7 +170,7 @@ class Clocked(SimulatedArm):
         super().emergency_stop()
 
 
-@pytest.mark.parametrize("supervision", [Supervision(), None], ids=["supervised", "unsupervised"])
+@pytest.mark.parametrize("supervision", [SUPERVISED, None], ids=["supervised", "unsupervised"])
 def test_a_clock_that_jumps_forward_stops_the_run_naming_the_jump_and_counts_the_sample(supervision):
     """The clock jumps 1 s forward at t = 0.2 s: without the supervisor too the run stops there
     (500 samples ran back to back with no time between them, stopped=None); timing counts the
@@ -181,9 +185,9 @@ def test_a_clock_that_jumps_forward_stops_the_run_naming_the_jump_and_counts_the
 
 def test_a_clock_that_goes_back_or_stalls_is_named_as_such():
     arm = pa.TwoLinkArm()
-    back = run_loop(Clocked(arm, lambda t: t - 0.5), arm, _step(arm), dt=DT)
+    back = run_loop(Clocked(arm, lambda t: t - 0.5), arm, _step(arm), dt=DT, supervision=SUPERVISED)
     assert "the clock went back by 0.498000 s: it read 0.198000 s, then -0.300000 s" in back.stopped and len(back.t) == 100
-    stalled = run_loop(Clocked(arm, lambda t: 0.2, sleep=DT), arm, _step(arm), dt=DT)
+    stalled = run_loop(Clocked(arm, lambda t: 0.2, sleep=DT), arm, _step(arm), dt=DT, supervision=SUPERVISED)
     assert "the clock stalled: it read 0.200000 s twice" in stalled.stopped, stalled.stopped
 
 
@@ -192,7 +196,7 @@ def test_a_period_overrun_counts_the_sample_that_faulted():
     half a period: the fault's sample is in the timing (it was left out: overruns 0)."""
     arm = pa.TwoLinkArm()
     io = WallArm(arm, hang="read", lasting=2.5 * DT)
-    record = run_loop(io, arm, _step(arm), dt=DT)
+    record = run_loop(io, arm, _step(arm), dt=DT, supervision=SUPERVISED)
     assert record.faults and record.faults[0].kind == "period overrun", record.stopped
     late = record.faults[0].value
     timing = record.timing

@@ -193,15 +193,18 @@ class WorkerPool:
                 process.kill()
             except (OSError, ValueError):
                 pass
+        # The executor's manager thread, taken before shutdown() forgets it: a second shutdown(wait=True)
+        # finds none to wait for.
+        manager = getattr(self._executor, "_executor_manager_thread", None)
         if self._executor is not None:
             self._executor.shutdown(wait=False, cancel_futures=True)
         for process in getattr(self, "processes", ()):
             process.join(1.0)
-        if self._executor is not None:
-            # Wait for the executor's manager thread (quick: its workers are gone). Left running, it
-            # closes its wake-up pipe while the interpreter's exit hook writes to it, and the exit
-            # prints "Exception ignored ... Bad file descriptor" after the command's one line.
-            self._executor.shutdown(wait=True)
+        if manager is not None:
+            # Wait for it (quick: its workers are gone). Left running, it closes its wake-up pipe
+            # while the interpreter's exit hook writes to it, and the exit prints "Exception
+            # ignored ... Bad file descriptor" after the command's one line (CPython 3.11).
+            manager.join(5.0)
 
     def __enter__(self) -> WorkerPool:
         return self

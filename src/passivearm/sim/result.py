@@ -263,8 +263,18 @@ class SimulationResult:
                                  f"{list(self.coordinates) + list(self.orientation)} and q:<joint>")
 
     def plot(self, names=None, *, ax=None):
-        """Controlled coordinates (solid) against their references (dotted): this run's
-        :func:`~passivearm.sim.response.plot_response` (``names`` and ``ax`` as there); its axes."""
+        """Controlled coordinates (solid) against their references (dotted).
+
+        Parameters
+        ----------
+        names, ax
+            As :func:`~passivearm.sim.response.plot_response` takes them (default: the run's
+            references, on a new figure).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
         from .response import plot_response
 
         return plot_response(self, names, ax=ax)
