@@ -75,6 +75,7 @@ def test_integral_is_reset_at_each_switch(seed):
     assert switched.integral == (0.0,) and switched.active == 1 and switched.switches[-1] == (0.5, 1)
 
 
+@pytest.mark.slow
 def test_planner_finds_a_sequence_where_y_alone_fails(seed):
     arm, q0 = seed
     run = switching_scenario(0.2)
@@ -175,6 +176,7 @@ def test_adaptive_controller_on_a_urdf_arm(examples_dir):
         AdaptiveController(object(), ("x",), reference, gains)
 
 
+@pytest.mark.slow
 def test_switch_and_adapt_commands(tmp_path, capsys):
     assert main(["switch", "--out", str(tmp_path / "s")]) == 0
     out = capsys.readouterr().out

@@ -217,6 +217,7 @@ def test_ctrl_c_exits_130_with_one_line(monkeypatch, tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_a_killed_repeatability_study_leaves_no_worker(tmp_path):
     import os
     import signal

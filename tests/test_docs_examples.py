@@ -61,6 +61,7 @@ def test_every_python_example_runs_as_written(page, body, monkeypatch):
     assert len(namespace) > 2  # the example defined what it shows
 
 
+@pytest.mark.slow
 def test_every_command_example_runs(robots, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     ur5 = str(robots.urdf("ur5"))

@@ -231,6 +231,7 @@ def test_the_users_mjcf_holds_its_locks_and_brakes_where_the_native_engine_does(
     assert np.max(np.abs(native.q - mj.q)) < 2e-3  # after the impact
 
 
+@pytest.mark.slow
 def test_an_optimal_swing_of_the_ur5e_with_its_files_dry_friction_is_not_refused_as_a_model_mismatch(mjcf_robots):
     """robosuite's UR5e carries frictionloss 0.01 N m on every joint, wrists of about 1e-4 kg m^2.
     The elbow's minimum-time swing drives wrist 3 bang-bang; its pre-simulation was stopped at

@@ -155,6 +155,7 @@ def _assert_kept(arm, plan, result):
     assert np.all(np.abs(result.tau_applied) <= limits.effort[list(arm.active)])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(CASES))
 def test_passivearm_ptp_with_no_planner_flag_swings_the_elbow(robots, case, tmp_path, capsys):
     """The command's own path, end to end: the three periods refuse, it falls back to the optimal

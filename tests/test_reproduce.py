@@ -11,6 +11,9 @@ from passivearm.analysis import eq14_multiplications, literal_eq14_multiplicatio
 from passivearm.cli import main
 from passivearm.models import TwoLinkArm
 
+#: Every test here runs reproduce --quick (a minute) or waits on its output.
+pytestmark = pytest.mark.slow
+
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 

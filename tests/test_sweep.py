@@ -88,6 +88,7 @@ def _cli(*args):
     return [sys.executable, "-m", "passivearm", *args]
 
 
+@pytest.mark.slow
 def test_a_killed_sweep_resumes_without_redoing_finished_chunks_and_ends_with_the_serial_table(tmp_path, serial):
     out = tmp_path / "sweep"
     args = ["sweep", "step", "--controlled", "y", "--hardware", "--duration", "0.1", "--runs", "12", "--seed", "7",
@@ -163,6 +164,7 @@ def test_a_move_sweep_runs_its_variant(examples_dir):
     assert (observed["final_error"] > 10 * exact["final_error"]).all()
 
 
+@pytest.mark.slow
 def test_a_killed_worker_stops_the_sweep_with_its_reason_and_resume_finishes_it(tmp_path):
     out = tmp_path / "sweep"
     # The hardware scenario (the Python loop): runs slow enough that the pool is at work when killed.

@@ -75,6 +75,7 @@ def _gone(pids) -> bool:
     return not _alive(pids)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how, status", [("SIGINT", 130), ("group SIGINT", 130), ("SIGTERM", 143), ("SIGHUP", 129),
                                          ("SIGINT twice", 130)])
 def test_a_signal_ends_a_process_pool_sweep_at_once_and_keeps_its_chunks(tmp_path, how, status):
@@ -109,6 +110,7 @@ def test_a_signal_ends_a_process_pool_sweep_at_once_and_keeps_its_chunks(tmp_pat
         pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), sweep(SPEC, engine="processes"))
 
 
+@pytest.mark.slow
 def test_after_sigkill_the_workers_exit_by_themselves(tmp_path):
     out = tmp_path / "sweep"
     process = _start(out)
@@ -121,6 +123,7 @@ def test_after_sigkill_the_workers_exit_by_themselves(tmp_path):
     assert _gone(tree), f"workers left after their parent was killed: {_alive(tree)}"
 
 
+@pytest.mark.slow
 def test_sigint_to_a_dask_sweep_prints_one_line(tmp_path):
     out = tmp_path / "sweep"
     args = [a for a in ARGS if a != "--processes"]
