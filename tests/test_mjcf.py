@@ -248,3 +248,43 @@ def test_an_optimal_swing_of_the_ur5e_with_its_files_dry_friction_is_not_refused
     run = run_plan(plan)
     assert run.result.stopped is None and run.brakes_on
     assert run.passive_error < 2e-3
+
+
+UNNAMED_BODY = """<mujoco model="unnamed">
+  <worldbody>
+    <body name="base" pos="0 0 0.1">
+      <joint name="j0" type="hinge" axis="0 0 1"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" mass="1.2"/>
+      <body pos="0.3 0 0">
+        <joint name="j1" type="hinge" axis="0 1 0"/>
+        <geom type="capsule" fromto="0 0 0 0.25 0 0" size="0.025" mass="0.8"/>
+        <body name="hand" pos="0.25 0 0">
+          <joint name="j2" type="hinge" axis="0 1 0"/>
+          <geom type="sphere" size="0.03" mass="0.3"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_a_chain_through_an_unnamed_body_loads_with_mujocos_own_dynamics(tmp_path, rng):
+    """MuJoCo allows a body without a name; on the chain to the tip it is the arm's (it was a
+    Boost.Python traceback in load_arm): M, bias and the tip equal MuJoCo's of the same file."""
+    path = tmp_path / "unnamed.xml"
+    path.write_text(UNNAMED_BODY)
+    arm = pa.load_arm(path, passive=["j1"], tip="hand")
+    assert arm.joints == ("j0", "j1", "j2")
+    mj = mujoco.MjModel.from_xml_path(str(path))
+    data = mujoco.MjData(mj)
+    hand = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, "hand")
+    for _ in range(4):
+        q, qd = rng.uniform(-1.2, 1.2, 3), rng.normal(size=3)
+        dofs = _mujoco_state(mj, data, arm, q, qd)
+        M = np.zeros((mj.nv, mj.nv))
+        mujoco.mj_fullM(mj, data, M)
+        np.testing.assert_allclose(arm.mass_matrix(q), M[np.ix_(dofs, dofs)], rtol=0, atol=AGREE * np.abs(M).max())
+        np.testing.assert_allclose(arm.bias(q, qd), data.qfrc_bias[dofs], rtol=0,
+                                   atol=AGREE * max(1.0, np.abs(data.qfrc_bias).max()))
+        np.testing.assert_allclose(arm.tip_position(q), data.xpos[hand], atol=ROUND_OFF)

@@ -165,7 +165,7 @@ def load_mjcf(path, passive, tip: str, *, friction=None, coulomb=None, armature=
         joints = [j for j in range(mj.njnt) if mj.jnt_bodyid[j] == body]
         if body in on_chain and joints and mujoco.mj_id2name(mj, 3, joints[0]) not in lock:
             if len(joints) > 1:
-                raise ModelError(f"{path}: body {mujoco.mj_id2name(mj, _OBJ_BODY, body)!r} on the chain to {tip!r} "
+                raise ModelError(f"{path}: body {_body_name(mj, body)!r} on the chain to {tip!r} "
                                  f"has {len(joints)} joints; one joint a body is supported")
             j = joints[0]
             name = mujoco.mj_id2name(mj, 3, j)
@@ -192,8 +192,7 @@ def load_mjcf(path, passive, tip: str, *, friction=None, coulomb=None, armature=
                 if name in lock and int(mj.jnt_type[j]) in (_HINGE, _SLIDE):
                     in_joint = in_joint * _displaced(mj, j, lock[name] - float(mj.qpos0[mj.jnt_qposadr[j]]))
         model.appendBodyToJoint(joint, _inertia(mj, body), in_joint)
-        body_name = mujoco.mj_id2name(mj, _OBJ_BODY, body)
-        model.addFrame(pin.Frame(body_name, joint, in_joint, pin.FrameType.BODY))
+        model.addFrame(pin.Frame(_body_name(mj, body), joint, in_joint, pin.FrameType.BODY))
         for site in range(mj.nsite):
             if mj.site_bodyid[site] == body:
                 site_name = mujoco.mj_id2name(mj, _OBJ_SITE, site)
@@ -234,6 +233,13 @@ def load_mjcf(path, passive, tip: str, *, friction=None, coulomb=None, armature=
     held.update(lock)
     return PinocchioArm(model, passive=indices, tip=tip, friction=viscous, source=path, limits=joint_limits,
                         coulomb=dry, locked=held, dynamics=dynamics)
+
+
+def _body_name(mj, body: int) -> str:
+    """The body's name, or ``body<index>`` for a body the file leaves unnamed (MuJoCo allows it)."""
+    import mujoco
+
+    return mujoco.mj_id2name(mj, _OBJ_BODY, body) or f"body{body}"
 
 
 def _locks(mj, path: str, lock) -> dict:
