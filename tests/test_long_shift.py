@@ -206,3 +206,30 @@ def test_an_in_memory_record_has_the_simulators_cap():
         run_loop(io, arm, long)
     with pytest.raises(ConfigurationError, match=r"longer than the 2000000 samples one result holds"):
         pa.sim.simulate(make_plant(arm), long, [0.0, 1.0])
+
+
+def test_a_disk_that_fails_during_a_recorded_run_ends_it_braked_and_says_so(tmp_path, monkeypatch):
+    """The spool's writes fail (a full disk) during the seed's PTP plan recorded in blocks of 64:
+    the loop stops at the next block, the arm braked; the result says the record could not be
+    written, holds the last rows, names no file, and no file or temporary is left."""
+    import errno
+
+    from passivearm.experiments import make_ptp_plan
+    from passivearm.safety import SimulatedArm, run_loop
+    from passivearm.sim import make_plant, record
+
+    def full(self):  # the spool's thread: every write fails
+        while self._blocks.get() is not None:
+            self.error = OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(record, "BLOCK_ROWS", 64)
+    monkeypatch.setattr(record._Spool, "_write", full)
+    plan = make_ptp_plan(None)
+    io = SimulatedArm(make_plant(plan.arm), plan.q0)
+    path = tmp_path / "shift" / "log.csv"
+    result = run_loop(io, plan.arm, plan.phases(), record_to=path)
+    assert result.stop_kind == "driver" and "No space left on device" in result.stopped
+    assert "the record could not be written to" in result.stopped and result.recorded_to is None
+    assert io.brakes == (True,) and io.applied == [0.0]
+    assert 0 < len(result.t) <= 64 and result.t[-1] < 1.0  # stopped a block or two in, not at the end (3.4 s)
+    assert sorted(p.name for p in path.parent.iterdir()) == []

@@ -16,6 +16,7 @@ import numpy as np
 from .. import _atomic
 from .cycle import Recorder
 from .result import SimulationResult, timing_of, write_rows
+from .stops import StopKind
 
 #: How often a run reports its progress [samples].
 PROGRESS_EVERY = 500
@@ -113,15 +114,20 @@ class RunRecord(Recorder):
         if self.progress is not None:
             self.progress(self.total, self.total)
         stop_late = None if stop is None else stop.lateness
-        run_timing = None
+        stopped, kind = (None, None) if stop is None else (stop.reason, stop.kind.value)
+        run_timing, recorded_to = None, self.path
         if self.path is not None:
             run_timing = timing_of(self.LATE[:self.k], self.dt, stop_late, tuple(self._late))
-            self._write_file()
+            try:
+                self._write_file()
+            except OSError as exc:  # a full or failed disk: the run is not a success, its last rows are kept
+                recorded_to = None
+                failed = f"the record could not be written to {self.path} ({exc}): the result holds its last rows"
+                stopped, kind = (failed, StopKind.DRIVER.value) if stop is None else (f"{stop.reason}; {failed}", kind)
         detected = () if stop is None or stop.fault is None else (stop.fault,)
-        return self._held(self.k, marks=self.marks, stopped=None if stop is None else stop.reason,
-                          stop_kind=None if stop is None else stop.kind.value, detected=detected,
+        return self._held(self.k, marks=self.marks, stopped=stopped, stop_kind=kind, detected=detected,
                           lateness=self.LATE[:self.k].copy() if timed else None, signal=signal,
-                          stop_lateness=stop_late, run_timing=run_timing, recorded_to=self.path)
+                          stop_lateness=stop_late, run_timing=run_timing, recorded_to=recorded_to)
 
     def _held(self, rows: int, *, marks=(), stopped=None, stop_kind=None, detected=(), **more) -> SimulationResult:
         """The first ``rows`` rows held, as a result."""
