@@ -411,12 +411,12 @@ def drive(io: ArmIO, cycle: ControlCycle, plan: list, recorder: Recorder, watchd
     except (KeyboardInterrupt, Interrupted) as exc:
         stop = interrupted(exc, f"at t = {k * dt:.3f} s")
         if dog.hang is not None:  # the signal ended a hung call: both are the record's
-            hung = _hung(WatchdogTripped(dog.hang, monotonic() - dog.since), k * dt)
+            hung = _hung(dog.tripped(), k * dt)
             stop = dataclasses.replace(stop, reason=f"{hung.reason.removesuffix(f'; {SAFE_STATE}')}; then {stop.reason}")
         return Outcome(stop, k, p, controller, state)
     except Exception as exc:  # whatever fails, the arm must end braked
         if dog.hang is not None:  # a hung call that ended in an exception: the hang is what happened
-            return Outcome(_hung(WatchdogTripped(dog.hang, monotonic() - dog.since), k * dt), k, p, controller, state)
+            return Outcome(_hung(dog.tripped(), k * dt), k, p, controller, state)
         if isinstance(exc, ArmStopped):
             return Outcome(Stop(exc.kind, stop_reason(exc.what)), k, p, controller, state)
         return Outcome(Stop(StopKind.DRIVER, stop_reason(f"{type(exc).__name__} at t = {k * dt:.3f} s: {exc}")), k, p,

@@ -104,14 +104,18 @@ class Watchdog:
         the loop was in its previous call."""
         now = monotonic()
         if self.hang is not None:
-            raise WatchdogTripped(self.hang, now - self.since)
+            raise self.tripped()
         self.call, self.since, self.deadline = call, now, now + due + self.bound
 
     def idle(self) -> None:
         """Out of the loop (the run ended): nothing is watched any more."""
         if self.hang is not None:
-            raise WatchdogTripped(self.hang, monotonic() - self.since)
+            raise self.tripped()
         self.deadline = math.inf
+
+    def tripped(self) -> WatchdogTripped:
+        """What the loop raises after the watchdog acted: the hang, and how long the call has lasted."""
+        return WatchdogTripped(self.hang, monotonic() - self.since)
 
     def _watch(self) -> None:
         while not self._done.wait(self._poll):
